@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.18)
+project(thicken VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(THICKEN_TESTS "Build the GoogleTest suites" ON)
+option(THICKEN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(THICKEN_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+include(cmake/Dependencies.cmake)
+
+# The pure physics and geometry units: no MPI, PETSc or HDF5, testable alone.
+file(GLOB_RECURSE THICKEN_PURE_SOURCES CONFIGURE_DEPENDS
+     src/core/*.cpp src/physics/*.cpp src/domain/pair*.cpp)
+add_library(thicken_physics STATIC ${THICKEN_PURE_SOURCES})
+target_include_directories(thicken_physics PUBLIC include)
+target_link_libraries(thicken_physics PUBLIC Eigen3::Eigen)
+
+# Everything that talks to MPI, PETSc and HDF5.
+file(GLOB_RECURSE THICKEN_SOURCES CONFIGURE_DEPENDS
+     src/solver/*.cpp src/integrate/*.cpp src/io/*.cpp src/analysis/*.cpp
+     src/domain/*.cpp)
+list(FILTER THICKEN_SOURCES EXCLUDE REGEX "src/domain/pair[^/]*\\.cpp$")
+add_library(thicken_lib STATIC ${THICKEN_SOURCES})
+target_link_libraries(thicken_lib PUBLIC thicken_physics MPI::MPI_CXX PkgConfig::PETSc
+                      thicken::hdf5 thicken::metis)
+target_compile_definitions(thicken_lib PUBLIC THICKEN_VERSION="${PROJECT_VERSION}"
+                           THICKEN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+file(GLOB THICKEN_DRIVER_SOURCES CONFIGURE_DEPENDS drivers/*.cpp)
+add_executable(thicken ${THICKEN_DRIVER_SOURCES})
+target_link_libraries(thicken PRIVATE thicken_lib)
+
+if(THICKEN_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,12 @@
+// Build and runtime facts for `thicken info` and the run file's /parameters.
+#pragma once
+#include <string>
+
+namespace thicken {
+
+std::string code_version();
+// Multi-line report: version, MPI size and library, PETSc and HDF5 versions, and the
+// solver packages this PETSc build offers.
+std::string build_info();
+
+}  // namespace thicken

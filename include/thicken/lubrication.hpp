@@ -1,0 +1,42 @@
+// Pairwise lubrication (model.md §3): the leading singular terms of the two-sphere resistance
+// functions of Jeffrey & Onishi (1984) and Jeffrey (1992), reduced to the plane.
+// Owns: the scalar resistance functions and the 6×6 pair blocks. Touches no global state.
+#pragma once
+#include "thicken/types.hpp"
+
+namespace thicken {
+
+struct LubricationParams {
+  double h_cut = 0.3;   // lubrication acts for h <= h_cut (in a_s)
+  double h_min = 1e-5;  // gap floor used in ξ
+};
+
+// Scalar functions for a pair, each already multiplied by its singular factor s_X = 1/ξ
+// (X^A, X^G, X^M) or s_Y = ln(1/ξ) (Y functions; zero where ξ > 1). Index [α][β], 0 = i, 1 = j.
+// Dimensional value = 6πη0 × entry (so = entry in code units).
+struct LubricationFunctions {
+  double XA[2][2], YA[2][2], YB[2][2], YC[2][2];
+  double XG[2][2], YG[2][2], YH[2][2], XM[2][2], YM[2][2];
+};
+
+// a_i, a_j radii; h the surface gap (floored at h_min internally).
+LubricationFunctions lubrication_functions(double a_i, double a_j, double h,
+                                           const LubricationParams& p);
+
+// One pair's contribution to the resistance problem, degrees of freedom ordered
+// (Ux_i, Uy_i, Ω_i, Ux_j, Uy_j, Ω_j), n the unit normal from i to j, Ũ = V − V∞.
+// Hydrodynamic force/torque on the pair:   F = −R_FU·Ũ + R_FE·γ̇
+// In-plane stresslet (S_xx, S_xy, S_yy of i, then of j):  S = −R_SU·Ũ + R_SE·γ̇
+// for the simple shear E∞ = (γ̇/2)(x̂ŷ + ŷx̂). All zero when h > h_cut.
+struct PairResistance {
+  Mat6 R_FU = Mat6::Zero();
+  Vec6 R_FE = Vec6::Zero();
+  Mat6 R_SU = Mat6::Zero();
+  Vec6 R_SE = Vec6::Zero();
+  bool active = false;
+};
+
+PairResistance lubrication_pair(double a_i, double a_j, const Vec2& n, double h,
+                                const LubricationParams& p);
+
+}  // namespace thicken
