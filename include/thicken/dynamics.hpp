@@ -1,0 +1,72 @@
+// One time step of the overdamped dynamics (model.md §7–8): solve the resistance problem at
+// the current configuration, set γ̇ from the imposed stress (or take the imposed rate), and
+// advance positions, orientations, strain and contact springs with Heun or Euler.
+#pragma once
+#include "thicken/interactions.hpp"
+#include <memory>
+
+namespace thicken {
+
+struct State {
+  Box box;
+  Particles particles;
+  PairList pairs;
+  double time = 0;
+  std::int64_t step = 0;
+  State(const Params& prm) : pairs(prm.h_cut, prm.pair_skin) {}
+};
+
+// The particle stress split into its parts (model.md §7, observables.md), per unit area.
+struct StressParts {
+  double solvent_xy = 0;                     // η0 ℓ_z γ̇
+  Stress3 hydrodynamic = Stress3::Zero();    // stresslets (isolated + lubrication)
+  Stress3 contact = Stress3::Zero();         // Σ sym(F ⊗ d) of normal + sliding forces
+  Stress3 repulsion = Stress3::Zero();
+  Stress3 particle() const { return hydrodynamic + contact + repulsion; }
+  double total_xy() const { return solvent_xy + particle().y(); }
+  // P = −(Σ_xx + Σ_yy)/2 of the particle stress
+  double pressure() const { Stress3 s = particle(); return -0.5 * (s.x() + s.z()); }
+};
+
+// The solved state of one configuration.
+struct Evaluation {
+  ForceField forces;
+  std::vector<double> rhs_E;
+  std::vector<double> VE, VP, V;  // Ṽ per unit γ̇, force-driven part, total
+  double rate = 0;                // γ̇
+  double eta_E = 0;               // η^E: dσ_xy/dγ̇ (solvent + hydrodynamic, per area)
+  double sigma_P = 0;             // σ^P_xy (per area)
+  StressParts stress;
+  SolveStats solve_E, solve_P;
+  double power_residual = 0;      // (σ_xy γ̇ A − (D_H − P_P)) / scale, model.md §7
+  double dissipation = 0;         // D_H
+  double interaction_power = 0;   // P_P
+};
+
+class Dynamics {
+ public:
+  Dynamics(const Params& prm, ResistanceSolver& solver) : prm_(prm), solver_(solver) {}
+
+  // Updates the pair list, solves at the current configuration, stores Ũ, W̃ in the
+  // particles, and returns the evaluation (valid until the next call).
+  const Evaluation& begin_step(State& s);
+  // Chooses dt from the begin_step solution and advances the state by one step.
+  double finish_step(State& s);
+  // Solves at a configuration (contacts formed/opened, springs capped) without stepping.
+  void evaluate(State& s, bool pattern_changed, bool with_power, Evaluation& e);
+
+  double choose_dt(const State& s, const Evaluation& e) const;
+  const Params& params() const { return prm_; }
+
+ private:
+  const Params& prm_;
+  ResistanceSolver& solver_;
+  Evaluation e0_, e1_;
+  std::vector<Vec2> rt0_, rr0_, rt1_, rr1_;  // spring rates per pair at start and predictor
+  std::unique_ptr<State> pred_storage_;
+
+  void spring_rates_per_pair(const State& s, const Evaluation& e, std::vector<Vec2>& rt,
+                             std::vector<Vec2>& rr) const;
+};
+
+}  // namespace thicken

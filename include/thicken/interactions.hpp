@@ -1,0 +1,73 @@
+// The one place where the pair terms of model.md §3–6 are summed over the pair list:
+// contact and repulsion forces F^P with their force moments, the resistance matrix and the
+// strain forcing R_FE:Ê, the lubrication stresslets, and the contact spring rates.
+#pragma once
+#include "thicken/pair_list.hpp"
+#include "thicken/params.hpp"
+#include "thicken/resistance_solver.hpp"
+
+namespace thicken {
+
+using Stress3 = Eigen::Vector3d;  // in-plane (xx, xy, yy)
+
+// sym(F ⊗ d): the force moment of a pair, F the force on i, d = R_j − R_i.
+inline Stress3 force_moment(const Vec2& F, const Vec2& d) {
+  return Stress3(F.x() * d.x(), 0.5 * (F.x() * d.y() + F.y() * d.x()), F.y() * d.y());
+}
+
+struct ContactRecord {
+  int pair;                   // index in the pair list
+  double delta;               // δ_n
+  double fn;                  // |F^n|
+  Vec2 Ft, Fr, xi_t, xi_r;    // sliding force on i, rolling quasi-force, springs
+  double torque_i, torque_j;  // sliding + rolling torques on i and j
+  double mu_s, mu_r;          // coefficients at this contact
+  bool sliding_capped, rolling_capped;
+};
+
+// Everything that does not depend on velocities, for one configuration.
+struct ForceField {
+  std::vector<PairGeometry> geometry;  // one per pair of the list
+  std::vector<double> FP;              // 3N: contact + repulsion forces and torques
+  Stress3 contact_moment = Stress3::Zero();    // Σ sym(F ⊗ d), normal + sliding
+  Stress3 repulsion_moment = Stress3::Zero();
+  std::vector<ContactRecord> contacts;
+};
+
+// Friction coefficients of a contact with its textures and combination rule (model.md §5).
+void contact_friction(const Params& prm, const Particles& p, int i, int j, const Vec2& n,
+                      double* mu_s, double* mu_r);
+
+// Evaluates geometry, forms/opens contacts (springs reset on opening), applies tangency and
+// Coulomb caps to the stored springs, and sums F^P and the force moments.
+void evaluate_forces(const Box& box, const Particles& p, PairList& list, const Params& prm,
+                     ForceField& out);
+
+// Assembles R_FU (drag + lubrication) into the solver and returns R_FE:Ê in rhs_E (3N).
+void assemble_resistance(const Particles& p, const PairList& list, const ForceField& f,
+                         const Params& prm, ResistanceSolver& solver, std::vector<double>& rhs_E);
+
+// Hydrodynamic stresslet sum Σ_α S_α for velocities V (3N, = Ṽ) and strain factor c
+// (S = −R_SU·V + R_SE·c, plus the isolated-sphere stresslets times c).
+Stress3 hydrodynamic_stresslet(const Particles& p, const PairList& list, const ForceField& f,
+                               const Params& prm, const std::vector<double>& V, double c);
+
+// E∞:R_SE:E∞ / γ̇² including the isolated spheres (the strain-strain dissipation).
+double strain_dissipation(const Particles& p, const PairList& list, const ForceField& f,
+                          const Params& prm);
+
+// Power of the contact, friction and repulsive forces on the particle motion,
+// P_P = Σ_pairs [F_ij·(U_i − U_j') + T_ij Ω_i + T_ji Ω_j] with image velocities.
+double interaction_power(const PairList& list, const ForceField& f, const Params& prm,
+                         const std::vector<double>& V, double rate);
+
+// dξ^t/dt and dξ^r/dt for every contact record, for velocities V = Ṽ and shear rate γ̇.
+void spring_rates(const Particles& p, const PairList& list, const ForceField& f,
+                  const std::vector<double>& V, double rate, std::vector<Vec2>& dxi_t,
+                  std::vector<Vec2>& dxi_r);
+
+// Largest |dh/dt| over pairs within the lubrication range.
+double max_gap_rate(const PairList& list, const ForceField& f, const std::vector<double>& V,
+                    double rate, double h_cut);
+
+}  // namespace thicken

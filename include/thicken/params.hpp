@@ -1,0 +1,67 @@
+// Every run parameter with its default (model.md), in code units (a_s = F0 = t0 = 1).
+// A plain value type: io/options fills it from the PETSc options database and validates it.
+#pragma once
+#include "thicken/contact.hpp"
+#include "thicken/lubrication.hpp"
+#include "thicken/repulsion.hpp"
+#include "thicken/texture.hpp"
+#include <string>
+
+namespace thicken {
+
+enum class Integrator { heun, euler };
+enum class Control { stress, rate };
+
+struct Params {
+  // System
+  int N = 400;
+  double phi = 0.76;
+  double a_small = 1.0, a_large = 1.4;
+  double large_fraction = 0.5;
+  std::string mixture = "number";  // number | area
+  double aspect = 1.0;             // L_y / L_x
+  unsigned seed = 1;
+  std::string init;                // packing file (run file of `pack`, or text); empty: pack
+
+  // Driving (model.md §7): imposed σ̃ (stress control) or imposed γ̇̃ (rate control)
+  Control control = Control::stress;
+  double stress = 10.0;
+  double shear_rate = 0.0;
+
+  // Interactions (model.md §3–6)
+  double h_r = 0.005, h_cut = 0.3, h_min = 1e-5, lambda_D = 0.05;
+  double kn = 0.0;                 // 0: default k_n(σ̃), see default_kn()
+  double mu_s = 1.0, mu_r = 0.0;
+  Texture mu_r_texture = Texture::none, mu_s_texture = Texture::none;
+  double texture_peak = 1.0;       // μ_peak of the sin4 texture
+  FrictionRule friction_rule = FrictionRule::min;
+
+  // Time stepping (model.md §8)
+  Integrator integrator = Integrator::heun;
+  double strain = 12.0;
+  double disp_max = 1e-3;          // max non-affine displacement / gap change per step (a_s)
+  double dstrain_max = 1e-3;       // max strain increment per step
+  double pair_skin = 0.2;          // pair list range beyond h_cut
+  double dt_max = 1.0;             // upper bound on dt (t0), for nearly arrested states
+  double jam_rate = 1e-5;          // |γ̇̃| below this ...
+  int jam_steps = 200;             // ... for this many consecutive steps: shear jammed
+  int pc_lag = 1;                  // rebuild the preconditioner every pc_lag steps
+
+  // Output
+  std::string output = "thicken_run";
+  bool force = false;
+  double snapshot_every = 0.5;     // strain between snapshots
+  int timeseries_every = 1;        // record every k-th step
+  double steady_from = 2.0;
+  double progress_every = 0.05;    // fraction of the strain between progress lines
+
+  ContactParams contact() const { return {h_r, h_min, kn}; }
+  LubricationParams lubrication() const { return {h_cut, h_min}; }
+  RepulsionParams repulsion() const { return {1.0, lambda_D, h_cut, h_min}; }
+};
+
+// Default Hertz stiffness for an imposed stress: contact forces scale with σ̃ a_s, and
+// δ_n = (F/k_n)^{2/3} must stay a small fraction of h_r (docs/numerics.md).
+double default_kn(double stress);
+
+}  // namespace thicken

@@ -1,0 +1,48 @@
+// The resistance problem on PETSc: R_FU as a symmetric block matrix (MATSBAIJ, block size 3,
+// upper triangle), solved with KSP. Defaults: CG preconditioned by a sparse Cholesky
+// factorisation (MUMPS), rebuilt every -pc_lag assemblies; every -ksp_*/-pc_* option of
+// PETSc overrides them. The nonzero pattern (and so MUMPS's symbolic analysis) is kept while
+// the pair list is unchanged.
+#pragma once
+#include "thicken/resistance_solver.hpp"
+#include <petscksp.h>
+
+namespace thicken {
+
+class PetscResistanceSolver : public ResistanceSolver {
+ public:
+  PetscResistanceSolver(MPI_Comm comm, int pc_lag);
+  ~PetscResistanceSolver() override;
+  PetscResistanceSolver(const PetscResistanceSolver&) = delete;
+  PetscResistanceSolver& operator=(const PetscResistanceSolver&) = delete;
+
+  void begin_assembly(int n, const std::vector<PairIndex>& pattern, bool pattern_changed) override;
+  void add_self(int i, double translation, double rotation) override;
+  void add_pair(int pair, int i, int j, const Mat6& block) override;
+  void end_assembly() override;
+  SolveStats solve(const std::vector<double>& rhs, std::vector<double>& x, const char* what) override;
+  void multiply(const std::vector<double>& x, std::vector<double>& y) override;
+
+  KSP ksp() const { return ksp_; }
+
+ private:
+  MPI_Comm comm_;
+  int pc_lag_;
+  long assemblies_ = 0;
+  int n_ = -1;
+  Mat A_ = nullptr;
+  Vec b_ = nullptr, x_ = nullptr;
+  KSP ksp_ = nullptr;
+  void create_matrix(int n, const std::vector<PairIndex>& pattern);
+};
+
+// PETSc log stages of a step (visible in -log_view). Push/pop are no-ops when not profiling.
+enum class Stage { pairs, assembly, solve, update, io };
+void stage_push(Stage s);
+void stage_pop();
+struct StageScope {
+  explicit StageScope(Stage s) { stage_push(s); }
+  ~StageScope() { stage_pop(); }
+};
+
+}  // namespace thicken

@@ -1,0 +1,193 @@
+#include "thicken/dynamics.hpp"
+#include <algorithm>
+#include <cmath>
+
+namespace thicken {
+
+namespace {
+
+void combine(const std::vector<double>& a, double ca, const std::vector<double>& b,
+             std::vector<double>& out) {
+  out.resize(a.size());
+  for (std::size_t k = 0; k < a.size(); ++k) out[k] = ca * a[k] + b[k];
+}
+
+double dot(const std::vector<double>& a, const std::vector<double>& b) {
+  double s = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) s += a[k] * b[k];
+  return s;
+}
+
+}  // namespace
+
+void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluation& e) {
+  Particles& p = s.particles;
+  const int n = p.size();
+  const double A = s.box.area();
+  evaluate_forces(s.box, p, s.pairs, prm_, e.forces);
+
+  solver_.begin_assembly(n, s.pairs.indices(), pattern_changed);
+  assemble_resistance(p, s.pairs, e.forces, prm_, solver_, e.rhs_E);
+  solver_.end_assembly();
+
+  if (e.VE.size() != e.rhs_E.size()) {
+    e.VE.assign(3 * n, 0.0);
+    e.VP.assign(3 * n, 0.0);
+  }
+  const Stress3 moments = e.forces.contact_moment + e.forces.repulsion_moment;
+  if (prm_.control == Control::stress) {
+    // γ̇ = (σ − σ^P)/η^E with σ_xy = γ̇ η^E + σ^P (model.md §7): two solves, one matrix.
+    e.solve_E = solver_.solve(e.rhs_E, e.VE, "strain-driven (R_FU V^E = R_FE:E)");
+    e.solve_P = solver_.solve(e.forces.FP, e.VP, "force-driven (R_FU V^P = F^P)");
+    const double SE = hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.VE, 1.0).y();
+    const double SP = hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.VP, 0.0).y();
+    e.eta_E = kEta0 + SE / A;
+    e.sigma_P = (SP + moments.y()) / A;
+    e.rate = (prm_.stress - e.sigma_P) / e.eta_E;
+    combine(e.VE, e.rate, e.VP, e.V);
+  } else {
+    // Rate control: one solve with the combined right-hand side.
+    e.rate = prm_.shear_rate;
+    combine(e.rhs_E, e.rate, e.forces.FP, e.VP);  // VP as scratch for the rhs
+    e.V.resize(3 * n);
+    e.solve_P = solver_.solve(e.VP, e.V, "rate-controlled (R_FU V = γ̇ R_FE:E + F^P)");
+    e.solve_E = {};
+    std::fill(e.VP.begin(), e.VP.end(), 0.0);
+  }
+
+  StressParts& st = e.stress;
+  st.solvent_xy = kEta0 * e.rate;
+  st.hydrodynamic = hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.V, e.rate) / A;
+  st.contact = e.forces.contact_moment / A;
+  st.repulsion = e.forces.repulsion_moment / A;
+  if (prm_.control == Control::rate) {
+    e.eta_E = 0;  // not separated under rate control
+    e.sigma_P = st.particle().y();
+  }
+
+  for (int i = 0; i < n; ++i) {
+    p.U[i] = Vec2(e.V[3 * i], e.V[3 * i + 1]);
+    p.W[i] = e.V[3 * i + 2];
+  }
+
+  if (with_power) {
+    // σ_xy γ̇ A = D_H − P_P, D_H = Ṽ·R·Ṽ − 2γ̇ Ṽ·(R_FE:Ê) + γ̇² Ê:R_SE:Ê (solvent excluded).
+    std::vector<double> RV;
+    solver_.multiply(e.V, RV);
+    e.dissipation = dot(e.V, RV) - 2 * e.rate * dot(e.V, e.rhs_E) +
+                    e.rate * e.rate * strain_dissipation(p, s.pairs, e.forces, prm_);
+    e.interaction_power = interaction_power(s.pairs, e.forces, prm_, e.V, e.rate);
+    const double lhs = st.particle().y() * e.rate * A;
+    const double rhs = e.dissipation - e.interaction_power;
+    const double scale = std::max({std::abs(lhs), std::abs(e.dissipation),
+                                   std::abs(e.interaction_power), 1e-300});
+    e.power_residual = (lhs - rhs) / scale;
+  }
+}
+
+const Evaluation& Dynamics::begin_step(State& s) {
+  const bool changed = s.pairs.update(s.box, s.particles);
+  evaluate(s, changed, true, e0_);
+  return e0_;
+}
+
+double Dynamics::choose_dt(const State& s, const Evaluation& e) const {
+  const Particles& p = s.particles;
+  double v = 0;
+  for (int i = 0; i < p.size(); ++i)
+    v = std::max({v, p.U[i].norm(), p.radius[i] * std::abs(p.W[i])});
+  v = std::max(v, max_gap_rate(s.pairs, e.forces, e.V, e.rate, prm_.h_cut));
+  double dt = prm_.dt_max;
+  if (v > 0) dt = std::min(dt, prm_.disp_max / v);
+  if (e.rate != 0) dt = std::min(dt, prm_.dstrain_max / std::abs(e.rate));
+  return dt;
+}
+
+void Dynamics::spring_rates_per_pair(const State& s, const Evaluation& e, std::vector<Vec2>& rt,
+                                     std::vector<Vec2>& rr) const {
+  std::vector<Vec2> ct, cr;
+  spring_rates(s.particles, s.pairs, e.forces, e.V, e.rate, ct, cr);
+  rt.assign(s.pairs.pairs().size(), Vec2::Zero());
+  rr.assign(s.pairs.pairs().size(), Vec2::Zero());
+  for (std::size_t c = 0; c < e.forces.contacts.size(); ++c) {
+    rt[e.forces.contacts[c].pair] = ct[c];
+    rr[e.forces.contacts[c].pair] = cr[c];
+  }
+}
+
+namespace {
+
+// Velocity of particle i in the lab frame, at its (unwrapped) position: Ũ + γ̇ y x̂.
+Vec2 lab_velocity(const Particles& p, int i, double rate) {
+  return p.U[i] + Box::affine_velocity(p.pos[i], rate);
+}
+
+}  // namespace
+
+double Dynamics::finish_step(State& s) {
+  const double dt = choose_dt(s, e0_);
+  Particles& p = s.particles;
+  const int n = p.size();
+  spring_rates_per_pair(s, e0_, rt0_, rr0_);
+  auto& pairs = s.pairs.pairs();
+
+  if (prm_.integrator == Integrator::euler) {
+    for (int i = 0; i < n; ++i) {
+      p.pos[i] += dt * lab_velocity(p, i, e0_.rate);
+      p.psi[i] += dt * (p.W[i] + affine_omega(e0_.rate));
+      s.pairs.add_displacement(i, dt * p.U[i]);
+    }
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      pairs[k].springs.xi_t += dt * rt0_[k];
+      pairs[k].springs.xi_r += dt * rr0_[k];
+    }
+    s.box.strain += dt * e0_.rate;
+  } else {
+    // Heun: predictor with the start rates, corrector with the mean of both.
+    if (!pred_storage_) pred_storage_ = std::make_unique<State>(prm_);
+    State& q = *pred_storage_;
+    q.box = s.box;
+    q.particles = s.particles;
+    q.pairs = s.pairs;
+    for (int i = 0; i < n; ++i) {
+      q.particles.pos[i] += dt * lab_velocity(p, i, e0_.rate);
+      q.particles.psi[i] += dt * (p.W[i] + affine_omega(e0_.rate));
+    }
+    auto& qp = q.pairs.pairs();
+    for (std::size_t k = 0; k < qp.size(); ++k) {
+      qp[k].springs.xi_t += dt * rt0_[k];
+      qp[k].springs.xi_r += dt * rr0_[k];
+    }
+    q.box.strain += dt * e0_.rate;
+    evaluate(q, false, false, e1_);
+    spring_rates_per_pair(q, e1_, rt1_, rr1_);
+
+    for (int i = 0; i < n; ++i) {
+      const Vec2 v0 = lab_velocity(p, i, e0_.rate);
+      const Vec2 v1 = lab_velocity(q.particles, i, e1_.rate);
+      p.pos[i] += 0.5 * dt * (v0 + v1);
+      p.psi[i] += 0.5 * dt * (p.W[i] + q.particles.W[i] + affine_omega(e0_.rate + e1_.rate));
+      s.pairs.add_displacement(i, 0.5 * dt * (p.U[i] + q.particles.U[i]));
+    }
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      // The predictor decides whether the contact still exists at the end of the step.
+      pairs[k].contact = qp[k].contact;
+      if (!qp[k].contact) {
+        pairs[k].springs = ContactSprings{};
+        continue;
+      }
+      pairs[k].springs.xi_t += 0.5 * dt * (rt0_[k] + rt1_[k]);
+      pairs[k].springs.xi_r += 0.5 * dt * (rr0_[k] + rr1_[k]);
+    }
+    s.box.strain += 0.5 * dt * (e0_.rate + e1_.rate);
+    // Warm start the next step's solves from the predictor's.
+    e0_.VE.swap(e1_.VE);
+    e0_.VP.swap(e1_.VP);
+  }
+  for (int i = 0; i < n; ++i) s.box.wrap(p.pos[i]);
+  s.time += dt;
+  ++s.step;
+  return dt;
+}
+
+}  // namespace thicken

@@ -1,0 +1,368 @@
+#include "thicken/runfile.hpp"
+#include "thicken/info.hpp"
+#include <cmath>
+#include <ctime>
+#include <fstream>
+#include <sstream>
+#include <sys/stat.h>
+
+namespace thicken {
+
+namespace {
+
+void ensure(herr_t status, const std::string& what) {
+  if (status < 0) throw RunFileError("HDF5 error: " + what);
+}
+hid_t ensure_id(hid_t id, const std::string& what) {
+  if (id < 0) throw RunFileError("HDF5 error: " + what);
+  return id;
+}
+
+void attr(hid_t obj, const char* name, double v) {
+  hid_t sp = H5Screate(H5S_SCALAR);
+  hid_t a = ensure_id(H5Acreate2(obj, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT), name);
+  H5Awrite(a, H5T_NATIVE_DOUBLE, &v);
+  H5Aclose(a);
+  H5Sclose(sp);
+}
+
+void attr(hid_t obj, const char* name, const std::string& v) {
+  hid_t sp = H5Screate(H5S_SCALAR);
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, v.size() + 1);
+  if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
+  hid_t a = ensure_id(H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT), name);
+  H5Awrite(a, t, v.c_str());
+  H5Aclose(a);
+  H5Tclose(t);
+  H5Sclose(sp);
+}
+
+template <class T>
+hid_t native() {
+  if constexpr (std::is_same_v<T, double>) return H5T_NATIVE_DOUBLE;
+  else return H5T_NATIVE_LLONG;
+}
+
+template <class T>
+void dataset(hid_t loc, const char* name, const std::vector<T>& v, hsize_t cols = 1) {
+  hsize_t dims[2] = {v.size() / cols, cols};
+  hid_t sp = H5Screate_simple(cols == 1 ? 1 : 2, dims, nullptr);
+  hid_t d = ensure_id(H5Dcreate2(loc, name, native<T>(), sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), name);
+  if (!v.empty()) ensure(H5Dwrite(d, native<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), name);
+  H5Dclose(d);
+  H5Sclose(sp);
+}
+
+std::vector<double> flat(const std::vector<Vec2>& v) {
+  std::vector<double> out;
+  out.reserve(2 * v.size());
+  for (const Vec2& x : v) {
+    out.push_back(x.x());
+    out.push_back(x.y());
+  }
+  return out;
+}
+
+template <class T>
+std::vector<T> read_dataset(hid_t loc, const char* name, hsize_t* cols = nullptr) {
+  hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
+  if (d < 0) throw RunFileError(std::string("dataset '") + name + "' missing");
+  hid_t sp = H5Dget_space(d);
+  hsize_t dims[2] = {0, 1};
+  const int rank = H5Sget_simple_extent_dims(sp, dims, nullptr);
+  if (cols) *cols = rank == 2 ? dims[1] : 1;
+  std::vector<T> v(dims[0] * (rank == 2 ? dims[1] : 1));
+  if (!v.empty()) ensure(H5Dread(d, native<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), name);
+  H5Sclose(sp);
+  H5Dclose(d);
+  return v;
+}
+
+double read_attr(hid_t obj, const char* name) {
+  hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+  if (a < 0) throw RunFileError(std::string("attribute '") + name + "' missing");
+  double v;
+  H5Aread(a, H5T_NATIVE_DOUBLE, &v);
+  H5Aclose(a);
+  return v;
+}
+
+bool exists(const std::string& path) {
+  struct stat st;
+  return stat(path.c_str(), &st) == 0;
+}
+
+}  // namespace
+
+RunFile::RunFile(const std::string& path, bool overwrite) {
+  if (!overwrite && exists(path))
+    throw RunFileError("'" + path + "' exists; refusing to overwrite it (give -force to replace it, "
+                       "or another -output)");
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (file_ < 0) throw RunFileError("cannot create '" + path + "' (directory missing or not writable?)");
+  H5Gclose(ensure_id(H5Gcreate2(file_, "timeseries", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "timeseries"));
+  H5Gclose(ensure_id(H5Gcreate2(file_, "snapshots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "snapshots"));
+  set_state("running");
+}
+
+RunFile::~RunFile() {
+  for (auto& [name, d] : series_) H5Dclose(d);
+  if (file_ >= 0) H5Fclose(file_);
+}
+
+void RunFile::write_parameters(const Params& p, int ranks) {
+  hid_t g = ensure_id(H5Gcreate2(file_, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "parameters");
+  const std::pair<const char*, double> nums[] = {
+      {"N", double(p.N)}, {"phi", p.phi}, {"a_small", p.a_small}, {"a_large", p.a_large},
+      {"large_fraction", p.large_fraction}, {"aspect", p.aspect}, {"seed", double(p.seed)},
+      {"stress", p.stress}, {"shear_rate", p.shear_rate}, {"h_r", p.h_r}, {"h_cut", p.h_cut},
+      {"h_min", p.h_min}, {"lambda_D", p.lambda_D}, {"kn", p.kn}, {"mu_s", p.mu_s},
+      {"mu_r", p.mu_r}, {"texture_peak", p.texture_peak}, {"strain", p.strain},
+      {"disp_max", p.disp_max}, {"dstrain_max", p.dstrain_max}, {"dt_max", p.dt_max},
+      {"pair_skin", p.pair_skin}, {"jam_rate", p.jam_rate}, {"jam_steps", double(p.jam_steps)},
+      {"pc_lag", double(p.pc_lag)}, {"snapshot_every", p.snapshot_every},
+      {"timeseries_every", double(p.timeseries_every)}, {"steady_from", p.steady_from},
+      {"ranks", double(ranks)}, {"eta0", kEta0}, {"l_z", 1.0}};
+  for (const auto& [k, v] : nums) attr(g, k, v);
+  attr(g, "control", p.control == Control::stress ? "stress" : "rate");
+  attr(g, "mixture", p.mixture);
+  attr(g, "mu_r_texture", to_string(p.mu_r_texture));
+  attr(g, "mu_s_texture", to_string(p.mu_s_texture));
+  attr(g, "friction_rule", to_string(p.friction_rule));
+  attr(g, "integrator", p.integrator == Integrator::heun ? "heun" : "euler");
+  attr(g, "init", p.init);
+  attr(g, "code_version", code_version());
+  std::time_t now = std::time(nullptr);
+  char buf[64];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  attr(g, "start_time", std::string(buf));
+  H5Gclose(g);
+}
+
+void RunFile::append_row(const std::vector<std::pair<const char*, double>>& row) {
+  hid_t g = H5Gopen2(file_, "timeseries", H5P_DEFAULT);
+  if (columns_.empty()) {
+    for (const auto& [name, v] : row) {
+      hsize_t dims = 0, maxdims = H5S_UNLIMITED, chunk = 1024;
+      hid_t sp = H5Screate_simple(1, &dims, &maxdims);
+      hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
+      H5Pset_chunk(pl, 1, &chunk);
+      series_[name] = ensure_id(H5Dcreate2(g, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, pl, H5P_DEFAULT), name);
+      H5Pclose(pl);
+      H5Sclose(sp);
+      columns_.push_back(name);
+    }
+  }
+  H5Gclose(g);
+  const hsize_t one = 1, newsize = rows_ + 1;
+  for (const auto& [name, v] : row) {
+    hid_t d = series_.at(name);
+    ensure(H5Dset_extent(d, &newsize), name);
+    hid_t fs = H5Dget_space(d);
+    H5Sselect_hyperslab(fs, H5S_SELECT_SET, &rows_, nullptr, &one, nullptr);
+    hid_t ms = H5Screate_simple(1, &one, nullptr);
+    ensure(H5Dwrite(d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, &v), name);
+    H5Sclose(ms);
+    H5Sclose(fs);
+  }
+  rows_ = newsize;
+}
+
+void RunFile::write_snapshot(const State& s, const Evaluation* e) {
+  const std::string name = "snapshots/" + std::to_string(snapshots_);
+  hid_t g = ensure_id(H5Gcreate2(file_, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), name);
+  const Particles& p = s.particles;
+  const double rate = e ? e->rate : 0.0;
+  attr(g, "strain", s.box.strain);
+  attr(g, "time", s.time);
+  attr(g, "step", double(s.step));
+  attr(g, "shear_rate", rate);
+  attr(g, "Lx", s.box.Lx);
+  attr(g, "Ly", s.box.Ly);
+  attr(g, "le_offset", s.box.offset());
+  std::vector<long long> id(p.id.begin(), p.id.end());
+  dataset(g, "id", id);
+  dataset(g, "position", flat(p.pos), 2);
+  dataset(g, "radius", p.radius);
+  dataset(g, "orientation", p.psi);
+  // Lab-frame velocities: U = Ũ + γ̇ y x̂, Ω = W̃ − γ̇/2 (ẑ out of the plane, flow along x).
+  std::vector<Vec2> U(p.size());
+  std::vector<double> omega(p.size());
+  for (int i = 0; i < p.size(); ++i) {
+    U[i] = p.U[i] + Box::affine_velocity(p.pos[i], rate);
+    omega[i] = p.W[i] + affine_omega(rate);
+  }
+  dataset(g, "velocity", flat(U), 2);
+  dataset(g, "omega", omega);
+  hid_t c = ensure_id(H5Gcreate2(g, "contacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "contacts");
+  std::vector<long long> ci, cj;
+  std::vector<double> delta, fn, mu_r, mu_s;
+  std::vector<Vec2> ft, fr, xt, xr;
+  if (e) {
+    for (const ContactRecord& r : e->forces.contacts) {
+      const Pair& q = s.pairs.pairs()[r.pair];
+      ci.push_back(p.id[q.i]);
+      cj.push_back(p.id[q.j]);
+      delta.push_back(r.delta);
+      fn.push_back(r.fn);
+      ft.push_back(r.Ft);
+      fr.push_back(r.Fr);
+      xt.push_back(r.xi_t);
+      xr.push_back(r.xi_r);
+      mu_r.push_back(r.mu_r);
+      mu_s.push_back(r.mu_s);
+    }
+  }
+  dataset(c, "i", ci);
+  dataset(c, "j", cj);
+  dataset(c, "delta", delta);
+  dataset(c, "fn", fn);
+  dataset(c, "ft", flat(ft), 2);
+  dataset(c, "fr", flat(fr), 2);
+  dataset(c, "xi_t", flat(xt), 2);
+  dataset(c, "xi_r", flat(xr), 2);
+  dataset(c, "mu_r", mu_r);
+  dataset(c, "mu_s", mu_s);
+  H5Gclose(c);
+  H5Gclose(g);
+  ++snapshots_;
+}
+
+void RunFile::set_state(const std::string& state, const std::string& message) {
+  attr(file_, "state", state);
+  attr(file_, "state_message", message);
+}
+
+void RunFile::flush() { H5Fflush(file_, H5F_SCOPE_GLOBAL); }
+
+namespace {
+
+Configuration read_text_configuration(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw RunFileError("cannot open '" + path + "'");
+  Configuration c;
+  std::string line;
+  int lineno = 0;
+  bool have_box = false;
+  auto where = [&] { return path + ":" + std::to_string(lineno) + ": "; };
+  while (std::getline(in, line)) {
+    ++lineno;
+    if (auto h = line.find('#'); h != std::string::npos) line.erase(h);
+    std::istringstream ls(line);
+    std::vector<double> v;
+    std::string tok;
+    while (ls >> tok) {
+      try {
+        std::size_t used = 0;
+        v.push_back(std::stod(tok, &used));
+        if (used != tok.size()) throw std::invalid_argument(tok);
+      } catch (const std::exception&) {
+        throw RunFileError(where() + "'" + tok + "' is not a number");
+      }
+      if (!std::isfinite(v.back())) throw RunFileError(where() + "non-finite value '" + tok + "'");
+    }
+    if (v.empty()) continue;
+    if (!have_box) {
+      if (v.size() != 2 || v[0] <= 0 || v[1] <= 0)
+        throw RunFileError(where() + "expected the box size 'L_x L_y' (two positive numbers)");
+      c.box.Lx = v[0];
+      c.box.Ly = v[1];
+      have_box = true;
+      continue;
+    }
+    if (v.size() != 3) throw RunFileError(where() + "expected 'x y radius' (3 columns), got " + std::to_string(v.size()));
+    if (v[2] <= 0) throw RunFileError(where() + "radius must be positive");
+    if (v[0] < 0 || v[0] >= c.box.Lx || v[1] < 0 || v[1] >= c.box.Ly)
+      throw RunFileError(where() + "particle outside the box [0, L_x) x [0, L_y)");
+    const int k = c.particles.size();
+    c.particles.resize(k + 1);
+    c.particles.id[k] = k;
+    c.particles.pos[k] = Vec2(v[0], v[1]);
+    c.particles.radius[k] = v[2];
+  }
+  if (!have_box) throw RunFileError(path + ": no box line 'L_x L_y' found");
+  if (c.particles.size() < 2) throw RunFileError(path + ": fewer than 2 particles");
+  return c;
+}
+
+Configuration read_h5_configuration(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) throw RunFileError("cannot open '" + path + "' as HDF5");
+  Configuration c;
+  try {
+    hid_t snaps = H5Gopen2(f, "snapshots", H5P_DEFAULT);
+    if (snaps < 0) throw RunFileError("no /snapshots group");
+    H5G_info_t info;
+    H5Gget_info(snaps, &info);
+    if (info.nlinks == 0) throw RunFileError("no snapshot");
+    const std::string last = std::to_string(info.nlinks - 1);
+    hid_t g = H5Gopen2(snaps, last.c_str(), H5P_DEFAULT);
+    if (g < 0) throw RunFileError("snapshot " + last + " missing");
+    c.box.Lx = read_attr(g, "Lx");
+    c.box.Ly = read_attr(g, "Ly");
+    c.box.strain = 0;  // a new run starts unsheared; restart is a separate path
+    auto id = read_dataset<long long>(g, "id");
+    hsize_t cols = 0;
+    auto pos = read_dataset<double>(g, "position", &cols);
+    auto radius = read_dataset<double>(g, "radius");
+    auto psi = read_dataset<double>(g, "orientation");
+    H5Gclose(g);
+    H5Gclose(snaps);
+    if (cols != 2 || pos.size() != 2 * id.size() || radius.size() != id.size() || psi.size() != id.size())
+      throw RunFileError("inconsistent particle datasets");
+    c.particles.resize(static_cast<int>(id.size()));
+    for (std::size_t k = 0; k < id.size(); ++k) {
+      c.particles.id[k] = id[k];
+      c.particles.pos[k] = Vec2(pos[2 * k], pos[2 * k + 1]);
+      c.particles.radius[k] = radius[k];
+      c.particles.psi[k] = psi[k];
+    }
+  } catch (const RunFileError& e) {
+    H5Fclose(f);
+    throw RunFileError(path + ": " + e.what());
+  }
+  H5Fclose(f);
+  return c;
+}
+
+bool is_hdf5(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  return H5Fis_hdf5(path.c_str()) > 0;
+}
+
+}  // namespace
+
+Configuration read_configuration(const std::string& path) {
+  if (!exists(path)) throw RunFileError("configuration file '" + path + "' does not exist");
+  Configuration c = is_hdf5(path) ? read_h5_configuration(path) : read_text_configuration(path);
+  const auto& p = c.particles;
+  for (int i = 0; i < p.size(); ++i)
+    if (!(p.radius[i] > 0) || !p.pos[i].allFinite())
+      throw RunFileError(path + ": particle " + std::to_string(i) + " has a bad radius or position");
+  const double a_max = *std::max_element(p.radius.begin(), p.radius.end());
+  if (c.box.Lx <= 2 * (2 * a_max + 0.3) || c.box.Ly <= 2 * (2 * a_max + 0.3))
+    throw RunFileError(path + ": box too small for the interaction range (needs L > 4 a_max + 0.6)");
+  for (const auto& [i, j] : find_pairs(c.box, p.pos, p.radius, 0.0)) {
+    std::ostringstream s;
+    s << path << ": particles " << i << " and " << j << " overlap (gap "
+      << pair_geometry(c.box, p, i, j).h << " < 0)";
+    throw RunFileError(s.str());
+  }
+  return c;
+}
+
+void write_packing(const std::string& path, bool overwrite, const Params& prm, const Box& box,
+                   const Particles& particles) {
+  RunFile f(path, overwrite);
+  f.write_parameters(prm, 1);
+  State s(prm);
+  s.box = box;
+  s.particles = particles;
+  f.write_snapshot(s, nullptr);
+  f.set_state("packing");
+}
+
+}  // namespace thicken

@@ -1,0 +1,192 @@
+#include "thicken/interactions.hpp"
+#include "thicken/drag.hpp"
+#include "thicken/lubrication.hpp"
+#include <cmath>
+
+namespace thicken {
+
+namespace {
+
+Vec2 velocity(const std::vector<double>& V, int i) { return Vec2(V[3 * i], V[3 * i + 1]); }
+
+// U_i − U_j' for the image of j used by the pair: Ũ_i − Ũ_j + γ̇ (y_i − y_j') x̂.
+Vec2 relative_velocity(const std::vector<double>& V, int i, int j, const PairGeometry& g,
+                       double rate) {
+  return velocity(V, i) - velocity(V, j) - Vec2(rate * g.d.y(), 0);
+}
+
+Vec6 pair_velocity(const std::vector<double>& V, int i, int j) {
+  Vec6 v;
+  for (int k = 0; k < 3; ++k) {
+    v[k] = V[3 * i + k];
+    v[3 + k] = V[3 * j + k];
+  }
+  return v;
+}
+
+}  // namespace
+
+void contact_friction(const Params& prm, const Particles& p, int i, int j, const Vec2& n,
+                      double* mu_s, double* mu_r) {
+  const double ti = contact_angle_i(n, p.psi[i]), tj = contact_angle_j(n, p.psi[j]);
+  auto coefficient = [&](Texture t, double mu) {
+    if (t == Texture::none) return mu;
+    return combine_friction(surface_mu(t, mu, prm.texture_peak, ti),
+                            surface_mu(t, mu, prm.texture_peak, tj), prm.friction_rule);
+  };
+  *mu_s = coefficient(prm.mu_s_texture, prm.mu_s);
+  *mu_r = coefficient(prm.mu_r_texture, prm.mu_r);
+}
+
+void evaluate_forces(const Box& box, const Particles& p, PairList& list, const Params& prm,
+                     ForceField& out) {
+  const int n = p.size();
+  auto& pairs = list.pairs();
+  out.geometry.resize(pairs.size());
+  out.FP.assign(3 * n, 0.0);
+  out.contact_moment.setZero();
+  out.repulsion_moment.setZero();
+  out.contacts.clear();
+  const ContactParams cp = prm.contact();
+  const RepulsionParams rp = prm.repulsion();
+
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    Pair& q = pairs[k];
+    const PairGeometry& g = out.geometry[k] = pair_geometry(box, p, q.i, q.j);
+    auto add = [&](const Vec2& F_on_i, double T_i, double T_j) {
+      out.FP[3 * q.i] += F_on_i.x();
+      out.FP[3 * q.i + 1] += F_on_i.y();
+      out.FP[3 * q.i + 2] += T_i;
+      out.FP[3 * q.j] -= F_on_i.x();
+      out.FP[3 * q.j + 1] -= F_on_i.y();
+      out.FP[3 * q.j + 2] += T_j;
+    };
+    if (g.h <= prm.h_cut) {
+      const Vec2 Frep = repulsion_force(g.h, g.n, rp);
+      add(Frep, 0, 0);
+      out.repulsion_moment += force_moment(Frep, g.d);
+    }
+    if (!in_contact(g.h, cp)) {  // opening resets the springs (model.md §4)
+      q.contact = false;
+      q.springs = ContactSprings{};
+      continue;
+    }
+    q.contact = true;
+    ContactRecord c;
+    contact_friction(prm, p, q.i, q.j, g.n, &c.mu_s, &c.mu_r);
+    const ContactForce cf =
+        contact_force(g.h, g.n, p.radius[q.i], p.radius[q.j], c.mu_s, c.mu_r, q.springs, cp);
+    add(cf.Fn + cf.Ft, cf.torque_i, cf.torque_j);
+    out.contact_moment += force_moment(cf.Fn + cf.Ft, g.d);
+    c.pair = static_cast<int>(k);
+    c.delta = cf.delta;
+    c.fn = cf.Fn.norm();
+    c.Ft = cf.Ft;
+    c.Fr = cf.Fr;
+    c.xi_t = q.springs.xi_t;
+    c.xi_r = q.springs.xi_r;
+    c.torque_i = cf.torque_i;
+    c.torque_j = cf.torque_j;
+    c.sliding_capped = cf.sliding_capped;
+    c.rolling_capped = cf.rolling_capped;
+    out.contacts.push_back(c);
+  }
+}
+
+void assemble_resistance(const Particles& p, const PairList& list, const ForceField& f,
+                         const Params& prm, ResistanceSolver& solver, std::vector<double>& rhs_E) {
+  const int n = p.size();
+  rhs_E.assign(3 * n, 0.0);
+  for (int i = 0; i < n; ++i)
+    solver.add_self(i, drag_translation(p.radius[i]), drag_rotation(p.radius[i]));
+  const LubricationParams lp = prm.lubrication();
+  const auto& pairs = list.pairs();
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const Pair& q = pairs[k];
+    const PairGeometry& g = f.geometry[k];
+    if (g.h > prm.h_cut) continue;
+    const PairResistance r = lubrication_pair(p.radius[q.i], p.radius[q.j], g.n, g.h, lp);
+    solver.add_pair(static_cast<int>(k), q.i, q.j, r.R_FU);
+    for (int c = 0; c < 3; ++c) {
+      rhs_E[3 * q.i + c] += r.R_FE[c];
+      rhs_E[3 * q.j + c] += r.R_FE[3 + c];
+    }
+  }
+}
+
+Stress3 hydrodynamic_stresslet(const Particles& p, const PairList& list, const ForceField& f,
+                               const Params& prm, const std::vector<double>& V, double c) {
+  Stress3 S = Stress3::Zero();
+  for (int i = 0; i < p.size(); ++i) S.y() += c * isolated_stresslet_xy(p.radius[i]);
+  const LubricationParams lp = prm.lubrication();
+  const auto& pairs = list.pairs();
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const Pair& q = pairs[k];
+    const PairGeometry& g = f.geometry[k];
+    if (g.h > prm.h_cut) continue;
+    const PairResistance r = lubrication_pair(p.radius[q.i], p.radius[q.j], g.n, g.h, lp);
+    const Vec6 s = -r.R_SU * pair_velocity(V, q.i, q.j) + c * r.R_SE;
+    S += s.head<3>() + s.tail<3>();
+  }
+  return S;
+}
+
+double strain_dissipation(const Particles& p, const PairList& list, const ForceField& f,
+                          const Params& prm) {
+  const std::vector<double> zero(3 * p.size(), 0.0);
+  return hydrodynamic_stresslet(p, list, f, prm, zero, 1.0).y();  // E:S/γ̇² = S_xy per unit γ̇
+}
+
+double interaction_power(const PairList& list, const ForceField& f, const Params& prm,
+                         const std::vector<double>& V, double rate) {
+  // Forces act on the relative velocity U_i − U_j' of the image pair; torques on the
+  // absolute angular velocities Ω = W̃ + Ω∞. Rolling quasi-forces act only through torques.
+  const auto& pairs = list.pairs();
+  const double omega_inf = affine_omega(rate);
+  const RepulsionParams rp = prm.repulsion();
+  double P = 0;
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const PairGeometry& g = f.geometry[k];
+    if (g.h <= prm.h_cut)
+      P += repulsion_force(g.h, g.n, rp).dot(relative_velocity(V, pairs[k].i, pairs[k].j, g, rate));
+  }
+  for (const ContactRecord& c : f.contacts) {
+    const Pair& q = pairs[c.pair];
+    const PairGeometry& g = f.geometry[c.pair];
+    const Vec2 F = -c.fn * g.n + c.Ft;
+    P += F.dot(relative_velocity(V, q.i, q.j, g, rate)) +
+         c.torque_i * (V[3 * q.i + 2] + omega_inf) + c.torque_j * (V[3 * q.j + 2] + omega_inf);
+  }
+  return P;
+}
+
+void spring_rates(const Particles& p, const PairList& list, const ForceField& f,
+                  const std::vector<double>& V, double rate, std::vector<Vec2>& dxi_t,
+                  std::vector<Vec2>& dxi_r) {
+  dxi_t.resize(f.contacts.size());
+  dxi_r.resize(f.contacts.size());
+  const double omega_inf = affine_omega(rate);
+  for (std::size_t c = 0; c < f.contacts.size(); ++c) {
+    const Pair& q = list.pairs()[f.contacts[c].pair];
+    const PairGeometry& g = f.geometry[f.contacts[c].pair];
+    const double wi = V[3 * q.i + 2] + omega_inf, wj = V[3 * q.j + 2] + omega_inf;
+    dxi_t[c] = sliding_spring_rate(relative_velocity(V, q.i, q.j, g, rate), p.radius[q.i], wi,
+                                   p.radius[q.j], wj, g.n);
+    dxi_r[c] = rolling_spring_rate(p.radius[q.i], wi, p.radius[q.j], wj, g.n);
+  }
+}
+
+double max_gap_rate(const PairList& list, const ForceField& f, const std::vector<double>& V,
+                    double rate, double h_cut) {
+  double m = 0;
+  const auto& pairs = list.pairs();
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const PairGeometry& g = f.geometry[k];
+    if (g.h > h_cut) continue;
+    // dh/dt = n·(U_j' − U_i)
+    m = std::max(m, std::abs(g.n.dot(relative_velocity(V, pairs[k].i, pairs[k].j, g, rate))));
+  }
+  return m;
+}
+
+}  // namespace thicken

@@ -1,0 +1,163 @@
+#include "thicken/petsc_solver.hpp"
+#include <cstring>
+#include <string>
+
+namespace thicken {
+
+namespace {
+
+// PETSc errors inside the solver become exceptions carrying PETSc's code.
+void check(PetscErrorCode ierr, const char* where) {
+  if (ierr) throw SolveError(std::string("PETSc error ") + std::to_string(ierr) + " in " + where);
+}
+
+void to_vec(const std::vector<double>& in, Vec v) {
+  PetscScalar* a;
+  check(VecGetArray(v, &a), "VecGetArray");
+  std::memcpy(a, in.data(), in.size() * sizeof(double));
+  check(VecRestoreArray(v, &a), "VecRestoreArray");
+}
+
+void from_vec(Vec v, std::vector<double>& out) {
+  PetscInt n;
+  check(VecGetLocalSize(v, &n), "VecGetLocalSize");
+  const PetscScalar* a;
+  check(VecGetArrayRead(v, &a), "VecGetArrayRead");
+  out.assign(a, a + n);
+  check(VecRestoreArrayRead(v, &a), "VecRestoreArrayRead");
+}
+
+}  // namespace
+
+PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag)
+    : comm_(comm), pc_lag_(pc_lag < 1 ? 1 : pc_lag) {
+  check(KSPCreate(comm_, &ksp_), "KSPCreate");
+  check(KSPSetType(ksp_, KSPCG), "KSPSetType");
+  PC pc;
+  check(KSPGetPC(ksp_, &pc), "KSPGetPC");
+  check(PCSetType(pc, PCCHOLESKY), "PCSetType");
+  check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
+  check(KSPSetTolerances(ksp_, 1e-10, 1e-30, PETSC_DEFAULT, 500), "KSPSetTolerances");
+  check(KSPSetInitialGuessNonzero(ksp_, PETSC_TRUE), "KSPSetInitialGuessNonzero");
+  check(KSPSetFromOptions(ksp_), "KSPSetFromOptions");
+}
+
+PetscResistanceSolver::~PetscResistanceSolver() {
+  KSPDestroy(&ksp_);
+  MatDestroy(&A_);
+  VecDestroy(&b_);
+  VecDestroy(&x_);
+}
+
+void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& pattern) {
+  MatDestroy(&A_);
+  VecDestroy(&b_);
+  VecDestroy(&x_);
+  std::vector<PetscInt> nnz(n, 1);  // upper-triangular block columns per block row
+  for (const auto& [i, j] : pattern) ++nnz[std::min(i, j)];
+  check(MatCreate(comm_, &A_), "MatCreate");
+  check(MatSetSizes(A_, 3 * n, 3 * n, PETSC_DETERMINE, PETSC_DETERMINE), "MatSetSizes");
+  check(MatSetType(A_, MATSBAIJ), "MatSetType");
+  check(MatSetBlockSize(A_, 3), "MatSetBlockSize");
+  check(MatSeqSBAIJSetPreallocation(A_, 3, 0, nnz.data()), "MatSeqSBAIJSetPreallocation");
+  check(MatMPISBAIJSetPreallocation(A_, 3, 0, nnz.data(), 0, nullptr), "MatMPISBAIJSetPreallocation");
+  check(MatSetOption(A_, MAT_IGNORE_LOWER_TRIANGULAR, PETSC_TRUE), "MatSetOption");
+  // Fix the pattern with explicit zero blocks, so pairs entering the lubrication range later
+  // reuse it (and the symbolic factorisation).
+  const PetscScalar zero[9] = {0};
+  for (PetscInt i = 0; i < n; ++i)
+    check(MatSetValuesBlocked(A_, 1, &i, 1, &i, zero, INSERT_VALUES), "MatSetValuesBlocked");
+  for (const auto& [i, j] : pattern) {
+    const PetscInt r = std::min(i, j), c = std::max(i, j);
+    check(MatSetValuesBlocked(A_, 1, &r, 1, &c, zero, INSERT_VALUES), "MatSetValuesBlocked");
+  }
+  check(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
+  check(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
+  check(MatSetOption(A_, MAT_NEW_NONZERO_LOCATION_ERR, PETSC_TRUE), "MatSetOption");
+  check(MatCreateVecs(A_, &x_, &b_), "MatCreateVecs");
+  n_ = n;
+}
+
+void PetscResistanceSolver::begin_assembly(int n, const std::vector<PairIndex>& pattern,
+                                           bool pattern_changed) {
+  stage_push(Stage::assembly);
+  if (pattern_changed || n != n_ || !A_) create_matrix(n, pattern);
+  check(MatZeroEntries(A_), "MatZeroEntries");
+}
+
+void PetscResistanceSolver::add_self(int i, double translation, double rotation) {
+  const PetscScalar d[9] = {translation, 0, 0, 0, translation, 0, 0, 0, rotation};
+  const PetscInt r = i;
+  check(MatSetValuesBlocked(A_, 1, &r, 1, &r, d, ADD_VALUES), "MatSetValuesBlocked");
+}
+
+void PetscResistanceSolver::add_pair(int, int i, int j, const Mat6& block) {
+  // Row-major 3×3 blocks; only the upper triangle (block row min(i,j)) is stored.
+  PetscScalar v[9];
+  auto put = [&](PetscInt r, PetscInt c, int br, int bc) {
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) v[3 * a + b] = block(3 * br + a, 3 * bc + b);
+    check(MatSetValuesBlocked(A_, 1, &r, 1, &c, v, ADD_VALUES), "MatSetValuesBlocked");
+  };
+  put(i, i, 0, 0);
+  put(j, j, 1, 1);
+  if (i < j) put(i, j, 0, 1);
+  else put(j, i, 1, 0);
+}
+
+void PetscResistanceSolver::end_assembly() {
+  check(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
+  check(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
+  // Lagged preconditioner: refactorise every pc_lag assemblies; CG corrects the difference.
+  const PetscBool reuse = (assemblies_ % pc_lag_ != 0) ? PETSC_TRUE : PETSC_FALSE;
+  check(KSPSetReusePreconditioner(ksp_, reuse), "KSPSetReusePreconditioner");
+  check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
+  ++assemblies_;
+  stage_pop();
+}
+
+SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vector<double>& x,
+                                        const char* what) {
+  StageScope scope(Stage::solve);
+  to_vec(rhs, b_);
+  if (x.size() == rhs.size()) to_vec(x, x_);
+  else check(VecSet(x_, 0.0), "VecSet");
+  check(KSPSolve(ksp_, b_, x_), "KSPSolve");
+  KSPConvergedReason reason;
+  check(KSPGetConvergedReason(ksp_, &reason), "KSPGetConvergedReason");
+  SolveStats st;
+  PetscInt its;
+  check(KSPGetIterationNumber(ksp_, &its), "KSPGetIterationNumber");
+  st.iterations = static_cast<int>(its);
+  check(KSPGetResidualNorm(ksp_, &st.residual), "KSPGetResidualNorm");
+  if (reason < 0)
+    throw SolveError(std::string("the ") + what + " solve failed: KSP reason " +
+                     KSPConvergedReasons[reason] + " after " + std::to_string(its) +
+                     " iterations, residual " + std::to_string(st.residual));
+  from_vec(x_, x);
+  return st;
+}
+
+void PetscResistanceSolver::multiply(const std::vector<double>& x, std::vector<double>& y) {
+  to_vec(x, x_);
+  check(MatMult(A_, x_, b_), "MatMult");
+  from_vec(b_, y);
+}
+
+namespace {
+PetscLogStage stage_ids[5];
+bool stages_registered = false;
+}  // namespace
+
+void stage_push(Stage s) {
+  if (!stages_registered) {
+    const char* names[5] = {"Pairs", "Assembly", "Solve", "Update", "IO"};
+    for (int k = 0; k < 5; ++k) PetscLogStageRegister(names[k], &stage_ids[k]);
+    stages_registered = true;
+  }
+  PetscLogStagePush(stage_ids[static_cast<int>(s)]);
+}
+
+void stage_pop() { PetscLogStagePop(); }
+
+}  // namespace thicken
