@@ -31,6 +31,7 @@ std::string build_info() {
 #endif
       << "\n"
       << "Sparse direct solvers in this PETSc:";
+  MatInitializePackage();
   const char* packages[] = {MATSOLVERMUMPS, MATSOLVERSUPERLU_DIST, MATSOLVERCHOLMOD,
                             MATSOLVERPETSC};
   for (const char* p : packages) {

@@ -1,0 +1,20 @@
+// The subcommands of the `thicken` executable. Each returns the process exit status.
+#pragma once
+#include "thicken/params.hpp"
+#include "thicken/runfile.hpp"
+
+namespace thicken {
+
+int command_info();
+int command_pack();
+int command_run();
+
+// Exit status of a run stopped by a fatal numerical fault (NaN, failed solve).
+constexpr int kExitFault = 3;
+
+// Packs (or reads -init) the initial configuration for the parameters.
+Configuration initial_configuration(const Params& p);
+bool help_requested();
+bool is_root();
+
+}  // namespace thicken

@@ -1,0 +1,68 @@
+#include "commands.hpp"
+#include "thicken/info.hpp"
+#include "thicken/options.hpp"
+#include "thicken/packing.hpp"
+#include <petscsys.h>
+#include <iostream>
+
+namespace thicken {
+
+bool is_root() {
+  int rank = 0;
+  MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+  return rank == 0;
+}
+
+bool help_requested() {
+  PetscBool help = PETSC_FALSE;
+  PetscOptionsHasName(nullptr, nullptr, "-help", &help);
+  return help;
+}
+
+int command_info() {
+  reject_unused_options();
+  if (is_root()) std::cout << build_info();
+  return 0;
+}
+
+Configuration initial_configuration(const Params& p) {
+  if (!p.init.empty()) return read_configuration(p.init);
+  PackingRequest req;
+  req.N = p.N;
+  req.phi = p.phi;
+  req.a_small = p.a_small;
+  req.a_large = p.a_large;
+  req.large_fraction = p.large_fraction;
+  req.mixture = p.mixture == "area" ? Mixture::area : Mixture::number;
+  req.aspect = p.aspect;
+  req.min_gap = p.h_r;
+  req.seed = p.seed;
+  req.interaction_range = p.h_cut;
+  Packing pk = make_packing(req);
+  Configuration c;
+  c.box = pk.box;
+  c.particles.resize(p.N);
+  for (int i = 0; i < p.N; ++i) {
+    c.particles.id[i] = i;
+    c.particles.pos[i] = pk.pos[i];
+    c.particles.radius[i] = pk.radius[i];
+  }
+  return c;
+}
+
+int command_pack() {
+  const Params p = read_params();
+  reject_unused_options();
+  if (help_requested()) return 0;
+  const Configuration c = initial_configuration(p);
+  const std::string path = p.output + ".h5";
+  if (is_root()) {
+    write_packing(path, p.force, p, c.box, c.particles);
+    std::cout << "packed N = " << c.particles.size() << " at phi = " << area_fraction(c.box, c.particles.radius)
+              << " in " << c.box.Lx << " x " << c.box.Ly << " (min gap "
+              << min_surface_gap(c.box, c.particles.pos, c.particles.radius) << ") -> " << path << "\n";
+  }
+  return 0;
+}
+
+}  // namespace thicken

@@ -1,0 +1,149 @@
+// `thicken run`: the time loop with output, progress, jamming and fault handling.
+#include "commands.hpp"
+#include "thicken/jamming.hpp"
+#include "thicken/observables.hpp"
+#include "thicken/options.hpp"
+#include "thicken/petsc_solver.hpp"
+#include <petscsys.h>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace thicken {
+
+namespace {
+
+double now() {
+  using namespace std::chrono;
+  return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
+
+// Names the first non-finite quantity of an evaluation, or returns "".
+std::string non_finite(const State& s, const Evaluation& e) {
+  if (!std::isfinite(e.rate)) return "shear rate";
+  for (int i = 0; i < s.particles.size(); ++i) {
+    if (!s.particles.U[i].allFinite() || !std::isfinite(s.particles.W[i])) {
+      std::ostringstream m;
+      m << "velocity of particle " << s.particles.id[i];
+      return m.str();
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
+int command_run() {
+  const Params p = read_params();
+  PetscResistanceSolver solver(PETSC_COMM_WORLD, p.pc_lag);  // reads -ksp_*/-pc_*
+  reject_unused_options();
+  if (help_requested()) return 0;
+  int size = 1;
+  MPI_Comm_size(PETSC_COMM_WORLD, &size);
+  if (size > 1)
+    throw OptionError("this build of `thicken run` runs on one MPI rank; the domain "
+                      "decomposition is not implemented yet (run with mpiexec -n 1)");
+
+  const bool root = is_root();
+  const Configuration c = initial_configuration(p);
+  State s(p);
+  s.box = c.box;
+  s.particles = c.particles;
+  const int N = s.particles.size();
+
+  RunFile out(p.output + ".h5", p.force);
+  out.write_parameters(p, size);
+  if (root)
+    std::printf("thicken run: N = %d, phi = %.4f, %s = %g, mu_s = %g, mu_r = %g%s, strain %g -> %s.h5\n",
+                N, p.phi, p.control == Control::stress ? "stress" : "shear_rate",
+                p.control == Control::stress ? p.stress : p.shear_rate, p.mu_s, p.mu_r,
+                p.mu_r_texture == Texture::sin4 ? " (sin4 texture)" : "", p.strain, p.output.c_str());
+
+  Dynamics dyn(p, solver);
+  JamDetector jam(p.jam_rate, p.jam_steps);
+  double next_snapshot = 0, next_progress = 0;
+  const double t_start = now();
+  double strain_sum_rate = 0, time_steady = 0, strain_steady_start = -1, eta_sum = 0;
+  std::string state = "completed", message;
+  int status = 0;
+  std::int64_t steps = 0;
+  try {
+    while (s.box.strain < p.strain) {
+      const double t0 = now();
+      const Evaluation& e = dyn.begin_step(s);
+      if (const std::string bad = non_finite(s, e); !bad.empty())
+        throw SolveError("non-finite " + bad + " at step " + std::to_string(s.step));
+      if (s.box.strain >= next_snapshot) {
+        StageScope io(Stage::io);
+        out.write_snapshot(s, &e);
+        next_snapshot += p.snapshot_every;
+      }
+      Row row = timeseries_row(s, e, 0.0, p.h_r, 0.0);
+      const double rate = e.rate, eta = relative_viscosity(e.stress.total_xy(), e.rate);
+      double dt;
+      {
+        StageScope update(Stage::update);
+        dt = dyn.finish_step(s);
+      }
+      ++steps;
+      for (auto& [k, v] : row) {
+        if (std::string(k) == "dt") v = dt;
+        if (std::string(k) == "wall_time") v = now() - t0;
+      }
+      if (s.step % p.timeseries_every == 0) {
+        StageScope io(Stage::io);
+        out.append_row(row);
+      }
+      if (s.box.strain >= p.steady_from) {
+        if (strain_steady_start < 0) strain_steady_start = s.box.strain;
+        time_steady += dt;
+        strain_sum_rate += rate * dt;
+        eta_sum += eta * dt;
+      }
+      if (p.control == Control::stress && jam.update(rate)) {
+        state = "jammed";
+        std::ostringstream m;
+        m << "|shear rate| < " << p.jam_rate << " for " << p.jam_steps << " steps at strain "
+          << s.box.strain;
+        message = m.str();
+        break;
+      }
+      if (root && s.box.strain >= next_progress * p.strain) {
+        const double elapsed = now() - t_start;
+        const double frac = std::min(1.0, s.box.strain / p.strain);
+        std::printf("  strain %7.4f  rate %10.4g  eta_r %10.4g  contacts %5d  %7.1f steps/s  ETA %6.0f s\n",
+                    s.box.strain, rate, eta, static_cast<int>(e.forces.contacts.size()),
+                    steps / elapsed, frac > 0 ? elapsed * (1 - frac) / frac : 0.0);
+        std::fflush(stdout);
+        next_progress += p.progress_every;
+      }
+    }
+    const Evaluation& e = dyn.begin_step(s);  // the final state with its velocities
+    out.write_snapshot(s, &e);
+  } catch (const SolveError& err) {
+    state = "failed";
+    message = err.what();
+    status = kExitFault;
+    out.write_snapshot(s, nullptr);  // the last configuration reached
+  }
+  out.set_state(state, message);
+  out.flush();
+
+  const double wall = now() - t_start;
+  if (root) {
+    if (state == "jammed") std::printf("JAMMED: %s\n", message.c_str());
+    if (state == "failed") std::fprintf(stderr, "thicken: run stopped: %s\n", message.c_str());
+    std::printf("done: %lld steps, strain %.4f, wall %.1f s (%.3g ms/step, %.0f steps/strain)\n",
+                static_cast<long long>(steps), s.box.strain, wall, 1e3 * wall / std::max<std::int64_t>(steps, 1),
+                s.box.strain > 0 ? steps / s.box.strain : 0.0);
+    if (time_steady > 0)
+      std::printf("steady state (strain >= %g): <shear_rate> = %.5g, eta_r = %.5g (time-weighted %.5g)\n",
+                  p.steady_from, strain_sum_rate / time_steady,
+                  p.control == Control::stress ? p.stress / (kEta0 * strain_sum_rate / time_steady) : 0.0,
+                  eta_sum / time_steady);
+  }
+  return status;
+}
+
+}  // namespace thicken

@@ -1,0 +1,24 @@
+// Per-step observables of observables.md computed from an evaluation: the time-series row.
+#pragma once
+#include "thicken/dynamics.hpp"
+#include <utility>
+#include <vector>
+
+namespace thicken {
+
+struct ContactCounts {
+  int contacts = 0;
+  double z = 0;          // 2 contacts / N
+  double z_net = 0;      // 2 contacts / (particles with at least one contact)
+  double overlap_mean = 0, overlap_max = 0;  // δ_n / h_r
+  int sliding_capped = 0, rolling_capped = 0;
+};
+ContactCounts count_contacts(const State& s, const Evaluation& e, double h_r);
+
+// Relative viscosity η_r = σ_xy / (η0 ℓ_z γ̇), ℓ_z = a_s (model.md §1).
+double relative_viscosity(double stress_xy, double rate);
+
+using Row = std::vector<std::pair<const char*, double>>;
+Row timeseries_row(const State& s, const Evaluation& e, double dt, double h_r, double wall);
+
+}  // namespace thicken
