@@ -37,7 +37,6 @@ std::string non_finite(const State& s, const Evaluation& e) {
 int command_run() {
   const Params p = read_params();
   PetscResistanceSolver solver(PETSC_COMM_WORLD, p.pc_lag);  // reads -ksp_*/-pc_*
-  reject_unused_options();
   if (help_requested()) return 0;
   int size = 1;
   MPI_Comm_size(PETSC_COMM_WORLD, &size);
@@ -52,6 +51,11 @@ int command_run() {
   s.particles = c.particles;
   const int N = s.particles.size();
 
+  Dynamics dyn(p, solver);
+  // The first solve reads the remaining solver options (-mat_type, -mat_mumps_*): only then
+  // can unknown options be told apart, and only then is the run file created.
+  const Evaluation* e = &dyn.begin_step(s);
+  reject_unused_options();
   RunFile out(p.output + ".h5", p.force);
   out.write_parameters(p, size);
   if (root)
@@ -60,7 +64,6 @@ int command_run() {
                 p.control == Control::stress ? p.stress : p.shear_rate, p.mu_s, p.mu_r,
                 p.mu_r_texture == Texture::sin4 ? " (sin4 texture)" : "", p.strain, p.output.c_str());
 
-  Dynamics dyn(p, solver);
   JamDetector jam(p.jam_rate, p.jam_steps);
   double next_snapshot = 0, next_progress = 0;
   const double t_start = now();
@@ -71,16 +74,16 @@ int command_run() {
   try {
     while (s.box.strain < p.strain) {
       const double t0 = now();
-      const Evaluation& e = dyn.begin_step(s);
-      if (const std::string bad = non_finite(s, e); !bad.empty())
+      if (const std::string bad = non_finite(s, *e); !bad.empty())
         throw SolveError("non-finite " + bad + " at step " + std::to_string(s.step));
       if (s.box.strain >= next_snapshot) {
         StageScope io(Stage::io);
-        out.write_snapshot(s, &e);
+        out.write_snapshot(s, e);
         next_snapshot += p.snapshot_every;
       }
-      Row row = timeseries_row(s, e, 0.0, p.h_r, 0.0);
-      const double rate = e.rate, eta = relative_viscosity(e.stress.total_xy(), e.rate);
+      Row row = timeseries_row(s, *e, 0.0, p.h_r, 0.0);
+      const double rate = e->rate, eta = relative_viscosity(e->stress.total_xy(), e->rate);
+      const int contacts = static_cast<int>(e->forces.contacts.size());
       double dt;
       {
         StageScope update(Stage::update);
@@ -113,14 +116,14 @@ int command_run() {
         const double elapsed = now() - t_start;
         const double frac = std::min(1.0, s.box.strain / p.strain);
         std::printf("  strain %7.4f  rate %10.4g  eta_r %10.4g  contacts %5d  %7.1f steps/s  ETA %6.0f s\n",
-                    s.box.strain, rate, eta, static_cast<int>(e.forces.contacts.size()),
+                    s.box.strain, rate, eta, contacts,
                     steps / elapsed, frac > 0 ? elapsed * (1 - frac) / frac : 0.0);
         std::fflush(stdout);
         next_progress += p.progress_every;
       }
+      e = &dyn.begin_step(s);
     }
-    const Evaluation& e = dyn.begin_step(s);  // the final state with its velocities
-    out.write_snapshot(s, &e);
+    out.write_snapshot(s, e);  // the final state with its velocities
   } catch (const SolveError& err) {
     state = "failed";
     message = err.what();

@@ -38,7 +38,11 @@ struct Evaluation {
   double sigma_P = 0;             // σ^P_xy (per area)
   StressParts stress;
   SolveStats solve_E, solve_P;
-  double power_residual = 0;      // (σ_xy γ̇ A − (D_H − P_P)) / scale, model.md §7
+  // Power identity of model.md §7, σ_xy γ̇ A = D_H − P_P (solvent excluded), relative to the
+  // largest term. The friction lever-arm term (see dynamics.cpp) is accounted for, so the
+  // residual is at solver precision; lever_arm_power shows its size.
+  double power_residual = 0;
+  double lever_arm_power = 0;
   double dissipation = 0;         // D_H
   double interaction_power = 0;   // P_P
 };

@@ -39,4 +39,31 @@ struct PairResistance {
 PairResistance lubrication_pair(double a_i, double a_j, const Vec2& n, double h,
                                 const LubricationParams& p);
 
+// Hydrodynamic force/torque (F_x, F_y, T of i, then of j) and in-plane stresslets
+// (S_xx, S_xy, S_yy of i, then of j) of one pair for the velocities Ũ = V − V∞ and shear rate γ̇.
+inline Vec6 lubrication_force_torque(const PairResistance& r, const Vec6& U, double gamma_dot) {
+  return -r.R_FU * U + r.R_FE * gamma_dot;
+}
+inline Vec6 lubrication_stresslet(const PairResistance& r, const Vec6& U, double gamma_dot) {
+  return -r.R_SU * U + r.R_SE * gamma_dot;
+}
+
+// The λ-functions g(λ) of the leading singular terms (model.md §3; Jeffrey & Onishi 1984,
+// Jeffrey 1992), λ = a_j/a_i. Exposed for tests and diagnostics.
+namespace lub {
+double g1_XA(double lambda);
+double g2_YA(double lambda);
+double g2_YB(double lambda);
+double g2_YC(double lambda);
+double g4_YC(double lambda);
+double g1_XG(double lambda);
+double g2_YG(double lambda);
+double g2_YH(double lambda);
+double g5_YH(double lambda);
+double g1_XM(double lambda);
+double g4_XM(double lambda);
+double g2_YM(double lambda);
+double g5_YM(double lambda);
+}  // namespace lub
+
 }  // namespace thicken

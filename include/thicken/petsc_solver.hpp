@@ -30,6 +30,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   int pc_lag_;
   long assemblies_ = 0;
   int n_ = -1;
+  bool upper_only_ = true;  // SBAIJ (default) or a full-storage type from -mat_type
   Mat A_ = nullptr;
   Vec b_ = nullptr, x_ = nullptr;
   KSP ksp_ = nullptr;

@@ -77,8 +77,15 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
     e.dissipation = dot(e.V, RV) - 2 * e.rate * dot(e.V, e.rhs_E) +
                     e.rate * e.rate * strain_dissipation(p, s.pairs, e.forces, prm_);
     e.interaction_power = interaction_power(s.pairs, e.forces, prm_, e.V, e.rate);
+    // Friction torques use the lever arms a_i, a_j (model.md §4) while the force moment uses
+    // the centre distance a_i + a_j + h: the identity then misses (γ̇/2) Σ h n × F^t.
+    e.lever_arm_power = 0;
+    for (const ContactRecord& c : e.forces.contacts) {
+      const PairGeometry& g = e.forces.geometry[c.pair];
+      e.lever_arm_power += 0.5 * e.rate * g.h * cross(g.n, c.Ft);
+    }
     const double lhs = st.particle().y() * e.rate * A;
-    const double rhs = e.dissipation - e.interaction_power;
+    const double rhs = e.dissipation - e.interaction_power + e.lever_arm_power;
     const double scale = std::max({std::abs(lhs), std::abs(e.dissipation),
                                    std::abs(e.interaction_power), 1e-300});
     e.power_residual = (lhs - rhs) / scale;

@@ -56,6 +56,7 @@ Row timeseries_row(const State& s, const Evaluation& e, double dt, double h_r, d
           {"ksp_residual_E", e.solve_E.residual},
           {"ksp_residual_P", e.solve_P.residual},
           {"power_residual", e.power_residual},
+          {"lever_arm_power", e.lever_arm_power},
           {"wall_time", wall}};
 }
 

@@ -59,9 +59,25 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   check(MatSetSizes(A_, 3 * n, 3 * n, PETSC_DETERMINE, PETSC_DETERMINE), "MatSetSizes");
   check(MatSetType(A_, MATSBAIJ), "MatSetType");
   check(MatSetBlockSize(A_, 3), "MatSetBlockSize");
-  check(MatSeqSBAIJSetPreallocation(A_, 3, 0, nnz.data()), "MatSeqSBAIJSetPreallocation");
-  check(MatMPISBAIJSetPreallocation(A_, 3, 0, nnz.data(), 0, nullptr), "MatMPISBAIJSetPreallocation");
-  check(MatSetOption(A_, MAT_IGNORE_LOWER_TRIANGULAR, PETSC_TRUE), "MatSetOption");
+  check(MatSetFromOptions(A_), "MatSetFromOptions");  // -mat_type aij|baij for CHOLMOD, GAMG, ...
+  PetscBool sym = PETSC_FALSE;
+  check(PetscObjectTypeCompareAny((PetscObject)A_, &sym, MATSBAIJ, MATSEQSBAIJ, MATMPISBAIJ, ""),
+        "PetscObjectTypeCompareAny");
+  upper_only_ = sym;
+  if (upper_only_) {
+    check(MatSeqSBAIJSetPreallocation(A_, 3, 0, nnz.data()), "MatSeqSBAIJSetPreallocation");
+    check(MatMPISBAIJSetPreallocation(A_, 3, 0, nnz.data(), 0, nullptr), "MatMPISBAIJSetPreallocation");
+    check(MatSetOption(A_, MAT_IGNORE_LOWER_TRIANGULAR, PETSC_TRUE), "MatSetOption");
+  } else {
+    std::vector<PetscInt> full(n, 1), full_scalar(3 * n);
+    for (const auto& [i, j] : pattern) ++full[i], ++full[j];
+    for (int k = 0; k < 3 * n; ++k) full_scalar[k] = 3 * full[k / 3];
+    check(MatSeqBAIJSetPreallocation(A_, 3, 0, full.data()), "MatSeqBAIJSetPreallocation");
+    check(MatMPIBAIJSetPreallocation(A_, 3, 0, full.data(), 0, nullptr), "MatMPIBAIJSetPreallocation");
+    check(MatSeqAIJSetPreallocation(A_, 0, full_scalar.data()), "MatSeqAIJSetPreallocation");
+    check(MatMPIAIJSetPreallocation(A_, 0, full_scalar.data(), 0, nullptr), "MatMPIAIJSetPreallocation");
+    check(MatSetOption(A_, MAT_SYMMETRIC, PETSC_TRUE), "MatSetOption");
+  }
   // Fix the pattern with explicit zero blocks, so pairs entering the lubrication range later
   // reuse it (and the symbolic factorisation).
   const PetscScalar zero[9] = {0};
@@ -70,6 +86,7 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   for (const auto& [i, j] : pattern) {
     const PetscInt r = std::min(i, j), c = std::max(i, j);
     check(MatSetValuesBlocked(A_, 1, &r, 1, &c, zero, INSERT_VALUES), "MatSetValuesBlocked");
+    if (!upper_only_) check(MatSetValuesBlocked(A_, 1, &c, 1, &r, zero, INSERT_VALUES), "MatSetValuesBlocked");
   }
   check(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
   check(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
@@ -92,7 +109,7 @@ void PetscResistanceSolver::add_self(int i, double translation, double rotation)
 }
 
 void PetscResistanceSolver::add_pair(int, int i, int j, const Mat6& block) {
-  // Row-major 3×3 blocks; only the upper triangle (block row min(i,j)) is stored.
+  // Row-major 3×3 blocks; SBAIJ stores only the upper triangle (block row min(i,j)).
   PetscScalar v[9];
   auto put = [&](PetscInt r, PetscInt c, int br, int bc) {
     for (int a = 0; a < 3; ++a)
@@ -101,8 +118,8 @@ void PetscResistanceSolver::add_pair(int, int i, int j, const Mat6& block) {
   };
   put(i, i, 0, 0);
   put(j, j, 1, 1);
-  if (i < j) put(i, j, 0, 1);
-  else put(j, i, 1, 0);
+  if (i < j || !upper_only_) put(i, j, 0, 1);
+  if (i > j || !upper_only_) put(j, i, 1, 0);
 }
 
 void PetscResistanceSolver::end_assembly() {
