@@ -39,12 +39,13 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
     // γ̇ = (σ − σ^P)/η^E with σ_xy = γ̇ η^E + σ^P (model.md §7): two solves, one matrix.
     e.solve_E = solver_.solve(e.rhs_E, e.VE, "strain-driven (R_FU V^E = R_FE:E)");
     e.solve_P = solver_.solve(e.forces.FP, e.VP, "force-driven (R_FU V^P = F^P)");
-    const double SE = hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.VE, 1.0).y();
-    const double SP = hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.VP, 0.0).y();
-    e.eta_E = kEta0 + SE / A;
-    e.sigma_P = (SP + moments.y()) / A;
+    const Stress3 SE = hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.VE, 1.0);
+    const Stress3 SP = hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.VP, 0.0);
+    e.eta_E = kEta0 + SE.y() / A;
+    e.sigma_P = (SP.y() + moments.y()) / A;
     e.rate = (prm_.stress - e.sigma_P) / e.eta_E;
     combine(e.VE, e.rate, e.VP, e.V);
+    e.stress.hydrodynamic = (e.rate * SE + SP) / A;  // the stresslets are linear in (V, γ̇)
   } else {
     // Rate control: one solve with the combined right-hand side.
     e.rate = prm_.shear_rate;
@@ -53,11 +54,11 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
     e.solve_P = solver_.solve(e.VP, e.V, "rate-controlled (R_FU V = γ̇ R_FE:E + F^P)");
     e.solve_E = {};
     std::fill(e.VP.begin(), e.VP.end(), 0.0);
+    e.stress.hydrodynamic = hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.V, e.rate) / A;
   }
 
   StressParts& st = e.stress;
   st.solvent_xy = kEta0 * e.rate;
-  st.hydrodynamic = hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.V, e.rate) / A;
   st.contact = e.forces.contact_moment / A;
   st.repulsion = e.forces.repulsion_moment / A;
   if (prm_.control == Control::rate) {
