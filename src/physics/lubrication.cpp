@@ -63,14 +63,13 @@ Vec3 nn_dev(const Vec2& n) {  // nn − I/3 (zz = −1/3 dropped)
 }
 }  // namespace
 
-LubricationFunctions lubrication_functions(double a_i, double a_j, double h,
-                                           const LubricationParams& p) {
-  LubricationFunctions f{};  // all zero
-  if (h > p.h_cut) return f;
+namespace {
+
+// The gap-independent coefficients (s_X = s_Y = 1) of a pair of radii.
+LubricationFunctions unit_functions(double a_i, double a_j) {
+  LubricationFunctions f{};
   const double a0 = a_i, a1 = a_j, l = a1 / a0, ro = a0 + a1;
-  const double xi = 2.0 * std::max(h, p.h_min) / ro;
-  const double sX = 1.0 / xi;
-  const double sY = xi > 1.0 ? 0.0 : std::log(1.0 / xi);  // Y terms dropped where ln(1/ξ) < 0
+  const double sX = 1.0, sY = 1.0;
 
   // XA, YA: 11 = a0 g(λ), 12 = 21 = −a0 g(λ), 22 = a1 g(1/λ).
   f.XA[0][0] = sX * a0 * lub::g1_XA(l);
@@ -99,6 +98,43 @@ LubricationFunctions lubrication_functions(double a_i, double a_j, double h,
 
   m_pattern(f.XM, lub::g1_XM, lub::g4_XM, a0, a1, sX);
   m_pattern(f.YM, lub::g2_YM, lub::g5_YM, a0, a1, sY);
+  return f;
+}
+
+// A bidisperse system has three radius pairs (in both orders): keep the last few.
+const LubricationFunctions& cached_unit_functions(double a_i, double a_j) {
+  struct Entry {
+    double a_i, a_j;
+    LubricationFunctions f;
+  };
+  constexpr int kSize = 8;
+  thread_local Entry cache[kSize];
+  thread_local int used = 0, next = 0;
+  for (int k = 0; k < used; ++k)
+    if (cache[k].a_i == a_i && cache[k].a_j == a_j) return cache[k].f;
+  Entry& e = cache[next];
+  e = {a_i, a_j, unit_functions(a_i, a_j)};
+  next = (next + 1) % kSize;
+  used = std::min(used + 1, kSize);
+  return e.f;
+}
+
+void scale(double (&c)[2][2], double s) {
+  for (auto& row : c)
+    for (double& v : row) v *= s;
+}
+
+}  // namespace
+
+LubricationFunctions lubrication_functions(double a_i, double a_j, double h,
+                                           const LubricationParams& p) {
+  if (h > p.h_cut) return LubricationFunctions{};  // all zero
+  LubricationFunctions f = cached_unit_functions(a_i, a_j);
+  const double xi = 2.0 * std::max(h, p.h_min) / (a_i + a_j);
+  const double sX = 1.0 / xi;
+  const double sY = xi > 1.0 ? 0.0 : std::log(1.0 / xi);  // Y terms dropped where ln(1/ξ) < 0
+  for (auto* c : {&f.XA, &f.XG, &f.XM}) scale(*c, sX);
+  for (auto* c : {&f.YA, &f.YB, &f.YC, &f.YG, &f.YH, &f.YM}) scale(*c, sY);
   return f;
 }
 
