@@ -3,6 +3,7 @@
 #include "thicken/jamming.hpp"
 #include "thicken/observables.hpp"
 #include "thicken/options.hpp"
+#include "thicken/packing.hpp"
 #include "thicken/petsc_solver.hpp"
 #include <petscsys.h>
 #include <chrono>
@@ -32,6 +33,12 @@ std::string non_finite(const State& s, const Evaluation& e) {
   return "";
 }
 
+std::string format_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
 }  // namespace
 
 int command_run() {
@@ -59,14 +66,20 @@ int command_run() {
   RunFile out(p.output + ".h5", p.force);
   out.write_parameters(p, size);
   if (root)
-    std::printf("thicken run: N = %d, phi = %.4f, %s = %g, mu_s = %g, mu_r = %g%s, strain %g -> %s.h5\n",
-                N, p.phi, p.control == Control::stress ? "stress" : "shear_rate",
-                p.control == Control::stress ? p.stress : p.shear_rate, p.mu_s, p.mu_r,
-                p.mu_r_texture == Texture::sin4 ? " (sin4 texture)" : "", p.strain, p.output.c_str());
+    std::printf("thicken run: N = %d, phi = %.4f, %s = %g, mu_s = %g%s, mu_r = %s, strain %g -> %s.h5\n",
+                N, area_fraction(s.box, s.particles.radius),
+                p.control == Control::stress ? "stress" : "shear_rate",
+                p.control == Control::stress ? p.stress : p.shear_rate, p.mu_s,
+                p.mu_s_texture == Texture::sin4 ? " (sin4 texture)" : "",
+                p.mu_r_texture == Texture::sin4
+                    ? ("sin4 texture, " + std::string(to_string(p.friction_rule)) + " rule").c_str()
+                    : format_number(p.mu_r).c_str(),
+                p.strain, p.output.c_str());
 
   JamDetector jam(p.jam_rate, p.jam_steps);
   double next_snapshot = 0, next_progress = 0;
   const double t_start = now();
+  double last_flush = t_start;
   double strain_sum_rate = 0, time_steady = 0, strain_steady_start = -1, eta_sum = 0;
   std::string state = "completed", message;
   int status = 0;
@@ -97,6 +110,11 @@ int command_run() {
       if (s.step % p.timeseries_every == 0) {
         StageScope io(Stage::io);
         out.append_row(row);
+        // Flush now and then so that a killed job leaves a readable file.
+        if (now() - last_flush > 30) {
+          out.flush();
+          last_flush = now();
+        }
       }
       if (s.box.strain >= p.steady_from) {
         if (strain_steady_start < 0) strain_steady_start = s.box.strain;
