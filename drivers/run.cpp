@@ -5,6 +5,7 @@
 #include "thicken/options.hpp"
 #include "thicken/packing.hpp"
 #include "thicken/petsc_solver.hpp"
+#include "thicken/stages.hpp"
 #include <petscsys.h>
 #include <chrono>
 #include <cmath>
@@ -97,11 +98,7 @@ int command_run() {
       Row row = timeseries_row(s, *e, 0.0, p.h_r, 0.0);
       const double rate = e->rate, eta = relative_viscosity(e->stress.total_xy(), e->rate);
       const int contacts = static_cast<int>(e->forces.contacts.size());
-      double dt;
-      {
-        StageScope update(Stage::update);
-        dt = dyn.finish_step(s);
-      }
+      const double dt = dyn.finish_step(s);
       ++steps;
       for (auto& [k, v] : row) {
         if (std::string(k) == "dt") v = dt;

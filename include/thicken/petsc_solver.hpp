@@ -37,13 +37,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   void create_matrix(int n, const std::vector<PairIndex>& pattern);
 };
 
-// PETSc log stages of a step (visible in -log_view). Push/pop are no-ops when not profiling.
-enum class Stage { pairs, assembly, solve, update, io };
-void stage_push(Stage s);
-void stage_pop();
-struct StageScope {
-  explicit StageScope(Stage s) { stage_push(s); }
-  ~StageScope() { stage_pop(); }
-};
+// Mirrors the thicken stages (stages.hpp) into PETSc's log, so -log_view shows them.
+void install_petsc_stage_hook();
 
 }  // namespace thicken

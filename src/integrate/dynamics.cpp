@@ -1,4 +1,5 @@
 #include "thicken/dynamics.hpp"
+#include "thicken/stages.hpp"
 #include <algorithm>
 #include <cmath>
 
@@ -24,11 +25,14 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
   Particles& p = s.particles;
   const int n = p.size();
   const double A = s.box.area();
-  evaluate_forces(s.box, p, s.pairs, prm_, e.forces);
-
-  solver_.begin_assembly(n, s.pairs.indices(), pattern_changed);
-  assemble_resistance(p, s.pairs, e.forces, prm_, solver_, e.rhs_E);
-  solver_.end_assembly();
+  {
+    StageScope stage(Stage::assembly);
+    evaluate_forces(s.box, p, s.pairs, prm_, e.forces);
+    solver_.begin_assembly(n, s.pairs.indices(), pattern_changed);
+    assemble_resistance(p, s.pairs, e.forces, prm_, solver_, e.rhs_E);
+    solver_.end_assembly();
+  }
+  StageScope stage(Stage::solve);  // the solves and the stresses that follow from them
 
   if (e.VE.size() != e.rhs_E.size()) {
     e.VE.assign(3 * n, 0.0);
@@ -94,7 +98,11 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
 }
 
 const Evaluation& Dynamics::begin_step(State& s) {
-  const bool changed = s.pairs.update(s.box, s.particles);
+  bool changed;
+  {
+    StageScope stage(Stage::pairs);
+    changed = s.pairs.update(s.box, s.particles);
+  }
   evaluate(s, changed, true, e0_);
   return e0_;
 }
@@ -133,6 +141,7 @@ Vec2 lab_velocity(const Particles& p, int i, double rate) {
 }  // namespace
 
 double Dynamics::finish_step(State& s) {
+  StageScope stage(Stage::update);
   const double dt = choose_dt(s, e0_);
   Particles& p = s.particles;
   const int n = p.size();

@@ -1,4 +1,5 @@
 #include "thicken/petsc_solver.hpp"
+#include "thicken/stages.hpp"
 #include <cstring>
 #include <string>
 
@@ -40,6 +41,7 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag)
   check(KSPSetTolerances(ksp_, 1e-10, 1e-30, PETSC_DEFAULT, 500), "KSPSetTolerances");
   check(KSPSetInitialGuessNonzero(ksp_, PETSC_TRUE), "KSPSetInitialGuessNonzero");
   check(KSPSetFromOptions(ksp_), "KSPSetFromOptions");
+  install_petsc_stage_hook();
 }
 
 PetscResistanceSolver::~PetscResistanceSolver() {
@@ -97,7 +99,6 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
 
 void PetscResistanceSolver::begin_assembly(int n, const std::vector<PairIndex>& pattern,
                                            bool pattern_changed) {
-  stage_push(Stage::assembly);
   if (pattern_changed || n != n_ || !A_) create_matrix(n, pattern);
   check(MatZeroEntries(A_), "MatZeroEntries");
 }
@@ -130,12 +131,10 @@ void PetscResistanceSolver::end_assembly() {
   check(KSPSetReusePreconditioner(ksp_, reuse), "KSPSetReusePreconditioner");
   check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
   ++assemblies_;
-  stage_pop();
 }
 
 SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vector<double>& x,
                                         const char* what) {
-  StageScope scope(Stage::solve);
   to_vec(rhs, b_);
   if (x.size() == rhs.size()) to_vec(x, x_);
   else check(VecSet(x_, 0.0), "VecSet");
@@ -162,19 +161,24 @@ void PetscResistanceSolver::multiply(const std::vector<double>& x, std::vector<d
 }
 
 namespace {
-PetscLogStage stage_ids[5];
-bool stages_registered = false;
-}  // namespace
 
-void stage_push(Stage s) {
-  if (!stages_registered) {
-    const char* names[5] = {"Pairs", "Assembly", "Solve", "Update", "IO"};
-    for (int k = 0; k < 5; ++k) PetscLogStageRegister(names[k], &stage_ids[k]);
-    stages_registered = true;
-  }
-  PetscLogStagePush(stage_ids[static_cast<int>(s)]);
+PetscLogStage stage_ids[kStageCount];
+
+void petsc_stage(Stage s, bool begin) {
+  if (begin) PetscLogStagePush(stage_ids[static_cast<int>(s)]);
+  else PetscLogStagePop();
 }
 
-void stage_pop() { PetscLogStagePop(); }
+}  // namespace
+
+void install_petsc_stage_hook() {
+  static bool registered = false;
+  if (!registered) {
+    for (int k = 0; k < kStageCount; ++k)
+      PetscLogStageRegister(stage_name(static_cast<Stage>(k)), &stage_ids[k]);
+    registered = true;
+  }
+  set_stage_hook(petsc_stage);
+}
 
 }  // namespace thicken
