@@ -8,6 +8,7 @@ namespace thicken {
 int command_info();
 int command_pack();
 int command_run();
+int command_bench();
 
 // Exit status of a run stopped by a fatal numerical fault (NaN, failed solve).
 constexpr int kExitFault = 3;
@@ -16,5 +17,7 @@ constexpr int kExitFault = 3;
 Configuration initial_configuration(const Params& p);
 bool help_requested();
 bool is_root();
+// The MPI size, after refusing more than one rank for commands not yet decomposed.
+int require_one_rank(const char* command);
 
 }  // namespace thicken

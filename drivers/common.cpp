@@ -13,6 +13,15 @@ bool is_root() {
   return rank == 0;
 }
 
+int require_one_rank(const char* command) {
+  int size = 1;
+  MPI_Comm_size(PETSC_COMM_WORLD, &size);
+  if (size > 1)
+    throw OptionError(std::string("`thicken ") + command + "` runs on one MPI rank in this version: "
+                      "the spatial decomposition is not implemented yet (use mpiexec -n 1)");
+  return size;
+}
+
 bool help_requested() {
   PetscBool help = PETSC_FALSE;
   PetscOptionsHasName(nullptr, nullptr, "-help", &help);

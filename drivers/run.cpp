@@ -46,11 +46,7 @@ int command_run() {
   const Params p = read_params();
   PetscResistanceSolver solver(PETSC_COMM_WORLD, p.pc_lag);  // reads -ksp_*/-pc_*
   if (help_requested()) return 0;
-  int size = 1;
-  MPI_Comm_size(PETSC_COMM_WORLD, &size);
-  if (size > 1)
-    throw OptionError("this build of `thicken run` runs on one MPI rank; the domain "
-                      "decomposition is not implemented yet (run with mpiexec -n 1)");
+  const int size = require_one_rank("run");
 
   const bool root = is_root();
   const Configuration c = initial_configuration(p);
