@@ -45,7 +45,7 @@ struct Params {
   double dt_max = 1.0;             // upper bound on dt (t0), for nearly arrested states
   double jam_rate = 1e-5;          // |γ̇̃| below this ...
   int jam_steps = 200;             // ... for this many consecutive steps: shear jammed
-  int pc_lag = 1;                  // rebuild the preconditioner every pc_lag steps
+  int pc_lag = 2;                  // refactorise every pc_lag assemblies (2: once per Heun step)
 
   // Output
   std::string output = "thicken_run";

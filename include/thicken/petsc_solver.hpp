@@ -1,8 +1,9 @@
-// The resistance problem on PETSc: R_FU as a symmetric block matrix (MATSBAIJ, block size 3,
-// upper triangle), solved with KSP. Defaults: CG preconditioned by a sparse Cholesky
-// factorisation (MUMPS), rebuilt every -pc_lag assemblies; every -ksp_*/-pc_* option of
-// PETSc overrides them. The nonzero pattern (and so MUMPS's symbolic analysis) is kept while
-// the pair list is unchanged.
+// The resistance problem on PETSc: R_FU as a sparse symmetric matrix with block size 3,
+// solved with KSP. Defaults: CG preconditioned by a sparse Cholesky factorisation (PETSc's
+// own on AIJ with AMD ordering on one rank, MUMPS on SBAIJ across ranks), refactorised every
+// -pc_lag assemblies (a failed lagged solve is refactorised and retried). Every -ksp_*, -pc_*
+// and -mat_type option overrides them. The nonzero pattern (and so the symbolic
+// factorisation) is kept while the pair list is unchanged.
 #pragma once
 #include "thicken/resistance_solver.hpp"
 #include <petscksp.h>
@@ -28,7 +29,9 @@ class PetscResistanceSolver : public ResistanceSolver {
  private:
   MPI_Comm comm_;
   int pc_lag_;
-  long assemblies_ = 0;
+  long since_factor_ = 0;    // assemblies since the last factorisation
+  bool lagged_ = false;      // the current preconditioner is an older factor
+  MatType default_type_;
   int n_ = -1;
   bool upper_only_ = true;  // SBAIJ (default) or a full-storage type from -mat_type
   Mat A_ = nullptr;

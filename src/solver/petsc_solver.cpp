@@ -32,15 +32,31 @@ void from_vec(Vec v, std::vector<double>& out) {
 
 PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag)
     : comm_(comm), pc_lag_(pc_lag < 1 ? 1 : pc_lag) {
+  int size = 1;
+  MPI_Comm_size(comm_, &size);
+  // Defaults measured with `thicken bench` (docs/performance.md): on one rank PETSc's own
+  // Cholesky of AIJ storage with AMD ordering beats MUMPS by 1.5–2× for N = 10²–10³; across
+  // ranks MUMPS on SBAIJ. Either way CG around the factor, so that a lagged factor is safe.
+  default_type_ = size == 1 ? MATAIJ : MATSBAIJ;
   check(KSPCreate(comm_, &ksp_), "KSPCreate");
   check(KSPSetType(ksp_, KSPCG), "KSPSetType");
   PC pc;
   check(KSPGetPC(ksp_, &pc), "KSPGetPC");
   check(PCSetType(pc, PCCHOLESKY), "PCSetType");
-  check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
+  if (size == 1) {
+    check(PCFactorSetMatSolverType(pc, MATSOLVERPETSC), "PCFactorSetMatSolverType");
+    check(PCFactorSetMatOrderingType(pc, MATORDERINGAMD), "PCFactorSetMatOrderingType");
+  } else {
+    check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
+  }
   check(KSPSetTolerances(ksp_, 1e-10, 1e-30, PETSC_DEFAULT, 500), "KSPSetTolerances");
-  check(KSPSetInitialGuessNonzero(ksp_, PETSC_TRUE), "KSPSetInitialGuessNonzero");
   check(KSPSetFromOptions(ksp_), "KSPSetFromOptions");
+  KSPType type;
+  check(KSPGetType(ksp_, &type), "KSPGetType");
+  const bool direct = std::strcmp(type, KSPPREONLY) == 0;
+  // Warm start from the previous solution, except for a pure direct solve.
+  check(KSPSetInitialGuessNonzero(ksp_, direct ? PETSC_FALSE : PETSC_TRUE), "KSPSetInitialGuessNonzero");
+  if (direct) pc_lag_ = 1;  // no Krylov correction: a lagged factor would be wrong
   install_petsc_stage_hook();
 }
 
@@ -59,7 +75,7 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   for (const auto& [i, j] : pattern) ++nnz[std::min(i, j)];
   check(MatCreate(comm_, &A_), "MatCreate");
   check(MatSetSizes(A_, 3 * n, 3 * n, PETSC_DETERMINE, PETSC_DETERMINE), "MatSetSizes");
-  check(MatSetType(A_, MATSBAIJ), "MatSetType");
+  check(MatSetType(A_, default_type_), "MatSetType");
   check(MatSetBlockSize(A_, 3), "MatSetBlockSize");
   check(MatSetFromOptions(A_), "MatSetFromOptions");  // -mat_type aij|baij for CHOLMOD, GAMG, ...
   PetscBool sym = PETSC_FALSE;
@@ -95,6 +111,7 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   check(MatSetOption(A_, MAT_NEW_NONZERO_LOCATION_ERR, PETSC_TRUE), "MatSetOption");
   check(MatCreateVecs(A_, &x_, &b_), "MatCreateVecs");
   n_ = n;
+  since_factor_ = 0;  // a new pattern is always factorised afresh
 }
 
 void PetscResistanceSolver::begin_assembly(int n, const std::vector<PairIndex>& pattern,
@@ -127,10 +144,10 @@ void PetscResistanceSolver::end_assembly() {
   check(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
   check(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
   // Lagged preconditioner: refactorise every pc_lag assemblies; CG corrects the difference.
-  const PetscBool reuse = (assemblies_ % pc_lag_ != 0) ? PETSC_TRUE : PETSC_FALSE;
-  check(KSPSetReusePreconditioner(ksp_, reuse), "KSPSetReusePreconditioner");
+  lagged_ = since_factor_ % pc_lag_ != 0;
+  check(KSPSetReusePreconditioner(ksp_, lagged_ ? PETSC_TRUE : PETSC_FALSE), "KSPSetReusePreconditioner");
   check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
-  ++assemblies_;
+  ++since_factor_;
 }
 
 SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vector<double>& x,
@@ -141,6 +158,17 @@ SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vec
   check(KSPSolve(ksp_, b_, x_), "KSPSolve");
   KSPConvergedReason reason;
   check(KSPGetConvergedReason(ksp_, &reason), "KSPGetConvergedReason");
+  if (reason < 0 && lagged_) {
+    // The lagged factor was not good enough: refactorise now and solve again.
+    lagged_ = false;
+    since_factor_ = 1;
+    check(KSPSetReusePreconditioner(ksp_, PETSC_FALSE), "KSPSetReusePreconditioner");
+    check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
+    if (x.size() == rhs.size()) to_vec(x, x_);
+    else check(VecSet(x_, 0.0), "VecSet");
+    check(KSPSolve(ksp_, b_, x_), "KSPSolve");
+    check(KSPGetConvergedReason(ksp_, &reason), "KSPGetConvergedReason");
+  }
   SolveStats st;
   PetscInt its;
   check(KSPGetIterationNumber(ksp_, &its), "KSPGetIterationNumber");
