@@ -34,6 +34,12 @@ std::string non_finite(const State& s, const Evaluation& e) {
   return "";
 }
 
+double row_value(const Row& row, const char* name) {
+  for (const auto& [k, v] : row)
+    if (std::string(k) == name) return v;
+  return 0;
+}
+
 std::string format_number(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%g", v);
@@ -77,7 +83,7 @@ int command_run() {
   double next_snapshot = 0, next_progress = 0;
   const double t_start = now();
   double last_flush = t_start;
-  double strain_sum_rate = 0, time_steady = 0, strain_steady_start = -1, eta_sum = 0;
+  double strain_sum_rate = 0, time_steady = 0, stress_sum = 0;  // ∫γ̇ dt, ∫dt, ∫σ_xy dt
   std::string state = "completed", message;
   int status = 0;
   std::int64_t steps = 0;
@@ -110,10 +116,9 @@ int command_run() {
         }
       }
       if (s.box.strain >= p.steady_from) {
-        if (strain_steady_start < 0) strain_steady_start = s.box.strain;
         time_steady += dt;
         strain_sum_rate += rate * dt;
-        eta_sum += eta * dt;
+        stress_sum += row_value(row, "stress_xy") * dt;
       }
       if (p.control == Control::stress && jam.update(rate)) {
         state = "jammed";
@@ -152,10 +157,10 @@ int command_run() {
                 static_cast<long long>(steps), s.box.strain, wall, 1e3 * wall / std::max<std::int64_t>(steps, 1),
                 s.box.strain > 0 ? steps / s.box.strain : 0.0);
     if (time_steady > 0)
-      std::printf("steady state (strain >= %g): <shear_rate> = %.5g, eta_r = %.5g (time-weighted %.5g)\n",
-                  p.steady_from, strain_sum_rate / time_steady,
-                  p.control == Control::stress ? p.stress / (kEta0 * strain_sum_rate / time_steady) : 0.0,
-                  eta_sum / time_steady);
+      // ⟨γ̇⟩ = strain/time over the window; η_r = ⟨σ_xy⟩/(η0 ℓ_z ⟨γ̇⟩) (observables.md).
+      std::printf("steady state (strain >= %g): <shear_rate> = %.5g, eta_r = %.5g\n", p.steady_from,
+                  strain_sum_rate / time_steady,
+                  relative_viscosity(stress_sum / time_steady, strain_sum_rate / time_steady));
   }
   return status;
 }
