@@ -1,0 +1,263 @@
+// End-to-end tests of the `thicken` executable: option errors, refusal to overwrite, the
+// pack → run chain and the layout of the run file, and validation of text configurations.
+// The binary is found next to the tests directory: <build>/tests/test_cli → <build>/thicken.
+// Every test works in a fresh temporary directory.
+#include <gtest/gtest.h>
+#include <hdf5.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <vector>
+
+extern char** environ;
+
+namespace {
+
+std::string dirname_of(const std::string& p) {
+  const auto k = p.find_last_of('/');
+  return k == std::string::npos ? "." : p.substr(0, k);
+}
+
+std::string thicken_exe() {
+  const std::string self = ::testing::internal::GetArgvs().at(0);
+  char buf[4096];
+  const std::string guess = dirname_of(self) + "/../thicken";
+  if (!realpath(guess.c_str(), buf)) return guess;
+  return buf;
+}
+
+bool exists(const std::string& path) {
+  struct stat st;
+  return stat(path.c_str(), &st) == 0;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The test process has initialised MPI (tests/mpi/mpi_main.cpp); a child inheriting the
+// singleton's environment could try to join that job. Start children without it.
+void drop_mpi_environment() {
+  std::vector<std::string> names;
+  for (char** e = environ; *e; ++e) {
+    const std::string kv = *e;
+    for (const char* prefix : {"OMPI_", "PMIX_", "OPAL_", "ORTE_", "PMI_", "HYDRA_"})
+      if (kv.rfind(prefix, 0) == 0) names.push_back(kv.substr(0, kv.find('=')));
+  }
+  for (const std::string& n : names) unsetenv(n.c_str());
+}
+
+struct Result {
+  int status;
+  std::string output;
+};
+
+class Cli : public ::testing::Test {
+ protected:
+  std::string dir, exe;
+  void SetUp() override {
+    exe = thicken_exe();
+    ASSERT_TRUE(exists(exe)) << "thicken binary not found at " << exe;
+    char tmpl[] = "/tmp/thicken_cli_XXXXXX";
+    ASSERT_NE(mkdtemp(tmpl), nullptr);
+    dir = tmpl;
+    drop_mpi_environment();
+  }
+  void TearDown() override {
+    if (!HasFailure() && !dir.empty()) {
+      if (std::system(("rm -rf '" + dir + "'").c_str()) != 0) std::printf("[cli] could not remove %s\n", dir.c_str());
+    }
+    else if (!dir.empty()) std::printf("[cli] kept %s for inspection\n", dir.c_str());
+  }
+  Result run(const std::string& args) {
+    const std::string log = dir + "/last_output.txt";
+    const std::string cmd = "cd '" + dir + "' && '" + exe + "' " + args + " > '" + log + "' 2>&1";
+    const int raw = std::system(cmd.c_str());
+    Result r;
+    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+    r.output = slurp(log);
+    return r;
+  }
+  void write(const std::string& name, const std::string& text) {
+    std::ofstream(dir + "/" + name) << text;
+  }
+  std::vector<std::string> h5_files() {
+    std::vector<std::string> out;
+    const std::string list = dir + "/h5_list.txt";
+    // ls fails (status 2) when there is no .h5 file: that is the empty answer.
+    if (std::system(("cd '" + dir + "' && ls *.h5 > '" + list + "' 2>/dev/null").c_str()) != 0) return out;
+    std::istringstream in(slurp(list));
+    for (std::string line; std::getline(in, line);)
+      if (!line.empty()) out.push_back(line);
+    return out;
+  }
+};
+
+bool h5_has(hid_t f, const std::string& path) {
+  // Every prefix of the path must exist (H5Lexists on a missing parent is an error).
+  std::size_t k = 0;
+  while (true) {
+    k = path.find('/', k + 1);
+    const std::string prefix = path.substr(0, k);
+    if (H5Lexists(f, prefix.c_str(), H5P_DEFAULT) <= 0) return false;
+    if (k == std::string::npos) return true;
+  }
+}
+
+std::vector<double> h5_read(hid_t f, const std::string& path) {
+  std::vector<double> v;
+  const hid_t d = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
+  if (d < 0) return v;
+  const hid_t sp = H5Dget_space(d);
+  const hssize_t n = H5Sget_simple_extent_npoints(sp);
+  v.resize(static_cast<std::size_t>(n));
+  if (n > 0) H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Sclose(sp);
+  H5Dclose(d);
+  return v;
+}
+
+}  // namespace
+
+TEST_F(Cli, UnknownOptionIsNamed) {
+  const Result r = run("-nosuchoption 1 info");
+  EXPECT_NE(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("-nosuchoption"), std::string::npos) << r.output;
+}
+
+TEST_F(Cli, OutOfRangePhiIsNamedWithItsRangeAndWritesNothing) {
+  const Result r = run("run -phi 0.9");
+  EXPECT_NE(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("-phi"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("0.84"), std::string::npos) << "the allowed range is stated: " << r.output;
+  EXPECT_TRUE(h5_files().empty()) << "a rejected run must not create a run file";
+}
+
+TEST_F(Cli, PackThenRunWritesTheDocumentedLayout) {
+  Result r = run("pack -N 50 -phi 0.8 -output X");
+  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_TRUE(exists(dir + "/X.h5")) << r.output;
+  r = run("run -init X.h5 -strain 0.01 -output Y");
+  ASSERT_EQ(r.status, 0) << r.output;
+  ASSERT_TRUE(exists(dir + "/Y.h5")) << r.output;
+
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen((dir + "/Y.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  for (const char* c : {"step", "time", "strain", "dt", "shear_rate", "stress_xy", "eta_r", "contacts",
+                        "z_net", "overlap_max", "ksp_iterations"})
+    EXPECT_TRUE(h5_has(f, std::string("/timeseries/") + c)) << c;
+  for (const char* c : {"id", "position", "radius", "orientation", "velocity", "omega", "contacts/i"})
+    EXPECT_TRUE(h5_has(f, std::string("/snapshots/0/") + c)) << c;
+  const std::vector<double> strain = h5_read(f, "/timeseries/strain");
+  const std::vector<double> stress = h5_read(f, "/timeseries/stress_xy");
+  const std::vector<double> rate = h5_read(f, "/timeseries/shear_rate");
+  const std::vector<double> eta = h5_read(f, "/timeseries/eta_r");
+  const std::vector<double> radius = h5_read(f, "/snapshots/0/radius");
+  H5Fclose(f);
+  ASSERT_FALSE(strain.empty());
+  EXPECT_EQ(radius.size(), 50u);
+  EXPECT_EQ(stress.size(), strain.size());
+  // The run stops at the first step reaching the target strain; each row is the state at
+  // the start of its step, so the last recorded strain is below 0.01 and within one step.
+  EXPECT_LT(strain.back(), 0.01);
+  EXPECT_GT(strain.back(), 0.01 - 1e-3 * 1.0001);  // dstrain_max = 1e-3
+  for (std::size_t k = 0; k < stress.size(); ++k) {
+    // Default stress control at σ̃ = 10: the total stress equals it to solver precision.
+    EXPECT_NEAR(stress[k], 10.0, 1e-8) << "row " << k;
+    // η_r = σ_xy/(η0 γ̇), η0 = 1/(6π).
+    EXPECT_NEAR(eta[k], stress[k] * 6 * M_PI / rate[k], 1e-9 * std::abs(eta[k])) << "row " << k;
+  }
+  std::printf("[measured] pack+run N=50 phi=0.8: %zu rows, final strain %.5f, eta_r %.4g\n", strain.size(),
+              strain.back(), eta.back());
+}
+
+TEST_F(Cli, RunRefusesToOverwriteWithoutForce) {
+  Result r = run("pack -N 50 -phi 0.7 -output X");
+  ASSERT_EQ(r.status, 0) << r.output;
+  write("Y.h5", "precious");
+  r = run("run -init X.h5 -strain 0.002 -output Y");
+  EXPECT_NE(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("Y.h5"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("-force"), std::string::npos) << "the message says how to override: " << r.output;
+  EXPECT_EQ(slurp(dir + "/Y.h5"), "precious") << "the existing file must be untouched";
+  r = run("run -init X.h5 -strain 0.002 -output Y -force");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(slurp(dir + "/Y.h5"), "precious");
+  // pack refuses too.
+  r = run("pack -N 50 -phi 0.7 -output X");
+  EXPECT_NE(r.status, 0) << r.output;
+}
+
+TEST_F(Cli, TextConfigurationAcceptedWhenValid) {
+  write("ok.txt", "# box\n10 10\n2 2 1   # small\n6 6 1.4\n");
+  const Result r = run("run -init ok.txt -strain 0.002 -output ok");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(exists(dir + "/ok.h5"));
+}
+
+namespace {
+struct BadFile {
+  const char* name;
+  const char* text;
+  int line;  // the line the message must name
+};
+}  // namespace
+
+TEST_F(Cli, TextConfigurationErrorsNameTheLine) {
+  const BadFile cases[] = {
+      {"nan.txt", "10 10\n2 2 1\n6 nan 1\n", 3},
+      {"columns.txt", "10 10\n2 2 1\n6 6\n", 3},
+      {"columns4.txt", "10 10\n2 2 1 0\n", 2},
+      {"radius0.txt", "10 10\n2 2 1\n6 6 0\n", 3},
+      {"radiusneg.txt", "# comment\n10 10\n2 2 -1\n6 6 1\n", 3},
+      {"outside.txt", "10 10\n2 2 1\n10.5 6 1\n", 3},
+      {"outside_neg.txt", "10 10\n2 2 1\n6 -0.1 1\n", 3},
+      {"word.txt", "10 10\n2 2 1\n6 six 1\n", 3},
+  };
+  for (const BadFile& c : cases) {
+    write(c.name, c.text);
+    const std::string out = std::string(c.name) + "_run";
+    const Result r = run(std::string("run -init ") + c.name + " -strain 0.001 -output " + out);
+    EXPECT_NE(r.status, 0) << c.name << ": " << r.output;
+    const std::string where = std::string(c.name) + ":" + std::to_string(c.line);
+    EXPECT_NE(r.output.find(where), std::string::npos)
+        << c.name << ": the message should name '" << where << "': " << r.output;
+    EXPECT_FALSE(exists(dir + "/" + out + ".h5")) << c.name;
+  }
+}
+
+// Overlaps are rejected (also through the periodic boundary) naming both particles.
+// KNOWN FAILURE of the line-number part (src/io/runfile.cpp, read_configuration): the
+// overlap message names 0-based particle indices ("particles 1 and 2 overlap"), not the
+// file line, although include/thicken/runfile.hpp promises "naming the file and line for
+// ... overlaps".
+TEST_F(Cli, TextConfigurationOverlapIsRejected) {
+  const BadFile cases[] = {
+      // Particles on lines 3 and 4 overlap (gap −0.5).
+      {"overlap.txt", "10 10\n8 8 1\n2 2 1\n3.5 2 1\n", 4},
+      // Lines 2 and 3 overlap through the periodic x boundary (distance 0.7 < 2).
+      {"overlap_image.txt", "10 10\n0.5 5 1\n9.8 5 1\n", 3},
+  };
+  for (const BadFile& c : cases) {
+    write(c.name, c.text);
+    const std::string out = std::string(c.name) + "_run";
+    const Result r = run(std::string("run -init ") + c.name + " -strain 0.001 -output " + out);
+    EXPECT_NE(r.status, 0) << c.name << ": " << r.output;
+    EXPECT_NE(r.output.find("overlap"), std::string::npos) << c.name << ": " << r.output;
+    EXPECT_FALSE(exists(dir + "/" + out + ".h5")) << c.name;
+    const std::string where = std::string(c.name) + ":" + std::to_string(c.line);
+    EXPECT_NE(r.output.find(where), std::string::npos)
+        << c.name << ": the message should name '" << where << "': " << r.output;
+  }
+}
