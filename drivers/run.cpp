@@ -100,11 +100,14 @@ int command_run() {
       Row row = timeseries_row(s, *e, 0.0, p.h_r, 0.0);
       const double rate = e->rate, eta = relative_viscosity(e->stress.total_xy(), e->rate);
       const int contacts = static_cast<int>(e->forces.contacts.size());
+      const double strain_before = s.box.strain;
       const double dt = dyn.finish_step(s);
+      const double step_rate = (s.box.strain - strain_before) / dt;  // the rate strain advanced at
       ++steps;
       for (auto& [k, v] : row) {
         if (std::string(k) == "dt") v = dt;
         if (std::string(k) == "wall_time") v = now() - t0;
+        if (std::string(k) == "step_rejections") v = dyn.rejections();
       }
       if (s.step % p.timeseries_every == 0) {
         StageScope io(Stage::io);
@@ -117,10 +120,10 @@ int command_run() {
       }
       if (s.box.strain >= p.steady_from) {
         time_steady += dt;
-        strain_sum_rate += rate * dt;
+        strain_sum_rate += step_rate * dt;
         stress_sum += row_value(row, "stress_xy") * dt;
       }
-      if (p.control == Control::stress && jam.update(rate)) {
+      if (p.control == Control::stress && jam.update(step_rate)) {
         state = "jammed";
         std::ostringstream m;
         m << "|shear rate| < " << p.jam_rate << " for " << p.jam_steps << " steps at strain "

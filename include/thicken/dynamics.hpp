@@ -3,6 +3,7 @@
 // advance positions, orientations, strain and contact springs with Heun or Euler.
 #pragma once
 #include "thicken/interactions.hpp"
+#include <cmath>
 #include <memory>
 
 namespace thicken {
@@ -59,7 +60,10 @@ class Dynamics {
   // Solves at a configuration (contacts formed/opened, springs capped) without stepping.
   void evaluate(State& s, bool pattern_changed, bool with_power, Evaluation& e);
 
+  // dt from the displacement rule (docs/numerics.md), before the stability limit.
   double choose_dt(const State& s, const Evaluation& e) const;
+  // Predictor evaluations rejected as unstable in the last step (each halved dt).
+  int rejections() const { return rejections_; }
   const Params& params() const { return prm_; }
 
  private:
@@ -68,6 +72,12 @@ class Dynamics {
   Evaluation e0_, e1_;
   std::vector<Vec2> rt0_, rr0_, rt1_, rr1_;  // spring rates per pair at start and predictor
   std::unique_ptr<State> pred_storage_;
+  double dt_limit_ = HUGE_VAL;  // stability limit learnt from rejected predictors
+  int rejections_ = 0;
+
+  // `to` = `from` advanced by dt with the start rates (to may be from itself).
+  void euler_move(const State& from, State& to, double dt) const;
+  bool predictor_is_stable(const Particles& p, const Evaluation& a, const Evaluation& b) const;
 
   void spring_rates_per_pair(const State& s, const Evaluation& e, std::vector<Vec2>& rt,
                              std::vector<Vec2>& rr) const;

@@ -1,5 +1,6 @@
-// Shear-jamming detection (model.md §7): under stress control a run whose |γ̇| stays below
-// a threshold for a number of consecutive steps is recorded as jammed and stopped.
+// Shear-jamming detection (model.md §7): under stress control a run whose strain advances at
+// a rate |Δγ/Δt| below a threshold for a number of consecutive steps is recorded as jammed
+// and stopped.
 #pragma once
 #include <cmath>
 

@@ -35,9 +35,10 @@ class PetscResistanceSolver : public ResistanceSolver {
   int n_ = -1;
   bool upper_only_ = true;  // SBAIJ (default) or a full-storage type from -mat_type
   Mat A_ = nullptr;
-  Vec b_ = nullptr, x_ = nullptr;
+  Vec b_ = nullptr, x_ = nullptr, r_ = nullptr;
   KSP ksp_ = nullptr;
   void create_matrix(int n, const std::vector<PairIndex>& pattern);
+  void initial_guess(const std::vector<double>& x);  // into x_, for the rhs in b_
 };
 
 // Mirrors the thicken stages (stages.hpp) into PETSc's log, so -log_view shows them.

@@ -18,6 +18,7 @@ struct RunFileError : std::runtime_error {
 struct Configuration {
   Box box;
   Particles particles;
+  std::vector<int> source_line;  // text input: the line each particle came from
 };
 
 class RunFile {

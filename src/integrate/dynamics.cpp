@@ -140,44 +140,71 @@ Vec2 lab_velocity(const Particles& p, int i, double rate) {
 
 }  // namespace
 
+void Dynamics::euler_move(const State& from, State& to, double dt) const {
+  const Particles& p = from.particles;
+  for (int i = 0; i < p.size(); ++i) {
+    to.particles.pos[i] = p.pos[i] + dt * lab_velocity(p, i, e0_.rate);
+    to.particles.psi[i] = p.psi[i] + dt * (p.W[i] + affine_omega(e0_.rate));
+  }
+  const auto& fp = from.pairs.pairs();
+  auto& tp = to.pairs.pairs();
+  for (std::size_t k = 0; k < fp.size(); ++k) {
+    tp[k].springs.xi_t = fp[k].springs.xi_t + dt * rt0_[k];
+    tp[k].springs.xi_r = fp[k].springs.xi_r + dt * rr0_[k];
+  }
+  to.box.strain = from.box.strain + dt * e0_.rate;
+}
+
+bool Dynamics::predictor_is_stable(const Particles& p, const Evaluation& a,
+                                   const Evaluation& b) const {
+  // A stiff mode stepped beyond its stability limit shows up as a predictor velocity far
+  // from the start velocity (at the limit of Heun it is its mirror image).
+  constexpr double tol = 0.5;
+  double diff = 0, ref = 0;
+  for (int i = 0; i < p.size(); ++i) {
+    const double a_i = p.radius[i];
+    const Vec2 ua(a.V[3 * i], a.V[3 * i + 1]), ub(b.V[3 * i], b.V[3 * i + 1]);
+    diff = std::max({diff, (ub - ua).norm(), a_i * std::abs(b.V[3 * i + 2] - a.V[3 * i + 2])});
+    ref = std::max({ref, ua.norm(), ub.norm(), a_i * std::abs(a.V[3 * i + 2]),
+                    a_i * std::abs(b.V[3 * i + 2])});
+  }
+  const bool rate_ok =
+      std::abs(b.rate - a.rate) <= tol * std::max(std::abs(a.rate), std::abs(b.rate));
+  return diff <= tol * ref && rate_ok;
+}
+
 double Dynamics::finish_step(State& s) {
   StageScope stage(Stage::update);
-  const double dt = choose_dt(s, e0_);
+  double dt = std::min(choose_dt(s, e0_), dt_limit_);
   Particles& p = s.particles;
   const int n = p.size();
   spring_rates_per_pair(s, e0_, rt0_, rr0_);
   auto& pairs = s.pairs.pairs();
+  rejections_ = 0;
 
   if (prm_.integrator == Integrator::euler) {
-    for (int i = 0; i < n; ++i) {
-      p.pos[i] += dt * lab_velocity(p, i, e0_.rate);
-      p.psi[i] += dt * (p.W[i] + affine_omega(e0_.rate));
-      s.pairs.add_displacement(i, dt * p.U[i]);
-    }
-    for (std::size_t k = 0; k < pairs.size(); ++k) {
-      pairs[k].springs.xi_t += dt * rt0_[k];
-      pairs[k].springs.xi_r += dt * rr0_[k];
-    }
-    s.box.strain += dt * e0_.rate;
+    euler_move(s, s, dt);
+    for (int i = 0; i < n; ++i) s.pairs.add_displacement(i, dt * p.U[i]);
   } else {
-    // Heun: predictor with the start rates, corrector with the mean of both.
+    // Heun: predictor with the start rates, corrector with the mean of both. A predictor
+    // that reveals an unstable step halves dt and is redone; the limit then grows again
+    // by 20 % per accepted step.
     if (!pred_storage_) pred_storage_ = std::make_unique<State>(prm_);
     State& q = *pred_storage_;
-    q.box = s.box;
-    q.particles = s.particles;
-    q.pairs = s.pairs;
-    for (int i = 0; i < n; ++i) {
-      q.particles.pos[i] += dt * lab_velocity(p, i, e0_.rate);
-      q.particles.psi[i] += dt * (p.W[i] + affine_omega(e0_.rate));
+    constexpr int kMaxHalvings = 40;
+    for (;;) {
+      q.box = s.box;
+      q.particles = s.particles;
+      q.pairs = s.pairs;
+      euler_move(s, q, dt);
+      evaluate(q, false, false, e1_);
+      if (predictor_is_stable(p, e0_, e1_) || rejections_ == kMaxHalvings) break;
+      dt *= 0.5;
+      ++rejections_;
     }
-    auto& qp = q.pairs.pairs();
-    for (std::size_t k = 0; k < qp.size(); ++k) {
-      qp[k].springs.xi_t += dt * rt0_[k];
-      qp[k].springs.xi_r += dt * rr0_[k];
-    }
-    q.box.strain += dt * e0_.rate;
-    evaluate(q, false, false, e1_);
+    dt_limit_ = rejections_ ? dt : 1.2 * dt_limit_;
     spring_rates_per_pair(q, e1_, rt1_, rr1_);
+    const auto& qp = q.pairs.pairs();
 
     for (int i = 0; i < n; ++i) {
       const Vec2 v0 = lab_velocity(p, i, e0_.rate);

@@ -57,6 +57,7 @@ Row timeseries_row(const State& s, const Evaluation& e, double dt, double h_r, d
           {"ksp_residual_P", e.solve_P.residual},
           {"power_residual", e.power_residual},
           {"lever_arm_power", e.lever_arm_power},
+          {"step_rejections", 0.0},
           {"wall_time", wall}};
 }
 

@@ -281,6 +281,7 @@ Configuration read_text_configuration(const std::string& path) {
     c.particles.id[k] = k;
     c.particles.pos[k] = Vec2(v[0], v[1]);
     c.particles.radius[k] = v[2];
+    c.source_line.push_back(lineno);
   }
   if (!have_box) throw RunFileError(path + ": no box line 'L_x L_y' found");
   if (c.particles.size() < 2) throw RunFileError(path + ": fewer than 2 particles");
@@ -347,8 +348,11 @@ Configuration read_configuration(const std::string& path) {
     throw RunFileError(path + ": box too small for the interaction range (needs L > 4 a_max + 0.6)");
   for (const auto& [i, j] : find_pairs(c.box, p.pos, p.radius, 0.0)) {
     std::ostringstream s;
-    s << path << ": particles " << i << " and " << j << " overlap (gap "
-      << pair_geometry(c.box, p, i, j).h << " < 0)";
+    if (c.source_line.empty())
+      s << path << ": particles " << p.id[i] << " and " << p.id[j];
+    else
+      s << path << ":" << c.source_line[j] << ": particle overlaps the one of line " << c.source_line[i];
+    s << " (gap " << pair_geometry(c.box, p, i, j).h << " < 0)";
     throw RunFileError(s.str());
   }
   return c;

@@ -49,7 +49,8 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag)
   } else {
     check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
   }
-  check(KSPSetTolerances(ksp_, 1e-10, 1e-30, PETSC_DEFAULT, 500), "KSPSetTolerances");
+  // No divergence test: a warm start from a much larger previous solution is legitimate.
+  check(KSPSetTolerances(ksp_, 1e-10, 1e-30, 1e300, 500), "KSPSetTolerances");
   check(KSPSetFromOptions(ksp_), "KSPSetFromOptions");
   KSPType type;
   check(KSPGetType(ksp_, &type), "KSPGetType");
@@ -65,12 +66,14 @@ PetscResistanceSolver::~PetscResistanceSolver() {
   MatDestroy(&A_);
   VecDestroy(&b_);
   VecDestroy(&x_);
+  VecDestroy(&r_);
 }
 
 void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& pattern) {
   MatDestroy(&A_);
   VecDestroy(&b_);
   VecDestroy(&x_);
+  VecDestroy(&r_);
   std::vector<PetscInt> nnz(n, 1);  // upper-triangular block columns per block row
   for (const auto& [i, j] : pattern) ++nnz[std::min(i, j)];
   check(MatCreate(comm_, &A_), "MatCreate");
@@ -110,6 +113,7 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   check(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
   check(MatSetOption(A_, MAT_NEW_NONZERO_LOCATION_ERR, PETSC_TRUE), "MatSetOption");
   check(MatCreateVecs(A_, &x_, &b_), "MatCreateVecs");
+  check(VecDuplicate(b_, &r_), "VecDuplicate");
   n_ = n;
   since_factor_ = 0;  // a new pattern is always factorised afresh
 }
@@ -150,11 +154,26 @@ void PetscResistanceSolver::end_assembly() {
   ++since_factor_;
 }
 
+void PetscResistanceSolver::initial_guess(const std::vector<double>& x) {
+  PetscReal bnorm = 0, rnorm = 0;
+  check(VecNorm(b_, NORM_2, &bnorm), "VecNorm");
+  if (x.size() != static_cast<std::size_t>(3 * n_) || bnorm == 0) {
+    check(VecSet(x_, 0.0), "VecSet");
+    return;
+  }
+  // Warm start from the previous solution unless it is worse than none (|b − R x| > |b|, e.g.
+  // a right-hand side much smaller than the last one), which would cost relative accuracy.
+  to_vec(x, x_);
+  check(MatMult(A_, x_, r_), "MatMult");
+  check(VecAYPX(r_, -1.0, b_), "VecAYPX");
+  check(VecNorm(r_, NORM_2, &rnorm), "VecNorm");
+  if (rnorm > bnorm) check(VecSet(x_, 0.0), "VecSet");
+}
+
 SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vector<double>& x,
                                         const char* what) {
   to_vec(rhs, b_);
-  if (x.size() == rhs.size()) to_vec(x, x_);
-  else check(VecSet(x_, 0.0), "VecSet");
+  initial_guess(x);
   check(KSPSolve(ksp_, b_, x_), "KSPSolve");
   KSPConvergedReason reason;
   check(KSPGetConvergedReason(ksp_, &reason), "KSPGetConvergedReason");
@@ -164,8 +183,7 @@ SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vec
     since_factor_ = 1;
     check(KSPSetReusePreconditioner(ksp_, PETSC_FALSE), "KSPSetReusePreconditioner");
     check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
-    if (x.size() == rhs.size()) to_vec(x, x_);
-    else check(VecSet(x_, 0.0), "VecSet");
+    initial_guess(x);
     check(KSPSolve(ksp_, b_, x_), "KSPSolve");
     check(KSPGetConvergedReason(ksp_, &reason), "KSPGetConvergedReason");
   }

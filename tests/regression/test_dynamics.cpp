@@ -203,7 +203,8 @@ void run(Dynamics& dyn, State& s, int steps,
     const Evaluation& e = dyn.begin_step(s);
     const double dt = dyn.choose_dt(s, e);
     check(k, e, dt);
-    EXPECT_DOUBLE_EQ(dyn.finish_step(s), dt);
+    // The stability limit (rejected predictors) may only shorten the displacement-rule step.
+    EXPECT_LE(dyn.finish_step(s), dt);
   }
 }
 
@@ -699,7 +700,6 @@ TEST(RateControl, ImposedRateAndStressParts) {
   Dynamics dyn(prm, solver);
   State s = packed_state(prm, kDenseN, kDensePhi, kDenseSeed);
   const double A = s.box.area();
-  double t = 0;
   run(dyn, s, 40, [&](int k, const Evaluation& e, double dt) {
     const Recomputed r = recompute(s, e, prm);
     const double hydro = hydrodynamic_stresslet(s.particles, s.pairs, e.forces, prm, e.V, e.rate).y();
@@ -720,11 +720,10 @@ TEST(RateControl, ImposedRateAndStressParts) {
     for (std::size_t m = 0; m < RV.size(); ++m) res = std::max(res, std::abs(RV[m] - e.rhs_E[m] - e.forces.FP[m]));
     EXPECT_LT(res, 1e-9 * (max_abs(e.rhs_E) + max_abs(e.forces.FP)));
     EXPECT_LT(std::abs(e.power_residual), 1e-9);
-    t += dt;
   });
   // Constant γ̇ = 1: the strain equals the time (round-off of the summed increments).
-  EXPECT_NEAR(s.box.strain, t, 1e-12);
-  EXPECT_NEAR(s.time, t, 1e-12);
+  EXPECT_GT(s.time, 0.0);
+  EXPECT_NEAR(s.box.strain, s.time, 1e-12);
 }
 
 TEST(RateControl, SameConfigurationSameStress) {
