@@ -20,6 +20,13 @@ double now() {
   return duration<double>(steady_clock::now().time_since_epoch()).count();
 }
 
+// CPU seconds of this process: less sensitive than wall time to other load on the machine.
+double cpu_seconds() {
+  struct rusage ru;
+  getrusage(RUSAGE_SELF, &ru);
+  return ru.ru_utime.tv_sec + ru.ru_stime.tv_sec + 1e-6 * (ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+}
+
 struct BenchOptions {
   PetscInt steps = 50;
   PetscReal warmup_strain = 0.05;
@@ -61,14 +68,14 @@ int command_bench() {
 
   reset_stage_clock();
   long iterations = 0, solves = 0;
-  const double strain0 = s.box.strain, t0 = now();
+  const double strain0 = s.box.strain, t0 = now(), c0 = cpu_seconds();
   for (PetscInt k = 0; k < b.steps; ++k) {
     dyn.finish_step(s);
     const Evaluation& e = dyn.begin_step(s);
     iterations += e.solve_E.iterations + e.solve_P.iterations;
     solves += p.control == Control::stress ? 2 : 1;
   }
-  const double wall = now() - t0, dstrain = s.box.strain - strain0;
+  const double wall = now() - t0, cpu = cpu_seconds() - c0, dstrain = s.box.strain - strain0;
   struct rusage ru;
   getrusage(RUSAGE_SELF, &ru);
   const double per_step = wall / b.steps;
@@ -78,7 +85,7 @@ int command_bench() {
                 "pairs = %zu, contacts = %zu\n",
                 s.particles.size(), p.phi, p.stress, p.mu_r, ranks, static_cast<int>(b.steps), strain0,
                 s.pairs.pairs().size(), dyn.begin_step(s).forces.contacts.size());
-    std::printf("  time per step      %10.4f ms\n", 1e3 * per_step);
+    std::printf("  time per step      %10.4f ms (CPU %.4f ms)\n", 1e3 * per_step, 1e3 * cpu / b.steps);
     std::printf("  steps per strain   %10.0f\n", steps_per_strain);
     std::printf("  time per strain    %10.2f s\n", per_step * steps_per_strain);
     std::printf("  KSP its per solve  %10.2f\n", solves ? double(iterations) / solves : 0.0);
@@ -88,9 +95,10 @@ int command_bench() {
       std::printf("  stage %-9s   %10.4f ms/step (%4.1f %%)\n", stage_name(static_cast<Stage>(k)),
                   1e3 * stage_seconds(static_cast<Stage>(k)) / b.steps,
                   100 * stage_seconds(static_cast<Stage>(k)) / wall);
-    std::printf("BENCH N=%d ranks=%d ms_per_step=%.4f steps_per_strain=%.1f s_per_strain=%.3f "
-                "ksp_its=%.2f kB_per_particle=%.2f\n",
-                s.particles.size(), ranks, 1e3 * per_step, steps_per_strain, per_step * steps_per_strain,
+    std::printf("BENCH N=%d ranks=%d ms_per_step=%.4f cpu_ms_per_step=%.4f steps_per_strain=%.1f "
+                "s_per_strain=%.3f ksp_its=%.2f kB_per_particle=%.2f\n",
+                s.particles.size(), ranks, 1e3 * per_step, 1e3 * cpu / b.steps, steps_per_strain,
+                per_step * steps_per_strain,
                 solves ? double(iterations) / solves : 0.0, ru.ru_maxrss / double(s.particles.size()));
   }
   return 0;
