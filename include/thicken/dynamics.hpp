@@ -77,7 +77,7 @@ class Dynamics {
 
   // `to` = `from` advanced by dt with the start rates (to may be from itself).
   void euler_move(const State& from, State& to, double dt) const;
-  bool predictor_is_stable(const Particles& p, const Evaluation& a, const Evaluation& b) const;
+  double predictor_change(const Particles& p, const Evaluation& a, const Evaluation& b) const;
 
   void spring_rates_per_pair(const State& s, const Evaluation& e, std::vector<Vec2>& rt,
                              std::vector<Vec2>& rr) const;

@@ -155,22 +155,21 @@ void Dynamics::euler_move(const State& from, State& to, double dt) const {
   to.box.strain = from.box.strain + dt * e0_.rate;
 }
 
-bool Dynamics::predictor_is_stable(const Particles& p, const Evaluation& a,
-                                   const Evaluation& b) const {
-  // A stiff mode stepped beyond its stability limit shows up as a predictor velocity far
-  // from the start velocity (at the limit of Heun it is its mirror image).
-  constexpr double tol = 0.5;
+double Dynamics::predictor_change(const Particles& p, const Evaluation& a,
+                                  const Evaluation& b) const {
+  // Relative change of the velocities and of γ̇ from the start to the predictor. A stiff mode
+  // stepped with dt beyond its relaxation time τ changes by ~dt/τ (at Heun's stability limit
+  // its predictor velocity is the mirror image of the start one): halving dt halves it.
   double diff = 0, ref = 0;
   for (int i = 0; i < p.size(); ++i) {
     const double a_i = p.radius[i];
     const Vec2 ua(a.V[3 * i], a.V[3 * i + 1]), ub(b.V[3 * i], b.V[3 * i + 1]);
     diff = std::max({diff, (ub - ua).norm(), a_i * std::abs(b.V[3 * i + 2] - a.V[3 * i + 2])});
-    ref = std::max({ref, ua.norm(), ub.norm(), a_i * std::abs(a.V[3 * i + 2]),
-                    a_i * std::abs(b.V[3 * i + 2])});
+    ref = std::max({ref, ua.norm(), a_i * std::abs(a.V[3 * i + 2])});
   }
-  const bool rate_ok =
-      std::abs(b.rate - a.rate) <= tol * std::max(std::abs(a.rate), std::abs(b.rate));
-  return diff <= tol * ref && rate_ok;
+  double change = ref > 0 ? diff / ref : 0;
+  if (a.rate != 0) change = std::max(change, std::abs(b.rate - a.rate) / std::abs(a.rate));
+  return change;
 }
 
 double Dynamics::finish_step(State& s) {
@@ -191,18 +190,26 @@ double Dynamics::finish_step(State& s) {
     // by 20 % per accepted step.
     if (!pred_storage_) pred_storage_ = std::make_unique<State>(prm_);
     State& q = *pred_storage_;
-    constexpr int kMaxHalvings = 40;
+    // A change that does not shrink with dt is a discontinuity of the model (a pair crossing
+    // h_cut, a contact forming), not an instability: the step is then accepted.
+    constexpr double kTolerance = 0.5;
+    constexpr int kMaxHalvings = 20;
+    double previous = HUGE_VAL;
+    bool unstable = false;
     for (;;) {
       q.box = s.box;
       q.particles = s.particles;
       q.pairs = s.pairs;
       euler_move(s, q, dt);
       evaluate(q, false, false, e1_);
-      if (predictor_is_stable(p, e0_, e1_) || rejections_ == kMaxHalvings) break;
+      const double change = predictor_change(p, e0_, e1_);
+      if (change <= kTolerance || change > 0.75 * previous || rejections_ == kMaxHalvings) break;
+      unstable = true;
+      previous = change;
       dt *= 0.5;
       ++rejections_;
     }
-    dt_limit_ = rejections_ ? dt : 1.2 * dt_limit_;
+    dt_limit_ = unstable ? dt : 1.2 * dt_limit_;
     spring_rates_per_pair(q, e1_, rt1_, rr1_);
     const auto& qp = q.pairs.pairs();
 
