@@ -21,14 +21,15 @@ include(cmake/Dependencies.cmake)
 
 # The pure physics and geometry units: no MPI, PETSc or HDF5, testable alone.
 file(GLOB_RECURSE THICKEN_PURE_SOURCES CONFIGURE_DEPENDS
-     src/core/*.cpp src/physics/*.cpp src/domain/pair*.cpp src/integrate/*.cpp)
+     src/core/*.cpp src/physics/*.cpp src/domain/pair*.cpp src/integrate/*.cpp
+     src/analysis/*.cpp)
 add_library(thicken_physics STATIC ${THICKEN_PURE_SOURCES})
 target_include_directories(thicken_physics PUBLIC include)
 target_link_libraries(thicken_physics PUBLIC Eigen3::Eigen)
 
 # Everything that talks to MPI, PETSc and HDF5.
 file(GLOB_RECURSE THICKEN_SOURCES CONFIGURE_DEPENDS
-     src/solver/*.cpp src/io/*.cpp src/analysis/*.cpp
+     src/solver/*.cpp src/io/*.cpp
      src/domain/*.cpp)
 list(FILTER THICKEN_SOURCES EXCLUDE REGEX "src/domain/pair[^/]*\\.cpp$")
 add_library(thicken_lib STATIC ${THICKEN_SOURCES})
