@@ -9,6 +9,8 @@ int command_info();
 int command_pack();
 int command_run();
 int command_bench();
+// The run file is -file or the bare argument among argv that is no option's value.
+int command_analyze(int argc, char** argv);
 
 // Exit status of a run stopped by a fatal numerical fault (NaN, failed solve).
 constexpr int kExitFault = 3;

@@ -1,0 +1,695 @@
+// Run-file reading and result writing for `thicken analyze` (docs/analysis.md §8).
+#include "thicken/analysis_io.hpp"
+#include "thicken/info.hpp"
+#include <hdf5.h>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <sstream>
+#include <type_traits>
+
+namespace thicken {
+
+static_assert(std::is_same_v<hid_t, std::int64_t>, "hid_t is stored as std::int64_t");
+
+namespace {
+
+hid_t check(hid_t id, const std::string& what) {
+  if (id < 0) throw AnalysisIOError("HDF5: cannot " + what);
+  return id;
+}
+void check(herr_t status, const char* what, const std::string& name) {
+  if (status < 0) throw AnalysisIOError(std::string("HDF5: cannot ") + what + " '" + name + "'");
+}
+
+bool has_link(hid_t loc, const std::string& name) { return H5Lexists(loc, name.c_str(), H5P_DEFAULT) > 0; }
+
+// ---- reading ---------------------------------------------------------------------------
+
+std::vector<double> read_doubles(hid_t loc, const std::string& name, hsize_t* cols = nullptr) {
+  hid_t d = H5Dopen2(loc, name.c_str(), H5P_DEFAULT);
+  if (d < 0) throw AnalysisIOError("dataset '" + name + "' missing");
+  hid_t sp = H5Dget_space(d);
+  hsize_t dims[2] = {0, 1};
+  const int rank = H5Sget_simple_extent_ndims(sp);
+  if (rank < 0 || rank > 2) {
+    H5Sclose(sp);
+    H5Dclose(d);
+    throw AnalysisIOError("dataset '" + name + "' has rank " + std::to_string(rank));
+  }
+  H5Sget_simple_extent_dims(sp, dims, nullptr);
+  if (cols) *cols = rank == 2 ? dims[1] : 1;
+  std::vector<double> v(rank == 0 ? 1 : dims[0] * (rank == 2 ? dims[1] : 1));
+  herr_t st = v.empty() ? 0 : H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Sclose(sp);
+  H5Dclose(d);
+  check(st, "read", name);
+  return v;
+}
+
+std::vector<double> read_optional(hid_t loc, const std::string& name) {
+  return has_link(loc, name) ? read_doubles(loc, name) : std::vector<double>{};
+}
+
+std::vector<Vec2> read_vec2(hid_t loc, const std::string& name) {
+  hsize_t cols = 0;
+  const std::vector<double> v = read_doubles(loc, name, &cols);
+  if (cols != 2) throw AnalysisIOError("dataset '" + name + "' is not N x 2");
+  std::vector<Vec2> out(v.size() / 2);
+  for (std::size_t k = 0; k < out.size(); ++k) out[k] = Vec2(v[2 * k], v[2 * k + 1]);
+  return out;
+}
+
+// A scalar attribute as a string (string types) or a number (numeric types).
+bool read_attribute(hid_t obj, const char* name, double* num, std::string* str) {
+  hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+  if (a < 0) return false;
+  hid_t t = H5Aget_type(a);
+  const H5T_class_t cls = H5Tget_class(t);
+  bool ok = false;
+  if (cls == H5T_STRING && str) {
+    if (H5Tis_variable_str(t) > 0) {
+      char* buf = nullptr;
+      hid_t mt = H5Tcopy(H5T_C_S1);
+      H5Tset_size(mt, H5T_VARIABLE);
+      if (H5Aread(a, mt, &buf) >= 0 && buf) {
+        *str = buf;
+        ok = true;
+      }
+      if (buf) H5free_memory(buf);
+      H5Tclose(mt);
+    } else {
+      std::vector<char> buf(H5Tget_size(t) + 1, '\0');
+      if (H5Aread(a, t, buf.data()) >= 0) {
+        *str = std::string(buf.data());
+        ok = true;
+      }
+    }
+  } else if ((cls == H5T_FLOAT || cls == H5T_INTEGER) && num) {
+    ok = H5Aread(a, H5T_NATIVE_DOUBLE, num) >= 0;
+  }
+  H5Tclose(t);
+  H5Aclose(a);
+  return ok;
+}
+
+double number_attribute(hid_t obj, const char* name, const std::string& where) {
+  double v = 0;
+  if (!read_attribute(obj, name, &v, nullptr))
+    throw AnalysisIOError("attribute '" + std::string(name) + "' of " + where + " missing");
+  return v;
+}
+
+herr_t collect_attribute(hid_t loc, const char* name, const H5A_info_t*, void* data) {
+  auto* m = static_cast<RunMetadata*>(data);
+  double v = 0;
+  std::string s;
+  if (read_attribute(loc, name, &v, &s)) {
+    hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
+    hid_t t = H5Aget_type(a);
+    if (H5Tget_class(t) == H5T_STRING) m->strings[name] = s;
+    else m->numbers[name] = v;
+    H5Tclose(t);
+    H5Aclose(a);
+  }
+  return 0;
+}
+
+// ---- writing ---------------------------------------------------------------------------
+
+void put(hid_t obj, const std::string& name, double v) {
+  hid_t sp = H5Screate(H5S_SCALAR);
+  hid_t a = check(H5Acreate2(obj, name.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT),
+                  "create attribute " + name);
+  check(H5Awrite(a, H5T_NATIVE_DOUBLE, &v), "write attribute", name);
+  H5Aclose(a);
+  H5Sclose(sp);
+}
+
+void put(hid_t obj, const std::string& name, const std::string& v) {
+  hid_t sp = H5Screate(H5S_SCALAR);
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, v.size() + 1);
+  hid_t a = check(H5Acreate2(obj, name.c_str(), t, sp, H5P_DEFAULT, H5P_DEFAULT), "create attribute " + name);
+  check(H5Awrite(a, t, v.c_str()), "write attribute", name);
+  H5Aclose(a);
+  H5Tclose(t);
+  H5Sclose(sp);
+}
+
+void put(hid_t loc, const std::string& name, const std::vector<double>& v) {
+  const hsize_t n = v.size();
+  hid_t sp = H5Screate_simple(1, &n, nullptr);
+  hid_t d = check(H5Dcreate2(loc, name.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                  "create dataset " + name);
+  if (n) check(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "write dataset", name);
+  H5Dclose(d);
+  H5Sclose(sp);
+}
+
+hid_t group(hid_t loc, const std::string& name) {
+  return check(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name);
+}
+
+// Histogram edges and centres.
+struct Layout {
+  std::vector<double> lo, hi, mid;
+};
+Layout layout_of(const Histogram& h) {
+  Layout l;
+  for (int k = 0; k < h.bins(); ++k) {
+    l.lo.push_back(h.edge(k));
+    l.hi.push_back(h.edge(k + 1));
+    l.mid.push_back(0.5 * (h.edge(k) + h.edge(k + 1)));
+  }
+  return l;
+}
+
+void put_friction(hid_t loc, const std::string& name, const FrictionStatistics& f) {
+  hid_t g = group(loc, name);
+  const Layout l = layout_of(f.hist);
+  put(g, "bin_lo", l.lo);
+  put(g, "bin_hi", l.hi);
+  put(g, "counts", f.hist.counts);
+  put(g, "density", f.hist.density());
+  put(g, "predicted", f.predicted);
+  put(g, "contacts", f.contacts);
+  put(g, "mean", f.mean);
+  put(g, "predicted_mean", f.predicted_mean);
+  put(g, "below", f.hist.below);
+  put(g, "above", f.hist.above);
+  put(g, "texture", std::string(to_string(f.texture)));
+  H5Gclose(g);
+}
+
+std::vector<double> edges_of(const GapBins& b) {
+  std::vector<double> e = {b.lo(0)};
+  for (int k = 0; k < b.size(); ++k) e.push_back(b.hi(k));
+  return e;
+}
+
+// ---- text ------------------------------------------------------------------------------
+
+std::string num(double v) {
+  if (!std::isfinite(v)) return "nan";
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+std::string json_num(double v) { return std::isfinite(v) ? num(v) : "null"; }
+
+std::string json_str(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", c);
+          out += buf;
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+struct Table {
+  std::vector<std::string> header;
+  std::vector<std::vector<double>> columns;
+  void add(const std::string& name, const std::vector<double>& col) {
+    header.push_back(name);
+    columns.push_back(col);
+  }
+  void write(const std::string& path) const {
+    std::ofstream out(path);
+    if (!out) throw AnalysisIOError("cannot write '" + path + "'");
+    for (std::size_t c = 0; c < header.size(); ++c) out << (c ? "," : "") << header[c];
+    out << "\n";
+    const std::size_t rows = columns.empty() ? 0 : columns.front().size();
+    for (std::size_t r = 0; r < rows; ++r) {
+      for (std::size_t c = 0; c < columns.size(); ++c) out << (c ? "," : "") << num(columns[c].at(r));
+      out << "\n";
+    }
+    if (!out) throw AnalysisIOError("error writing '" + path + "'");
+  }
+};
+
+std::string utc_now() {
+  std::time_t now = std::time(nullptr);
+  char buf[64];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  return buf;
+}
+
+}  // namespace
+
+// ---- metadata --------------------------------------------------------------------------
+
+double RunMetadata::number(const std::string& key, double fallback) const {
+  auto it = numbers.find(key);
+  return it == numbers.end() ? fallback : it->second;
+}
+
+std::string RunMetadata::text(const std::string& key, const std::string& fallback) const {
+  auto it = strings.find(key);
+  return it == strings.end() ? fallback : it->second;
+}
+
+RunInfo run_info(const RunMetadata& m) {
+  RunInfo r;
+  r.state = m.state;
+  r.state_message = m.state_message;
+  r.eta0 = m.number("eta0", r.eta0);
+  r.l_z = m.number("l_z", r.l_z);
+  r.a_small = m.number("a_small", r.a_small);
+  r.a_large = m.number("a_large", r.a_large);
+  r.h_r = m.number("h_r", r.h_r);
+  r.jam_rate = m.number("jam_rate", r.jam_rate);
+  r.mu_r = m.number("mu_r", r.mu_r);
+  r.mu_s = m.number("mu_s", r.mu_s);
+  r.texture_peak = m.number("texture_peak", r.texture_peak);
+  try {
+    r.mu_r_texture = parse_texture(m.text("mu_r_texture", "none"));
+    r.mu_s_texture = parse_texture(m.text("mu_s_texture", "none"));
+    r.friction_rule = parse_friction_rule(m.text("friction_rule", "min"));
+  } catch (const std::invalid_argument& e) {
+    throw AnalysisIOError(std::string("/parameters: ") + e.what());
+  }
+  return r;
+}
+
+// ---- reader ----------------------------------------------------------------------------
+
+RunFileReader::RunFileReader(const std::string& path) : path_(path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  if (H5Fis_hdf5(path.c_str()) <= 0) throw AnalysisIOError("'" + path + "' does not exist or is not an HDF5 run file");
+  file_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (file_ < 0)
+    throw AnalysisIOError("cannot open '" + path + "' (is a run still writing it?)");
+}
+
+RunFileReader::~RunFileReader() {
+  if (file_ >= 0) H5Fclose(file_);
+}
+
+RunMetadata RunFileReader::metadata() const {
+  RunMetadata m;
+  read_attribute(file_, "state", nullptr, &m.state);
+  read_attribute(file_, "state_message", nullptr, &m.state_message);
+  if (!has_link(file_, "parameters")) throw AnalysisIOError(path_ + ": no /parameters group");
+  hid_t g = H5Gopen2(file_, "parameters", H5P_DEFAULT);
+  hsize_t idx = 0;
+  H5Aiterate2(g, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_attribute, &m);
+  H5Gclose(g);
+  return m;
+}
+
+TimeSeries RunFileReader::timeseries() const {
+  TimeSeries ts;
+  if (!has_link(file_, "timeseries")) return ts;
+  hid_t g = H5Gopen2(file_, "timeseries", H5P_DEFAULT);
+  try {
+    if (!has_link(g, "strain") || !has_link(g, "time")) {
+      H5Gclose(g);
+      return ts;
+    }
+    ts.time = read_doubles(g, "time");
+    ts.strain = read_doubles(g, "strain");
+    ts.dt = read_optional(g, "dt");
+    ts.shear_rate = read_optional(g, "shear_rate");
+    ts.stress_xy = read_optional(g, "stress_xy");
+    const auto hydro = read_optional(g, "stress_hydro"), contact = read_optional(g, "stress_contact"),
+               rep = read_optional(g, "stress_repulsion");
+    if (!hydro.empty() && hydro.size() == contact.size() && hydro.size() == rep.size()) {
+      ts.particle_xy.resize(hydro.size());
+      for (std::size_t k = 0; k < hydro.size(); ++k) ts.particle_xy[k] = hydro[k] + contact[k] + rep[k];
+    }
+    ts.sigma_xx = read_optional(g, "sigma_xx");
+    ts.sigma_yy = read_optional(g, "sigma_yy");
+    ts.contacts = read_optional(g, "contacts");
+    ts.z = read_optional(g, "z");
+    ts.z_net = read_optional(g, "z_net");
+    ts.overlap_mean = read_optional(g, "overlap_mean");
+    ts.overlap_max = read_optional(g, "overlap_max");
+    ts.sliding_capped = read_optional(g, "sliding_capped");
+    ts.rolling_capped = read_optional(g, "rolling_capped");
+  } catch (const AnalysisIOError& e) {
+    H5Gclose(g);
+    throw AnalysisIOError(path_ + ": /timeseries: " + e.what());
+  }
+  H5Gclose(g);
+  const std::size_t n = ts.rows();
+  for (const auto* c : {&ts.time, &ts.dt, &ts.shear_rate, &ts.stress_xy, &ts.particle_xy, &ts.sigma_xx,
+                        &ts.sigma_yy, &ts.contacts, &ts.z, &ts.z_net, &ts.overlap_mean, &ts.overlap_max,
+                        &ts.sliding_capped, &ts.rolling_capped})
+    if (!c->empty() && c->size() != n)
+      throw AnalysisIOError(path_ + ": /timeseries columns have different lengths");
+  return ts;
+}
+
+std::vector<SnapshotInfo> RunFileReader::snapshots() const {
+  std::vector<SnapshotInfo> out;
+  if (!has_link(file_, "snapshots")) return out;
+  hid_t g = H5Gopen2(file_, "snapshots", H5P_DEFAULT);
+  H5G_info_t info;
+  H5Gget_info(g, &info);
+  std::vector<int> indices;
+  for (hsize_t k = 0; k < info.nlinks; ++k) {
+    char name[64];
+    if (H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT) < 0) continue;
+    char* end = nullptr;
+    const long v = std::strtol(name, &end, 10);
+    if (end && *end == '\0' && end != name) indices.push_back(static_cast<int>(v));
+  }
+  std::sort(indices.begin(), indices.end());
+  try {
+    for (int k : indices) {
+      const std::string name = std::to_string(k);
+      const std::string where = path_ + ":/snapshots/" + name;
+      hid_t s = H5Gopen2(g, name.c_str(), H5P_DEFAULT);
+      SnapshotInfo si;
+      si.index = k;
+      try {
+        si.strain = number_attribute(s, "strain", where);
+        si.time = number_attribute(s, "time", where);
+        si.shear_rate = number_attribute(s, "shear_rate", where);
+        si.Lx = number_attribute(s, "Lx", where);
+        si.Ly = number_attribute(s, "Ly", where);
+        si.le_offset = number_attribute(s, "le_offset", where);
+      } catch (...) {
+        H5Gclose(s);
+        throw;
+      }
+      H5Gclose(s);
+      out.push_back(si);
+    }
+  } catch (...) {
+    H5Gclose(g);
+    throw;
+  }
+  H5Gclose(g);
+  return out;
+}
+
+Snapshot RunFileReader::snapshot(int index) const {
+  const std::string name = "snapshots/" + std::to_string(index);
+  const std::string where = path_ + ":/" + name;
+  if (!has_link(file_, "snapshots") || !has_link(file_, name)) throw AnalysisIOError(where + " missing");
+  hid_t g = H5Gopen2(file_, name.c_str(), H5P_DEFAULT);
+  Snapshot s;
+  s.index = index;
+  try {
+    s.strain = number_attribute(g, "strain", where);
+    s.time = number_attribute(g, "time", where);
+    s.shear_rate = number_attribute(g, "shear_rate", where);
+    s.Lx = number_attribute(g, "Lx", where);
+    s.Ly = number_attribute(g, "Ly", where);
+    s.le_offset = number_attribute(g, "le_offset", where);
+    s.pos = read_vec2(g, "position");
+    s.vel = read_vec2(g, "velocity");
+    s.radius = read_doubles(g, "radius");
+    s.omega = read_doubles(g, "omega");
+    if (has_link(g, "contacts")) {
+      s.contact_mu_r = read_optional(g, "contacts/mu_r");
+      s.contact_mu_s = read_optional(g, "contacts/mu_s");
+    }
+  } catch (const AnalysisIOError& e) {
+    H5Gclose(g);
+    throw AnalysisIOError(where + ": " + e.what());
+  }
+  H5Gclose(g);
+  const std::size_t n = s.pos.size();
+  if (s.vel.size() != n || s.radius.size() != n || s.omega.size() != n)
+    throw AnalysisIOError(where + ": position, velocity, radius and omega differ in length");
+  return s;
+}
+
+// ---- results ---------------------------------------------------------------------------
+
+std::vector<std::pair<std::string, double>> summary_numbers(const AnalysisResults& r) {
+  const Rheology& h = r.rheology;
+  const AnalysisOptions& o = r.setup.options;
+  const double outside = r.omega_pdf.below + r.omega_pdf.above;
+  return {
+      {"from_strain", o.from_strain},
+      {"jammed", r.flow.jammed ? 1.0 : 0.0},
+      {"strain_start", h.strain_start},
+      {"strain_end", h.strain_end},
+      {"time_span", h.time_span},
+      {"intervals", double(h.intervals)},
+      {"mean_shear_rate", h.mean_rate},
+      {"mean_shear_rate_err", h.mean_rate_err},
+      {"std_shear_rate", h.std_rate},
+      {"stress_xy", h.stress_xy},
+      {"eta_r", h.eta_r},
+      {"eta_r_err", h.eta_r_err},
+      {"particle_shear_stress", h.particle_xy},
+      {"pressure", h.pressure},
+      {"mu_macro", h.mu},
+      {"mu_macro_err", h.mu_err},
+      {"contacts", h.contacts},
+      {"z", h.z},
+      {"z_net", h.z_net},
+      {"z_net_err", h.z_net_err},
+      {"overlap_mean", h.overlap_mean},
+      {"overlap_max", h.overlap_max},
+      {"sliding_capped_fraction", h.sliding_capped},
+      {"rolling_capped_fraction", h.rolling_capped},
+      {"snapshots_total", double(r.snapshots_total)},
+      {"snapshots_used", double(r.snapshots.size())},
+      {"phi", r.phi},
+      {"T_g", r.T_g},
+      {"T_g_err", r.T_g_err},
+      {"T_rot", r.T_rot},
+      {"T_rot_err", r.T_rot_err},
+      {"T_ratio", r.T_ratio},
+      {"C_omega_contact", r.C_w_contact},
+      {"C_vx_contact", r.C_vx_contact},
+      {"C_vy_contact", r.C_vy_contact},
+      {"contact_pairs", r.corr.pairs.empty() ? kNaN : r.corr.pairs.front()},
+      {"g_contact", r.corr.g.empty() ? kNaN : r.corr.g.front()},
+      {"omega_samples", r.omega_pdf.total()},
+      {"omega_outside_fraction", r.omega_pdf.total() > 0 ? outside / r.omega_pdf.total() : kNaN},
+      {"mu_r_contacts", r.mu_r.contacts},
+      {"mu_r_mean", r.mu_r.mean},
+      {"mu_r_predicted_mean", r.mu_r.predicted_mean},
+      {"mu_s_contacts", r.mu_s.contacts},
+      {"mu_s_mean", r.mu_s.mean},
+      {"mu_s_predicted_mean", r.mu_s.predicted_mean},
+      {"corr_range", o.corr_range},
+      {"corr_bins", double(o.corr_bins)},
+      {"omega_max", o.omega_max},
+      {"omega_bins", double(o.omega_bins)},
+      {"mu_bins", double(o.mu_bins)},
+      {"blocks", double(o.blocks)},
+  };
+}
+
+std::vector<std::pair<std::string, std::string>> summary_strings(const AnalysisResults& r) {
+  return {{"state", r.flow.state},
+          {"file_state", r.setup.run.state},
+          {"jam_reason", r.flow.jammed ? r.flow.reason : std::string()},
+          {"mu_r_texture", to_string(r.setup.run.mu_r_texture)},
+          {"mu_s_texture", to_string(r.setup.run.mu_s_texture)},
+          {"friction_rule", to_string(r.setup.run.friction_rule)}};
+}
+
+void write_analysis_h5(const std::string& run_path, const AnalysisResults& r) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  hid_t f = H5Fopen(run_path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  if (f < 0) throw AnalysisIOError("cannot open '" + run_path + "' for writing /analysis");
+  try {
+    if (has_link(f, "analysis")) check(H5Ldelete(f, "analysis", H5P_DEFAULT), "replace", "/analysis");
+    hid_t a = group(f, "analysis");
+    for (const auto& [k, v] : summary_numbers(r)) put(a, k, v);
+    for (const auto& [k, v] : summary_strings(r)) put(a, k, v);
+    put(a, "code_version", code_version());
+    put(a, "analysed_at", utc_now());
+
+    hid_t g = group(a, "rheology");
+    const BlockEstimate& eb = r.rheology.eta_blocks;
+    put(g, "block_strain_lo", eb.lo);
+    put(g, "block_strain_hi", eb.hi);
+    put(g, "block_eta_r", eb.block_value);
+    put(g, "block_mu_macro_strain_lo", r.rheology.mu_blocks.lo);
+    put(g, "block_mu_macro_strain_hi", r.rheology.mu_blocks.hi);
+    put(g, "block_mu_macro", r.rheology.mu_blocks.block_value);
+    H5Gclose(g);
+
+    g = group(a, "snapshots");
+    std::vector<double> idx, strain, rate, np, nc, tg, tr;
+    for (const SnapshotRecord& s : r.snapshots) {
+      idx.push_back(s.index);
+      strain.push_back(s.strain);
+      rate.push_back(s.shear_rate);
+      np.push_back(s.particles);
+      nc.push_back(s.contacts);
+      tg.push_back(s.T_g);
+      tr.push_back(s.T_rot);
+    }
+    put(g, "index", idx);
+    put(g, "strain", strain);
+    put(g, "shear_rate", rate);
+    put(g, "particles", np);
+    put(g, "contacts", nc);
+    put(g, "T_g", tg);
+    put(g, "T_rot", tr);
+    H5Gclose(g);
+
+    g = group(a, "omega_pdf");
+    const Layout l = layout_of(r.omega_pdf);
+    put(g, "bin_lo", l.lo);
+    put(g, "bin_hi", l.hi);
+    put(g, "counts", r.omega_pdf.counts);
+    put(g, "density", r.omega_pdf.density());
+    put(g, "below", r.omega_pdf.below);
+    put(g, "above", r.omega_pdf.above);
+    put(g, "total", r.omega_pdf.total());
+    H5Gclose(g);
+
+    g = group(a, "correlation");
+    const Correlations& c = r.corr;
+    put(g, "bin_edges", edges_of(r.setup.gaps));
+    put(g, "bin_lo", c.lo);
+    put(g, "bin_hi", c.hi);
+    put(g, "bin_mid", c.mid);
+    put(g, "pairs", c.pairs);
+    put(g, "C_vx", c.C_vx);
+    put(g, "C_vy", c.C_vy);
+    put(g, "C_omega", c.C_w);
+    put(g, "g", c.g);
+    put(g, "g_ss", c.g_ss);
+    put(g, "g_sl", c.g_sl);
+    put(g, "g_ll", c.g_ll);
+    put(g, "mean_vx2", c.mean_vx2);
+    put(g, "mean_vy2", c.mean_vy2);
+    put(g, "mean_omega2", c.mean_w2);
+    put(g, "h_r", r.setup.gaps.h_r);
+    H5Gclose(g);
+
+    g = group(a, "contacts");
+    put_friction(g, "mu_r", r.mu_r);
+    put_friction(g, "mu_s", r.mu_s);
+    H5Gclose(g);
+    H5Gclose(a);
+  } catch (...) {
+    H5Fclose(f);
+    throw;
+  }
+  if (H5Fclose(f) < 0) throw AnalysisIOError("error closing '" + run_path + "'");
+}
+
+void write_analysis_json(const std::string& json_path, const std::string& run_path, const AnalysisResults& r,
+                         const RunMetadata& meta) {
+  std::ofstream out(json_path);
+  if (!out) throw AnalysisIOError("cannot write '" + json_path + "'");
+  out << "{\n  \"file\": " << json_str(run_path) << ",\n  \"code_version\": " << json_str(code_version())
+      << ",\n  \"analysed_at\": " << json_str(utc_now());
+  for (const auto& [k, v] : summary_strings(r)) out << ",\n  " << json_str(k) << ": " << json_str(v);
+  for (const auto& [k, v] : summary_numbers(r)) out << ",\n  " << json_str(k) << ": " << json_num(v);
+  out << ",\n  \"parameters\": {";
+  bool first = true;
+  for (const auto& [k, v] : meta.numbers) {
+    out << (first ? "\n" : ",\n") << "    " << json_str(k) << ": " << json_num(v);
+    first = false;
+  }
+  for (const auto& [k, v] : meta.strings) {
+    out << (first ? "\n" : ",\n") << "    " << json_str(k) << ": " << json_str(v);
+    first = false;
+  }
+  out << "\n  }\n}\n";
+  if (!out) throw AnalysisIOError("error writing '" + json_path + "'");
+}
+
+std::vector<std::string> write_analysis_csv(const std::string& stem, const AnalysisResults& r) {
+  std::vector<std::string> paths;
+  auto emit = [&](const std::string& name, const Table& t) {
+    const std::string p = stem + "." + name + ".csv";
+    t.write(p);
+    paths.push_back(p);
+  };
+  {
+    Table t;
+    const BlockEstimate& eb = r.rheology.eta_blocks;
+    const BlockEstimate& mb = r.rheology.mu_blocks;
+    std::vector<double> mu(eb.lo.size(), kNaN);
+    for (std::size_t k = 0; k < eb.lo.size(); ++k)
+      for (std::size_t m = 0; m < mb.lo.size(); ++m)
+        if (mb.lo[m] == eb.lo[k]) mu[k] = mb.block_value[m];
+    t.add("strain_lo", eb.lo);
+    t.add("strain_hi", eb.hi);
+    t.add("eta_r", eb.block_value);
+    t.add("mu_macro", mu);
+    emit("rheology_blocks", t);
+  }
+  {
+    Table t;
+    std::vector<double> idx, strain, rate, np, nc, tg, tr;
+    for (const SnapshotRecord& s : r.snapshots) {
+      idx.push_back(s.index);
+      strain.push_back(s.strain);
+      rate.push_back(s.shear_rate);
+      np.push_back(s.particles);
+      nc.push_back(s.contacts);
+      tg.push_back(s.T_g);
+      tr.push_back(s.T_rot);
+    }
+    t.add("snapshot", idx);
+    t.add("strain", strain);
+    t.add("shear_rate", rate);
+    t.add("particles", np);
+    t.add("contacts", nc);
+    t.add("T_g", tg);
+    t.add("T_rot", tr);
+    emit("snapshots", t);
+  }
+  {
+    Table t;
+    const Layout l = layout_of(r.omega_pdf);
+    t.add("omega_lo", l.lo);
+    t.add("omega_hi", l.hi);
+    t.add("omega_mid", l.mid);
+    t.add("count", r.omega_pdf.counts);
+    t.add("density", r.omega_pdf.density());
+    emit("omega_pdf", t);
+  }
+  {
+    Table t;
+    const Correlations& c = r.corr;
+    t.add("h_lo", c.lo);
+    t.add("h_hi", c.hi);
+    t.add("h_mid", c.mid);
+    t.add("pairs", c.pairs);
+    t.add("C_vx", c.C_vx);
+    t.add("C_vy", c.C_vy);
+    t.add("C_omega", c.C_w);
+    t.add("g", c.g);
+    t.add("g_ss", c.g_ss);
+    t.add("g_sl", c.g_sl);
+    t.add("g_ll", c.g_ll);
+    emit("correlation", t);
+  }
+  for (const auto* f : {&r.mu_r, &r.mu_s}) {
+    Table t;
+    const Layout l = layout_of(f->hist);
+    t.add("mu_lo", l.lo);
+    t.add("mu_hi", l.hi);
+    t.add("mu_mid", l.mid);
+    t.add("count", f->hist.counts);
+    t.add("density", f->hist.density());
+    t.add("predicted_density", f->predicted);
+    emit(f == &r.mu_r ? "mu_r" : "mu_s", t);
+  }
+  return paths;
+}
+
+}  // namespace thicken
