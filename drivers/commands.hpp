@@ -14,6 +14,9 @@ int command_analyze(int argc, char** argv);
 
 // Exit status of a run stopped by a fatal numerical fault (NaN, failed solve).
 constexpr int kExitFault = 3;
+// Exit status of a run stopped by SIGTERM or SIGUSR1 after writing its checkpoint: continue
+// it with -restart (EX_TEMPFAIL of sysexits.h; jobscripts/ resubmit on it).
+constexpr int kExitInterrupted = 75;
 
 // Packs (or reads -init) the initial configuration for the parameters.
 Configuration initial_configuration(const Params& p);

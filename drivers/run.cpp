@@ -1,5 +1,7 @@
-// `thicken run`: the time loop with output, progress, jamming and fault handling.
+// `thicken run`: the time loop with output, progress, jamming, fault handling, checkpoints,
+// restart and the stop signals.
 #include "commands.hpp"
+#include "thicken/checkpoint.hpp"
 #include "thicken/jamming.hpp"
 #include "thicken/observables.hpp"
 #include "thicken/options.hpp"
@@ -9,7 +11,10 @@
 #include <petscsys.h>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <memory>
+#include <optional>
 #include <sstream>
 
 namespace thicken {
@@ -46,29 +51,114 @@ std::string format_number(double v) {
   return buf;
 }
 
+volatile std::sig_atomic_t stop_signal = 0;
+
+void on_stop_signal(int sig) { stop_signal = sig; }
+
+// SIGTERM and SIGUSR1 (what SLURM sends before the time limit) ask the run to stop after the
+// current step with a checkpoint. Installed after PetscInitialize: they replace PETSc's.
+void install_stop_handlers() {
+  struct sigaction sa = {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESTART;
+  sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGUSR1, &sa, nullptr);
+}
+
+std::string string_option(const char* name) {
+  char buf[PETSC_MAX_PATH_LEN] = "";
+  PetscBool set = PETSC_FALSE;
+  PetscOptionsGetString(nullptr, nullptr, name, buf, sizeof buf, &set);
+  return set ? buf : "";
+}
+
+// The parameters of a restart: the checkpoint's, with the options given now on top. Only the
+// target strain (to extend the run) and options that affect nothing but output may change.
+Params restart_params(const Checkpoint& ck, const std::string& path) {
+  Params p = read_params(ck.params);
+  static const char* may_change[] = {"strain", "progress_every", "snapshot_every",
+                                     "checkpoint_every_strain", "checkpoint_every_minutes", "output"};
+  std::string bad;
+  for (const ParameterDifference& d : differing_parameters(p, ck.params)) {
+    bool ok = false;
+    for (const char* m : may_change) ok = ok || d.name == m;
+    if (ok) continue;
+    bad += (d.name == "control" ? " stress/rate control (-stress, -shear_rate): " : " -" + d.name + " ") +
+           d.a + " (checkpoint: " + d.b + ")";
+  }
+  if (!bad.empty())
+    throw OptionError("option(s) contradicting the checkpoint '" + path + "':" + bad +
+                      ". A restart continues the same run: only -strain (to extend it) and the "
+                      "output options -progress_every, -snapshot_every, -checkpoint_every_* may change");
+  const std::string output = output_of_checkpoint(path);
+  if (p.output != ck.params.output && p.output != output)
+    throw OptionError("option -output " + p.output + " contradicts the checkpoint '" + path +
+                      "', which continues the run '" + output + "'");
+  p.output = output;
+  if (!(p.strain > ck.box.strain))
+    throw OptionError("the checkpoint '" + path + "' is at strain " + format_number(ck.box.strain) +
+                      ", at or beyond -strain " + format_number(p.strain) +
+                      ": give a larger -strain to extend the run");
+  return p;
+}
+
+// The first multiple of `every` above x.
+double next_multiple(double x, double every) { return (std::floor(x / every) + 1) * every; }
+
 }  // namespace
 
 int command_run() {
-  const Params p = read_params();
+  // -restart is read first: the checkpoint supplies the defaults of every other option.
+  const std::string restart = string_option("-restart");
+  std::optional<CheckpointRead> resumed;
+  if (!restart.empty()) {
+    resumed = read_checkpoint(restart);
+    if (!resumed->warning.empty() && is_root())
+      std::fprintf(stderr, "thicken: warning: %s\n", resumed->warning.c_str());
+  }
+  const Params p = resumed ? restart_params(resumed->checkpoint, restart) : read_params();
   PetscResistanceSolver solver(PETSC_COMM_WORLD, p.pc_lag);  // reads -ksp_*/-pc_*
   if (help_requested()) return 0;
   const int size = require_one_rank("run");
+  install_stop_handlers();
 
   const bool root = is_root();
-  const Configuration c = initial_configuration(p);
   State s(p);
-  s.box = c.box;
-  s.particles = c.particles;
+  Dynamics dyn(p, solver);
+  RunBookkeeping book;
+  if (resumed) {
+    restore_checkpoint(resumed->checkpoint, s, dyn, solver);
+    book = resumed->checkpoint.run;
+  } else {
+    const Configuration c = initial_configuration(p);
+    s.box = c.box;
+    s.particles = c.particles;
+  }
   const int N = s.particles.size();
 
-  Dynamics dyn(p, solver);
   // The first solve reads the remaining solver options (-mat_type, -mat_mumps_*): only then
-  // can unknown options be told apart, and only then is the run file created.
+  // can unknown options be told apart, and only then is the run file created or reopened.
   const Evaluation* e = &dyn.begin_step(s);
   reject_unused_options();
-  RunFile out(p.output + ".h5", p.force);
-  out.write_parameters(p, size);
-  if (root)
+  const std::string run_path = p.output + ".h5";
+  std::unique_ptr<RunFile> out;
+  if (resumed) {
+    const Checkpoint& ck = resumed->checkpoint;
+    out = std::make_unique<RunFile>(run_path, RunFileAppend{book.timeseries_rows, book.snapshots, ck.run_id});
+  } else {
+    out = std::make_unique<RunFile>(run_path, p.force);
+    // Checkpoints of that name belong to a run this file replaces: a restart must not find them.
+    for (const std::string& old : {checkpoint_path(p.output), previous_checkpoint_path(p.output),
+                                   checkpoint_path(p.output) + ".tmp"})
+      std::remove(old.c_str());
+  }
+  out->write_parameters(p, size);
+  if (root && resumed)
+    std::printf("thicken run: restart from %s at strain %.6g (step %lld) -> strain %g, appending to %s\n",
+                resumed->path.c_str(), s.box.strain, static_cast<long long>(s.step), p.strain,
+                run_path.c_str());
+  else if (root)
     std::printf("thicken run: N = %d, phi = %.4f, %s = %g, mu_s = %g%s, mu_r = %s, strain %g -> %s.h5\n",
                 N, area_fraction(s.box, s.particles.radius),
                 p.control == Control::stress ? "stress" : "shear_rate",
@@ -80,21 +170,55 @@ int command_run() {
                 p.strain, p.output.c_str());
 
   JamDetector jam(p.jam_rate, p.jam_steps);
-  double next_snapshot = 0, next_progress = 0;
+  jam.restore(book.jam_slow_steps);
+  double next_snapshot = book.next_snapshot, next_progress = book.next_progress;
+  if (resumed && p.strain != resumed->checkpoint.params.strain)  // progress is a fraction of -strain
+    next_progress = next_multiple(s.box.strain / p.strain, p.progress_every);
+  double strain_sum_rate = book.strain_sum_rate, time_steady = book.time_steady,
+         stress_sum = book.stress_sum;  // ∫γ̇ dt, ∫dt, ∫σ_xy dt
   const double t_start = now();
-  double last_flush = t_start;
-  double strain_sum_rate = 0, time_steady = 0, stress_sum = 0;  // ∫γ̇ dt, ∫dt, ∫σ_xy dt
+  double last_flush = t_start, last_checkpoint = t_start;
+  double next_checkpoint = p.checkpoint_every_strain > 0
+                               ? next_multiple(s.box.strain, p.checkpoint_every_strain) : HUGE_VAL;
   std::string state = "completed", message;
   int status = 0;
   std::int64_t steps = 0;
+
+  // The state between finish_step and the next begin_step, with the bookkeeping that goes
+  // with it. Writing it never changes the trajectory.
+  auto capture = [&] {
+    const RunBookkeeping b{next_snapshot, next_progress, strain_sum_rate, time_steady, stress_sum,
+                           jam.slow_steps(), out->rows(), out->snapshots()};
+    return capture_checkpoint(p, size, out->run_id(), s, dyn, solver, b);
+  };
+  // The run file is flushed first, so that it holds at least the rows the checkpoint counts.
+  // A checkpoint that cannot be written is not fatal: the previous one still continues the run.
+  auto commit = [&](const Checkpoint& c) {
+    StageScope io(Stage::io);
+    out->flush();
+    last_flush = last_checkpoint = now();
+    if (p.checkpoint_every_strain > 0) next_checkpoint = next_multiple(s.box.strain, p.checkpoint_every_strain);
+    if (!root) return true;
+    try {
+      write_checkpoint(p.output, c);
+      return true;
+    } catch (const CheckpointError& err) {
+      std::fprintf(stderr, "thicken: warning: checkpoint not written: %s\n", err.what());
+      return false;
+    }
+  };
+  auto check_finite = [&] {
+    if (const std::string bad = non_finite(s, *e); !bad.empty())
+      throw SolveError("non-finite " + bad + " at step " + std::to_string(s.step));
+  };
+
   try {
+    check_finite();
     while (s.box.strain < p.strain) {
       const double t0 = now();
-      if (const std::string bad = non_finite(s, *e); !bad.empty())
-        throw SolveError("non-finite " + bad + " at step " + std::to_string(s.step));
       if (s.box.strain >= next_snapshot) {
         StageScope io(Stage::io);
-        out.write_snapshot(s, e);
+        out->write_snapshot(s, e);
         next_snapshot += p.snapshot_every;
       }
       Row row = timeseries_row(s, *e, 0.0, p.h_r, 0.0);
@@ -111,10 +235,10 @@ int command_run() {
       }
       if (s.step % p.timeseries_every == 0) {
         StageScope io(Stage::io);
-        out.append_row(row);
+        out->append_row(row);
         // Flush now and then so that a killed job leaves a readable file.
         if (now() - last_flush > 30) {
-          out.flush();
+          out->flush();
           last_flush = now();
         }
       }
@@ -123,13 +247,13 @@ int command_run() {
         strain_sum_rate += step_rate * dt;
         stress_sum += row_value(row, "stress_xy") * dt;
       }
-      if (p.control == Control::stress && jam.update(step_rate)) {
+      const bool jammed = p.control == Control::stress && jam.update(step_rate);
+      if (jammed) {
         state = "jammed";
         std::ostringstream m;
         m << "|shear rate| < " << p.jam_rate << " for " << p.jam_steps << " steps at strain "
           << s.box.strain;
         message = m.str();
-        break;
       }
       if (root && s.box.strain >= next_progress * p.strain) {
         const double elapsed = now() - t_start;
@@ -140,26 +264,49 @@ int command_run() {
         std::fflush(stdout);
         next_progress += p.progress_every;
       }
+      const int signal = stop_signal;
+      const bool due = jammed || signal || s.box.strain >= p.strain || s.box.strain >= next_checkpoint ||
+                       (p.checkpoint_every_minutes > 0 && now() - last_checkpoint >= 60 * p.checkpoint_every_minutes);
+      std::optional<Checkpoint> pending;
+      if (due) pending = capture();
+      if (signal) {
+        state = "interrupted";
+        message = std::string(signal == SIGTERM ? "SIGTERM" : "SIGUSR1") + " at strain " +
+                  format_number(s.box.strain) + ": continue with -restart " + checkpoint_path(p.output);
+        status = commit(*pending) ? kExitInterrupted : 1;
+        break;
+      }
+      if (jammed) {
+        commit(*pending);
+        break;
+      }
       e = &dyn.begin_step(s);
+      check_finite();
+      // Only a state whose next evaluation succeeded is checkpointed: a fault keeps the last
+      // good checkpoint.
+      if (pending) commit(*pending);
     }
-    out.write_snapshot(s, e);  // the final state with its velocities
+    if (state == "completed" || state == "jammed")
+      out->write_snapshot(s, e);  // the final state with its velocities
   } catch (const SolveError& err) {
     state = "failed";
     message = err.what();
     status = kExitFault;
-    out.write_snapshot(s, nullptr);  // the last configuration reached
+    out->write_snapshot(s, nullptr);  // the last configuration reached
   }
-  out.set_state(state, message);
-  out.flush();
+  out->set_state(state, message);
+  out->flush();
 
   const double wall = now() - t_start;
   if (root) {
     if (state == "jammed") std::printf("JAMMED: %s\n", message.c_str());
     if (state == "failed") std::fprintf(stderr, "thicken: run stopped: %s\n", message.c_str());
+    if (state == "interrupted")
+      std::fprintf(stderr, "thicken: interrupted by %s (exit status %d)\n", message.c_str(), status);
     std::printf("done: %lld steps, strain %.4f, wall %.1f s (%.3g ms/step, %.0f steps/strain)\n",
                 static_cast<long long>(steps), s.box.strain, wall, 1e3 * wall / std::max<std::int64_t>(steps, 1),
                 s.box.strain > 0 ? steps / s.box.strain : 0.0);
-    if (time_steady > 0)
+    if (time_steady > 0 && state != "interrupted")
       // ⟨γ̇⟩ = strain/time over the window; η_r = ⟨σ_xy⟩/(η0 ℓ_z ⟨γ̇⟩) (observables.md).
       std::printf("steady state (strain >= %g): <shear_rate> = %.5g, eta_r = %.5g\n", p.steady_from,
                   strain_sum_rate / time_steady,

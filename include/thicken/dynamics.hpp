@@ -48,6 +48,15 @@ struct Evaluation {
   double interaction_power = 0;   // P_P
 };
 
+// What the next steps depend on beyond the State, for checkpoints: the stability limit of
+// dt and the solutions the next solves start from (3 per particle, in particle order; empty
+// before the first solve). `start_*` warm-start the next begin_step, `predictor_*` the next
+// predictor (V is an initial guess only under rate control).
+struct DynamicsMemory {
+  double dt_limit = HUGE_VAL;
+  std::vector<double> start_VE, start_VP, start_V, predictor_VE, predictor_VP, predictor_V;
+};
+
 class Dynamics {
  public:
   Dynamics(const Params& prm, ResistanceSolver& solver) : prm_(prm), solver_(solver) {}
@@ -65,6 +74,11 @@ class Dynamics {
   // Predictor evaluations rejected as unstable in the last step (each halved dt).
   int rejections() const { return rejections_; }
   const Params& params() const { return prm_; }
+
+  // Saved between finish_step and the next begin_step; restored before that begin_step, it
+  // makes the continuation identical to the uninterrupted run.
+  DynamicsMemory memory() const;
+  void restore(const DynamicsMemory& m);
 
  private:
   const Params& prm_;

@@ -15,6 +15,8 @@ class JamDetector {
     return run_ >= steps_;
   }
   int slow_steps() const { return run_; }
+  // Continues a count saved by a checkpoint.
+  void restore(int slow_steps) { run_ = slow_steps; }
 
  private:
   double threshold_;

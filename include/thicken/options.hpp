@@ -12,7 +12,8 @@ struct OptionError : std::invalid_argument {
 };
 
 // Reads every option of `Params` (printing them with defaults under -help) and validates.
-Params read_params();
+// Options not given keep their value in `defaults` (a restart passes the checkpoint's).
+Params read_params(const Params& defaults = Params());
 // Checks values and their consistency; throws OptionError.
 void validate(const Params& p);
 // Throws OptionError naming every option in the database that no part of the program read.

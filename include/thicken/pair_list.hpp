@@ -42,6 +42,18 @@ class PairList {
   std::vector<PairIndex> indices() const;
   int rebuilds() const { return rebuilds_; }
 
+  // The rebuild bookkeeping, for checkpoints: displacements since the last build (indexed
+  // like the particles; empty before the first build) and the strain at that build.
+  const std::vector<Vec2>& moved() const { return moved_; }
+  double strain_at_build() const { return strain_at_build_; }
+  // Puts back a list saved with the accessors above (local indices of the same particles).
+  void restore(std::vector<Pair> pairs, std::vector<Vec2> moved, double strain_at_build, int rebuilds) {
+    pairs_ = std::move(pairs);
+    moved_ = std::move(moved);
+    strain_at_build_ = strain_at_build;
+    rebuilds_ = rebuilds;
+  }
+
  private:
   double range_, skin_;
   std::vector<Pair> pairs_;

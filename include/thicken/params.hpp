@@ -54,6 +54,9 @@ struct Params {
   int timeseries_every = 1;        // record every k-th step
   double steady_from = 2.0;
   double progress_every = 0.05;    // fraction of the strain between progress lines
+  double checkpoint_every_strain = 0.5;   // strain between checkpoints (0: none by strain)
+  double checkpoint_every_minutes = 30;   // wall-clock minutes between checkpoints (0: none)
+  std::string restart;             // checkpoint to continue from (`thicken run -restart`)
 
   ContactParams contact() const { return {h_r, h_min, kn}; }
   LubricationParams lubrication() const { return {h_cut, h_min}; }

@@ -7,8 +7,19 @@
 #pragma once
 #include "thicken/resistance_solver.hpp"
 #include <petscksp.h>
+#include <cstdint>
+#include <optional>
 
 namespace thicken {
+
+// The preconditioner's lag, for checkpoints: assemblies since the last factorisation and,
+// when the next assembly is to reuse that factor, the matrix it was computed from (CSR of
+// the rows of this rank; only meaningful for a restart on the same rank count and pattern).
+struct SolverLag {
+  long since_factor = 0;
+  std::vector<std::int64_t> row_start, columns;  // empty: the next assembly refactorises
+  std::vector<double> values;
+};
 
 class PetscResistanceSolver : public ResistanceSolver {
  public:
@@ -26,6 +37,12 @@ class PetscResistanceSolver : public ResistanceSolver {
 
   KSP ksp() const { return ksp_; }
 
+  SolverLag lag_state() const;
+  // Applied by the next begin_assembly that keeps the pattern (a new pattern refactorises
+  // anyway): the factor is recomputed from the saved matrix, so that the lagged solves that
+  // follow are those of the uninterrupted run.
+  void restore_lag(SolverLag lag) { pending_lag_ = std::move(lag); }
+
  private:
   MPI_Comm comm_;
   int pc_lag_;
@@ -37,7 +54,11 @@ class PetscResistanceSolver : public ResistanceSolver {
   Mat A_ = nullptr;
   Vec b_ = nullptr, x_ = nullptr, r_ = nullptr;
   KSP ksp_ = nullptr;
+  Mat factored_ = nullptr;  // copy of the matrix of the current factor (pc_lag > 1)
+  std::optional<SolverLag> pending_lag_;
   void create_matrix(int n, const std::vector<PairIndex>& pattern);
+  void keep_factored_matrix();
+  void apply_lag(const SolverLag& lag);
   void initial_guess(const std::vector<double>& x);  // into x_, for the rhs in b_
 };
 

@@ -21,14 +21,27 @@ struct Configuration {
   std::vector<int> source_line;  // text input: the line each particle came from
 };
 
+// How much of an existing run file a restart keeps (the counts its checkpoint recorded).
+struct RunFileAppend {
+  std::int64_t rows = 0;   // /timeseries rows
+  int snapshots = 0;       // /snapshots/<k>, k < snapshots
+  std::string run_id;      // must match the file's run_id attribute
+};
+
 class RunFile {
  public:
   // Creates <path>; refuses to replace an existing file unless overwrite.
   RunFile(const std::string& path, bool overwrite);
+  // Reopens <path> to continue a run: truncates /timeseries to keep.rows and removes the
+  // snapshots from keep.snapshots on, so that what a killed run wrote after its checkpoint
+  // is neither duplicated nor missing. Throws RunFileError if the file holds less than that
+  // or belongs to another run.
+  RunFile(const std::string& path, const RunFileAppend& keep);
   ~RunFile();
   RunFile(const RunFile&) = delete;
   RunFile& operator=(const RunFile&) = delete;
 
+  // /parameters; on a reopened file it updates the values and adds restart_time.
   void write_parameters(const Params& p, int ranks);
   // Appends one row; the first call fixes the columns.
   void append_row(const std::vector<std::pair<const char*, double>>& row);
@@ -38,14 +51,30 @@ class RunFile {
   void set_state(const std::string& state, const std::string& message = "");
   void flush();
   int snapshots() const { return snapshots_; }
+  std::int64_t rows() const { return static_cast<std::int64_t>(rows_); }
+  // Random identifier written at creation: ties checkpoints to their run file.
+  const std::string& run_id() const { return run_id_; }
 
  private:
   hid_t file_ = -1;
+  std::string run_id_;
   std::map<std::string, hid_t> series_;
   std::vector<std::string> columns_;
   hsize_t rows_ = 0;
   int snapshots_ = 0;
 };
+
+// The parameters as attributes of `group` (docs/file-format.md, /parameters): the run file
+// and the checkpoint share them, and a restart reads them back.
+void write_parameter_attributes(hid_t group, const Params& p, int ranks);
+Params read_parameter_attributes(hid_t group);  // throws RunFileError naming what is missing
+// Every stored parameter as (name as the option without '-', value as text; reals with 17
+// digits, so equal text means equal value).
+std::vector<std::pair<std::string, std::string>> parameter_values(const Params& p);
+struct ParameterDifference {
+  std::string name, a, b;  // the name and both values as text
+};
+std::vector<ParameterDifference> differing_parameters(const Params& a, const Params& b);
 
 // Reads the last snapshot of a run/pack file, or the text format
 //   L_x L_y            (first non-comment line)

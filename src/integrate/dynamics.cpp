@@ -241,4 +241,18 @@ double Dynamics::finish_step(State& s) {
   return dt;
 }
 
+DynamicsMemory Dynamics::memory() const {
+  return {dt_limit_, e0_.VE, e0_.VP, e0_.V, e1_.VE, e1_.VP, e1_.V};
+}
+
+void Dynamics::restore(const DynamicsMemory& m) {
+  dt_limit_ = m.dt_limit;
+  e0_.VE = m.start_VE;
+  e0_.VP = m.start_VP;
+  e0_.V = m.start_V;
+  e1_.VE = m.predictor_VE;
+  e1_.VP = m.predictor_VP;
+  e1_.V = m.predictor_V;
+}
+
 }  // namespace thicken

@@ -78,6 +78,8 @@ std::vector<RealOption> real_options(Params& p) {
       {"-snapshot_every", "strain between snapshots", &p.snapshot_every, 0, kInf, true, true},
       {"-steady_from", "strain where steady-state statistics start", &p.steady_from, 0, kInf, false, true},
       {"-progress_every", "fraction of the run between progress lines", &p.progress_every, 0, 1, true, false},
+      {"-checkpoint_every_strain", "strain between checkpoints <output>.chk.h5 (0: none by strain)", &p.checkpoint_every_strain, 0, kInf, false, true},
+      {"-checkpoint_every_minutes", "wall-clock minutes between checkpoints (0: none by time)", &p.checkpoint_every_minutes, 0, kInf, false, true},
   };
 }
 
@@ -138,6 +140,7 @@ PetscErrorCode read_into(Params& p, std::string& mix, std::string& tex_r, std::s
   PetscCall(str("-integrator", "time integrator: heun | euler", integ, PetscOptionsObject));
   PetscCall(str("-init", "initial configuration: a run/pack .h5 file or a text file", p.init, PetscOptionsObject));
   PetscCall(str("-output", "run name: writes <name>.h5", p.output, PetscOptionsObject));
+  PetscCall(str("-restart", "continue from the checkpoint <name>.chk.h5 (appends to <name>.h5)", p.restart, PetscOptionsObject));
   PetscBool force = p.force ? PETSC_TRUE : PETSC_FALSE;
   PetscCall(PetscOptionsBool("-force", "overwrite an existing run file", "", force, &force, nullptr));
   p.force = force;
@@ -147,10 +150,11 @@ PetscErrorCode read_into(Params& p, std::string& mix, std::string& tex_r, std::s
 
 }  // namespace
 
-Params read_params() {
-  Params p;
+Params read_params(const Params& defaults) {
+  Params p = defaults;
   std::string mix = p.mixture, tex_r = to_string(p.mu_r_texture), tex_s = to_string(p.mu_s_texture),
-              rule = to_string(p.friction_rule), integ = "heun";
+              rule = to_string(p.friction_rule),
+              integ = p.integrator == Integrator::heun ? "heun" : "euler";
   PetscBool rate_set = PETSC_FALSE, stress_set = PETSC_FALSE;
   if (read_into(p, mix, tex_r, tex_s, rule, integ, rate_set, stress_set))
     throw OptionError("could not read the options (see PETSc's message above)");

@@ -2,9 +2,13 @@
 #include "thicken/info.hpp"
 #include <cmath>
 #include <ctime>
+#include <cstdio>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <sys/stat.h>
+#include <unistd.h>
+#include <variant>
 
 namespace thicken {
 
@@ -20,6 +24,7 @@ hid_t ensure_id(hid_t id, const std::string& what) {
 
 void attr(hid_t obj, const char* name, double v) {
   hid_t sp = H5Screate(H5S_SCALAR);
+  if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
   hid_t a = ensure_id(H5Acreate2(obj, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT), name);
   H5Awrite(a, H5T_NATIVE_DOUBLE, &v);
   H5Aclose(a);
@@ -93,7 +98,139 @@ bool exists(const std::string& path) {
   return stat(path.c_str(), &st) == 0;
 }
 
+std::string read_text_attr(hid_t obj, const char* name) {
+  hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+  if (a < 0) throw RunFileError(std::string("attribute '") + name + "' missing");
+  hid_t t = H5Aget_type(a);
+  std::string v(H5Tget_size(t), '\0');
+  hid_t mt = H5Tcopy(H5T_C_S1);
+  H5Tset_size(mt, v.size());
+  const herr_t st = H5Aread(a, mt, v.data());
+  H5Tclose(mt);
+  H5Tclose(t);
+  H5Aclose(a);
+  if (st < 0) throw RunFileError(std::string("attribute '") + name + "' unreadable");
+  return v.substr(0, v.find('\0'));
+}
+
+// The one list of the parameters stored as /parameters attributes (names as the options).
+using ParamRef = std::variant<double*, int*, unsigned*, std::string*, Control*, Texture*,
+                              FrictionRule*, Integrator*>;
+
+std::vector<std::pair<const char*, ParamRef>> parameter_fields(Params& p) {
+  return {{"N", &p.N}, {"phi", &p.phi}, {"a_small", &p.a_small}, {"a_large", &p.a_large},
+          {"large_fraction", &p.large_fraction}, {"aspect", &p.aspect}, {"seed", &p.seed},
+          {"stress", &p.stress}, {"shear_rate", &p.shear_rate}, {"h_r", &p.h_r}, {"h_cut", &p.h_cut},
+          {"h_min", &p.h_min}, {"lambda_D", &p.lambda_D}, {"kn", &p.kn}, {"mu_s", &p.mu_s},
+          {"mu_r", &p.mu_r}, {"texture_peak", &p.texture_peak}, {"strain", &p.strain},
+          {"disp_max", &p.disp_max}, {"dstrain_max", &p.dstrain_max}, {"dt_max", &p.dt_max},
+          {"pair_skin", &p.pair_skin}, {"jam_rate", &p.jam_rate}, {"jam_steps", &p.jam_steps},
+          {"pc_lag", &p.pc_lag}, {"snapshot_every", &p.snapshot_every},
+          {"timeseries_every", &p.timeseries_every}, {"steady_from", &p.steady_from},
+          {"progress_every", &p.progress_every},
+          {"checkpoint_every_strain", &p.checkpoint_every_strain},
+          {"checkpoint_every_minutes", &p.checkpoint_every_minutes}, {"control", &p.control},
+          {"mixture", &p.mixture}, {"mu_r_texture", &p.mu_r_texture},
+          {"mu_s_texture", &p.mu_s_texture}, {"friction_rule", &p.friction_rule},
+          {"integrator", &p.integrator}, {"init", &p.init}, {"output", &p.output}};
+}
+
+bool is_number(const ParamRef& r) {
+  return std::holds_alternative<double*>(r) || std::holds_alternative<int*>(r) ||
+         std::holds_alternative<unsigned*>(r);
+}
+
+double number_of(const ParamRef& r) {
+  if (auto d = std::get_if<double*>(&r)) return **d;
+  if (auto i = std::get_if<int*>(&r)) return **i;
+  return *std::get<unsigned*>(r);
+}
+
+std::string text_of(const ParamRef& r) {
+  struct {
+    std::string operator()(std::string* s) const { return *s; }
+    std::string operator()(Control* c) const { return *c == Control::stress ? "stress" : "rate"; }
+    std::string operator()(Texture* t) const { return to_string(*t); }
+    std::string operator()(FrictionRule* f) const { return to_string(*f); }
+    std::string operator()(Integrator* i) const { return *i == Integrator::heun ? "heun" : "euler"; }
+    std::string operator()(double* d) const {
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.17g", *d);
+      return buf;
+    }
+    std::string operator()(int* i) const { return std::to_string(*i); }
+    std::string operator()(unsigned* u) const { return std::to_string(*u); }
+  } text;
+  return std::visit(text, r);
+}
+
+void set_from_text(const ParamRef& r, const std::string& v) {
+  if (auto s = std::get_if<std::string*>(&r)) **s = v;
+  else if (auto c = std::get_if<Control*>(&r)) **c = v == "rate" ? Control::rate : Control::stress;
+  else if (auto t = std::get_if<Texture*>(&r)) **t = parse_texture(v);
+  else if (auto f = std::get_if<FrictionRule*>(&r)) **f = parse_friction_rule(v);
+  else if (auto i = std::get_if<Integrator*>(&r)) **i = v == "euler" ? Integrator::euler : Integrator::heun;
+}
+
+void set_from_number(const ParamRef& r, double v) {
+  if (auto d = std::get_if<double*>(&r)) **d = v;
+  else if (auto i = std::get_if<int*>(&r)) **i = static_cast<int>(v);
+  else **std::get_if<unsigned*>(&r) = static_cast<unsigned>(v);
+}
+
+std::string new_run_id() {
+  std::random_device rd;
+  const std::uint64_t v = (static_cast<std::uint64_t>(rd()) << 32) ^ rd() ^
+                          static_cast<std::uint64_t>(std::time(nullptr)) ^
+                          (static_cast<std::uint64_t>(getpid()) << 16);
+  char buf[20];
+  std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(v));
+  return buf;
+}
+
 }  // namespace
+
+void write_parameter_attributes(hid_t g, const Params& prm, int ranks) {
+  Params p = prm;  // parameter_fields takes pointers; nothing is modified
+  for (const auto& [name, ref] : parameter_fields(p)) {
+    if (is_number(ref)) attr(g, name, number_of(ref));
+    else attr(g, name, text_of(ref));
+  }
+  attr(g, "ranks", double(ranks));
+  attr(g, "eta0", kEta0);
+  attr(g, "l_z", 1.0);
+  attr(g, "code_version", code_version());
+}
+
+Params read_parameter_attributes(hid_t g) {
+  Params p;
+  for (const auto& [name, ref] : parameter_fields(p)) {
+    if (is_number(ref)) set_from_number(ref, read_attr(g, name));
+    else {
+      try {
+        set_from_text(ref, read_text_attr(g, name));
+      } catch (const std::invalid_argument& e) {
+        throw RunFileError(std::string("parameter '") + name + "': " + e.what());
+      }
+    }
+  }
+  return p;
+}
+
+std::vector<std::pair<std::string, std::string>> parameter_values(const Params& prm) {
+  Params p = prm;
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& [name, ref] : parameter_fields(p)) out.emplace_back(name, text_of(ref));
+  return out;
+}
+
+std::vector<ParameterDifference> differing_parameters(const Params& a, const Params& b) {
+  const auto va = parameter_values(a), vb = parameter_values(b);
+  std::vector<ParameterDifference> out;
+  for (std::size_t k = 0; k < va.size(); ++k)
+    if (va[k].second != vb[k].second) out.push_back({va[k].first, va[k].second, vb[k].second});
+  return out;
+}
 
 RunFile::RunFile(const std::string& path, bool overwrite) {
   if (!overwrite && exists(path))
@@ -104,6 +241,77 @@ RunFile::RunFile(const std::string& path, bool overwrite) {
   if (file_ < 0) throw RunFileError("cannot create '" + path + "' (directory missing or not writable?)");
   H5Gclose(ensure_id(H5Gcreate2(file_, "timeseries", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "timeseries"));
   H5Gclose(ensure_id(H5Gcreate2(file_, "snapshots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "snapshots"));
+  run_id_ = new_run_id();
+  attr(file_, "run_id", run_id_);
+  set_state("running");
+}
+
+RunFile::RunFile(const std::string& path, const RunFileAppend& keep) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  if (!exists(path)) throw RunFileError("run file '" + path + "' does not exist: cannot continue the run");
+  file_ = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  if (file_ < 0) throw RunFileError("cannot open '" + path + "' for appending (damaged or not writable?)");
+  auto fail = [&](const std::string& why) {
+    for (auto& [name, d] : series_) H5Dclose(d);
+    series_.clear();
+    H5Fclose(file_);
+    file_ = -1;
+    throw RunFileError(path + ": " + why);
+  };
+  try {
+    run_id_ = read_text_attr(file_, "run_id");
+  } catch (const RunFileError&) {
+    fail("no run_id attribute: not a run file of this version");
+  }
+  if (run_id_ != keep.run_id)
+    fail("run_id " + run_id_ + " differs from the checkpoint's " + keep.run_id +
+         ": the file belongs to another run (overwritten with -force?)");
+  hid_t g = H5Gopen2(file_, "timeseries", H5P_DEFAULT);
+  if (g < 0) fail("no /timeseries group");
+  H5G_info_t info;
+  H5Gget_info(g, &info);
+  const hsize_t rows = static_cast<hsize_t>(keep.rows);
+  for (hsize_t k = 0; k < info.nlinks; ++k) {
+    char name[256];
+    H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT);
+    hid_t d = H5Dopen2(g, name, H5P_DEFAULT);
+    if (d < 0) {
+      H5Gclose(g);
+      fail(std::string("/timeseries/") + name + " unreadable");
+    }
+    series_[name] = d;
+    columns_.push_back(name);
+    hid_t sp = H5Dget_space(d);
+    hsize_t n = 0;
+    H5Sget_simple_extent_dims(sp, &n, nullptr);
+    H5Sclose(sp);
+    if (n < rows) {
+      H5Gclose(g);
+      fail("/timeseries/" + std::string(name) + " has " + std::to_string(n) + " rows, the checkpoint " +
+           std::to_string(rows) + ": the file lost rows and cannot be continued without a gap");
+    }
+    if (H5Dset_extent(d, &rows) < 0) {
+      H5Gclose(g);
+      fail(std::string("cannot truncate /timeseries/") + name);
+    }
+  }
+  H5Gclose(g);
+  if (rows > 0 && columns_.empty()) fail("/timeseries is empty, the checkpoint recorded rows");
+  rows_ = rows;
+  hid_t snaps = H5Gopen2(file_, "snapshots", H5P_DEFAULT);
+  if (snaps < 0) fail("no /snapshots group");
+  H5Gget_info(snaps, &info);
+  if (info.nlinks < static_cast<hsize_t>(keep.snapshots)) {
+    H5Gclose(snaps);
+    fail("has " + std::to_string(info.nlinks) + " snapshots, the checkpoint " + std::to_string(keep.snapshots));
+  }
+  for (hsize_t k = keep.snapshots; k < info.nlinks; ++k)
+    if (H5Ldelete(snaps, std::to_string(k).c_str(), H5P_DEFAULT) < 0) {
+      H5Gclose(snaps);
+      fail("cannot remove snapshot " + std::to_string(k) + " written after the checkpoint");
+    }
+  H5Gclose(snaps);
+  snapshots_ = keep.snapshots;
   set_state("running");
 }
 
@@ -113,31 +321,15 @@ RunFile::~RunFile() {
 }
 
 void RunFile::write_parameters(const Params& p, int ranks) {
-  hid_t g = ensure_id(H5Gcreate2(file_, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "parameters");
-  const std::pair<const char*, double> nums[] = {
-      {"N", double(p.N)}, {"phi", p.phi}, {"a_small", p.a_small}, {"a_large", p.a_large},
-      {"large_fraction", p.large_fraction}, {"aspect", p.aspect}, {"seed", double(p.seed)},
-      {"stress", p.stress}, {"shear_rate", p.shear_rate}, {"h_r", p.h_r}, {"h_cut", p.h_cut},
-      {"h_min", p.h_min}, {"lambda_D", p.lambda_D}, {"kn", p.kn}, {"mu_s", p.mu_s},
-      {"mu_r", p.mu_r}, {"texture_peak", p.texture_peak}, {"strain", p.strain},
-      {"disp_max", p.disp_max}, {"dstrain_max", p.dstrain_max}, {"dt_max", p.dt_max},
-      {"pair_skin", p.pair_skin}, {"jam_rate", p.jam_rate}, {"jam_steps", double(p.jam_steps)},
-      {"pc_lag", double(p.pc_lag)}, {"snapshot_every", p.snapshot_every},
-      {"timeseries_every", double(p.timeseries_every)}, {"steady_from", p.steady_from},
-      {"ranks", double(ranks)}, {"eta0", kEta0}, {"l_z", 1.0}};
-  for (const auto& [k, v] : nums) attr(g, k, v);
-  attr(g, "control", p.control == Control::stress ? "stress" : "rate");
-  attr(g, "mixture", p.mixture);
-  attr(g, "mu_r_texture", to_string(p.mu_r_texture));
-  attr(g, "mu_s_texture", to_string(p.mu_s_texture));
-  attr(g, "friction_rule", to_string(p.friction_rule));
-  attr(g, "integrator", p.integrator == Integrator::heun ? "heun" : "euler");
-  attr(g, "init", p.init);
-  attr(g, "code_version", code_version());
+  const bool reopened = H5Lexists(file_, "parameters", H5P_DEFAULT) > 0;
+  hid_t g = reopened ? H5Gopen2(file_, "parameters", H5P_DEFAULT)
+                     : H5Gcreate2(file_, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  ensure_id(g, "parameters");
+  write_parameter_attributes(g, p, ranks);
   std::time_t now = std::time(nullptr);
   char buf[64];
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-  attr(g, "start_time", std::string(buf));
+  attr(g, reopened ? "restart_time" : "start_time", std::string(buf));
   H5Gclose(g);
 }
 

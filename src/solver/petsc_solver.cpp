@@ -64,6 +64,7 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag)
 PetscResistanceSolver::~PetscResistanceSolver() {
   KSPDestroy(&ksp_);
   MatDestroy(&A_);
+  MatDestroy(&factored_);
   VecDestroy(&b_);
   VecDestroy(&x_);
   VecDestroy(&r_);
@@ -71,6 +72,7 @@ PetscResistanceSolver::~PetscResistanceSolver() {
 
 void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& pattern) {
   MatDestroy(&A_);
+  MatDestroy(&factored_);
   VecDestroy(&b_);
   VecDestroy(&x_);
   VecDestroy(&r_);
@@ -121,7 +123,64 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
 void PetscResistanceSolver::begin_assembly(int n, const std::vector<PairIndex>& pattern,
                                            bool pattern_changed) {
   if (pattern_changed || n != n_ || !A_) create_matrix(n, pattern);
+  if (pending_lag_) {
+    if (!pattern_changed) apply_lag(*pending_lag_);
+    pending_lag_.reset();
+  }
   check(MatZeroEntries(A_), "MatZeroEntries");
+}
+
+void PetscResistanceSolver::keep_factored_matrix() {
+  if (pc_lag_ == 1) return;  // every assembly is factorised: nothing to save
+  if (factored_) check(MatCopy(A_, factored_, SAME_NONZERO_PATTERN), "MatCopy");
+  else check(MatDuplicate(A_, MAT_COPY_VALUES, &factored_), "MatDuplicate");
+}
+
+SolverLag PetscResistanceSolver::lag_state() const {
+  SolverLag lag;
+  lag.since_factor = since_factor_;
+  if (since_factor_ % pc_lag_ == 0 || !factored_) return lag;
+  PetscInt first, last;
+  check(MatGetOwnershipRange(factored_, &first, &last), "MatGetOwnershipRange");
+  // SBAIJ hands out its stored (upper) rows only after this call.
+  if (upper_only_) check(MatGetRowUpperTriangular(factored_), "MatGetRowUpperTriangular");
+  lag.row_start.push_back(0);
+  for (PetscInt r = first; r < last; ++r) {
+    PetscInt nc;
+    const PetscInt* cols;
+    const PetscScalar* vals;
+    check(MatGetRow(factored_, r, &nc, &cols, &vals), "MatGetRow");
+    lag.columns.insert(lag.columns.end(), cols, cols + nc);
+    lag.values.insert(lag.values.end(), vals, vals + nc);
+    check(MatRestoreRow(factored_, r, &nc, &cols, &vals), "MatRestoreRow");
+    lag.row_start.push_back(static_cast<std::int64_t>(lag.columns.size()));
+  }
+  if (upper_only_) check(MatRestoreRowUpperTriangular(factored_), "MatRestoreRowUpperTriangular");
+  return lag;
+}
+
+void PetscResistanceSolver::apply_lag(const SolverLag& lag) {
+  since_factor_ = lag.since_factor;
+  if (lag.row_start.empty()) return;
+  PetscInt first, last;
+  check(MatGetOwnershipRange(A_, &first, &last), "MatGetOwnershipRange");
+  if (lag.row_start.size() != static_cast<std::size_t>(last - first + 1))
+    throw SolveError("the saved preconditioner matrix does not fit the restored system");
+  std::vector<PetscInt> cols;
+  for (PetscInt r = first; r < last; ++r) {
+    const std::int64_t b = lag.row_start[r - first], e = lag.row_start[r - first + 1];
+    cols.assign(lag.columns.begin() + b, lag.columns.begin() + e);
+    check(MatSetValues(A_, 1, &r, static_cast<PetscInt>(cols.size()), cols.data(), lag.values.data() + b,
+                       INSERT_VALUES),
+          "MatSetValues");
+  }
+  check(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
+  check(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
+  // Factorise it now; the next assembly reuses this factor as the original run did.
+  check(KSPSetReusePreconditioner(ksp_, PETSC_FALSE), "KSPSetReusePreconditioner");
+  check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
+  check(KSPSetUp(ksp_), "KSPSetUp");
+  keep_factored_matrix();
 }
 
 void PetscResistanceSolver::add_self(int i, double translation, double rotation) {
@@ -151,6 +210,7 @@ void PetscResistanceSolver::end_assembly() {
   lagged_ = since_factor_ % pc_lag_ != 0;
   check(KSPSetReusePreconditioner(ksp_, lagged_ ? PETSC_TRUE : PETSC_FALSE), "KSPSetReusePreconditioner");
   check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
+  if (!lagged_) keep_factored_matrix();  // the next solve factorises these values
   ++since_factor_;
 }
 
@@ -183,6 +243,7 @@ SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vec
     since_factor_ = 1;
     check(KSPSetReusePreconditioner(ksp_, PETSC_FALSE), "KSPSetReusePreconditioner");
     check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
+    keep_factored_matrix();
     initial_guess(x);
     check(KSPSolve(ksp_, b_, x_), "KSPSolve");
     check(KSPGetConvergedReason(ksp_, &reason), "KSPGetConvergedReason");

@@ -1,0 +1,508 @@
+#include "thicken/checkpoint.hpp"
+#include "thicken/info.hpp"
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <ctime>
+#include <fcntl.h>
+#include <hdf5.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <unordered_map>
+
+namespace thicken {
+
+namespace {
+
+constexpr const char* kFormat = "thicken checkpoint";
+constexpr std::int64_t kFormatVersion = 1;
+
+// 64-bit FNV-1a over everything the checkpoint stores, in the order it is stored.
+struct Fnv1a {
+  std::uint64_t h = 14695981039346656037ull;
+  void add(const void* data, std::size_t n) {
+    const auto* b = static_cast<const unsigned char*>(data);
+    for (std::size_t k = 0; k < n; ++k) {
+      h ^= b[k];
+      h *= 1099511628211ull;
+    }
+  }
+  void add(const std::string& s) { add(s.data(), s.size() + 1); }
+};
+
+template <class T>
+hid_t native() {
+  if constexpr (std::is_same_v<T, double>) return H5T_NATIVE_DOUBLE;
+  else if constexpr (std::is_same_v<T, std::int64_t>) return H5T_NATIVE_INT64;
+  else return H5T_NATIVE_UINT64;
+}
+
+std::vector<double> flat(const std::vector<Vec2>& v) {
+  std::vector<double> out(2 * v.size());
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    out[2 * k] = v[k].x();
+    out[2 * k + 1] = v[k].y();
+  }
+  return out;
+}
+
+std::vector<Vec2> unflat(const std::vector<double>& v) {
+  std::vector<Vec2> out(v.size() / 2);
+  for (std::size_t k = 0; k < out.size(); ++k) out[k] = Vec2(v[2 * k], v[2 * k + 1]);
+  return out;
+}
+
+void write_attr(hid_t obj, const char* name, hid_t type, const void* v) {
+  hid_t sp = H5Screate(H5S_SCALAR);
+  hid_t a = H5Acreate2(obj, name, type, sp, H5P_DEFAULT, H5P_DEFAULT);
+  const bool ok = a >= 0 && H5Awrite(a, type, v) >= 0;
+  if (a >= 0) H5Aclose(a);
+  H5Sclose(sp);
+  if (!ok) throw CheckpointError(std::string("cannot write attribute ") + name);
+}
+
+void write_text_attr(hid_t obj, const char* name, const std::string& v) {
+  hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, v.size() + 1);
+  try {
+    write_attr(obj, name, t, v.c_str());
+  } catch (...) {
+    H5Tclose(t);
+    throw;
+  }
+  H5Tclose(t);
+}
+
+void read_attr(hid_t obj, const char* name, hid_t type, void* v) {
+  hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+  const bool ok = a >= 0 && H5Aread(a, type, v) >= 0;
+  if (a >= 0) H5Aclose(a);
+  if (!ok) throw CheckpointError(std::string("attribute ") + name + " missing or unreadable");
+}
+
+std::string read_text_attr(hid_t obj, const char* name) {
+  hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+  if (a < 0) throw CheckpointError(std::string("attribute ") + name + " missing");
+  hid_t t = H5Aget_type(a);
+  std::string v(H5Tget_size(t), '\0');
+  const bool ok = H5Tget_class(t) == H5T_STRING && H5Aread(a, t, v.data()) >= 0;
+  H5Tclose(t);
+  H5Aclose(a);
+  if (!ok) throw CheckpointError(std::string("attribute ") + name + " unreadable");
+  return v.substr(0, v.find('\0'));
+}
+
+// Writer and Reader walk the same layout (visit below); both hash what passes through.
+class Writer {
+ public:
+  explicit Writer(hid_t file) : file_(file) {}
+  ~Writer() { close_group(); }
+  void group(const char* name) {
+    close_group();
+    g_ = H5Gcreate2(file_, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    if (g_ < 0) throw CheckpointError(std::string("cannot create group ") + name);
+  }
+  void number(const char* name, const double& v) {
+    hash.add(name, std::strlen(name));
+    hash.add(&v, sizeof v);
+    write_attr(g_, name, H5T_NATIVE_DOUBLE, &v);
+  }
+  template <class Int>
+  void integer(const char* name, const Int& v) {
+    const std::int64_t w = v;
+    hash.add(name, std::strlen(name));
+    hash.add(&w, sizeof w);
+    write_attr(g_, name, H5T_NATIVE_INT64, &w);
+  }
+  void text(const char* name, const std::string& v) {
+    hash.add(name, std::strlen(name));
+    hash.add(v);
+    write_text_attr(g_, name, v);
+  }
+  template <class T>
+  void array(const char* name, const std::vector<T>& v, hsize_t cols = 1) {
+    hash.add(name, std::strlen(name));
+    hash.add(v.data(), v.size() * sizeof(T));
+    hsize_t dims[2] = {v.size() / cols, cols};
+    hid_t sp = H5Screate_simple(cols == 1 ? 1 : 2, dims, nullptr);
+    hid_t d = H5Dcreate2(g_, name, native<T>(), sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    const bool ok = d >= 0 && (v.empty() || H5Dwrite(d, native<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) >= 0);
+    if (d >= 0) H5Dclose(d);
+    H5Sclose(sp);
+    if (!ok) throw CheckpointError(std::string("cannot write dataset ") + name);
+  }
+  void vec2s(const char* name, const std::vector<Vec2>& v) { array(name, flat(v), 2); }
+  Fnv1a hash;
+
+ private:
+  hid_t file_, g_ = -1;
+  void close_group() {
+    if (g_ >= 0) H5Gclose(g_);
+    g_ = -1;
+  }
+};
+
+class Reader {
+ public:
+  explicit Reader(hid_t file) : file_(file) {}
+  ~Reader() { close_group(); }
+  void group(const char* name) {
+    close_group();
+    g_ = H5Gopen2(file_, name, H5P_DEFAULT);
+    group_ = name;
+    if (g_ < 0) throw CheckpointError(std::string("group /") + name + " missing");
+  }
+  void number(const char* name, double& v) {
+    read_attr(g_, name, H5T_NATIVE_DOUBLE, &v);
+    hash.add(name, std::strlen(name));
+    hash.add(&v, sizeof v);
+  }
+  template <class Int>
+  void integer(const char* name, Int& v) {
+    std::int64_t w = 0;
+    read_attr(g_, name, H5T_NATIVE_INT64, &w);
+    hash.add(name, std::strlen(name));
+    hash.add(&w, sizeof w);
+    v = static_cast<Int>(w);
+  }
+  void text(const char* name, std::string& v) {
+    v = read_text_attr(g_, name);
+    hash.add(name, std::strlen(name));
+    hash.add(v);
+  }
+  template <class T>
+  void array(const char* name, std::vector<T>& v, hsize_t cols = 1) {
+    const std::string where = "/" + group_ + "/" + name;
+    hid_t d = H5Dopen2(g_, name, H5P_DEFAULT);
+    if (d < 0) throw CheckpointError("dataset " + where + " missing");
+    hid_t sp = H5Dget_space(d);
+    hsize_t dims[2] = {0, 1};
+    const int rank = H5Sget_simple_extent_dims(sp, dims, nullptr);
+    H5Sclose(sp);
+    if (rank < 1 || (rank == 2) != (cols > 1) || (rank == 2 && dims[1] != cols)) {
+      H5Dclose(d);
+      throw CheckpointError("dataset " + where + " has the wrong shape");
+    }
+    v.resize(dims[0] * cols);
+    const bool ok = v.empty() || H5Dread(d, native<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) >= 0;
+    H5Dclose(d);
+    if (!ok) throw CheckpointError("dataset " + where + " unreadable");
+    hash.add(name, std::strlen(name));
+    hash.add(v.data(), v.size() * sizeof(T));
+  }
+  void vec2s(const char* name, std::vector<Vec2>& v) {
+    std::vector<double> f;
+    array(name, f, 2);
+    v = unflat(f);
+  }
+  Fnv1a hash;
+
+ private:
+  hid_t file_, g_ = -1;
+  std::string group_;
+  void close_group() {
+    if (g_ >= 0) H5Gclose(g_);
+    g_ = -1;
+  }
+};
+
+// The layout of the checkpoint (docs/file-format.md): one walk for writing and reading.
+// C is Checkpoint (reading) or const Checkpoint (writing).
+template <class Io, class C>
+void visit(Io& io, C& c) {
+  io.group("state");
+  io.number("Lx", c.box.Lx);
+  io.number("Ly", c.box.Ly);
+  io.number("strain", c.box.strain);
+  io.number("time", c.time);
+  io.integer("step", c.step);
+  io.integer("ranks", c.ranks);
+  io.text("run_id", c.run_id);
+
+  io.group("particles");
+  io.array("id", c.particles.id);
+  io.vec2s("position", c.particles.pos);
+  io.array("radius", c.particles.radius);
+  io.array("psi", c.particles.psi);
+  io.vec2s("velocity", c.particles.U);
+  io.array("omega", c.particles.W);
+
+  io.group("pairs");
+  io.array("id_i", c.pairs.id_i);
+  io.array("id_j", c.pairs.id_j);
+  io.array("contact", c.pairs.contact);
+  io.vec2s("xi_t", c.pairs.xi_t);
+  io.vec2s("xi_r", c.pairs.xi_r);
+
+  io.group("pair_list");
+  io.vec2s("moved", c.moved);
+  io.number("strain_at_build", c.strain_at_build);
+  io.integer("rebuilds", c.rebuilds);
+
+  io.group("dynamics");
+  io.number("dt_limit", c.dynamics.dt_limit);
+  io.array("start_VE", c.dynamics.start_VE, 3);
+  io.array("start_VP", c.dynamics.start_VP, 3);
+  io.array("start_V", c.dynamics.start_V, 3);
+  io.array("predictor_VE", c.dynamics.predictor_VE, 3);
+  io.array("predictor_VP", c.dynamics.predictor_VP, 3);
+  io.array("predictor_V", c.dynamics.predictor_V, 3);
+
+  io.group("solver");
+  io.integer("since_factor", c.solver.since_factor);
+  io.array("factor_row_start", c.solver.row_start);
+  io.array("factor_columns", c.solver.columns);
+  io.array("factor_values", c.solver.values);
+
+  io.group("run");
+  io.number("next_snapshot", c.run.next_snapshot);
+  io.number("next_progress", c.run.next_progress);
+  io.number("strain_sum_rate", c.run.strain_sum_rate);
+  io.number("time_steady", c.run.time_steady);
+  io.number("stress_sum", c.run.stress_sum);
+  io.integer("jam_slow_steps", c.run.jam_slow_steps);
+  io.integer("timeseries_rows", c.run.timeseries_rows);
+  io.integer("snapshots", c.run.snapshots);
+}
+
+void hash_parameters(Fnv1a& h, const Params& p) {
+  for (const auto& [name, value] : parameter_values(p)) {
+    h.add(name);
+    h.add(value);
+  }
+}
+
+// Sizes that must agree for the state to be usable.
+void check_consistent(const Checkpoint& c) {
+  const std::size_t n = c.particles.id.size(), m = c.pairs.id_i.size();
+  auto bad = [](const std::string& what) { throw CheckpointError("inconsistent checkpoint: " + what); };
+  const Particles& p = c.particles;
+  if (p.pos.size() != n || p.radius.size() != n || p.psi.size() != n || p.U.size() != n || p.W.size() != n)
+    bad("particle arrays of different lengths");
+  if (c.pairs.id_j.size() != m || c.pairs.contact.size() != m || c.pairs.xi_t.size() != m ||
+      c.pairs.xi_r.size() != m)
+    bad("pair arrays of different lengths");
+  if (!c.moved.empty() && c.moved.size() != n) bad("pair-list displacements not one per particle");
+  for (const auto* v : {&c.dynamics.start_VE, &c.dynamics.start_VP, &c.dynamics.start_V,
+                        &c.dynamics.predictor_VE, &c.dynamics.predictor_VP, &c.dynamics.predictor_V})
+    if (!v->empty() && v->size() != 3 * n) bad("warm-start vector not 3 per particle");
+  const SolverLag& s = c.solver;
+  if (!s.row_start.empty() && (s.row_start.size() != 3 * n + 1 || s.row_start.back() != std::int64_t(s.columns.size()) ||
+                               s.values.size() != s.columns.size()))
+    bad("preconditioner matrix arrays");
+}
+
+bool exists(const std::string& path) {
+  struct stat st;
+  return stat(path.c_str(), &st) == 0;
+}
+
+bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+void fsync_path(const std::string& path, int flags) {
+  const int fd = open(path.c_str(), flags);
+  if (fd < 0) throw CheckpointError("cannot open '" + path + "' to sync it: " + std::strerror(errno));
+  const int rc = fsync(fd);
+  close(fd);
+  if (rc != 0) throw CheckpointError("fsync of '" + path + "' failed: " + std::strerror(errno));
+}
+
+std::string directory_of(const std::string& path) {
+  const auto k = path.find_last_of('/');
+  return k == std::string::npos ? "." : k == 0 ? "/" : path.substr(0, k);
+}
+
+}  // namespace
+
+Checkpoint capture_checkpoint(const Params& p, int ranks, const std::string& run_id, const State& s,
+                              const Dynamics& dyn, const PetscResistanceSolver& solver,
+                              const RunBookkeeping& run) {
+  Checkpoint c;
+  c.params = p;
+  c.ranks = ranks;
+  c.run_id = run_id;
+  c.box = s.box;
+  c.time = s.time;
+  c.step = s.step;
+  c.particles = s.particles;
+  const auto& ids = s.particles.id;
+  for (const Pair& q : s.pairs.pairs()) {
+    c.pairs.id_i.push_back(ids[q.i]);
+    c.pairs.id_j.push_back(ids[q.j]);
+    c.pairs.contact.push_back(q.contact ? 1 : 0);
+    c.pairs.xi_t.push_back(q.springs.xi_t);
+    c.pairs.xi_r.push_back(q.springs.xi_r);
+  }
+  c.moved = s.pairs.moved();
+  c.strain_at_build = s.pairs.strain_at_build();
+  c.rebuilds = s.pairs.rebuilds();
+  c.dynamics = dyn.memory();
+  c.solver = solver.lag_state();
+  c.run = run;
+  return c;
+}
+
+void restore_checkpoint(const Checkpoint& c, State& s, Dynamics& dyn, PetscResistanceSolver& solver) {
+  s.box = c.box;
+  s.time = c.time;
+  s.step = c.step;
+  s.particles = c.particles;
+  std::unordered_map<std::int64_t, int> local;
+  for (int k = 0; k < s.particles.size(); ++k)
+    if (!local.emplace(s.particles.id[k], k).second)
+      throw CheckpointError("particle id " + std::to_string(s.particles.id[k]) + " appears twice");
+  auto index = [&](std::int64_t id) {
+    const auto it = local.find(id);
+    if (it == local.end()) throw CheckpointError("pair names unknown particle id " + std::to_string(id));
+    return it->second;
+  };
+  std::vector<Pair> pairs(c.pairs.id_i.size());
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    pairs[k].i = index(c.pairs.id_i[k]);
+    pairs[k].j = index(c.pairs.id_j[k]);
+    pairs[k].contact = c.pairs.contact[k] != 0;
+    pairs[k].springs.xi_t = c.pairs.xi_t[k];
+    pairs[k].springs.xi_r = c.pairs.xi_r[k];
+  }
+  s.pairs.restore(std::move(pairs), c.moved, c.strain_at_build, c.rebuilds);
+  dyn.restore(c.dynamics);
+  solver.restore_lag(c.solver);
+}
+
+std::string checkpoint_path(const std::string& output) { return output + ".chk.h5"; }
+std::string previous_checkpoint_path(const std::string& output) { return output + ".chk.prev.h5"; }
+
+std::string output_of_checkpoint(const std::string& path) {
+  for (const char* suffix : {".chk.prev.h5", ".chk.h5"})
+    if (ends_with(path, suffix) && path.size() > std::strlen(suffix))
+      return path.substr(0, path.size() - std::strlen(suffix));
+  throw CheckpointError("'" + path + "' is not a checkpoint name: expected <output>.chk.h5");
+}
+
+void write_checkpoint(const std::string& output, const Checkpoint& c) {
+  const std::string path = checkpoint_path(output), tmp = path + ".tmp",
+                    prev = previous_checkpoint_path(output);
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  std::remove(tmp.c_str());
+  hid_t f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (f < 0) throw CheckpointError("cannot create '" + tmp + "'");
+  try {
+    write_text_attr(f, "format", kFormat);
+    write_attr(f, "format_version", H5T_NATIVE_INT64, &kFormatVersion);
+    write_text_attr(f, "code_version", code_version());
+    std::time_t now = std::time(nullptr);
+    char buf[64];
+    std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+    write_text_attr(f, "written_at", buf);
+    Writer w(f);
+    visit(w, c);
+    {
+      // Lees–Edwards offset, for readers; it follows from strain, L_x and L_y.
+      hid_t g = H5Gopen2(f, "state", H5P_DEFAULT);
+      const double le = c.box.offset();
+      write_attr(g, "le_offset", H5T_NATIVE_DOUBLE, &le);
+      H5Gclose(g);
+    }
+    hid_t g = H5Gcreate2(f, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    if (g < 0) throw CheckpointError("cannot create /parameters");
+    try {
+      write_parameter_attributes(g, c.params, c.ranks);
+    } catch (const RunFileError& e) {
+      H5Gclose(g);
+      throw CheckpointError(e.what());
+    }
+    H5Gclose(g);
+    hash_parameters(w.hash, c.params);
+    const std::uint64_t sum = w.hash.h;
+    write_attr(f, "checksum", H5T_NATIVE_UINT64, &sum);
+    // Written last: a file without it was cut short.
+    const std::int64_t complete = 1;
+    write_attr(f, "complete", H5T_NATIVE_INT64, &complete);
+  } catch (...) {
+    H5Fclose(f);
+    std::remove(tmp.c_str());
+    throw;
+  }
+  if (H5Fclose(f) < 0) throw CheckpointError("cannot close '" + tmp + "'");
+  fsync_path(tmp, O_RDONLY);
+  // Keep the current checkpoint as the previous one. A hard link keeps <output>.chk.h5 in
+  // place until the rename below replaces it atomically; where links are not supported,
+  // rename (leaving a moment with only .prev and .tmp, which read_checkpoint handles).
+  if (exists(path)) {
+    std::remove(prev.c_str());
+    if (link(path.c_str(), prev.c_str()) != 0 && std::rename(path.c_str(), prev.c_str()) != 0)
+      throw CheckpointError("cannot keep '" + path + "' as '" + prev + "': " + std::strerror(errno));
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    throw CheckpointError("cannot rename '" + tmp + "' to '" + path + "': " + std::strerror(errno));
+  fsync_path(directory_of(path), O_RDONLY | O_DIRECTORY);
+}
+
+Checkpoint read_checkpoint_file(const std::string& path) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  if (!exists(path)) throw CheckpointError("'" + path + "' does not exist");
+  if (H5Fis_hdf5(path.c_str()) <= 0) throw CheckpointError("'" + path + "' is not a readable HDF5 file (truncated?)");
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) throw CheckpointError("cannot open '" + path + "' (truncated or damaged?)");
+  Checkpoint c;
+  try {
+    std::int64_t complete = 0, version = 0;
+    try {
+      read_attr(f, "complete", H5T_NATIVE_INT64, &complete);
+    } catch (const CheckpointError&) {
+    }
+    if (complete != 1) throw CheckpointError("incomplete (no completeness marker): the write was cut short");
+    if (read_text_attr(f, "format") != kFormat) throw CheckpointError("not a thicken checkpoint");
+    read_attr(f, "format_version", H5T_NATIVE_INT64, &version);
+    if (version != kFormatVersion)
+      throw CheckpointError("format version " + std::to_string(version) + ", this thicken reads " +
+                            std::to_string(kFormatVersion));
+    Reader r(f);
+    visit(r, c);
+    hid_t g = H5Gopen2(f, "parameters", H5P_DEFAULT);
+    if (g < 0) throw CheckpointError("group /parameters missing");
+    try {
+      c.params = read_parameter_attributes(g);
+    } catch (const RunFileError& e) {
+      H5Gclose(g);
+      throw CheckpointError(std::string("/parameters: ") + e.what());
+    }
+    H5Gclose(g);
+    hash_parameters(r.hash, c.params);
+    std::uint64_t sum = 0;
+    read_attr(f, "checksum", H5T_NATIVE_UINT64, &sum);
+    if (sum != r.hash.h) throw CheckpointError("checksum mismatch: the contents are damaged");
+    check_consistent(c);
+  } catch (const CheckpointError& e) {
+    H5Fclose(f);
+    throw CheckpointError("'" + path + "': " + e.what());
+  }
+  H5Fclose(f);
+  return c;
+}
+
+CheckpointRead read_checkpoint(const std::string& path) {
+  const std::string output = output_of_checkpoint(path);
+  const std::string prev = previous_checkpoint_path(output);
+  CheckpointRead out;
+  try {
+    out.checkpoint = read_checkpoint_file(path);
+    out.path = path;
+    return out;
+  } catch (const CheckpointError& newest) {
+    if (path == prev) throw;
+    try {
+      out.checkpoint = read_checkpoint_file(prev);
+    } catch (const CheckpointError& older) {
+      throw CheckpointError(std::string("no usable checkpoint: ") + newest.what() + "; " + older.what());
+    }
+    out.path = prev;
+    out.warning = std::string(newest.what()) + "; continuing from the previous checkpoint '" + prev +
+                  "' (strain " + std::to_string(out.checkpoint.box.strain) + ")";
+    return out;
+  }
+}
+
+}  // namespace thicken
