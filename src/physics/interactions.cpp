@@ -24,6 +24,20 @@ Vec6 pair_velocity(const std::vector<double>& V, int i, int j) {
   return v;
 }
 
+// Calls visit(k, pair, resistance) for every pair of the list within the lubrication range.
+template <class Visit>
+void for_each_lubricated_pair(const Particles& p, const PairList& list, const ForceField& f,
+                              const Params& prm, Visit visit) {
+  const LubricationParams lp = prm.lubrication();
+  const auto& pairs = list.pairs();
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const PairGeometry& g = f.geometry[k];
+    if (g.h > prm.h_cut) continue;
+    const Pair& q = pairs[k];
+    visit(static_cast<int>(k), q, lubrication_pair(p.radius[q.i], p.radius[q.j], g.n, g.h, lp));
+  }
+}
+
 }  // namespace
 
 void contact_friction(const Params& prm, const Particles& p, int i, int j, const Vec2& n,
@@ -99,35 +113,23 @@ void assemble_resistance(const Particles& p, const PairList& list, const ForceFi
   rhs_E.assign(3 * n, 0.0);
   for (int i = 0; i < n; ++i)
     solver.add_self(i, drag_translation(p.radius[i]), drag_rotation(p.radius[i]));
-  const LubricationParams lp = prm.lubrication();
-  const auto& pairs = list.pairs();
-  for (std::size_t k = 0; k < pairs.size(); ++k) {
-    const Pair& q = pairs[k];
-    const PairGeometry& g = f.geometry[k];
-    if (g.h > prm.h_cut) continue;
-    const PairResistance r = lubrication_pair(p.radius[q.i], p.radius[q.j], g.n, g.h, lp);
-    solver.add_pair(static_cast<int>(k), q.i, q.j, r.R_FU);
+  for_each_lubricated_pair(p, list, f, prm, [&](int k, const Pair& q, const PairResistance& r) {
+    solver.add_pair(k, q.i, q.j, r.R_FU);
     for (int c = 0; c < 3; ++c) {
       rhs_E[3 * q.i + c] += r.R_FE[c];
       rhs_E[3 * q.j + c] += r.R_FE[3 + c];
     }
-  }
+  });
 }
 
 Stress3 hydrodynamic_stresslet(const Particles& p, const PairList& list, const ForceField& f,
                                const Params& prm, const std::vector<double>& V, double c) {
   Stress3 S = Stress3::Zero();
   for (int i = 0; i < p.size(); ++i) S.y() += c * isolated_stresslet_xy(p.radius[i]);
-  const LubricationParams lp = prm.lubrication();
-  const auto& pairs = list.pairs();
-  for (std::size_t k = 0; k < pairs.size(); ++k) {
-    const Pair& q = pairs[k];
-    const PairGeometry& g = f.geometry[k];
-    if (g.h > prm.h_cut) continue;
-    const PairResistance r = lubrication_pair(p.radius[q.i], p.radius[q.j], g.n, g.h, lp);
+  for_each_lubricated_pair(p, list, f, prm, [&](int, const Pair& q, const PairResistance& r) {
     const Vec6 s = -r.R_SU * pair_velocity(V, q.i, q.j) + c * r.R_SE;
     S += s.head<3>() + s.tail<3>();
-  }
+  });
   return S;
 }
 
