@@ -16,6 +16,7 @@
 #include <memory>
 #include <optional>
 #include <sstream>
+#include <sys/stat.h>
 
 namespace thicken {
 
@@ -103,6 +104,11 @@ Params restart_params(const Checkpoint& ck, const std::string& path) {
   return p;
 }
 
+bool file_exists(const std::string& path) {
+  struct stat st;
+  return stat(path.c_str(), &st) == 0;
+}
+
 // The first multiple of `every` above x.
 double next_multiple(double x, double every) { return (std::floor(x / every) + 1) * every; }
 
@@ -121,6 +127,15 @@ int command_run() {
   PetscResistanceSolver solver(PETSC_COMM_WORLD, p.pc_lag);  // reads -ksp_*/-pc_*
   if (help_requested()) return 0;
   const int size = require_one_rank("run");
+  const std::string run_path = p.output + ".h5";
+  if (!resumed && !p.force && file_exists(run_path)) {
+    // Said before any work; RunFile refuses too.
+    std::string hint;
+    if (file_exists(checkpoint_path(p.output)) || file_exists(previous_checkpoint_path(p.output)))
+      hint = ", or continue that run with -restart " + checkpoint_path(p.output);
+    throw RunFileError("'" + run_path + "' exists; refusing to overwrite it (give -force to replace it, "
+                       "or another -output" + hint + ")");
+  }
   install_stop_handlers();
 
   const bool root = is_root();
@@ -141,7 +156,6 @@ int command_run() {
   // can unknown options be told apart, and only then is the run file created or reopened.
   const Evaluation* e = &dyn.begin_step(s);
   reject_unused_options();
-  const std::string run_path = p.output + ".h5";
   std::unique_ptr<RunFile> out;
   if (resumed) {
     const Checkpoint& ck = resumed->checkpoint;

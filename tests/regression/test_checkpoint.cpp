@@ -1,0 +1,510 @@
+// Checkpoints and restart, end to end through the `thicken` executable: a restarted run equals
+// the uninterrupted one bit for bit (time series, final snapshot), SIGTERM/SIGUSR1 stop with a
+// checkpoint and status 75, SIGKILL after a checkpoint loses nothing, a damaged newest
+// checkpoint falls back to the previous one, contradicting options are refused, and the
+// jobscripts are valid bash that resubmit on status 75.
+// The binary is found as in test_cli.cpp: <build>/tests/test_checkpoint → <build>/thicken.
+// Runs: N = 50, φ = 0.74, σ̃ = 10, μ_r = 0.3 to strain 0.2 (≈ 1100 steps, contacts form
+// and the pair list is rebuilt about 15 times).
+#include "thicken/checkpoint.hpp"
+#include <gtest/gtest.h>
+#include <hdf5.h>
+
+#include <chrono>
+#include <csignal>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <thread>
+#include <unistd.h>
+#include <vector>
+
+extern char** environ;
+
+namespace {
+
+using thicken::Checkpoint;
+using thicken::CheckpointError;
+
+const std::string kArgs = "-N 50 -phi 0.74 -stress 10 -mu_r 0.3 -progress_every 0.02";
+constexpr double kStrain = 0.2;
+
+std::string dirname_of(const std::string& p) {
+  const auto k = p.find_last_of('/');
+  return k == std::string::npos ? "." : p.substr(0, k);
+}
+
+std::string thicken_exe() {
+  const std::string self = ::testing::internal::GetArgvs().at(0);
+  char buf[4096];
+  const std::string guess = dirname_of(self) + "/../thicken";
+  if (!realpath(guess.c_str(), buf)) return guess;
+  return buf;
+}
+
+bool exists(const std::string& path) {
+  struct stat st;
+  return stat(path.c_str(), &st) == 0;
+}
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// As in test_cli.cpp: children must not join the test's MPI singleton.
+void drop_mpi_environment() {
+  std::vector<std::string> names;
+  for (char** e = environ; *e; ++e) {
+    const std::string kv = *e;
+    for (const char* prefix : {"OMPI_", "PMIX_", "OPAL_", "ORTE_", "PMI_", "HYDRA_"})
+      if (kv.rfind(prefix, 0) == 0) names.push_back(kv.substr(0, kv.find('=')));
+  }
+  for (const std::string& n : names) unsetenv(n.c_str());
+}
+
+std::string make_temp_dir() {
+  char tmpl[] = "/tmp/thicken_chk_XXXXXX";
+  if (!mkdtemp(tmpl)) return "";
+  return tmpl;
+}
+
+struct Result {
+  int status;
+  std::string output;
+};
+
+// `cd dir && thicken args > log 2>&1`: the status (or -1 when killed by a signal) and output.
+Result run_in(const std::string& dir, const std::string& args, const std::string& log_name = "last.log") {
+  const std::string log = dir + "/" + log_name;
+  const std::string cmd = "cd '" + dir + "' && '" + thicken_exe() + "' " + args + " > '" + log + "' 2>&1";
+  const int raw = std::system(cmd.c_str());
+  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(log)};
+}
+
+// Starts `thicken args` in dir in the background; its output goes to dir/log_name.
+pid_t start_in(const std::string& dir, const std::string& args, const std::string& log_name) {
+  const std::string cmd = "cd '" + dir + "' && exec '" + thicken_exe() + "' " + args + " > '" + log_name + "' 2>&1";
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+// Exit status of a child, or 128 + signal when a signal ended it.
+int wait_for(pid_t pid) {
+  int raw = 0;
+  waitpid(pid, &raw, 0);
+  return WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
+}
+
+// Polls until pred() holds (true) or the child exits or 60 s pass (false).
+template <class Pred>
+bool wait_until(pid_t pid, Pred pred) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    int raw;
+    if (waitpid(pid, &raw, WNOHANG) == pid) return pred();  // reaped; caller must not wait again
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return false;
+}
+
+// The datasets of an HDF5 group of 1-D/2-D float64 arrays, and the group's links.
+std::vector<double> read_doubles(hid_t f, const std::string& path) {
+  std::vector<double> v;
+  hid_t d = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
+  if (d < 0) return v;
+  hid_t sp = H5Dget_space(d);
+  v.resize(static_cast<std::size_t>(H5Sget_simple_extent_npoints(sp)));
+  if (!v.empty()) H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Sclose(sp);
+  H5Dclose(d);
+  return v;
+}
+
+std::vector<std::string> links(hid_t f, const std::string& group) {
+  std::vector<std::string> out;
+  hid_t g = H5Gopen2(f, group.c_str(), H5P_DEFAULT);
+  if (g < 0) return out;
+  H5G_info_t info;
+  H5Gget_info(g, &info);
+  for (hsize_t k = 0; k < info.nlinks; ++k) {
+    char name[256];
+    H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT);
+    out.push_back(name);
+  }
+  H5Gclose(g);
+  return out;
+}
+
+std::string text_attr(hid_t obj, const char* name) {
+  hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+  if (a < 0) return "";
+  hid_t t = H5Aget_type(a);
+  std::string v(H5Tget_size(t), '\0');
+  H5Aread(a, t, v.data());
+  H5Tclose(t);
+  H5Aclose(a);
+  return v.substr(0, v.find('\0'));
+}
+
+struct RunData {
+  std::map<std::string, std::vector<double>> series;  // /timeseries without wall_time
+  std::vector<std::string> snapshots;
+  std::map<std::string, std::vector<double>> last;    // the last snapshot's particle data
+  std::string state;
+};
+
+RunData read_run(const std::string& path) {
+  RunData r;
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) return r;
+  for (const std::string& c : links(f, "/timeseries"))
+    if (c != "wall_time") r.series[c] = read_doubles(f, "/timeseries/" + c);  // wall clock differs
+  r.snapshots = links(f, "/snapshots");
+  if (!r.snapshots.empty()) {
+    const std::string last = "/snapshots/" + std::to_string(r.snapshots.size() - 1) + "/";
+    for (const char* k : {"position", "velocity", "omega", "orientation", "contacts/xi_t", "contacts/fn"})
+      r.last[k] = read_doubles(f, last + k);
+  }
+  r.state = text_attr(f, "state");
+  H5Fclose(f);
+  return r;
+}
+
+bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+}
+
+// Every column and the last snapshot equal bit for bit; the steps are 0, 1, 2, ... once each.
+void expect_identical(const RunData& ref, const RunData& got) {
+  ASSERT_FALSE(ref.series.empty());
+  ASSERT_EQ(ref.series.size(), got.series.size());
+  const std::size_t rows = ref.series.at("step").size();
+  for (const auto& [name, a] : ref.series) {
+    const std::vector<double>& b = got.series.at(name);
+    EXPECT_EQ(a.size(), b.size()) << name << ": row counts differ";
+    if (same_bits(a, b)) continue;
+    std::size_t k = 0;
+    while (k < std::min(a.size(), b.size()) && std::memcmp(&a[k], &b[k], sizeof(double)) == 0) ++k;
+    ADD_FAILURE() << name << " differs first at row " << k << " of " << rows;
+  }
+  const std::vector<double>& step = got.series.at("step");
+  for (std::size_t k = 0; k < step.size(); ++k)
+    if (step[k] != double(k)) {
+      ADD_FAILURE() << "row " << k << " holds step " << step[k] << " (duplicated or missing steps)";
+      break;
+    }
+  EXPECT_EQ(ref.snapshots, got.snapshots);
+  for (const auto& [name, a] : ref.last) EXPECT_TRUE(same_bits(a, got.last.at(name))) << "last snapshot " << name;
+  EXPECT_EQ(got.state, "completed");
+}
+
+// The state is written on the run file only at the end; the checkpoint is read in-process.
+int checkpoint_rows(const std::string& path) {
+  return static_cast<int>(thicken::read_checkpoint_file(path).run.timeseries_rows);
+}
+
+class Checkpoints : public ::testing::Test {
+ protected:
+  // Shared by the tests: the uninterrupted reference to kStrain, and a run to kStrain/2 with
+  // checkpoints every 0.03 (so that its .chk.prev.h5 exists too).
+  static std::string shared_;
+  static RunData reference_;
+  std::string dir;
+
+  static void SetUpTestSuite() {
+    drop_mpi_environment();
+    shared_ = make_temp_dir();
+    const Result a = run_in(shared_, "run " + kArgs + " -strain 0.2 -output ref");
+    const Result b = run_in(shared_, "run " + kArgs + " -strain 0.1 -checkpoint_every_strain 0.03 -output half");
+    if (a.status != 0 || b.status != 0) {
+      std::printf("reference runs failed:\n%s\n%s\n", a.output.c_str(), b.output.c_str());
+      return;
+    }
+    reference_ = read_run(shared_ + "/ref.h5");
+  }
+  static void TearDownTestSuite() {
+    if (!shared_.empty() && std::system(("rm -rf '" + shared_ + "'").c_str()) != 0) std::printf("could not remove %s\n", shared_.c_str());
+  }
+  void SetUp() override {
+    ASSERT_TRUE(exists(thicken_exe())) << "thicken binary not found at " << thicken_exe();
+    ASSERT_FALSE(reference_.series.empty()) << "the reference runs failed";
+    dir = make_temp_dir();
+    ASSERT_FALSE(dir.empty());
+  }
+  void TearDown() override {
+    if (HasFailure()) std::printf("[checkpoint] kept %s for inspection\n", dir.c_str());
+    else if (std::system(("rm -rf '" + dir + "'").c_str()) != 0) std::printf("could not remove %s\n", dir.c_str());
+  }
+  // Copies the half run (run file and both checkpoints) into this test's directory as `name`.
+  void copy_half(const std::string& name) {
+    for (const char* suffix : {".h5", ".chk.h5", ".chk.prev.h5"}) {
+      const std::string cmd = "cp '" + shared_ + "/half" + suffix + "' '" + dir + "/" + name + suffix + "'";
+      ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    }
+  }
+  Result run(const std::string& args) { return run_in(dir, args); }
+};
+
+std::string Checkpoints::shared_;
+RunData Checkpoints::reference_;
+
+// (a) Run to S/2 with checkpoints, extend to S with -restart: equal to the run straight to S.
+TEST_F(Checkpoints, ExtendedRunEqualsUninterruptedBitForBit) {
+  copy_half("b");
+  const int rows_at_checkpoint = checkpoint_rows(dir + "/b.chk.h5");
+  const Result r = run("run " + kArgs + " -strain 0.2 -restart b.chk.h5");
+  ASSERT_EQ(r.status, 0) << r.output;
+  expect_identical(reference_, read_run(dir + "/b.h5"));
+  std::printf("[measured] restart at row %d of %zu: all %zu columns bit-identical\n", rows_at_checkpoint,
+              reference_.series.at("step").size(), reference_.series.size());
+}
+
+// The continuation also reproduces a step whose factor is reused from before the checkpoint:
+// with -pc_lag 3 (two assemblies per step) the restart point reuses a lagged factor, whose
+// matrix the checkpoint carries.
+TEST_F(Checkpoints, RestartThroughALaggedFactorIsBitForBit) {
+  const std::string args = "run " + kArgs + " -pc_lag 3";
+  ASSERT_EQ(run(args + " -strain 0.1 -output ref3").status, 0);
+  ASSERT_EQ(run(args + " -strain 0.05 -output b3").status, 0);
+  const Checkpoint c = thicken::read_checkpoint_file(dir + "/b3.chk.h5");
+  EXPECT_NE(c.solver.since_factor % 3, 0) << "this split no longer lands on a lagged factor: the test "
+                                             "needs another -strain for the first part";
+  EXPECT_FALSE(c.solver.values.empty());
+  const Result r = run(args + " -strain 0.1 -restart b3.chk.h5");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const RunData ref = read_run(dir + "/ref3.h5");
+  expect_identical(ref, read_run(dir + "/b3.h5"));
+  std::printf("[measured] pc_lag 3: restart %ld assemblies after the factorisation, %zu saved matrix entries\n",
+              c.solver.since_factor, c.solver.values.size());
+}
+
+// (b) SIGTERM: the step finishes, a checkpoint is written, status 75; the restart completes
+// the run exactly as if it had not been interrupted.
+TEST_F(Checkpoints, SigtermCheckpointsExits75AndRestartsExactly) {
+  const pid_t pid = start_in(dir, "run " + kArgs + " -strain 0.2 -output k", "k.log");
+  // The progress lines start after the first step; SIGTERM as soon as one more is printed.
+  ASSERT_TRUE(wait_until(pid, [&] { return slurp(dir + "/k.log").find("strain  0.02") != std::string::npos; }))
+      << slurp(dir + "/k.log");
+  kill(pid, SIGTERM);
+  ASSERT_EQ(wait_for(pid), 75) << slurp(dir + "/k.log");
+  const std::string log = slurp(dir + "/k.log");
+  EXPECT_NE(log.find("SIGTERM"), std::string::npos) << log;
+  const Checkpoint c = thicken::read_checkpoint_file(dir + "/k.chk.h5");  // complete and intact
+  const RunData stopped = read_run(dir + "/k.h5");
+  EXPECT_EQ(stopped.state, "interrupted");
+  EXPECT_EQ(static_cast<std::int64_t>(stopped.series.at("step").size()), c.run.timeseries_rows)
+      << "an interrupted run leaves exactly the rows its checkpoint counts";
+  EXPECT_LT(c.box.strain, kStrain);
+  const Result r = run("run " + kArgs + " -strain 0.2 -restart k.chk.h5");
+  ASSERT_EQ(r.status, 0) << r.output;
+  expect_identical(reference_, read_run(dir + "/k.h5"));
+  std::printf("[measured] SIGTERM at strain %.4f (row %lld): restart bit-identical\n", c.box.strain,
+              static_cast<long long>(c.run.timeseries_rows));
+}
+
+// SIGUSR1 (what SLURM's --signal=B:USR1@300 forwards) stops the run the same way.
+TEST_F(Checkpoints, Sigusr1AlsoStopsWithACheckpoint) {
+  const pid_t pid = start_in(dir, "run " + kArgs + " -strain 0.2 -output u", "u.log");
+  ASSERT_TRUE(wait_until(pid, [&] { return slurp(dir + "/u.log").find("strain  0.02") != std::string::npos; }));
+  kill(pid, SIGUSR1);
+  ASSERT_EQ(wait_for(pid), 75) << slurp(dir + "/u.log");
+  EXPECT_NO_THROW(thicken::read_checkpoint_file(dir + "/u.chk.h5"));
+  EXPECT_EQ(read_run(dir + "/u.h5").state, "interrupted");
+  // A second start without -restart is refused and says how to continue.
+  const Result again = run("run " + kArgs + " -strain 0.2 -output u");
+  EXPECT_NE(again.status, 0);
+  EXPECT_NE(again.output.find("-restart u.chk.h5"), std::string::npos) << again.output;
+}
+
+// (c) SIGKILL after at least one checkpoint: no chance to clean up. The restart truncates
+// what was written after the checkpoint and the result equals the reference.
+TEST_F(Checkpoints, SigkillAfterACheckpointLosesNothing) {
+  const pid_t pid = start_in(dir, "run " + kArgs + " -strain 0.2 -checkpoint_every_strain 0.02 -output x", "x.log");
+  // .chk.prev.h5 appears with the second checkpoint.
+  ASSERT_TRUE(wait_until(pid, [&] { return exists(dir + "/x.chk.prev.h5"); })) << slurp(dir + "/x.log");
+  kill(pid, SIGKILL);
+  ASSERT_EQ(wait_for(pid), 128 + SIGKILL);
+  const int kept = checkpoint_rows(dir + "/x.chk.h5");
+  const std::size_t on_disk = read_run(dir + "/x.h5").series.at("step").size();
+  const Result r = run("run " + kArgs + " -strain 0.2 -checkpoint_every_strain 0.02 -restart x.chk.h5");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.output.find("warning"), std::string::npos) << r.output;
+  expect_identical(reference_, read_run(dir + "/x.h5"));
+  std::printf("[measured] SIGKILL: checkpoint at row %d, %zu rows readable in the killed run file\n", kept, on_disk);
+}
+
+// (d) A truncated newest checkpoint: the restart says so and continues from the previous one;
+// the rows and the snapshot written after that one are dropped and computed again.
+TEST_F(Checkpoints, DamagedNewestCheckpointFallsBackToThePrevious) {
+  copy_half("d");
+  const std::string newest = dir + "/d.chk.h5";
+  struct stat st;
+  ASSERT_EQ(stat(newest.c_str(), &st), 0);
+  ASSERT_EQ(truncate(newest.c_str(), st.st_size / 2), 0);
+  const int prev_rows = checkpoint_rows(dir + "/d.chk.prev.h5");
+  EXPECT_LT(prev_rows, static_cast<int>(read_run(dir + "/d.h5").series.at("step").size()));
+  const Result r = run("run " + kArgs + " -strain 0.2 -restart d.chk.h5");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("warning"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("d.chk.prev.h5"), std::string::npos) << r.output;
+  expect_identical(reference_, read_run(dir + "/d.h5"));
+}
+
+// Damage that HDF5 does not notice is caught by the checksum; a file without the final
+// marker counts as incomplete; with both files unusable the restart refuses.
+TEST_F(Checkpoints, ChecksumAndCompletenessMarkerAreVerified) {
+  copy_half("c");
+  const std::string newest = dir + "/c.chk.h5", prev = dir + "/c.chk.prev.h5";
+  {
+    hid_t f = H5Fopen(newest.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    std::vector<double> pos = read_doubles(f, "/particles/position");
+    ASSERT_FALSE(pos.empty());
+    pos[7] = std::nextafter(pos[7], 1e300);  // one bit
+    hid_t d = H5Dopen2(f, "/particles/position", H5P_DEFAULT);
+    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, pos.data());
+    H5Dclose(d);
+    H5Fclose(f);
+  }
+  try {
+    thicken::read_checkpoint_file(newest);
+    ADD_FAILURE() << "a changed bit was not noticed";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("checksum"), std::string::npos) << e.what();
+  }
+  const thicken::CheckpointRead fallback = thicken::read_checkpoint(newest);
+  EXPECT_EQ(fallback.path, prev);
+  EXPECT_NE(fallback.warning.find("checksum"), std::string::npos) << fallback.warning;
+  {
+    hid_t f = H5Fopen(prev.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    H5Adelete(f, "complete");
+    H5Fclose(f);
+  }
+  try {
+    thicken::read_checkpoint_file(prev);
+    ADD_FAILURE() << "a file without the completeness marker was accepted";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("incomplete"), std::string::npos) << e.what();
+  }
+  const Result r = run("run " + kArgs + " -strain 0.2 -restart c.chk.h5");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("no usable checkpoint"), std::string::npos) << r.output;
+}
+
+// (e) A restart continues the same run: options that contradict the checkpoint are refused by
+// name and nothing is written; the same values (e.g. from the same YAML) are accepted.
+TEST_F(Checkpoints, ContradictingOptionsAreRefusedByName) {
+  copy_half("e");
+  const RunData before = read_run(dir + "/e.h5");
+  Result r = run("run " + kArgs + " -strain 0.2 -stress 20 -restart e.chk.h5");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("-stress 20"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("checkpoint: 10"), std::string::npos) << r.output;
+  r = run("run -strain 0.2 -mu_r 0.5 -phi 0.7 -restart e.chk.h5");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("-mu_r"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("-phi"), std::string::npos) << r.output;
+  r = run("run -strain 0.2 -shear_rate 1 -restart e.chk.h5");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("-shear_rate"), std::string::npos) << r.output;
+  r = run("run -strain 0.2 -output other -restart e.chk.h5");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("-output"), std::string::npos) << r.output;
+  // A completed run continues only with a larger -strain.
+  r = run("run -restart e.chk.h5");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("-strain"), std::string::npos) << r.output;
+  r = run("run -strain 0.2 -restart e.h5");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("chk.h5"), std::string::npos) << r.output;
+  const RunData after = read_run(dir + "/e.h5");
+  EXPECT_EQ(after.series.at("step").size(), before.series.at("step").size()) << "a refused restart wrote";
+  EXPECT_EQ(after.state, "completed");
+}
+
+// A checkpoint continues only the run file it was written with.
+TEST_F(Checkpoints, RestartRefusesAnotherRunsFile) {
+  copy_half("f");
+  ASSERT_EQ(run("run " + kArgs + " -strain 0.01 -output g").status, 0);
+  ASSERT_EQ(std::system(("cp '" + dir + "/f.chk.h5' '" + dir + "/g.chk.h5'").c_str()), 0);
+  const Result r = run("run " + kArgs + " -strain 0.2 -restart g.chk.h5");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("run_id"), std::string::npos) << r.output;
+}
+
+// (f) A run never overwrites a run file without -force; with -force the old checkpoints go
+// too, so that a later -restart cannot pick up the replaced run's state.
+TEST_F(Checkpoints, RunRefusesToOverwriteWithoutForce) {
+  copy_half("h");
+  const std::string before = slurp(dir + "/h.h5");
+  Result r = run("run " + kArgs + " -strain 0.01 -output h");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("-force"), std::string::npos) << r.output;
+  EXPECT_EQ(slurp(dir + "/h.h5"), before) << "the existing run file must be untouched";
+  r = run("run " + kArgs + " -strain 0.01 -checkpoint_every_strain 0 -output h -force");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_FALSE(exists(dir + "/h.chk.prev.h5"));
+  const Checkpoint c = thicken::read_checkpoint_file(dir + "/h.chk.h5");  // the new run's final one
+  EXPECT_LT(c.box.strain, 0.02);
+}
+
+// The jobscripts parse, and the shared logic forwards SIGUSR1, resubmits on 75 (only), and
+// passes -restart when a checkpoint exists. sbatch and thicken are stand-ins.
+TEST_F(Checkpoints, JobscriptsAreValidAndResubmitOnlyOnStatus75) {
+  const std::string src = THICKEN_SOURCE_DIR;
+  for (const char* f : {"run.slurm", "sweep.slurm", "thicken-job.sh"})
+    EXPECT_EQ(std::system(("bash -n '" + src + "/jobscripts/" + f + "'").c_str()), 0) << f;
+  std::ofstream(dir + "/sbatch") << "#!/bin/bash\necho \"$* RESUBMITS=$RESUBMITS\" >> sbatch.log\n";
+  // Stand-in thicken: with WAIT_FOR_USR1 set it waits for SIGUSR1, then leaves a checkpoint
+  // and exits 75 like the real one; otherwise it succeeds at once.
+  std::ofstream(dir + "/thicken") << "#!/bin/bash\necho \"$*\" >> thicken.log\n"
+                                     "[[ -z $WAIT_FOR_USR1 ]] && exit 0\n"
+                                     "trap 'kill $!; touch r1.chk.h5; exit 75' USR1\n"
+                                     "sleep 20 & touch started; wait; exit 0\n";
+  std::ofstream(dir + "/table.txt") << "# phi stress surface\n0.76 10 mu_r0.3\n\n0.78 20 textured\n";
+  ASSERT_EQ(std::system(("chmod +x '" + dir + "/sbatch' '" + dir + "/thicken'").c_str()), 0);
+  const std::string env = "cd '" + dir + "' && PATH='" + dir + "':$PATH THICKEN_HOME='" + src + "' THICKEN='" +
+                          dir + "/thicken' SLURM_SUBMIT_DIR='" + dir + "' ";
+  // First job: interrupted by SIGUSR1 to the batch shell, as SLURM does: resubmits itself.
+  const pid_t job = fork();
+  if (job == 0) {
+    const std::string cmd = env + "WAIT_FOR_USR1=1 NAME=r1 ARGS='-stress 50' exec bash '" + src + "/jobscripts/run.slurm' > job1.out 2>&1";
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  ASSERT_TRUE(wait_until(job, [&] { return exists(dir + "/started"); }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the trap is set right after the start
+  kill(job, SIGUSR1);
+  EXPECT_EQ(wait_for(job), 0) << slurp(dir + "/job1.out");
+  EXPECT_NE(slurp(dir + "/sbatch.log").find("run.slurm RESUBMITS=1"), std::string::npos) << slurp(dir + "/job1.out");
+  // Second job: finds the checkpoint, restarts, succeeds: no resubmission.
+  EXPECT_EQ(std::system((env + "NAME=r1 ARGS='-stress 50' bash '" + src + "/jobscripts/run.slurm' > job2.out 2>&1").c_str()), 0);
+  const std::string calls = slurp(dir + "/thicken.log");
+  EXPECT_NE(calls.find("run -stress 50 -output r1 -restart r1.chk.h5"), std::string::npos) << calls;
+  // Sweep task 2 runs the second table line with its surface's YAML.
+  EXPECT_EQ(std::system((env + "TABLE=table.txt SLURM_ARRAY_TASK_ID=2 bash '" + src + "/jobscripts/sweep.slurm' > sweep.out 2>&1").c_str()), 0)
+      << slurp(dir + "/sweep.out");
+  EXPECT_NE(slurp(dir + "/thicken.log").find("share/examples/textured.yaml -phi 0.78 -stress 20 -output sweep_textured_phi0.78_s20"),
+            std::string::npos) << slurp(dir + "/thicken.log");
+  std::istringstream submitted(slurp(dir + "/sbatch.log"));
+  int lines = 0;
+  for (std::string l; std::getline(submitted, l);) ++lines;
+  EXPECT_EQ(lines, 1) << "only the interrupted job resubmits";
+}
+
+}  // namespace
