@@ -51,8 +51,12 @@ run_thicken() {
 resubmit_if_interrupted() {
   local status=$1
   shift
+  if ((status == 0)); then
+    echo "thicken-job: the run is finished"
+    return 0
+  fi
   if ((status != 75)); then
-    echo "thicken-job: thicken exited with status $status; not resubmitting"
+    echo "thicken-job: thicken failed with status $status; not resubmitting" >&2
     return "$status"
   fi
   local count=${RESUBMITS:-0}
