@@ -62,6 +62,7 @@ Configuration initial_configuration(const Params& p) {
 int command_pack() {
   const Params p = read_params();
   reject_unused_options();
+  if (!p.restart.empty()) throw OptionError("option -restart belongs to `thicken run`, not `thicken pack`");
   if (help_requested()) return 0;
   const Configuration c = initial_configuration(p);
   const std::string path = p.output + ".h5";

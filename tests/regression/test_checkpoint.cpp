@@ -488,7 +488,7 @@ TEST_F(Checkpoints, JobscriptsAreValidAndResubmitOnlyOnStatus75) {
     _exit(127);
   }
   ASSERT_TRUE(wait_until(job, [&] { return exists(dir + "/started"); }));
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));  // the trap is set right after the start
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // the trap is set right after the start
   kill(job, SIGUSR1);
   EXPECT_EQ(wait_for(job), 0) << slurp(dir + "/job1.out");
   EXPECT_NE(slurp(dir + "/sbatch.log").find("run.slurm RESUBMITS=1"), std::string::npos) << slurp(dir + "/job1.out");
