@@ -33,3 +33,36 @@ foreach(src ${REGRESSION_TESTS})
   add_test(NAME ${name} COMMAND $<TARGET_FILE:${name}>)
   set_tests_properties(${name} PROPERTIES LABELS "regression" TIMEOUT 600)
 endforeach()
+
+# Figures of one analysed run (share/plotting/plot_run.py, docs/analysis.md "Figures"): the
+# test needs a Python with numpy, h5py and matplotlib, by preference Debian's
+# /usr/bin/python3 (another python3 first on PATH may lack them). -DTHICKEN_PLOT_PYTHON=...
+# names one; without a suitable interpreter the test is not registered.
+set(THICKEN_PLOT_PYTHON "" CACHE FILEPATH "Python with numpy, h5py, matplotlib for test_plot")
+set(_thicken_plot_candidates ${THICKEN_PLOT_PYTHON})
+if(NOT THICKEN_PLOT_PYTHON)
+  find_program(_thicken_path_python3 NAMES python3)
+  set(_thicken_plot_candidates /usr/bin/python3 ${_thicken_path_python3})
+endif()
+set(_thicken_plot_python "")
+foreach(py IN LISTS _thicken_plot_candidates)
+  if(py AND EXISTS "${py}")
+    execute_process(COMMAND "${py}" -c "import numpy, h5py, matplotlib"
+                    RESULT_VARIABLE _rc OUTPUT_QUIET ERROR_QUIET TIMEOUT 60)
+    if(_rc EQUAL 0)
+      set(_thicken_plot_python "${py}")
+      break()
+    endif()
+  endif()
+endforeach()
+if(_thicken_plot_python)
+  message(STATUS "test_plot: figures tested with ${_thicken_plot_python}")
+  add_test(NAME test_plot
+           COMMAND "${_thicken_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/regression/test_plot.py
+                   $<TARGET_FILE_DIR:thicken>)
+  set_tests_properties(test_plot PROPERTIES LABELS "regression" TIMEOUT 300
+                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;MPLBACKEND=Agg")
+else()
+  message(STATUS "test_plot: not registered (no Python importing numpy, h5py and matplotlib; "
+                 "apt-get install python3-h5py python3-matplotlib, or -DTHICKEN_PLOT_PYTHON=...)")
+endif()

@@ -1,0 +1,185 @@
+#!/usr/bin/python3
+"""End-to-end test of share/plotting/plot_run.py (docs/analysis.md, "Figures").
+
+    /usr/bin/python3 tests/regression/test_plot.py <build dir | thicken binary>
+    THICKEN_BUILD_DIR=build /usr/bin/python3 tests/regression/test_plot.py
+
+A tiny textured run (60 particles to strain 0.1) is made with the built binary in a temporary
+directory and analysed from strain 0.02; plot_run.py must then write every figure as PNG
+and PDF (valid headers, PNGs over 10 kB and at least 600 px across), honour -o and
+--format, and refuse a run file without /analysis (non-zero exit, "run thicken analyze
+first") or a missing file, writing nothing. ctest runs it with the interpreter found at
+configure time (tests/CMakeLists.txt); it needs numpy, h5py and matplotlib. The temporary
+directory is removed on success and kept (its path printed) on failure.
+"""
+
+import os
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+SOURCE = os.path.normpath(os.path.join(HERE, "..", ".."))
+PLOT = os.path.join(SOURCE, "share", "plotting", "plot_run.py")
+FIGURES = ("timeseries", "omega_pdf", "correlations", "contact_friction")
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+RUN_ARGS = ["run", "-N", "60", "-phi", "0.72", "-stress", "10", "-mu_r_texture", "sin4",
+            "-strain", "0.1", "-snapshot_every", "0.02", "-output", "X", "-force"]
+
+THICKEN = None  # set in main()
+
+
+def find_thicken(arg):
+    """The thicken binary from a build directory or a path to the binary itself."""
+    if arg and os.path.isfile(arg) and os.access(arg, os.X_OK):
+        return os.path.abspath(arg)
+    if arg and os.path.isdir(arg):
+        exe = os.path.join(arg, "thicken")
+        if os.path.isfile(exe) and os.access(exe, os.X_OK):
+            return os.path.abspath(exe)
+    return None
+
+
+def environment(tmp):
+    env = dict(os.environ)
+    env.update({
+        "OMPI_ALLOW_RUN_AS_ROOT": "1",
+        "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
+        "OMPI_MCA_rmaps_base_oversubscribe": "1",
+        "MPLBACKEND": "Agg",
+        "MPLCONFIGDIR": os.path.join(tmp, "mplconfig"),  # no writes to the user's ~/.config
+    })
+    return env
+
+
+def png_size(path):
+    """(width, height) from a PNG's IHDR chunk."""
+    with open(path, "rb") as f:
+        head = f.read(24)
+    return struct.unpack(">II", head[16:24])
+
+
+class PlotRunTest(unittest.TestCase):
+    tmp = None
+    failed = False
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="thicken_test_plot_")
+        cls.env = environment(cls.tmp)
+        cls.sh([THICKEN] + RUN_ARGS, "thicken run")
+        # a copy before analysis: the file without /analysis
+        shutil.copyfile(os.path.join(cls.tmp, "X.h5"), os.path.join(cls.tmp, "bare.h5"))
+        cls.sh([THICKEN, "analyze", "X.h5", "-from_strain", "0.02"], "thicken analyze")
+        # default formats, beside the run file
+        cls.plot = cls.plot_run(["X.h5"])
+
+    @classmethod
+    def tearDownClass(cls):
+        if cls.tmp and not cls.failed:
+            shutil.rmtree(cls.tmp, ignore_errors=True)
+        elif cls.tmp:
+            print(f"test_plot: outputs kept in {cls.tmp}", file=sys.stderr)
+
+    def run(self, result=None):  # remember a failure so the outputs are kept
+        result = super().run(result)
+        if result is not None and (result.failures or result.errors):
+            type(self).failed = True
+        return result
+
+    @classmethod
+    def sh(cls, cmd, what, timeout=120):
+        p = subprocess.run(cmd, cwd=cls.tmp, env=cls.env, capture_output=True, text=True,
+                           timeout=timeout)
+        if p.returncode != 0:
+            cls.failed = True
+            raise AssertionError(f"{what} failed ({p.returncode}) in {cls.tmp}:\n"
+                                 f"{p.stdout}\n{p.stderr}")
+        return p
+
+    @classmethod
+    def plot_run(cls, args, timeout=120):
+        return subprocess.run([sys.executable, PLOT] + args, cwd=cls.tmp, env=cls.env,
+                              capture_output=True, text=True, timeout=timeout)
+
+    def check_png(self, path):
+        self.assertTrue(os.path.isfile(path), f"missing {path}")
+        size = os.path.getsize(path)
+        self.assertGreater(size, 10_000, f"{path}: only {size} bytes")
+        with open(path, "rb") as f:
+            self.assertEqual(f.read(8), PNG_MAGIC, f"{path}: not a PNG")
+        width, height = png_size(path)
+        self.assertGreaterEqual(width, 600, f"{path}: {width} px wide")
+        self.assertGreaterEqual(height, 400, f"{path}: {height} px high")
+
+    def check_pdf(self, path):
+        self.assertTrue(os.path.isfile(path), f"missing {path}")
+        size = os.path.getsize(path)
+        self.assertGreater(size, 5_000, f"{path}: only {size} bytes")
+        with open(path, "rb") as f:
+            data = f.read()
+        self.assertTrue(data.startswith(b"%PDF-"), f"{path}: not a PDF")
+        self.assertIn(b"%%EOF", data[-64:], f"{path}: truncated PDF")
+
+    # -----------------------------------------------------------------------------------
+
+    def test_every_figure_png_and_pdf(self):
+        p = self.plot
+        self.assertEqual(p.returncode, 0, f"plot_run.py failed:\n{p.stdout}\n{p.stderr}")
+        self.assertNotIn("skipped", p.stderr, p.stderr)
+        listed = set(p.stdout.split())
+        for name in FIGURES:
+            png = os.path.join(self.tmp, f"X.{name}.png")
+            pdf = os.path.join(self.tmp, f"X.{name}.pdf")
+            self.check_png(png)
+            self.check_pdf(pdf)
+            self.assertIn(png, listed)
+            self.assertIn(pdf, listed)
+
+    def test_outdir_and_format(self):
+        out = os.path.join(self.tmp, "figs")
+        p = self.plot_run(["X.h5", "-o", out, "--format", "png"])
+        self.assertEqual(p.returncode, 0, p.stderr)
+        names = sorted(os.listdir(out))
+        self.assertEqual(names, sorted(f"X.{n}.png" for n in FIGURES))
+        for n in names:
+            self.check_png(os.path.join(out, n))
+
+    def test_bad_format_is_refused(self):
+        p = self.plot_run(["X.h5", "--format", "png,bmp", "-o", "never"])
+        self.assertNotEqual(p.returncode, 0)
+        self.assertIn("bmp", p.stderr)
+        self.assertFalse(os.path.exists(os.path.join(self.tmp, "never")))
+
+    def test_file_without_analysis(self):
+        out = os.path.join(self.tmp, "bare_figs")
+        p = self.plot_run(["bare.h5", "-o", out])
+        self.assertNotEqual(p.returncode, 0, p.stdout)
+        self.assertIn("no /analysis", p.stderr)
+        self.assertIn("run thicken analyze first", p.stderr)
+        self.assertFalse(os.path.exists(out) and os.listdir(out), "figures written anyway")
+
+    def test_missing_file(self):
+        p = self.plot_run(["does_not_exist.h5"])
+        self.assertNotEqual(p.returncode, 0)
+        self.assertIn("no such file", p.stderr)
+
+
+def main():
+    global THICKEN
+    arg = sys.argv[1] if len(sys.argv) > 1 else os.environ.get("THICKEN_BUILD_DIR", "")
+    THICKEN = find_thicken(arg)
+    if THICKEN is None:
+        sys.stderr.write(
+            "usage: test_plot.py <build dir or thicken binary> (or THICKEN_BUILD_DIR=...)\n"
+            f"no executable thicken found from '{arg}'\n")
+        return 2
+    prog = unittest.main(argv=[sys.argv[0], "-v"], exit=False)
+    return 0 if prog.result.wasSuccessful() else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
