@@ -7,63 +7,25 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include "cli_support.hpp"
+
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <map>
 #include <sstream>
 #include <string>
-#include <sys/stat.h>
-#include <sys/wait.h>
-#include <unistd.h>
 #include <vector>
-
-extern char** environ;
 
 namespace {
 
+using thicken_test::drop_mpi_environment;
+using thicken_test::exists;
+using thicken_test::Result;
+using thicken_test::slurp;
+using thicken_test::thicken_exe;
+
 const double kEta0 = 1.0 / (6.0 * M_PI);
-
-std::string dirname_of(const std::string& p) {
-  const auto k = p.find_last_of('/');
-  return k == std::string::npos ? "." : p.substr(0, k);
-}
-
-std::string thicken_exe() {
-  const std::string self = ::testing::internal::GetArgvs().at(0);
-  char buf[4096];
-  const std::string guess = dirname_of(self) + "/../thicken";
-  if (!realpath(guess.c_str(), buf)) return guess;
-  return buf;
-}
-
-bool exists(const std::string& path) {
-  struct stat st;
-  return stat(path.c_str(), &st) == 0;
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// Children must not inherit the MPI singleton's environment of this test process.
-void drop_mpi_environment() {
-  std::vector<std::string> names;
-  for (char** e = environ; *e; ++e) {
-    const std::string kv = *e;
-    for (const char* prefix : {"OMPI_", "PMIX_", "OPAL_", "ORTE_", "PMI_", "HYDRA_"})
-      if (kv.rfind(prefix, 0) == 0) names.push_back(kv.substr(0, kv.find('=')));
-  }
-  for (const std::string& n : names) unsetenv(n.c_str());
-}
-
-struct Result {
-  int status;
-  std::string output;
-};
 
 // ---- HDF5 reading helpers --------------------------------------------------------------
 
@@ -76,25 +38,8 @@ struct H5 {
   ~H5() {
     if (f >= 0) H5Fclose(f);
   }
-  bool has(const std::string& path) const {
-    std::size_t k = 0;
-    while (true) {
-      k = path.find('/', k + 1);
-      if (H5Lexists(f, path.substr(0, k).c_str(), H5P_DEFAULT) <= 0) return false;
-      if (k == std::string::npos) return true;
-    }
-  }
-  std::vector<double> read(const std::string& path) const {
-    std::vector<double> v;
-    const hid_t d = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
-    if (d < 0) return v;
-    const hid_t sp = H5Dget_space(d);
-    v.resize(static_cast<std::size_t>(H5Sget_simple_extent_npoints(sp)));
-    if (!v.empty()) H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-    H5Sclose(sp);
-    H5Dclose(d);
-    return v;
-  }
+  bool has(const std::string& path) const { return thicken_test::h5_has(f, path); }
+  std::vector<double> read(const std::string& path) const { return thicken_test::h5_read(f, path); }
   double attr(const std::string& obj, const std::string& name) const {
     double v = NAN;
     const hid_t a = H5Aopen_by_name(f, obj.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
@@ -104,14 +49,7 @@ struct H5 {
     return v;
   }
   std::string text(const std::string& obj, const std::string& name) const {
-    const hid_t a = H5Aopen_by_name(f, obj.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
-    if (a < 0) return "<missing>";
-    const hid_t t = H5Aget_type(a);
-    std::vector<char> buf(H5Tget_size(t) + 1, '\0');
-    H5Aread(a, t, buf.data());
-    H5Tclose(t);
-    H5Aclose(a);
-    return buf.data();
+    return thicken_test::h5_text(f, obj, name, "<missing>");
   }
   int snapshots() const {
     const hid_t g = H5Gopen2(f, "snapshots", H5P_DEFAULT);
@@ -211,13 +149,7 @@ class Analyze : public ::testing::Test {
     }
   }
   static Result run_in(const std::string& where, const std::string& args, const std::string& launcher = "") {
-    const std::string log = where + "/last_output.txt";
-    const std::string cmd = "cd '" + where + "' && " + launcher + " '" + exe + "' " + args + " > '" + log + "' 2>&1";
-    const int raw = std::system(cmd.c_str());
-    Result r;
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    r.output = slurp(log);
-    return r;
+    return thicken_test::run_thicken(where, exe, args, where + "/last_output.txt", launcher);
   }
   Result run(const std::string& args, const std::string& launcher = "") { return run_in(dir, args, launcher); }
   void SetUp() override {

@@ -10,6 +10,8 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include "cli_support.hpp"
+
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
@@ -18,15 +20,20 @@
 #include <map>
 #include <sstream>
 #include <string>
-#include <sys/stat.h>
 #include <sys/wait.h>
 #include <thread>
 #include <unistd.h>
 #include <vector>
 
-extern char** environ;
-
 namespace {
+
+using thicken_test::drop_mpi_environment;
+using thicken_test::exists;
+using thicken_test::h5_read;
+using thicken_test::h5_text;
+using thicken_test::Result;
+using thicken_test::slurp;
+using thicken_test::thicken_exe;
 
 using thicken::Checkpoint;
 using thicken::CheckpointError;
@@ -34,59 +41,15 @@ using thicken::CheckpointError;
 const std::string kArgs = "-N 50 -phi 0.74 -stress 10 -mu_r 0.3 -progress_every 0.02";
 constexpr double kStrain = 0.2;
 
-std::string dirname_of(const std::string& p) {
-  const auto k = p.find_last_of('/');
-  return k == std::string::npos ? "." : p.substr(0, k);
-}
-
-std::string thicken_exe() {
-  const std::string self = ::testing::internal::GetArgvs().at(0);
-  char buf[4096];
-  const std::string guess = dirname_of(self) + "/../thicken";
-  if (!realpath(guess.c_str(), buf)) return guess;
-  return buf;
-}
-
-bool exists(const std::string& path) {
-  struct stat st;
-  return stat(path.c_str(), &st) == 0;
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// As in test_cli.cpp: children must not join the test's MPI singleton.
-void drop_mpi_environment() {
-  std::vector<std::string> names;
-  for (char** e = environ; *e; ++e) {
-    const std::string kv = *e;
-    for (const char* prefix : {"OMPI_", "PMIX_", "OPAL_", "ORTE_", "PMI_", "HYDRA_"})
-      if (kv.rfind(prefix, 0) == 0) names.push_back(kv.substr(0, kv.find('=')));
-  }
-  for (const std::string& n : names) unsetenv(n.c_str());
-}
-
 std::string make_temp_dir() {
   char tmpl[] = "/tmp/thicken_chk_XXXXXX";
   if (!mkdtemp(tmpl)) return "";
   return tmpl;
 }
 
-struct Result {
-  int status;
-  std::string output;
-};
-
 // `cd dir && thicken args > log 2>&1`: the status (or -1 when killed by a signal) and output.
 Result run_in(const std::string& dir, const std::string& args, const std::string& log_name = "last.log") {
-  const std::string log = dir + "/" + log_name;
-  const std::string cmd = "cd '" + dir + "' && '" + thicken_exe() + "' " + args + " > '" + log + "' 2>&1";
-  const int raw = std::system(cmd.c_str());
-  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(log)};
+  return thicken_test::run_thicken(dir, thicken_exe(), args, dir + "/" + log_name);
 }
 
 // Starts `thicken args` in dir in the background; its output goes to dir/log_name.
@@ -120,19 +83,7 @@ bool wait_until(pid_t pid, Pred pred) {
   return false;
 }
 
-// The datasets of an HDF5 group of 1-D/2-D float64 arrays, and the group's links.
-std::vector<double> read_doubles(hid_t f, const std::string& path) {
-  std::vector<double> v;
-  hid_t d = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
-  if (d < 0) return v;
-  hid_t sp = H5Dget_space(d);
-  v.resize(static_cast<std::size_t>(H5Sget_simple_extent_npoints(sp)));
-  if (!v.empty()) H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-  H5Sclose(sp);
-  H5Dclose(d);
-  return v;
-}
-
+// The links of an HDF5 group (its datasets are read with h5_read).
 std::vector<std::string> links(hid_t f, const std::string& group) {
   std::vector<std::string> out;
   hid_t g = H5Gopen2(f, group.c_str(), H5P_DEFAULT);
@@ -148,16 +99,6 @@ std::vector<std::string> links(hid_t f, const std::string& group) {
   return out;
 }
 
-std::string text_attr(hid_t obj, const char* name) {
-  hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
-  if (a < 0) return "";
-  hid_t t = H5Aget_type(a);
-  std::string v(H5Tget_size(t), '\0');
-  H5Aread(a, t, v.data());
-  H5Tclose(t);
-  H5Aclose(a);
-  return v.substr(0, v.find('\0'));
-}
 
 struct RunData {
   std::map<std::string, std::vector<double>> series;  // /timeseries without wall_time
@@ -172,14 +113,14 @@ RunData read_run(const std::string& path) {
   hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (f < 0) return r;
   for (const std::string& c : links(f, "/timeseries"))
-    if (c != "wall_time") r.series[c] = read_doubles(f, "/timeseries/" + c);  // wall clock differs
+    if (c != "wall_time") r.series[c] = h5_read(f, "/timeseries/" + c);  // wall clock differs
   r.snapshots = links(f, "/snapshots");
   if (!r.snapshots.empty()) {
     const std::string last = "/snapshots/" + std::to_string(r.snapshots.size() - 1) + "/";
     for (const char* k : {"position", "velocity", "omega", "orientation", "contacts/xi_t", "contacts/fn"})
-      r.last[k] = read_doubles(f, last + k);
+      r.last[k] = h5_read(f, last + k);
   }
-  r.state = text_attr(f, "state");
+  r.state = h5_text(f, ".", "state");
   H5Fclose(f);
   return r;
 }
@@ -372,7 +313,7 @@ TEST_F(Checkpoints, ChecksumAndCompletenessMarkerAreVerified) {
   {
     hid_t f = H5Fopen(newest.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
     ASSERT_GE(f, 0);
-    std::vector<double> pos = read_doubles(f, "/particles/position");
+    std::vector<double> pos = h5_read(f, "/particles/position");
     ASSERT_FALSE(pos.empty());
     pos[7] = std::nextafter(pos[7], 1e300);  // one bit
     hid_t d = H5Dopen2(f, "/particles/position", H5P_DEFAULT);

@@ -5,62 +5,25 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include "cli_support.hpp"
+
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <sstream>
 #include <string>
-#include <sys/stat.h>
-#include <sys/wait.h>
-#include <unistd.h>
 #include <vector>
-
-extern char** environ;
 
 namespace {
 
-std::string dirname_of(const std::string& p) {
-  const auto k = p.find_last_of('/');
-  return k == std::string::npos ? "." : p.substr(0, k);
-}
-
-std::string thicken_exe() {
-  const std::string self = ::testing::internal::GetArgvs().at(0);
-  char buf[4096];
-  const std::string guess = dirname_of(self) + "/../thicken";
-  if (!realpath(guess.c_str(), buf)) return guess;
-  return buf;
-}
-
-bool exists(const std::string& path) {
-  struct stat st;
-  return stat(path.c_str(), &st) == 0;
-}
-
-std::string slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// The test process has initialised MPI (tests/mpi/mpi_main.cpp); a child inheriting the
-// singleton's environment could try to join that job. Start children without it.
-void drop_mpi_environment() {
-  std::vector<std::string> names;
-  for (char** e = environ; *e; ++e) {
-    const std::string kv = *e;
-    for (const char* prefix : {"OMPI_", "PMIX_", "OPAL_", "ORTE_", "PMI_", "HYDRA_"})
-      if (kv.rfind(prefix, 0) == 0) names.push_back(kv.substr(0, kv.find('=')));
-  }
-  for (const std::string& n : names) unsetenv(n.c_str());
-}
-
-struct Result {
-  int status;
-  std::string output;
-};
+using thicken_test::drop_mpi_environment;
+using thicken_test::exists;
+using thicken_test::h5_has;
+using thicken_test::h5_read;
+using thicken_test::Result;
+using thicken_test::slurp;
+using thicken_test::thicken_exe;
 
 class Cli : public ::testing::Test {
  protected:
@@ -79,15 +42,7 @@ class Cli : public ::testing::Test {
     }
     else if (!dir.empty()) std::printf("[cli] kept %s for inspection\n", dir.c_str());
   }
-  Result run(const std::string& args) {
-    const std::string log = dir + "/last_output.txt";
-    const std::string cmd = "cd '" + dir + "' && '" + exe + "' " + args + " > '" + log + "' 2>&1";
-    const int raw = std::system(cmd.c_str());
-    Result r;
-    r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
-    r.output = slurp(log);
-    return r;
-  }
+  Result run(const std::string& args) { return thicken_test::run_thicken(dir, exe, args, dir + "/last_output.txt"); }
   void write(const std::string& name, const std::string& text) {
     std::ofstream(dir + "/" + name) << text;
   }
@@ -102,30 +57,6 @@ class Cli : public ::testing::Test {
     return out;
   }
 };
-
-bool h5_has(hid_t f, const std::string& path) {
-  // Every prefix of the path must exist (H5Lexists on a missing parent is an error).
-  std::size_t k = 0;
-  while (true) {
-    k = path.find('/', k + 1);
-    const std::string prefix = path.substr(0, k);
-    if (H5Lexists(f, prefix.c_str(), H5P_DEFAULT) <= 0) return false;
-    if (k == std::string::npos) return true;
-  }
-}
-
-std::vector<double> h5_read(hid_t f, const std::string& path) {
-  std::vector<double> v;
-  const hid_t d = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
-  if (d < 0) return v;
-  const hid_t sp = H5Dget_space(d);
-  const hssize_t n = H5Sget_simple_extent_npoints(sp);
-  v.resize(static_cast<std::size_t>(n));
-  if (n > 0) H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-  H5Sclose(sp);
-  H5Dclose(d);
-  return v;
-}
 
 }  // namespace
 

@@ -1,0 +1,114 @@
+// Support code shared by the end-to-end tests of the `thicken` executable (test_cli.cpp,
+// test_analyze.cpp, test_checkpoint.cpp): finding the binary next to the tests directory
+// (<build>/tests/test_x → <build>/thicken), running it in a directory and capturing its
+// status and output, and small HDF5 reading helpers.
+#pragma once
+
+#include <gtest/gtest.h>
+#include <hdf5.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <vector>
+
+extern char** environ;
+
+namespace thicken_test {
+
+inline std::string dirname_of(const std::string& p) {
+  const auto k = p.find_last_of('/');
+  return k == std::string::npos ? "." : p.substr(0, k);
+}
+
+inline std::string thicken_exe() {
+  const std::string self = ::testing::internal::GetArgvs().at(0);
+  char buf[4096];
+  const std::string guess = dirname_of(self) + "/../thicken";
+  if (!realpath(guess.c_str(), buf)) return guess;
+  return buf;
+}
+
+inline bool exists(const std::string& path) {
+  struct stat st;
+  return stat(path.c_str(), &st) == 0;
+}
+
+inline std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The test process has initialised MPI (tests/mpi/mpi_main.cpp); a child inheriting the
+// singleton's environment could try to join that job. Start children without it.
+inline void drop_mpi_environment() {
+  std::vector<std::string> names;
+  for (char** e = environ; *e; ++e) {
+    const std::string kv = *e;
+    for (const char* prefix : {"OMPI_", "PMIX_", "OPAL_", "ORTE_", "PMI_", "HYDRA_"})
+      if (kv.rfind(prefix, 0) == 0) names.push_back(kv.substr(0, kv.find('=')));
+  }
+  for (const std::string& n : names) unsetenv(n.c_str());
+}
+
+struct Result {
+  int status;
+  std::string output;
+};
+
+// `cd dir && [launcher] 'exe' args > log 2>&1`: the exit status (or -1 when a signal ended
+// it) and the output read back from log.
+inline Result run_thicken(const std::string& dir, const std::string& exe, const std::string& args,
+                          const std::string& log, const std::string& launcher = "") {
+  const std::string cmd = "cd '" + dir + "' && " + (launcher.empty() ? "" : launcher + " ") + "'" + exe + "' " +
+                          args + " > '" + log + "' 2>&1";
+  const int raw = std::system(cmd.c_str());
+  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(log)};
+}
+
+// ---- HDF5 reading helpers --------------------------------------------------------------
+
+// Whether the object at path exists; every prefix must exist (H5Lexists on a missing
+// parent is an error).
+inline bool h5_has(hid_t f, const std::string& path) {
+  std::size_t k = 0;
+  while (true) {
+    k = path.find('/', k + 1);
+    if (H5Lexists(f, path.substr(0, k).c_str(), H5P_DEFAULT) <= 0) return false;
+    if (k == std::string::npos) return true;
+  }
+}
+
+// A float64 dataset of any shape, flattened; empty when it cannot be opened.
+inline std::vector<double> h5_read(hid_t f, const std::string& path) {
+  std::vector<double> v;
+  const hid_t d = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
+  if (d < 0) return v;
+  const hid_t sp = H5Dget_space(d);
+  v.resize(static_cast<std::size_t>(H5Sget_simple_extent_npoints(sp)));
+  if (!v.empty()) H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Sclose(sp);
+  H5Dclose(d);
+  return v;
+}
+
+// The string attribute `name` of the object at obj (relative to loc), or `missing`.
+inline std::string h5_text(hid_t loc, const std::string& obj, const std::string& name,
+                           const std::string& missing = "") {
+  const hid_t a = H5Aopen_by_name(loc, obj.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
+  if (a < 0) return missing;
+  const hid_t t = H5Aget_type(a);
+  std::vector<char> buf(H5Tget_size(t) + 1, '\0');
+  H5Aread(a, t, buf.data());
+  H5Tclose(t);
+  H5Aclose(a);
+  return buf.data();
+}
+
+}  // namespace thicken_test
