@@ -1,6 +1,7 @@
 // Run-file reading and result writing for `thicken analyze` (docs/analysis.md §8).
 #include "thicken/analysis_io.hpp"
 #include "thicken/info.hpp"
+#include "h5.hpp"
 #include <hdf5.h>
 #include <algorithm>
 #include <cmath>
@@ -16,12 +17,9 @@ static_assert(std::is_same_v<hid_t, std::int64_t>, "hid_t is stored as std::int6
 
 namespace {
 
-hid_t check(hid_t id, const std::string& what) {
-  if (id < 0) throw AnalysisIOError("HDF5: cannot " + what);
-  return id;
-}
+hid_t check(hid_t id, const std::string& what) { return h5::ensure_id<AnalysisIOError>(id, what); }
 void check(herr_t status, const char* what, const std::string& name) {
-  if (status < 0) throw AnalysisIOError(std::string("HDF5: cannot ") + what + " '" + name + "'");
+  h5::ensure<AnalysisIOError>(status, std::string(what) + " '" + name + "'");
 }
 
 bool has_link(hid_t loc, const std::string& name) { return H5Lexists(loc, name.c_str(), H5P_DEFAULT) > 0; }
@@ -29,24 +27,7 @@ bool has_link(hid_t loc, const std::string& name) { return H5Lexists(loc, name.c
 // ---- reading ---------------------------------------------------------------------------
 
 std::vector<double> read_doubles(hid_t loc, const std::string& name, hsize_t* cols = nullptr) {
-  hid_t d = H5Dopen2(loc, name.c_str(), H5P_DEFAULT);
-  if (d < 0) throw AnalysisIOError("dataset '" + name + "' missing");
-  hid_t sp = H5Dget_space(d);
-  hsize_t dims[2] = {0, 1};
-  const int rank = H5Sget_simple_extent_ndims(sp);
-  if (rank < 0 || rank > 2) {
-    H5Sclose(sp);
-    H5Dclose(d);
-    throw AnalysisIOError("dataset '" + name + "' has rank " + std::to_string(rank));
-  }
-  H5Sget_simple_extent_dims(sp, dims, nullptr);
-  if (cols) *cols = rank == 2 ? dims[1] : 1;
-  std::vector<double> v(rank == 0 ? 1 : dims[0] * (rank == 2 ? dims[1] : 1));
-  herr_t st = v.empty() ? 0 : H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-  H5Sclose(sp);
-  H5Dclose(d);
-  check(st, "read", name);
-  return v;
+  return h5::read_dataset<AnalysisIOError, double>(loc, name, cols);
 }
 
 std::vector<double> read_optional(hid_t loc, const std::string& name) {
@@ -57,9 +38,7 @@ std::vector<Vec2> read_vec2(hid_t loc, const std::string& name) {
   hsize_t cols = 0;
   const std::vector<double> v = read_doubles(loc, name, &cols);
   if (cols != 2) throw AnalysisIOError("dataset '" + name + "' is not N x 2");
-  std::vector<Vec2> out(v.size() / 2);
-  for (std::size_t k = 0; k < out.size(); ++k) out[k] = Vec2(v[2 * k], v[2 * k + 1]);
-  return out;
+  return h5::unflat(v);
 }
 
 // A scalar attribute as a string (string types) or a number (numeric types).
@@ -102,6 +81,17 @@ double number_attribute(hid_t obj, const char* name, const std::string& where) {
   return v;
 }
 
+// The scalar attributes of a /snapshots/<k> group, into a SnapshotInfo or a Snapshot.
+template <class S>
+void read_snapshot_header(hid_t g, const std::string& where, S& s) {
+  s.strain = number_attribute(g, "strain", where);
+  s.time = number_attribute(g, "time", where);
+  s.shear_rate = number_attribute(g, "shear_rate", where);
+  s.Lx = number_attribute(g, "Lx", where);
+  s.Ly = number_attribute(g, "Ly", where);
+  s.le_offset = number_attribute(g, "le_offset", where);
+}
+
 herr_t collect_attribute(hid_t loc, const char* name, const H5A_info_t*, void* data) {
   auto* m = static_cast<RunMetadata*>(data);
   double v = 0;
@@ -119,38 +109,34 @@ herr_t collect_attribute(hid_t loc, const char* name, const H5A_info_t*, void* d
 
 // ---- writing ---------------------------------------------------------------------------
 
-void put(hid_t obj, const std::string& name, double v) {
-  hid_t sp = H5Screate(H5S_SCALAR);
-  hid_t a = check(H5Acreate2(obj, name.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT),
-                  "create attribute " + name);
-  check(H5Awrite(a, H5T_NATIVE_DOUBLE, &v), "write attribute", name);
-  H5Aclose(a);
-  H5Sclose(sp);
-}
-
+void put(hid_t obj, const std::string& name, double v) { h5::write_attr<AnalysisIOError>(obj, name.c_str(), v); }
 void put(hid_t obj, const std::string& name, const std::string& v) {
-  hid_t sp = H5Screate(H5S_SCALAR);
-  hid_t t = H5Tcopy(H5T_C_S1);
-  H5Tset_size(t, v.size() + 1);
-  hid_t a = check(H5Acreate2(obj, name.c_str(), t, sp, H5P_DEFAULT, H5P_DEFAULT), "create attribute " + name);
-  check(H5Awrite(a, t, v.c_str()), "write attribute", name);
-  H5Aclose(a);
-  H5Tclose(t);
-  H5Sclose(sp);
+  h5::write_attr<AnalysisIOError>(obj, name.c_str(), v);
 }
-
 void put(hid_t loc, const std::string& name, const std::vector<double>& v) {
-  const hsize_t n = v.size();
-  hid_t sp = H5Screate_simple(1, &n, nullptr);
-  hid_t d = check(H5Dcreate2(loc, name.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                  "create dataset " + name);
-  if (n) check(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "write dataset", name);
-  H5Dclose(d);
-  H5Sclose(sp);
+  h5::write_dataset<AnalysisIOError>(loc, name.c_str(), v);
 }
 
 hid_t group(hid_t loc, const std::string& name) {
   return check(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name);
+}
+
+// The per-snapshot records as columns (for /analysis/snapshots and the snapshots table).
+struct SnapshotColumns {
+  std::vector<double> index, strain, shear_rate, particles, contacts, T_g, T_rot;
+};
+SnapshotColumns columns_of(const std::vector<SnapshotRecord>& records) {
+  SnapshotColumns c;
+  for (const SnapshotRecord& s : records) {
+    c.index.push_back(s.index);
+    c.strain.push_back(s.strain);
+    c.shear_rate.push_back(s.shear_rate);
+    c.particles.push_back(s.particles);
+    c.contacts.push_back(s.contacts);
+    c.T_g.push_back(s.T_g);
+    c.T_rot.push_back(s.T_rot);
+  }
+  return c;
 }
 
 // Histogram edges and centres.
@@ -379,12 +365,7 @@ std::vector<SnapshotInfo> RunFileReader::snapshots() const {
       SnapshotInfo si;
       si.index = k;
       try {
-        si.strain = number_attribute(s, "strain", where);
-        si.time = number_attribute(s, "time", where);
-        si.shear_rate = number_attribute(s, "shear_rate", where);
-        si.Lx = number_attribute(s, "Lx", where);
-        si.Ly = number_attribute(s, "Ly", where);
-        si.le_offset = number_attribute(s, "le_offset", where);
+        read_snapshot_header(s, where, si);
       } catch (...) {
         H5Gclose(s);
         throw;
@@ -408,12 +389,7 @@ Snapshot RunFileReader::snapshot(int index) const {
   Snapshot s;
   s.index = index;
   try {
-    s.strain = number_attribute(g, "strain", where);
-    s.time = number_attribute(g, "time", where);
-    s.shear_rate = number_attribute(g, "shear_rate", where);
-    s.Lx = number_attribute(g, "Lx", where);
-    s.Ly = number_attribute(g, "Ly", where);
-    s.le_offset = number_attribute(g, "le_offset", where);
+    read_snapshot_header(g, where, s);
     s.pos = read_vec2(g, "position");
     s.vel = read_vec2(g, "velocity");
     s.radius = read_doubles(g, "radius");
@@ -526,23 +502,14 @@ void write_analysis_h5(const std::string& run_path, const AnalysisResults& r) {
     H5Gclose(g);
 
     g = group(a, "snapshots");
-    std::vector<double> idx, strain, rate, np, nc, tg, tr;
-    for (const SnapshotRecord& s : r.snapshots) {
-      idx.push_back(s.index);
-      strain.push_back(s.strain);
-      rate.push_back(s.shear_rate);
-      np.push_back(s.particles);
-      nc.push_back(s.contacts);
-      tg.push_back(s.T_g);
-      tr.push_back(s.T_rot);
-    }
-    put(g, "index", idx);
-    put(g, "strain", strain);
-    put(g, "shear_rate", rate);
-    put(g, "particles", np);
-    put(g, "contacts", nc);
-    put(g, "T_g", tg);
-    put(g, "T_rot", tr);
+    const SnapshotColumns sc = columns_of(r.snapshots);
+    put(g, "index", sc.index);
+    put(g, "strain", sc.strain);
+    put(g, "shear_rate", sc.shear_rate);
+    put(g, "particles", sc.particles);
+    put(g, "contacts", sc.contacts);
+    put(g, "T_g", sc.T_g);
+    put(g, "T_rot", sc.T_rot);
     H5Gclose(g);
 
     g = group(a, "omega_pdf");
@@ -633,23 +600,14 @@ std::vector<std::string> write_analysis_csv(const std::string& stem, const Analy
   }
   {
     Table t;
-    std::vector<double> idx, strain, rate, np, nc, tg, tr;
-    for (const SnapshotRecord& s : r.snapshots) {
-      idx.push_back(s.index);
-      strain.push_back(s.strain);
-      rate.push_back(s.shear_rate);
-      np.push_back(s.particles);
-      nc.push_back(s.contacts);
-      tg.push_back(s.T_g);
-      tr.push_back(s.T_rot);
-    }
-    t.add("snapshot", idx);
-    t.add("strain", strain);
-    t.add("shear_rate", rate);
-    t.add("particles", np);
-    t.add("contacts", nc);
-    t.add("T_g", tg);
-    t.add("T_rot", tr);
+    const SnapshotColumns sc = columns_of(r.snapshots);
+    t.add("snapshot", sc.index);
+    t.add("strain", sc.strain);
+    t.add("shear_rate", sc.shear_rate);
+    t.add("particles", sc.particles);
+    t.add("contacts", sc.contacts);
+    t.add("T_g", sc.T_g);
+    t.add("T_rot", sc.T_rot);
     emit("snapshots", t);
   }
   {

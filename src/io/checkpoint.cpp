@@ -1,5 +1,6 @@
 #include "thicken/checkpoint.hpp"
 #include "thicken/info.hpp"
+#include "h5.hpp"
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -30,47 +31,16 @@ struct Fnv1a {
   void add(const std::string& s) { add(s.data(), s.size() + 1); }
 };
 
-template <class T>
-hid_t native() {
-  if constexpr (std::is_same_v<T, double>) return H5T_NATIVE_DOUBLE;
-  else if constexpr (std::is_same_v<T, std::int64_t>) return H5T_NATIVE_INT64;
-  else return H5T_NATIVE_UINT64;
-}
-
-std::vector<double> flat(const std::vector<Vec2>& v) {
-  std::vector<double> out(2 * v.size());
-  for (std::size_t k = 0; k < v.size(); ++k) {
-    out[2 * k] = v[k].x();
-    out[2 * k + 1] = v[k].y();
-  }
-  return out;
-}
-
-std::vector<Vec2> unflat(const std::vector<double>& v) {
-  std::vector<Vec2> out(v.size() / 2);
-  for (std::size_t k = 0; k < out.size(); ++k) out[k] = Vec2(v[2 * k], v[2 * k + 1]);
-  return out;
-}
+using h5::exists;
+using h5::flat;
+using h5::native;
+using h5::unflat;
 
 void write_attr(hid_t obj, const char* name, hid_t type, const void* v) {
-  hid_t sp = H5Screate(H5S_SCALAR);
-  hid_t a = H5Acreate2(obj, name, type, sp, H5P_DEFAULT, H5P_DEFAULT);
-  const bool ok = a >= 0 && H5Awrite(a, type, v) >= 0;
-  if (a >= 0) H5Aclose(a);
-  H5Sclose(sp);
-  if (!ok) throw CheckpointError(std::string("cannot write attribute ") + name);
+  h5::write_attr<CheckpointError>(obj, name, type, v);
 }
-
 void write_text_attr(hid_t obj, const char* name, const std::string& v) {
-  hid_t t = H5Tcopy(H5T_C_S1);
-  H5Tset_size(t, v.size() + 1);
-  try {
-    write_attr(obj, name, t, v.c_str());
-  } catch (...) {
-    H5Tclose(t);
-    throw;
-  }
-  H5Tclose(t);
+  h5::write_attr<CheckpointError>(obj, name, v);
 }
 
 void read_attr(hid_t obj, const char* name, hid_t type, void* v) {
@@ -80,17 +50,7 @@ void read_attr(hid_t obj, const char* name, hid_t type, void* v) {
   if (!ok) throw CheckpointError(std::string("attribute ") + name + " missing or unreadable");
 }
 
-std::string read_text_attr(hid_t obj, const char* name) {
-  hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
-  if (a < 0) throw CheckpointError(std::string("attribute ") + name + " missing");
-  hid_t t = H5Aget_type(a);
-  std::string v(H5Tget_size(t), '\0');
-  const bool ok = H5Tget_class(t) == H5T_STRING && H5Aread(a, t, v.data()) >= 0;
-  H5Tclose(t);
-  H5Aclose(a);
-  if (!ok) throw CheckpointError(std::string("attribute ") + name + " unreadable");
-  return v.substr(0, v.find('\0'));
-}
+std::string read_text_attr(hid_t obj, const char* name) { return h5::read_text_attr<CheckpointError>(obj, name); }
 
 // Writer and Reader walk the same layout (visit below); both hash what passes through.
 class Writer {
@@ -123,13 +83,7 @@ class Writer {
   void array(const char* name, const std::vector<T>& v, hsize_t cols = 1) {
     hash.add(name, std::strlen(name));
     hash.add(v.data(), v.size() * sizeof(T));
-    hsize_t dims[2] = {v.size() / cols, cols};
-    hid_t sp = H5Screate_simple(cols == 1 ? 1 : 2, dims, nullptr);
-    hid_t d = H5Dcreate2(g_, name, native<T>(), sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    const bool ok = d >= 0 && (v.empty() || H5Dwrite(d, native<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) >= 0);
-    if (d >= 0) H5Dclose(d);
-    H5Sclose(sp);
-    if (!ok) throw CheckpointError(std::string("cannot write dataset ") + name);
+    h5::write_dataset<CheckpointError>(g_, name, v, cols);
   }
   void vec2s(const char* name, const std::vector<Vec2>& v) { array(name, flat(v), 2); }
   Fnv1a hash;
@@ -290,11 +244,6 @@ void check_consistent(const Checkpoint& c) {
   if (!s.row_start.empty() && (s.row_start.size() != 3 * n + 1 || s.row_start.back() != std::int64_t(s.columns.size()) ||
                                s.values.size() != s.columns.size()))
     bad("preconditioner matrix arrays");
-}
-
-bool exists(const std::string& path) {
-  struct stat st;
-  return stat(path.c_str(), &st) == 0;
 }
 
 bool ends_with(const std::string& s, const std::string& suffix) {

@@ -1,5 +1,6 @@
 #include "thicken/runfile.hpp"
 #include "thicken/info.hpp"
+#include "h5.hpp"
 #include <cmath>
 #include <ctime>
 #include <cstdio>
@@ -14,104 +15,24 @@ namespace thicken {
 
 namespace {
 
-void ensure(herr_t status, const std::string& what) {
-  if (status < 0) throw RunFileError("HDF5 error: " + what);
-}
-hid_t ensure_id(hid_t id, const std::string& what) {
-  if (id < 0) throw RunFileError("HDF5 error: " + what);
-  return id;
-}
-
-void attr(hid_t obj, const char* name, double v) {
-  hid_t sp = H5Screate(H5S_SCALAR);
-  if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
-  hid_t a = ensure_id(H5Acreate2(obj, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT), name);
-  H5Awrite(a, H5T_NATIVE_DOUBLE, &v);
-  H5Aclose(a);
-  H5Sclose(sp);
-}
-
-void attr(hid_t obj, const char* name, const std::string& v) {
-  hid_t sp = H5Screate(H5S_SCALAR);
-  hid_t t = H5Tcopy(H5T_C_S1);
-  H5Tset_size(t, v.size() + 1);
-  if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
-  hid_t a = ensure_id(H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT), name);
-  H5Awrite(a, t, v.c_str());
-  H5Aclose(a);
-  H5Tclose(t);
-  H5Sclose(sp);
-}
-
+void ensure(herr_t status, const std::string& what) { h5::ensure<RunFileError>(status, what); }
+hid_t ensure_id(hid_t id, const std::string& what) { return h5::ensure_id<RunFileError>(id, what); }
 template <class T>
-hid_t native() {
-  if constexpr (std::is_same_v<T, double>) return H5T_NATIVE_DOUBLE;
-  else return H5T_NATIVE_LLONG;
+void attr(hid_t obj, const char* name, const T& v) {
+  h5::write_attr<RunFileError>(obj, name, v);
 }
-
 template <class T>
 void dataset(hid_t loc, const char* name, const std::vector<T>& v, hsize_t cols = 1) {
-  hsize_t dims[2] = {v.size() / cols, cols};
-  hid_t sp = H5Screate_simple(cols == 1 ? 1 : 2, dims, nullptr);
-  hid_t d = ensure_id(H5Dcreate2(loc, name, native<T>(), sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), name);
-  if (!v.empty()) ensure(H5Dwrite(d, native<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), name);
-  H5Dclose(d);
-  H5Sclose(sp);
+  h5::write_dataset<RunFileError>(loc, name, v, cols);
 }
-
-std::vector<double> flat(const std::vector<Vec2>& v) {
-  std::vector<double> out;
-  out.reserve(2 * v.size());
-  for (const Vec2& x : v) {
-    out.push_back(x.x());
-    out.push_back(x.y());
-  }
-  return out;
-}
-
 template <class T>
 std::vector<T> read_dataset(hid_t loc, const char* name, hsize_t* cols = nullptr) {
-  hid_t d = H5Dopen2(loc, name, H5P_DEFAULT);
-  if (d < 0) throw RunFileError(std::string("dataset '") + name + "' missing");
-  hid_t sp = H5Dget_space(d);
-  hsize_t dims[2] = {0, 1};
-  const int rank = H5Sget_simple_extent_dims(sp, dims, nullptr);
-  if (cols) *cols = rank == 2 ? dims[1] : 1;
-  std::vector<T> v(dims[0] * (rank == 2 ? dims[1] : 1));
-  if (!v.empty()) ensure(H5Dread(d, native<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), name);
-  H5Sclose(sp);
-  H5Dclose(d);
-  return v;
+  return h5::read_dataset<RunFileError, T>(loc, name, cols);
 }
-
-double read_attr(hid_t obj, const char* name) {
-  hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
-  if (a < 0) throw RunFileError(std::string("attribute '") + name + "' missing");
-  double v;
-  H5Aread(a, H5T_NATIVE_DOUBLE, &v);
-  H5Aclose(a);
-  return v;
-}
-
-bool exists(const std::string& path) {
-  struct stat st;
-  return stat(path.c_str(), &st) == 0;
-}
-
-std::string read_text_attr(hid_t obj, const char* name) {
-  hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
-  if (a < 0) throw RunFileError(std::string("attribute '") + name + "' missing");
-  hid_t t = H5Aget_type(a);
-  std::string v(H5Tget_size(t), '\0');
-  hid_t mt = H5Tcopy(H5T_C_S1);
-  H5Tset_size(mt, v.size());
-  const herr_t st = H5Aread(a, mt, v.data());
-  H5Tclose(mt);
-  H5Tclose(t);
-  H5Aclose(a);
-  if (st < 0) throw RunFileError(std::string("attribute '") + name + "' unreadable");
-  return v.substr(0, v.find('\0'));
-}
+double read_attr(hid_t obj, const char* name) { return h5::read_attr<RunFileError>(obj, name); }
+std::string read_text_attr(hid_t obj, const char* name) { return h5::read_text_attr<RunFileError>(obj, name); }
+using h5::exists;
+using h5::flat;
 
 // The one list of the parameters stored as /parameters attributes (names as the options).
 using ParamRef = std::variant<double*, int*, unsigned*, std::string*, Control*, Texture*,
@@ -239,8 +160,8 @@ RunFile::RunFile(const std::string& path, bool overwrite) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   if (file_ < 0) throw RunFileError("cannot create '" + path + "' (directory missing or not writable?)");
-  H5Gclose(ensure_id(H5Gcreate2(file_, "timeseries", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "timeseries"));
-  H5Gclose(ensure_id(H5Gcreate2(file_, "snapshots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "snapshots"));
+  H5Gclose(ensure_id(H5Gcreate2(file_, "timeseries", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group timeseries"));
+  H5Gclose(ensure_id(H5Gcreate2(file_, "snapshots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group snapshots"));
   run_id_ = new_run_id();
   attr(file_, "run_id", run_id_);
   set_state("running");
@@ -324,7 +245,7 @@ void RunFile::write_parameters(const Params& p, int ranks) {
   const bool reopened = H5Lexists(file_, "parameters", H5P_DEFAULT) > 0;
   hid_t g = reopened ? H5Gopen2(file_, "parameters", H5P_DEFAULT)
                      : H5Gcreate2(file_, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  ensure_id(g, "parameters");
+  ensure_id(g, "open or create group parameters");
   write_parameter_attributes(g, p, ranks);
   std::time_t now = std::time(nullptr);
   char buf[64];
@@ -341,7 +262,7 @@ void RunFile::append_row(const std::vector<std::pair<const char*, double>>& row)
       hid_t sp = H5Screate_simple(1, &dims, &maxdims);
       hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
       H5Pset_chunk(pl, 1, &chunk);
-      series_[name] = ensure_id(H5Dcreate2(g, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, pl, H5P_DEFAULT), name);
+      series_[name] = ensure_id(H5Dcreate2(g, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, pl, H5P_DEFAULT), std::string("create dataset timeseries/") + name);
       H5Pclose(pl);
       H5Sclose(sp);
       columns_.push_back(name);
@@ -351,11 +272,11 @@ void RunFile::append_row(const std::vector<std::pair<const char*, double>>& row)
   const hsize_t one = 1, newsize = rows_ + 1;
   for (const auto& [name, v] : row) {
     hid_t d = series_.at(name);
-    ensure(H5Dset_extent(d, &newsize), name);
+    ensure(H5Dset_extent(d, &newsize), std::string("extend dataset timeseries/") + name);
     hid_t fs = H5Dget_space(d);
     H5Sselect_hyperslab(fs, H5S_SELECT_SET, &rows_, nullptr, &one, nullptr);
     hid_t ms = H5Screate_simple(1, &one, nullptr);
-    ensure(H5Dwrite(d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, &v), name);
+    ensure(H5Dwrite(d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, &v), std::string("append to dataset timeseries/") + name);
     H5Sclose(ms);
     H5Sclose(fs);
   }
@@ -364,7 +285,7 @@ void RunFile::append_row(const std::vector<std::pair<const char*, double>>& row)
 
 void RunFile::write_snapshot(const State& s, const Evaluation* e) {
   const std::string name = "snapshots/" + std::to_string(snapshots_);
-  hid_t g = ensure_id(H5Gcreate2(file_, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), name);
+  hid_t g = ensure_id(H5Gcreate2(file_, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name);
   const Particles& p = s.particles;
   const double rate = e ? e->rate : 0.0;
   attr(g, "strain", s.box.strain);
@@ -388,7 +309,7 @@ void RunFile::write_snapshot(const State& s, const Evaluation* e) {
   }
   dataset(g, "velocity", flat(U), 2);
   dataset(g, "omega", omega);
-  hid_t c = ensure_id(H5Gcreate2(g, "contacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "contacts");
+  hid_t c = ensure_id(H5Gcreate2(g, "contacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name + "/contacts");
   std::vector<long long> ci, cj;
   std::vector<double> delta, fn, mu_r, mu_s;
   std::vector<Vec2> ft, fr, xt, xr;

@@ -1,0 +1,144 @@
+// Small HDF5 helpers shared by the run file (runfile.cpp), the analysis I/O (analysis_io.cpp)
+// and the checkpoints (checkpoint.cpp). Internal to src/io: only io/ talks to HDF5.
+// The throwing helpers take the caller's exception type as their first template argument,
+// so each file keeps reporting its own error type.
+#pragma once
+
+#include "thicken/types.hpp"
+#include <hdf5.h>
+#include <cstdint>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace thicken::h5 {
+
+// The native HDF5 type of double and of 64-bit integers.
+template <class T>
+hid_t native() {
+  if constexpr (std::is_same_v<T, double>) return H5T_NATIVE_DOUBLE;
+  else {
+    static_assert(std::is_integral_v<T> && sizeof(T) == 8, "double or a 64-bit integer");
+    if constexpr (std::is_signed_v<T>) return H5T_NATIVE_INT64;
+    else return H5T_NATIVE_UINT64;
+  }
+}
+
+// Vec2 arrays as N x 2 rows of doubles, and back.
+std::vector<double> flat(const std::vector<Vec2>& v);
+std::vector<Vec2> unflat(const std::vector<double>& v);
+
+// Whether a file (or anything) exists at path.
+bool exists(const std::string& path);
+
+template <class Error>
+void ensure(herr_t status, const std::string& what) {
+  if (status < 0) throw Error("HDF5: cannot " + what);
+}
+template <class Error>
+hid_t ensure_id(hid_t id, const std::string& what) {
+  if (id < 0) throw Error("HDF5: cannot " + what);
+  return id;
+}
+
+// A scalar attribute of the given memory/file type; an existing one of that name is replaced.
+template <class Error>
+void write_attr(hid_t obj, const char* name, hid_t type, const void* v) {
+  if (H5Aexists(obj, name) > 0 && H5Adelete(obj, name) < 0)
+    throw Error(std::string("HDF5: cannot replace attribute '") + name + "'");
+  const hid_t sp = H5Screate(H5S_SCALAR);
+  const hid_t a = H5Acreate2(obj, name, type, sp, H5P_DEFAULT, H5P_DEFAULT);
+  const bool ok = a >= 0 && H5Awrite(a, type, v) >= 0;
+  if (a >= 0) H5Aclose(a);
+  H5Sclose(sp);
+  if (!ok) throw Error(std::string("HDF5: cannot write attribute '") + name + "'");
+}
+
+template <class Error>
+void write_attr(hid_t obj, const char* name, double v) {
+  write_attr<Error>(obj, name, H5T_NATIVE_DOUBLE, &v);
+}
+
+// A fixed-length, NUL-terminated string attribute.
+template <class Error>
+void write_attr(hid_t obj, const char* name, const std::string& v) {
+  const hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, v.size() + 1);
+  try {
+    write_attr<Error>(obj, name, t, v.c_str());
+  } catch (...) {
+    H5Tclose(t);
+    throw;
+  }
+  H5Tclose(t);
+}
+
+// A scalar numeric attribute read as double.
+template <class Error>
+double read_attr(hid_t obj, const char* name) {
+  const hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+  if (a < 0) throw Error(std::string("attribute '") + name + "' missing");
+  double v = 0;
+  const herr_t st = H5Aread(a, H5T_NATIVE_DOUBLE, &v);
+  H5Aclose(a);
+  if (st < 0) throw Error(std::string("attribute '") + name + "' unreadable");
+  return v;
+}
+
+// A fixed-length string attribute (up to its first NUL).
+template <class Error>
+std::string read_text_attr(hid_t obj, const char* name) {
+  const hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
+  if (a < 0) throw Error(std::string("attribute '") + name + "' missing");
+  const hid_t t = H5Aget_type(a);
+  std::string v(H5Tget_size(t), '\0');
+  bool ok = H5Tget_class(t) == H5T_STRING;
+  if (ok) {
+    const hid_t mt = H5Tcopy(H5T_C_S1);
+    H5Tset_size(mt, v.size());
+    ok = H5Aread(a, mt, v.data()) >= 0;
+    H5Tclose(mt);
+  }
+  H5Tclose(t);
+  H5Aclose(a);
+  if (!ok) throw Error(std::string("attribute '") + name + "' unreadable");
+  return v.substr(0, v.find('\0'));
+}
+
+// A 1-D dataset (cols == 1) or an N x cols dataset of v.size() / cols rows.
+template <class Error, class T>
+void write_dataset(hid_t loc, const char* name, const std::vector<T>& v, hsize_t cols = 1) {
+  const hsize_t dims[2] = {v.size() / cols, cols};
+  const hid_t sp = H5Screate_simple(cols == 1 ? 1 : 2, dims, nullptr);
+  const hid_t d = H5Dcreate2(loc, name, native<T>(), sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const bool made = d >= 0;
+  const bool ok = made && (v.empty() || H5Dwrite(d, native<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) >= 0);
+  if (made) H5Dclose(d);
+  H5Sclose(sp);
+  if (!ok) throw Error(std::string("HDF5: cannot ") + (made ? "write" : "create") + " dataset '" + name + "'");
+}
+
+// A dataset of rank 0, 1 or 2, flattened; *cols receives its columns (1 unless rank 2).
+template <class Error, class T>
+std::vector<T> read_dataset(hid_t loc, const std::string& name, hsize_t* cols = nullptr) {
+  const hid_t d = H5Dopen2(loc, name.c_str(), H5P_DEFAULT);
+  if (d < 0) throw Error("dataset '" + name + "' missing");
+  const hid_t sp = H5Dget_space(d);
+  hsize_t dims[2] = {0, 1};
+  const int rank = H5Sget_simple_extent_ndims(sp);
+  if (rank < 0 || rank > 2) {
+    H5Sclose(sp);
+    H5Dclose(d);
+    throw Error("dataset '" + name + "' has rank " + std::to_string(rank));
+  }
+  H5Sget_simple_extent_dims(sp, dims, nullptr);
+  if (cols) *cols = rank == 2 ? dims[1] : 1;
+  std::vector<T> v(rank == 0 ? 1 : dims[0] * (rank == 2 ? dims[1] : 1));
+  const herr_t st = v.empty() ? 0 : H5Dread(d, native<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  H5Sclose(sp);
+  H5Dclose(d);
+  if (st < 0) throw Error("HDF5: cannot read dataset '" + name + "'");
+  return v;
+}
+
+}  // namespace thicken::h5
