@@ -35,8 +35,8 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag)
   int size = 1;
   MPI_Comm_size(comm_, &size);
   // Defaults measured with `thicken bench` (docs/performance.md): on one rank PETSc's own
-  // Cholesky of AIJ storage with AMD ordering beats MUMPS by 1.5–2× for N = 10²–10³; across
-  // ranks MUMPS on SBAIJ. Either way CG around the factor, so that a lagged factor is safe.
+  // Cholesky of AIJ storage with AMD ordering (CG around a lagged MUMPS factor is 1.6× slower
+  // at N = 10³); across ranks MUMPS on SBAIJ. CG around the factor makes a lagged one safe.
   default_type_ = size == 1 ? MATAIJ : MATSBAIJ;
   check(KSPCreate(comm_, &ksp_), "KSPCreate");
   check(KSPSetType(ksp_, KSPCG), "KSPSetType");
