@@ -3,6 +3,7 @@
 // packing file written by `thicken pack` has the same layout with one snapshot.
 #pragma once
 #include "thicken/dynamics.hpp"
+#include "thicken/xdmf.hpp"
 #include <hdf5.h>
 #include <map>
 #include <string>
@@ -45,7 +46,8 @@ class RunFile {
   void write_parameters(const Params& p, int ranks);
   // Appends one row; the first call fixes the columns.
   void append_row(const std::vector<std::pair<const char*, double>>& row);
-  // Writes /snapshots/<k> for the state and (if given) its evaluation.
+  // Writes /snapshots/<k> for the state and (if given) its evaluation, and rewrites the
+  // XDMF sidecar <name>.xdmf (ParaView) to list it.
   void write_snapshot(const State& s, const Evaluation* e);
   // /state attribute: running | completed | jammed | failed, with a message.
   void set_state(const std::string& state, const std::string& message = "");
@@ -57,6 +59,8 @@ class RunFile {
 
  private:
   hid_t file_ = -1;
+  std::string path_;
+  std::vector<XdmfSnapshot> xdmf_;  // what <name>.xdmf lists, rewritten with every snapshot
   std::string run_id_;
   std::map<std::string, hid_t> series_;
   std::vector<std::string> columns_;

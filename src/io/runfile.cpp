@@ -164,6 +164,7 @@ RunFile::RunFile(const std::string& path, bool overwrite) {
   H5Gclose(ensure_id(H5Gcreate2(file_, "snapshots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group snapshots"));
   run_id_ = new_run_id();
   attr(file_, "run_id", run_id_);
+  path_ = path;
   set_state("running");
 }
 
@@ -231,8 +232,20 @@ RunFile::RunFile(const std::string& path, const RunFileAppend& keep) {
       H5Gclose(snaps);
       fail("cannot remove snapshot " + std::to_string(k) + " written after the checkpoint");
     }
+  for (int k = 0; k < keep.snapshots; ++k) {  // what the XDMF sidecar lists
+    const hid_t g = H5Gopen2(snaps, std::to_string(k).c_str(), H5P_DEFAULT);
+    if (g < 0) {
+      H5Gclose(snaps);
+      fail("snapshot " + std::to_string(k) + " unreadable");
+    }
+    const double strain = read_attr(g, "strain");
+    const long n = static_cast<long>(read_dataset<std::int64_t>(g, "id").size());
+    H5Gclose(g);
+    xdmf_.push_back({k, n, strain});
+  }
   H5Gclose(snaps);
   snapshots_ = keep.snapshots;
+  path_ = path;
   set_state("running");
 }
 
@@ -340,7 +353,16 @@ void RunFile::write_snapshot(const State& s, const Evaluation* e) {
   dataset(c, "mu_s", mu_s);
   H5Gclose(c);
   H5Gclose(g);
+  xdmf_.push_back({snapshots_, static_cast<long>(p.size()), s.box.strain});
   ++snapshots_;
+  // The sidecar is a convenience: failing to write it must not stop a run.
+  const std::string stem = path_.size() > 3 && path_.compare(path_.size() - 3, 3, ".h5") == 0
+                               ? path_.substr(0, path_.size() - 3) : path_;
+  try {
+    write_xdmf(stem + ".xdmf", path_, xdmf_);
+  } catch (const std::exception& err) {
+    std::fprintf(stderr, "thicken: warning: XDMF sidecar not written: %s\n", err.what());
+  }
 }
 
 void RunFile::set_state(const std::string& state, const std::string& message) {

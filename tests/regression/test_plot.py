@@ -162,6 +162,27 @@ class PlotRunTest(unittest.TestCase):
         self.assertIn("run thicken analyze first", p.stderr)
         self.assertFalse(os.path.exists(out) and os.listdir(out), "figures written anyway")
 
+    def test_xdmf_sidecar_matches_the_run_file(self):
+        # The XDMF beside the run file parses as XML and every data item names a dataset of
+        # the .h5 with the stated dimensions, one grid per snapshot, times = snapshot strains.
+        import xml.etree.ElementTree as ET
+        import h5py
+        root = ET.parse(os.path.join(self.tmp, "X.xdmf")).getroot()
+        grids = root.findall("./Domain/Grid/Grid")
+        with h5py.File(os.path.join(self.tmp, "X.h5"), "r") as f:
+            self.assertEqual(len(grids), len(f["snapshots"]))
+            for g in grids:
+                index = g.get("Name").split()[-1]
+                self.assertAlmostEqual(float(g.find("Time").get("Value")),
+                                       f["snapshots"][index].attrs["strain"], places=12)
+                items = g.findall(".//DataItem")
+                self.assertEqual(len(items), 6)  # position + 5 point fields
+                for item in items:
+                    name, path = item.text.strip().split(":")
+                    self.assertEqual(name, "X.h5")
+                    dims = tuple(int(d) for d in item.get("Dimensions").split())
+                    self.assertEqual(f[path].shape, dims, path)
+
     def test_missing_file(self):
         p = self.plot_run(["does_not_exist.h5"])
         self.assertNotEqual(p.returncode, 0)
