@@ -261,38 +261,45 @@ TEST_F(Analyze, OutputsAreWrittenAndConsistentWithTheRunFile) {
               h.attr("/analysis", "C_omega_contact"), contacts);
 }
 
-TEST_F(Analyze, TwoRanksGiveTheSameResultsAsOne) {
+TEST_F(Analyze, TwoAndFourRanksGiveTheSameResultsAsOne) {
   if (std::system("command -v mpiexec > /dev/null 2>&1") != 0) GTEST_SKIP() << "no mpiexec on PATH";
   copy("R.h5", "M1.h5");
-  copy("R.h5", "M2.h5");
   Result r = run("analyze M1.h5 -from_strain 0.05");
   ASSERT_EQ(r.status, 0) << r.output;
-  r = run("analyze M2.h5 -from_strain 0.05", "mpiexec --oversubscribe --allow-run-as-root -n 2");
-  ASSERT_EQ(r.status, 0) << r.output;
-  const H5 a(dir + "/M1.h5"), b(dir + "/M2.h5");
-  const auto va = analysis_contents(a), vb = analysis_contents(b);
-  ASSERT_EQ(va.size(), vb.size());
-  int compared = 0;
-  double worst = 0;
-  for (const auto& [name, x] : va) {
-    ASSERT_TRUE(vb.count(name)) << name;
-    const auto& y = vb.at(name);
-    ASSERT_EQ(x.size(), y.size()) << name;
-    for (std::size_t k = 0; k < x.size(); ++k) {
-      if (std::isnan(x[k])) {
-        EXPECT_TRUE(std::isnan(y[k])) << name << "[" << k << "]";
-        continue;
+  const H5 a(dir + "/M1.h5");
+  const auto va = analysis_contents(a);
+  for (int ranks : {2, 4}) {
+    const std::string name = "M" + std::to_string(ranks) + ".h5";
+    copy("R.h5", name);
+    r = run("analyze " + name + " -from_strain 0.05",
+            "mpiexec --oversubscribe --allow-run-as-root -n " + std::to_string(ranks));
+    ASSERT_EQ(r.status, 0) << r.output;
+    const H5 b(dir + "/" + name);
+    const auto vb = analysis_contents(b);
+    ASSERT_EQ(va.size(), vb.size());
+    int compared = 0;
+    double worst = 0;
+    for (const auto& [key, x] : va) {
+      ASSERT_TRUE(vb.count(key)) << key;
+      const auto& y = vb.at(key);
+      ASSERT_EQ(x.size(), y.size()) << key;
+      for (std::size_t k = 0; k < x.size(); ++k) {
+        if (std::isnan(x[k])) {
+          EXPECT_TRUE(std::isnan(y[k])) << key << "[" << k << "]";
+          continue;
+        }
+        const double rel = std::abs(x[k] - y[k]) / std::max(1e-300, std::abs(x[k]));
+        worst = std::max(worst, x[k] == y[k] ? 0.0 : rel);
+        // Per-snapshot sums are merged in snapshot order: only round-off may differ.
+        EXPECT_LE(std::abs(x[k] - y[k]), 1e-12 * std::abs(x[k])) << key << "[" << k << "]";
+        ++compared;
       }
-      const double rel = std::abs(x[k] - y[k]) / std::max(1e-300, std::abs(x[k]));
-      worst = std::max(worst, x[k] == y[k] ? 0.0 : rel);
-      EXPECT_LE(std::abs(x[k] - y[k]), 1e-12 * std::abs(x[k])) << name << "[" << k << "]";
-      ++compared;
     }
+    EXPECT_GT(compared, 500);
+    EXPECT_EQ(a.text("/analysis", "state"), b.text("/analysis", "state"));
+    std::printf("[measured] mpiexec -n %d vs -n 1: %d values compared, largest relative difference %.3g\n",
+                ranks, compared, worst);
   }
-  EXPECT_GT(compared, 500);
-  EXPECT_EQ(a.text("/analysis", "state"), b.text("/analysis", "state"));
-  std::printf("[measured] mpiexec -n 2 vs -n 1: %d values compared, largest relative difference %.3g\n", compared,
-              worst);
 }
 
 TEST_F(Analyze, ReanalysisReplacesTheAnalysisGroup) {
