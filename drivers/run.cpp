@@ -7,6 +7,7 @@
 #include "thicken/options.hpp"
 #include "thicken/packing.hpp"
 #include "thicken/petsc_solver.hpp"
+#include "thicken/run_lock.hpp"
 #include "thicken/stages.hpp"
 #include <petscsys.h>
 #include <chrono>
@@ -128,6 +129,7 @@ int command_run() {
   if (help_requested()) return 0;
   const int size = require_one_rank("run");
   const std::string run_path = p.output + ".h5";
+  const RunLock lock(p.output);  // held until the run returns, by success or by error
   if (!resumed && !p.force && file_exists(run_path)) {
     // Said before any work; RunFile refuses too.
     std::string hint;
@@ -253,6 +255,7 @@ int command_run() {
         // Flush now and then so that a killed job leaves a readable file.
         if (now() - last_flush > 30) {
           out->flush();
+          lock.refresh();
           last_flush = now();
         }
       }

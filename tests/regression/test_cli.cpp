@@ -14,6 +14,10 @@
 #include <sstream>
 #include <string>
 #include <vector>
+#include <ctime>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <utime.h>
 
 namespace {
 
@@ -128,6 +132,47 @@ TEST_F(Cli, RunRefusesToOverwriteWithoutForce) {
   // pack refuses too.
   r = run("pack -N 50 -phi 0.7 -output X");
   EXPECT_NE(r.status, 0) << r.output;
+}
+
+namespace {
+std::string host_name() {
+  char buf[256] = {0};
+  gethostname(buf, sizeof buf - 1);
+  return buf;
+}
+}  // namespace
+
+TEST_F(Cli, SecondRunOnTheSameOutputIsRefusedAndStaleLocksAreTakenOver) {
+  // A live holder (this test process) on this host: refused, naming the holder, nothing written.
+  write("Z.lock", host_name() + " " + std::to_string(getpid()) + "\n");
+  Result r = run("run -N 40 -phi 0.7 -strain 0.002 -output Z");
+  EXPECT_NE(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("in use by process " + std::to_string(getpid())), std::string::npos) << r.output;
+  EXPECT_FALSE(exists(dir + "/Z.h5"));
+  EXPECT_TRUE(exists(dir + "/Z.lock")) << "another run's lock must stay";
+  // A holder that no longer exists (a child that has exited): the lock is taken over, and
+  // removed when the run ends.
+  const pid_t child = fork();
+  if (child == 0) _exit(0);
+  waitpid(child, nullptr, 0);
+  write("Z.lock", host_name() + " " + std::to_string(child) + "\n");
+  r = run("run -N 40 -phi 0.7 -strain 0.002 -output Z");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(exists(dir + "/Z.h5"));
+  EXPECT_FALSE(exists(dir + "/Z.lock"));
+  // A lock from another host that nobody has touched for longer than the stale time.
+  write("W.lock", "some-other-node 12345\n");
+  const std::string lock = dir + "/W.lock";
+  struct utimbuf old_time{std::time(nullptr) - 3600, std::time(nullptr) - 3600};
+  ASSERT_EQ(utime(lock.c_str(), &old_time), 0);
+  r = run("run -N 40 -phi 0.7 -strain 0.002 -output W");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_FALSE(exists(lock));
+  // ... but a fresh one from another host is respected.
+  write("V.lock", "some-other-node 12345\n");
+  r = run("run -N 40 -phi 0.7 -strain 0.002 -output V");
+  EXPECT_NE(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("some-other-node"), std::string::npos) << r.output;
 }
 
 TEST_F(Cli, TextConfigurationAcceptedWhenValid) {

@@ -1,0 +1,30 @@
+// One run per output name: `<output>.lock` holds the host and PID of the process writing
+// `<output>.h5` and its checkpoints, and the holder touches it while it runs. A second
+// `thicken run` on the same name is refused; a lock left by a process that no longer exists
+// on this host, or not touched for kStaleSeconds (a job killed on another node), is taken over.
+#pragma once
+#include <stdexcept>
+#include <string>
+
+namespace thicken {
+
+struct RunLockError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+class RunLock {
+ public:
+  explicit RunLock(const std::string& output);  // throws RunLockError naming the holder
+  ~RunLock();  // removes the lock
+  RunLock(const RunLock&) = delete;
+  RunLock& operator=(const RunLock&) = delete;
+  const std::string& path() const { return path_; }
+  // Marks the lock as alive (call more often than kStaleSeconds).
+  void refresh() const;
+  static constexpr double kStaleSeconds = 600;
+
+ private:
+  std::string path_;
+};
+
+}  // namespace thicken
