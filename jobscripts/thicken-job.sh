@@ -12,6 +12,8 @@
 #   LAUNCH         command put in front of it, e.g. "srun -n 1"; empty: run it directly
 #   RESUBMITS      how many times this run has been resubmitted already (set by resubmit)
 #   MAX_RESUBMITS  stop resubmitting after this many (a guard against endless loops)
+#   DRY_RUN        when set: print the thicken and sbatch commands instead of running them;
+#                  the pretended thicken status is DRY_RUN_STATUS (default 75, "interrupted")
 
 # run_thicken NAME [thicken run options...]
 # Runs `thicken run OPTIONS -output NAME`, or `... -restart NAME.chk.h5` when a checkpoint of
@@ -23,6 +25,10 @@ run_thicken() {
   if [[ -e $name.chk.h5 || -e $name.chk.prev.h5 ]]; then
     restart=(-restart "$name.chk.h5")
     echo "thicken-job: continuing $name from its checkpoint"
+  fi
+  if [[ -n ${DRY_RUN:-} ]]; then
+    echo "thicken-job: would run: $LAUNCH $THICKEN run $* -output $name ${restart[*]+${restart[*]}}"
+    return "${DRY_RUN_STATUS:-75}"
   fi
   # $LAUNCH is split into words on purpose ("srun -n 1").
   # shellcheck disable=SC2086
@@ -66,5 +72,9 @@ resubmit_if_interrupted() {
   fi
   export RESUBMITS=$((count + 1))
   echo "thicken-job: interrupted with a checkpoint; resubmitting (resubmission $RESUBMITS)"
+  if [[ -n ${DRY_RUN:-} ]]; then
+    echo "thicken-job: would submit: sbatch $*"
+    return 0
+  fi
   sbatch "$@"
 }

@@ -446,6 +446,18 @@ TEST_F(Checkpoints, JobscriptsAreValidAndResubmitOnlyOnStatus75) {
   int lines = 0;
   for (std::string l; std::getline(submitted, l);) ++lines;
   EXPECT_EQ(lines, 1) << "only the interrupted job resubmits";
+  // Dry run: prints what it would run and submit, runs and submits nothing.
+  EXPECT_EQ(std::system((env + "DRY_RUN=1 NAME=r9 ARGS='-stress 5' bash '" + src + "/jobscripts/run.slurm' > dry.out 2>&1").c_str()), 0)
+      << slurp(dir + "/dry.out");
+  const std::string dry = slurp(dir + "/dry.out");
+  EXPECT_NE(dry.find("would run:"), std::string::npos) << dry;
+  EXPECT_NE(dry.find("run -stress 5 -output r9"), std::string::npos) << dry;
+  EXPECT_NE(dry.find("would submit: sbatch"), std::string::npos) << dry;
+  EXPECT_EQ(slurp(dir + "/thicken.log").find("-output r9"), std::string::npos) << "dry run must not run thicken";
+  std::istringstream after(slurp(dir + "/sbatch.log"));
+  lines = 0;
+  for (std::string l; std::getline(after, l);) ++lines;
+  EXPECT_EQ(lines, 1) << "dry run must not submit";
 }
 
 }  // namespace
