@@ -8,17 +8,11 @@
 #include "thicken/stages.hpp"
 #include <petscsys.h>
 #include <sys/resource.h>
-#include <chrono>
 #include <cstdio>
 
 namespace thicken {
 
 namespace {
-
-double now() {
-  using namespace std::chrono;
-  return duration<double>(steady_clock::now().time_since_epoch()).count();
-}
 
 // CPU seconds of this process: less sensitive than wall time to other load on the machine.
 double cpu_seconds() {
@@ -68,14 +62,14 @@ int command_bench() {
 
   reset_stage_clock();
   long iterations = 0, solves = 0;
-  const double strain0 = s.box.strain, t0 = now(), c0 = cpu_seconds();
+  const double strain0 = s.box.strain, t0 = wall_seconds(), c0 = cpu_seconds();
   for (PetscInt k = 0; k < b.steps; ++k) {
     dyn.finish_step(s);
     const Evaluation& e = dyn.begin_step(s);
     iterations += e.solve_E.iterations + e.solve_P.iterations;
     solves += p.control == Control::stress ? 2 : 1;
   }
-  const double wall = now() - t0, cpu = cpu_seconds() - c0, dstrain = s.box.strain - strain0;
+  const double wall = wall_seconds() - t0, cpu = cpu_seconds() - c0, dstrain = s.box.strain - strain0;
   struct rusage ru;
   getrusage(RUSAGE_SELF, &ru);
   const double per_step = wall / b.steps;

@@ -10,7 +10,6 @@
 #include "thicken/run_lock.hpp"
 #include "thicken/stages.hpp"
 #include <petscsys.h>
-#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -22,11 +21,6 @@
 namespace thicken {
 
 namespace {
-
-double now() {
-  using namespace std::chrono;
-  return duration<double>(steady_clock::now().time_since_epoch()).count();
-}
 
 // Names the first non-finite quantity of an evaluation, or returns "".
 std::string non_finite(const State& s, const Evaluation& e) {
@@ -192,7 +186,7 @@ int command_run() {
     next_progress = next_multiple(s.box.strain / p.strain, p.progress_every);
   double strain_sum_rate = book.strain_sum_rate, time_steady = book.time_steady,
          stress_sum = book.stress_sum;  // ∫γ̇ dt, ∫dt, ∫σ_xy dt
-  const double t_start = now();
+  const double t_start = wall_seconds();
   double last_flush = t_start, last_checkpoint = t_start;
   double next_checkpoint = p.checkpoint_every_strain > 0
                                ? next_multiple(s.box.strain, p.checkpoint_every_strain) : HUGE_VAL;
@@ -212,7 +206,7 @@ int command_run() {
   auto commit = [&](const Checkpoint& c) {
     StageScope io(Stage::io);
     out->flush();
-    last_flush = last_checkpoint = now();
+    last_flush = last_checkpoint = wall_seconds();
     if (p.checkpoint_every_strain > 0) next_checkpoint = next_multiple(s.box.strain, p.checkpoint_every_strain);
     if (!root) return true;
     try {
@@ -231,7 +225,7 @@ int command_run() {
   try {
     check_finite();
     while (s.box.strain < p.strain) {
-      const double t0 = now();
+      const double t0 = wall_seconds();
       if (s.box.strain >= next_snapshot) {
         StageScope io(Stage::io);
         out->write_snapshot(s, e);
@@ -246,17 +240,17 @@ int command_run() {
       ++steps;
       for (auto& [k, v] : row) {
         if (std::string(k) == "dt") v = dt;
-        if (std::string(k) == "wall_time") v = now() - t0;
+        if (std::string(k) == "wall_time") v = wall_seconds() - t0;
         if (std::string(k) == "step_rejections") v = dyn.rejections();
       }
       if (s.step % p.timeseries_every == 0) {
         StageScope io(Stage::io);
         out->append_row(row);
         // Flush now and then so that a killed job leaves a readable file.
-        if (now() - last_flush > 30) {
+        if (wall_seconds() - last_flush > 30) {
           out->flush();
           lock.refresh();
-          last_flush = now();
+          last_flush = wall_seconds();
         }
       }
       if (s.box.strain >= p.steady_from) {
@@ -273,7 +267,7 @@ int command_run() {
         message = m.str();
       }
       if (root && s.box.strain >= next_progress * p.strain) {
-        const double elapsed = now() - t_start;
+        const double elapsed = wall_seconds() - t_start;
         const double frac = std::min(1.0, s.box.strain / p.strain);
         std::printf("  strain %7.4f  rate %10.4g  eta_r %10.4g  contacts %5d  %7.1f steps/s  ETA %6.0f s\n",
                     s.box.strain, rate, eta, contacts,
@@ -283,7 +277,7 @@ int command_run() {
       }
       const int signal = stop_signal;
       const bool due = jammed || signal || s.box.strain >= p.strain || s.box.strain >= next_checkpoint ||
-                       (p.checkpoint_every_minutes > 0 && now() - last_checkpoint >= 60 * p.checkpoint_every_minutes);
+                       (p.checkpoint_every_minutes > 0 && wall_seconds() - last_checkpoint >= 60 * p.checkpoint_every_minutes);
       std::optional<Checkpoint> pending;
       if (due) pending = capture();
       if (signal) {
@@ -314,7 +308,7 @@ int command_run() {
   out->set_state(state, message);
   out->flush();
 
-  const double wall = now() - t_start;
+  const double wall = wall_seconds() - t_start;
   if (root) {
     if (state == "jammed") std::printf("JAMMED: %s\n", message.c_str());
     if (state == "failed") std::fprintf(stderr, "thicken: run stopped: %s\n", message.c_str());

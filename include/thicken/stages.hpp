@@ -17,6 +17,8 @@ void stage_begin(Stage s);
 void stage_end();
 // Seconds spent in each stage since the last reset (this process).
 double stage_seconds(Stage s);
+// Monotonic wall-clock seconds (the clock the stages use).
+double wall_seconds();
 void reset_stage_clock();
 
 struct StageScope {

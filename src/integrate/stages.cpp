@@ -18,12 +18,12 @@ Clock& clock() {
   return c;
 }
 
-double now() {
+}  // namespace
+
+double wall_seconds() {
   using namespace std::chrono;
   return duration<double>(steady_clock::now().time_since_epoch()).count();
 }
-
-}  // namespace
 
 const char* stage_name(Stage s) {
   static const char* names[kStageCount] = {"Pairs", "Assembly", "Solve", "Update", "IO"};
@@ -34,7 +34,7 @@ void set_stage_hook(StageHook hook) { clock().hook = hook; }
 
 void stage_begin(Stage s) {
   Clock& c = clock();
-  const double t = now();
+  const double t = wall_seconds();
   if (!c.stack.empty()) c.total[static_cast<int>(c.stack.back())] += t - c.since;
   c.stack.push_back(s);
   c.since = t;
@@ -44,7 +44,7 @@ void stage_begin(Stage s) {
 void stage_end() {
   Clock& c = clock();
   if (c.stack.empty()) return;
-  const double t = now();
+  const double t = wall_seconds();
   const Stage s = c.stack.back();
   c.total[static_cast<int>(s)] += t - c.since;
   c.stack.pop_back();
