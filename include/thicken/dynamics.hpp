@@ -2,6 +2,7 @@
 // the current configuration, set γ̇ from the imposed stress (or take the imposed rate), and
 // advance positions, orientations, strain and contact springs with Heun or Euler.
 #pragma once
+#include "thicken/domain.hpp"
 #include "thicken/interactions.hpp"
 #include <cmath>
 #include <memory>
@@ -49,8 +50,8 @@ struct Evaluation {
 };
 
 // What the next steps depend on beyond the State, for checkpoints: the stability limit of
-// dt and the solutions the next solves start from (3 per particle, in particle order; empty
-// before the first solve). `start_*` warm-start the next begin_step, `predictor_*` the next
+// dt and the solutions the next solves start from (3 per local particle, in particle order;
+// empty before the first solve). `start_*` warm-start the next begin_step, `predictor_*` the next
 // predictor (V is an initial guess only under rate control).
 struct DynamicsMemory {
   double dt_limit = HUGE_VAL;
@@ -59,7 +60,10 @@ struct DynamicsMemory {
 
 class Dynamics {
  public:
-  Dynamics(const Params& prm, ResistanceSolver& solver) : prm_(prm), solver_(solver) {}
+  // Without a domain the dynamics run on one rank (every particle owned).
+  Dynamics(const Params& prm, ResistanceSolver& solver) : Dynamics(prm, solver, serial_) {}
+  Dynamics(const Params& prm, ResistanceSolver& solver, Domain& domain)
+      : prm_(prm), solver_(solver), domain_(domain) {}
 
   // Updates the pair list, solves at the current configuration, stores Ũ, W̃ in the
   // particles, and returns the evaluation (valid until the next call).
@@ -74,6 +78,7 @@ class Dynamics {
   // Predictor evaluations rejected as unstable in the last step (each halved dt).
   int rejections() const { return rejections_; }
   const Params& params() const { return prm_; }
+  const Domain& domain() const { return domain_; }
 
   // Saved between finish_step and the next begin_step; restored before that begin_step, it
   // makes the continuation identical to the uninterrupted run.
@@ -83,6 +88,8 @@ class Dynamics {
  private:
   const Params& prm_;
   ResistanceSolver& solver_;
+  Domain serial_;
+  Domain& domain_;
   Evaluation e0_, e1_;
   std::vector<Vec2> rt0_, rr0_, rt1_, rr1_;  // spring rates per pair at start and predictor
   std::unique_ptr<State> pred_storage_;

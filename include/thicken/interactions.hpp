@@ -47,6 +47,10 @@ void evaluate_forces(const Box& box, const Particles& p, PairList& list, const P
 void assemble_resistance(const Particles& p, const PairList& list, const ForceField& f,
                          const Params& prm, ResistanceSolver& solver, std::vector<double>& rhs_E);
 
+// Sums over the system (moments, stresslets, powers) take this rank's share: its owned
+// particles and the pairs it counts (domain.hpp); F^P and R_FE:Ê are complete for owned
+// particles, because every pair touching one is evaluated here.
+
 // Hydrodynamic stresslet sum Σ_α S_α for velocities V (3N, = Ṽ) and strain factor c
 // (S = −R_SU·V + R_SE·c, plus the isolated-sphere stresslets times c).
 Stress3 hydrodynamic_stresslet(const Particles& p, const PairList& list, const ForceField& f,
@@ -58,8 +62,8 @@ double strain_dissipation(const Particles& p, const PairList& list, const ForceF
 
 // Power of the contact, friction and repulsive forces on the particle motion,
 // P_P = Σ_pairs [F_ij·(U_i − U_j') + T_ij Ω_i + T_ji Ω_j] with image velocities.
-double interaction_power(const PairList& list, const ForceField& f, const Params& prm,
-                         const std::vector<double>& V, double rate);
+double interaction_power(const Particles& p, const PairList& list, const ForceField& f,
+                         const Params& prm, const std::vector<double>& V, double rate);
 
 // dξ^t/dt and dξ^r/dt for every contact record, for velocities V = Ṽ and shear rate γ̇.
 void spring_rates(const Particles& p, const PairList& list, const ForceField& f,

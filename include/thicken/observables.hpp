@@ -13,12 +13,14 @@ struct ContactCounts {
   double overlap_mean = 0, overlap_max = 0;  // δ_n / h_r
   int sliding_capped = 0, rolling_capped = 0;
 };
-ContactCounts count_contacts(const State& s, const Evaluation& e, double h_r);
+// Over the whole system (reduced over the ranks of the domain).
+ContactCounts count_contacts(const State& s, const Evaluation& e, double h_r, const Domain& d);
 
 // Relative viscosity η_r = σ_xy / (η0 ℓ_z γ̇), ℓ_z = a_s (model.md §1).
 double relative_viscosity(double stress_xy, double rate);
 
 using Row = std::vector<std::pair<const char*, double>>;
-Row timeseries_row(const State& s, const Evaluation& e, double dt, double h_r, double wall);
+Row timeseries_row(const State& s, const Evaluation& e, double dt, double h_r, double wall,
+                   const Domain& d = Domain{});
 
 }  // namespace thicken

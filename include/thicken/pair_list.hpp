@@ -27,13 +27,27 @@ struct PairGeometry {
 
 PairGeometry pair_geometry(const Box& box, const Particles& p, int i, int j);
 
+// Contact springs by pair_key of the two global ids.
+using SpringHistory = std::unordered_map<std::uint64_t, ContactSprings>;
+
 class PairList {
  public:
   PairList(double range, double skin) : range_(range), skin_(skin) {}
 
-  // Rebuilds if needed (or if forced); returns true when the list (and so the sparsity
-  // pattern of the resistance matrix) changed.
+  // Whether a pair could have entered the range since the last build, judged from this
+  // rank's particles (the decomposition combines the ranks' answers; the criterion is
+  // monotone in the largest displacement, so "any rank" is the global answer).
+  bool needs_rebuild(const Box& box, const Particles& p) const;
+  // Rebuilds from the pairs within range + skin of which at least one particle is owned
+  // (ghost–ghost pairs belong to other ranks), oriented so that id_i < id_j and sorted by
+  // (id_i, id_j): the order, and so every sum over pairs, does not depend on the local
+  // numbering. Springs come from `history` (that of the list before, by global ids, plus
+  // what migrated particles brought). a_max is the largest radius of the whole system.
+  void build(const Box& box, const Particles& p, double a_max, const SpringHistory& history);
+  // Serial convenience: rebuilds if needed (or forced); true when the list changed.
   bool update(const Box& box, const Particles& p, bool force = false);
+  // The springs of the pairs in contact, by pair_key.
+  SpringHistory history(const Particles& p) const;
   // Non-affine displacements since the last build, to decide when to rebuild.
   void add_displacement(int i, const Vec2& non_affine_step) { moved_[i] += non_affine_step; }
 
@@ -41,17 +55,20 @@ class PairList {
   const std::vector<Pair>& pairs() const { return pairs_; }
   std::vector<PairIndex> indices() const;
   int rebuilds() const { return rebuilds_; }
+  double a_max() const { return a_max_; }
 
   // The rebuild bookkeeping, for checkpoints: displacements since the last build (indexed
   // like the particles; empty before the first build) and the strain at that build.
   const std::vector<Vec2>& moved() const { return moved_; }
   double strain_at_build() const { return strain_at_build_; }
   // Puts back a list saved with the accessors above (local indices of the same particles).
-  void restore(std::vector<Pair> pairs, std::vector<Vec2> moved, double strain_at_build, int rebuilds) {
+  void restore(std::vector<Pair> pairs, std::vector<Vec2> moved, double strain_at_build, int rebuilds,
+               double a_max) {
     pairs_ = std::move(pairs);
     moved_ = std::move(moved);
     strain_at_build_ = strain_at_build;
     rebuilds_ = rebuilds;
+    a_max_ = a_max;
   }
 
  private:
@@ -59,9 +76,12 @@ class PairList {
   std::vector<Pair> pairs_;
   std::vector<Vec2> moved_;
   double strain_at_build_ = 0;
+  double a_max_ = 0;
   int rebuilds_ = 0;
-  bool needs_rebuild(const Box& box, const Particles& p) const;
 };
+
+// Orders pairs by (id_i, id_j) after orienting each so that id_i < id_j.
+void canonical_order(const Particles& p, std::vector<Pair>& pairs);
 
 // Key of an unordered pair of global ids.
 inline std::uint64_t pair_key(std::int64_t a, std::int64_t b) {

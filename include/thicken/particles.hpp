@@ -6,6 +6,8 @@
 
 namespace thicken {
 
+// Under the spatial decomposition (domain.hpp) the arrays hold this rank's particles, ordered
+// by id, followed by `ghosts` copies of particles owned by other ranks.
 struct Particles {
   std::vector<std::int64_t> id;  // global id, fixed for the life of a run
   std::vector<Vec2> pos;
@@ -14,7 +16,10 @@ struct Particles {
   std::vector<Vec2> U;           // non-affine velocity Ũ
   std::vector<double> W;         // Ω − Ω∞
 
-  int size() const { return static_cast<int>(pos.size()); }
+  int ghosts = 0;
+
+  int size() const { return static_cast<int>(pos.size()); }  // owned + ghosts
+  int owned() const { return size() - ghosts; }
   void resize(int n) {
     id.resize(n);
     pos.resize(n, Vec2::Zero());

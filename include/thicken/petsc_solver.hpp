@@ -28,7 +28,8 @@ class PetscResistanceSolver : public ResistanceSolver {
   PetscResistanceSolver(const PetscResistanceSolver&) = delete;
   PetscResistanceSolver& operator=(const PetscResistanceSolver&) = delete;
 
-  void begin_assembly(int n, const std::vector<PairIndex>& pattern, bool pattern_changed) override;
+  void begin_assembly(int n, const std::vector<std::int64_t>& rows, const std::vector<PairIndex>& pattern,
+                      bool pattern_changed) override;
   void add_self(int i, double translation, double rotation) override;
   void add_pair(int pair, int i, int j, const Mat6& block) override;
   void end_assembly() override;
@@ -49,7 +50,8 @@ class PetscResistanceSolver : public ResistanceSolver {
   long since_factor_ = 0;    // assemblies since the last factorisation
   bool lagged_ = false;      // the current preconditioner is an older factor
   MatType default_type_;
-  int n_ = -1;
+  int n_ = -1;                       // owned particles (block rows of this rank)
+  std::vector<PetscInt> rows_;       // global block row per local particle
   bool upper_only_ = true;  // SBAIJ (default) or a full-storage type from -mat_type
   Mat A_ = nullptr;
   Vec b_ = nullptr, x_ = nullptr, r_ = nullptr;
@@ -57,6 +59,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   Mat factored_ = nullptr;  // copy of the matrix of the current factor (pc_lag > 1)
   std::optional<SolverLag> pending_lag_;
   void create_matrix(int n, const std::vector<PairIndex>& pattern);
+  bool mine(int local) const { return local < n_; }
   void keep_factored_matrix();
   void apply_lag(const SolverLag& lag);
   void initial_guess(const std::vector<double>& x);  // into x_, for the rhs in b_

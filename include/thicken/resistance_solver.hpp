@@ -5,6 +5,7 @@
 #pragma once
 #include "thicken/pairs.hpp"
 #include "thicken/types.hpp"
+#include <cstdint>
 #include <stdexcept>
 #include <vector>
 
@@ -23,26 +24,32 @@ struct SolveError : std::runtime_error {
 class ResistanceSolver {
  public:
   virtual ~ResistanceSolver() = default;
-  // Starts a new matrix for n particles; `pattern` lists every pair that may get a block.
-  // pattern_changed = false promises the same list as last time (the nonzero structure and
-  // any symbolic factorisation can be reused).
-  virtual void begin_assembly(int n, const std::vector<PairIndex>& pattern, bool pattern_changed) = 0;
-  // Adds to the diagonal block of particle i (translation, rotation drag).
+  // Starts a new matrix whose rows on this rank are those of the n particles it owns (local
+  // indices 0..n−1; higher local indices are ghosts owned elsewhere). rows[k] is the global
+  // block row of local particle k (empty: rows = local indices, one rank). `pattern` lists
+  // every pair that may get a block (local indices). pattern_changed = false promises the
+  // same list as last time (the nonzero structure and any symbolic factorisation are reused).
+  virtual void begin_assembly(int n, const std::vector<std::int64_t>& rows,
+                              const std::vector<PairIndex>& pattern, bool pattern_changed) = 0;
+  // Adds to the diagonal block of owned particle i (translation, rotation drag).
   virtual void add_self(int i, double translation, double rotation) = 0;
-  // Adds a pair's 6×6 block (DOFs of i then j), pair = index into the pattern.
+  // Adds a pair's 6×6 block (DOFs of i then j), pair = index into the pattern. Only the
+  // blocks in this rank's rows are kept: the rank holding the pair's other row adds those.
   virtual void add_pair(int pair, int i, int j, const Mat6& block) = 0;
   virtual void end_assembly() = 0;
-  // Solves R x = rhs (x is the initial guess on entry). `what` names the system in errors.
+  // Solves R x = rhs for this rank's rows: the first 3n entries of rhs and x (x is the
+  // initial guess on entry; entries beyond 3n are left alone). `what` names the system.
   virtual SolveStats solve(const std::vector<double>& rhs, std::vector<double>& x,
                            const char* what) = 0;
-  // y = R x
+  // y = R x on this rank's rows (first 3n entries; y is resized to at least 3n).
   virtual void multiply(const std::vector<double>& x, std::vector<double>& y) = 0;
 };
 
 // Dense reference implementation (Eigen LDLᵀ), for tests and tiny systems.
 class DenseResistanceSolver : public ResistanceSolver {
  public:
-  void begin_assembly(int n, const std::vector<PairIndex>&, bool) override;
+  void begin_assembly(int n, const std::vector<std::int64_t>&, const std::vector<PairIndex>&,
+                      bool) override;
   void add_self(int i, double translation, double rotation) override;
   void add_pair(int pair, int i, int j, const Mat6& block) override;
   void end_assembly() override;

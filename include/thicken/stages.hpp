@@ -1,12 +1,13 @@
-// Wall-clock accounting of the stages of a step (pairs, assembly, solve, update, io), the
+// Wall-clock accounting of the stages of a step (pairs, assembly, solve, update, io, comm), the
 // same stages PETSc's -log_view shows: the solver module installs a hook that mirrors them
 // into PETSc's log. Nested stages pause the enclosing one, so the times add up.
 #pragma once
 
 namespace thicken {
 
-enum class Stage { pairs, assembly, solve, update, io };
-constexpr int kStageCount = 5;
+// comm: ghost exchange, migration and reductions of the spatial decomposition.
+enum class Stage { pairs, assembly, solve, update, io, comm };
+constexpr int kStageCount = 6;
 const char* stage_name(Stage s);
 
 // begin = true on entry, false on exit.

@@ -3,7 +3,8 @@
 
 namespace thicken {
 
-void DenseResistanceSolver::begin_assembly(int n, const std::vector<PairIndex>&, bool) {
+void DenseResistanceSolver::begin_assembly(int n, const std::vector<std::int64_t>&,
+                                           const std::vector<PairIndex>&, bool) {
   R_.setZero(3 * n, 3 * n);
 }
 

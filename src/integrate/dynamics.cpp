@@ -13,22 +13,33 @@ void combine(const std::vector<double>& a, double ca, const std::vector<double>&
   for (std::size_t k = 0; k < a.size(); ++k) out[k] = ca * a[k] + b[k];
 }
 
-double dot(const std::vector<double>& a, const std::vector<double>& b) {
+// This rank's share of a·b: its first n entries (3 per owned particle).
+double dot(const std::vector<double>& a, const std::vector<double>& b, int n) {
   double s = 0;
-  for (std::size_t k = 0; k < a.size(); ++k) s += a[k] * b[k];
+  for (int k = 0; k < n; ++k) s += a[k] * b[k];
   return s;
+}
+
+Stress3 global_sum(const Domain& d, Stress3 x) {
+  d.sum(x.data(), 3);
+  return x;
 }
 
 }  // namespace
 
+void Domain::rebuild(State& s, const std::vector<std::vector<double>*>&) {
+  const auto& r = s.particles.radius;
+  s.pairs.build(s.box, s.particles, *std::max_element(r.begin(), r.end()), s.pairs.history(s.particles));
+}
+
 void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluation& e) {
   Particles& p = s.particles;
-  const int n = p.size();
+  const int n = p.size(), owned = p.owned();
   const double A = s.box.area();
   {
     StageScope stage(Stage::assembly);
     evaluate_forces(s.box, p, s.pairs, prm_, e.forces);
-    solver_.begin_assembly(n, s.pairs.indices(), pattern_changed);
+    solver_.begin_assembly(owned, domain_.rows(), s.pairs.indices(), pattern_changed);
     assemble_resistance(p, s.pairs, e.forces, prm_, solver_, e.rhs_E);
     solver_.end_assembly();
   }
@@ -38,13 +49,18 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
     e.VE.assign(3 * n, 0.0);
     e.VP.assign(3 * n, 0.0);
   }
+  // Sums over the system: this rank's share, then the sum over ranks.
+  e.forces.contact_moment = global_sum(domain_, e.forces.contact_moment);
+  e.forces.repulsion_moment = global_sum(domain_, e.forces.repulsion_moment);
   const Stress3 moments = e.forces.contact_moment + e.forces.repulsion_moment;
   if (prm_.control == Control::stress) {
     // γ̇ = (σ − σ^P)/η^E with σ_xy = γ̇ η^E + σ^P (model.md §7): two solves, one matrix.
     e.solve_E = solver_.solve(e.rhs_E, e.VE, "strain-driven (R_FU V^E = R_FE:E)");
     e.solve_P = solver_.solve(e.forces.FP, e.VP, "force-driven (R_FU V^P = F^P)");
-    const Stress3 SE = hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.VE, 1.0);
-    const Stress3 SP = hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.VP, 0.0);
+    domain_.refresh_field(e.VE);
+    domain_.refresh_field(e.VP);
+    const Stress3 SE = global_sum(domain_, hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.VE, 1.0));
+    const Stress3 SP = global_sum(domain_, hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.VP, 0.0));
     e.eta_E = kEta0 + SE.y() / A;
     e.sigma_P = (SP.y() + moments.y()) / A;
     e.rate = (prm_.stress - e.sigma_P) / e.eta_E;
@@ -56,9 +72,11 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
     combine(e.rhs_E, e.rate, e.forces.FP, e.VP);  // VP as scratch for the rhs
     e.V.resize(3 * n);
     e.solve_P = solver_.solve(e.VP, e.V, "rate-controlled (R_FU V = γ̇ R_FE:E + F^P)");
+    domain_.refresh_field(e.V);
     e.solve_E = {};
     std::fill(e.VP.begin(), e.VP.end(), 0.0);
-    e.stress.hydrodynamic = hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.V, e.rate) / A;
+    e.stress.hydrodynamic =
+        global_sum(domain_, hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.V, e.rate)) / A;
   }
 
   StressParts& st = e.stress;
@@ -79,16 +97,21 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
     // σ_xy γ̇ A = D_H − P_P, D_H = Ṽ·R·Ṽ − 2γ̇ Ṽ·(R_FE:Ê) + γ̇² Ê:R_SE:Ê (solvent excluded).
     std::vector<double> RV;
     solver_.multiply(e.V, RV);
-    e.dissipation = dot(e.V, RV) - 2 * e.rate * dot(e.V, e.rhs_E) +
-                    e.rate * e.rate * strain_dissipation(p, s.pairs, e.forces, prm_);
-    e.interaction_power = interaction_power(s.pairs, e.forces, prm_, e.V, e.rate);
     // Friction torques use the lever arms a_i, a_j (model.md §4) while the force moment uses
     // the centre distance a_i + a_j + h: the identity then misses (γ̇/2) Σ h n × F^t.
-    e.lever_arm_power = 0;
+    double lever = 0;
     for (const ContactRecord& c : e.forces.contacts) {
+      if (!counted_here(p, s.pairs.pairs()[c.pair])) continue;
       const PairGeometry& g = e.forces.geometry[c.pair];
-      e.lever_arm_power += 0.5 * e.rate * g.h * cross(g.n, c.Ft);
+      lever += 0.5 * e.rate * g.h * cross(g.n, c.Ft);
     }
+    double terms[4] = {dot(e.V, RV, 3 * owned) - 2 * e.rate * dot(e.V, e.rhs_E, 3 * owned),
+                       strain_dissipation(p, s.pairs, e.forces, prm_),
+                       interaction_power(p, s.pairs, e.forces, prm_, e.V, e.rate), lever};
+    domain_.sum(terms, 4);
+    e.dissipation = terms[0] + e.rate * e.rate * terms[1];
+    e.interaction_power = terms[2];
+    e.lever_arm_power = terms[3];
     const double lhs = st.particle().y() * e.rate * A;
     const double rhs = e.dissipation - e.interaction_power + e.lever_arm_power;
     const double scale = std::max({std::abs(lhs), std::abs(e.dissipation),
@@ -101,7 +124,9 @@ const Evaluation& Dynamics::begin_step(State& s) {
   bool changed;
   {
     StageScope stage(Stage::pairs);
-    changed = s.pairs.update(s.box, s.particles);
+    changed = domain_.any(s.pairs.needs_rebuild(s.box, s.particles));
+    // The warm starts travel with their particles when the decomposition migrates them.
+    if (changed) domain_.rebuild(s, {&e0_.VE, &e0_.VP, &e0_.V, &e1_.VE, &e1_.VP, &e1_.V});
   }
   evaluate(s, changed, true, e0_);
   return e0_;
@@ -110,9 +135,9 @@ const Evaluation& Dynamics::begin_step(State& s) {
 double Dynamics::choose_dt(const State& s, const Evaluation& e) const {
   const Particles& p = s.particles;
   double v = 0;
-  for (int i = 0; i < p.size(); ++i)
+  for (int i = 0; i < p.owned(); ++i)
     v = std::max({v, p.U[i].norm(), p.radius[i] * std::abs(p.W[i])});
-  v = std::max(v, max_gap_rate(s.pairs, e.forces, e.V, e.rate, prm_.h_cut));
+  v = domain_.max(std::max(v, max_gap_rate(s.pairs, e.forces, e.V, e.rate, prm_.h_cut)));
   double dt = prm_.dt_max;
   if (v > 0) dt = std::min(dt, prm_.disp_max / v);
   if (e.rate != 0) dt = std::min(dt, prm_.dstrain_max / std::abs(e.rate));
@@ -142,10 +167,11 @@ Vec2 lab_velocity(const Particles& p, int i, double rate) {
 
 void Dynamics::euler_move(const State& from, State& to, double dt) const {
   const Particles& p = from.particles;
-  for (int i = 0; i < p.size(); ++i) {
+  for (int i = 0; i < p.owned(); ++i) {
     to.particles.pos[i] = p.pos[i] + dt * lab_velocity(p, i, e0_.rate);
     to.particles.psi[i] = p.psi[i] + dt * (p.W[i] + affine_omega(e0_.rate));
   }
+  domain_.refresh_ghosts(to.particles);
   const auto& fp = from.pairs.pairs();
   auto& tp = to.pairs.pairs();
   for (std::size_t k = 0; k < fp.size(); ++k) {
@@ -161,12 +187,14 @@ double Dynamics::predictor_change(const Particles& p, const Evaluation& a,
   // stepped with dt beyond its relaxation time τ changes by ~dt/τ (at Heun's stability limit
   // its predictor velocity is the mirror image of the start one): halving dt halves it.
   double diff = 0, ref = 0;
-  for (int i = 0; i < p.size(); ++i) {
+  for (int i = 0; i < p.owned(); ++i) {
     const double a_i = p.radius[i];
     const Vec2 ua(a.V[3 * i], a.V[3 * i + 1]), ub(b.V[3 * i], b.V[3 * i + 1]);
     diff = std::max({diff, (ub - ua).norm(), a_i * std::abs(b.V[3 * i + 2] - a.V[3 * i + 2])});
     ref = std::max({ref, ua.norm(), a_i * std::abs(a.V[3 * i + 2])});
   }
+  diff = domain_.max(diff);
+  ref = domain_.max(ref);
   double change = ref > 0 ? diff / ref : 0;
   if (a.rate != 0) change = std::max(change, std::abs(b.rate - a.rate) / std::abs(a.rate));
   return change;
@@ -176,7 +204,7 @@ double Dynamics::finish_step(State& s) {
   StageScope stage(Stage::update);
   double dt = std::min(choose_dt(s, e0_), dt_limit_);
   Particles& p = s.particles;
-  const int n = p.size();
+  const int n = p.owned();  // springs of every local pair advance identically on each rank holding them
   spring_rates_per_pair(s, e0_, rt0_, rr0_);
   auto& pairs = s.pairs.pairs();
   rejections_ = 0;
@@ -236,6 +264,7 @@ double Dynamics::finish_step(State& s) {
     e0_.VP.swap(e1_.VP);
   }
   for (int i = 0; i < n; ++i) s.box.wrap(p.pos[i]);
+  domain_.refresh_ghosts(p);
   s.time += dt;
   ++s.step;
   return dt;

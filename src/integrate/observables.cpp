@@ -3,30 +3,43 @@
 
 namespace thicken {
 
-ContactCounts count_contacts(const State& s, const Evaluation& e, double h_r) {
-  ContactCounts c;
-  const int n = s.particles.size();
-  std::vector<char> touched(n, 0);
+ContactCounts count_contacts(const State& s, const Evaluation& e, double h_r, const Domain& d) {
+  // Every rank holds every contact of its owned particles and counts those of pairs it
+  // counts (domain.hpp); particles with a contact are counted by their owner.
+  const Particles& p = s.particles;
+  std::vector<char> touched(p.size(), 0);
+  double sums[4] = {0, 0, 0, 0};  // contacts, Σ δ/h_r, sliding capped, rolling capped
+  double overlap_max = 0;
   for (const ContactRecord& r : e.forces.contacts) {
     const Pair& q = s.pairs.pairs()[r.pair];
     touched[q.i] = touched[q.j] = 1;
-    c.overlap_mean += r.delta / h_r;
-    c.overlap_max = std::max(c.overlap_max, r.delta / h_r);
-    c.sliding_capped += r.sliding_capped;
-    c.rolling_capped += r.rolling_capped;
+    if (!counted_here(p, q)) continue;
+    sums[0] += 1;
+    sums[1] += r.delta / h_r;
+    sums[2] += r.sliding_capped;
+    sums[3] += r.rolling_capped;
+    overlap_max = std::max(overlap_max, r.delta / h_r);
   }
-  c.contacts = static_cast<int>(e.forces.contacts.size());
-  if (c.contacts) c.overlap_mean /= c.contacts;
-  const int with = static_cast<int>(std::count(touched.begin(), touched.end(), 1));
-  c.z = n ? 2.0 * c.contacts / n : 0;
-  c.z_net = with ? 2.0 * c.contacts / with : 0;
+  double particles[2] = {double(p.owned()),
+                         double(std::count(touched.begin(), touched.begin() + p.owned(), 1))};
+  d.sum(sums, 4);
+  d.sum(particles, 2);
+  ContactCounts c;
+  c.contacts = static_cast<int>(sums[0]);
+  c.overlap_mean = c.contacts ? sums[1] / c.contacts : 0;
+  c.overlap_max = d.max(overlap_max);
+  c.sliding_capped = static_cast<int>(sums[2]);
+  c.rolling_capped = static_cast<int>(sums[3]);
+  c.z = particles[0] > 0 ? 2.0 * c.contacts / particles[0] : 0;
+  c.z_net = particles[1] > 0 ? 2.0 * c.contacts / particles[1] : 0;
   return c;
 }
 
 double relative_viscosity(double stress_xy, double rate) { return stress_xy / (kEta0 * rate); }
 
-Row timeseries_row(const State& s, const Evaluation& e, double dt, double h_r, double wall) {
-  const ContactCounts c = count_contacts(s, e, h_r);
+Row timeseries_row(const State& s, const Evaluation& e, double dt, double h_r, double wall,
+                   const Domain& d) {
+  const ContactCounts c = count_contacts(s, e, h_r, d);
   const StressParts& st = e.stress;
   const Stress3 sp = st.particle();
   return {{"step", double(s.step)},

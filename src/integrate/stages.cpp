@@ -26,7 +26,7 @@ double wall_seconds() {
 }
 
 const char* stage_name(Stage s) {
-  static const char* names[kStageCount] = {"Pairs", "Assembly", "Solve", "Update", "IO"};
+  static const char* names[kStageCount] = {"Pairs", "Assembly", "Solve", "Update", "IO", "Comm"};
   return names[static_cast<int>(s)];
 }
 

@@ -1,6 +1,7 @@
 #include "thicken/checkpoint.hpp"
 #include "thicken/info.hpp"
 #include "h5.hpp"
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -315,7 +316,8 @@ void restore_checkpoint(const Checkpoint& c, State& s, Dynamics& dyn, PetscResis
     pairs[k].springs.xi_t = c.pairs.xi_t[k];
     pairs[k].springs.xi_r = c.pairs.xi_r[k];
   }
-  s.pairs.restore(std::move(pairs), c.moved, c.strain_at_build, c.rebuilds);
+  s.pairs.restore(std::move(pairs), c.moved, c.strain_at_build, c.rebuilds,
+                  *std::max_element(s.particles.radius.begin(), s.particles.radius.end()));
   dyn.restore(c.dynamics);
   solver.restore_lag(c.solver);
 }

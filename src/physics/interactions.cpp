@@ -1,4 +1,5 @@
 #include "thicken/interactions.hpp"
+#include "thicken/domain.hpp"
 #include "thicken/drag.hpp"
 #include "thicken/lubrication.hpp"
 #include <cmath>
@@ -75,10 +76,11 @@ void evaluate_forces(const Box& box, const Particles& p, PairList& list, const P
       out.FP[3 * q.j + 1] -= F_on_i.y();
       out.FP[3 * q.j + 2] += T_j;
     };
+    const bool counted = counted_here(p, q);  // force moments: each pair once over the ranks
     if (g.h <= prm.h_cut) {
       const Vec2 Frep = repulsion_force(g.h, g.n, rp);
       add(Frep, 0, 0);
-      out.repulsion_moment += force_moment(Frep, g.d);
+      if (counted) out.repulsion_moment += force_moment(Frep, g.d);
     }
     if (!in_contact(g.h, cp)) {  // opening resets the springs (model.md §4)
       q.contact = false;
@@ -91,7 +93,7 @@ void evaluate_forces(const Box& box, const Particles& p, PairList& list, const P
     const ContactForce cf =
         contact_force(g.h, g.n, p.radius[q.i], p.radius[q.j], c.mu_s, c.mu_r, q.springs, cp);
     add(cf.Fn + cf.Ft, cf.torque_i, cf.torque_j);
-    out.contact_moment += force_moment(cf.Fn + cf.Ft, g.d);
+    if (counted) out.contact_moment += force_moment(cf.Fn + cf.Ft, g.d);
     c.pair = static_cast<int>(k);
     c.delta = cf.delta;
     c.fn = cf.Fn.norm();
@@ -109,9 +111,8 @@ void evaluate_forces(const Box& box, const Particles& p, PairList& list, const P
 
 void assemble_resistance(const Particles& p, const PairList& list, const ForceField& f,
                          const Params& prm, ResistanceSolver& solver, std::vector<double>& rhs_E) {
-  const int n = p.size();
-  rhs_E.assign(3 * n, 0.0);
-  for (int i = 0; i < n; ++i)
+  rhs_E.assign(3 * p.size(), 0.0);
+  for (int i = 0; i < p.owned(); ++i)
     solver.add_self(i, drag_translation(p.radius[i]), drag_rotation(p.radius[i]));
   for_each_lubricated_pair(p, list, f, prm, [&](int k, const Pair& q, const PairResistance& r) {
     solver.add_pair(k, q.i, q.j, r.R_FU);
@@ -125,8 +126,9 @@ void assemble_resistance(const Particles& p, const PairList& list, const ForceFi
 Stress3 hydrodynamic_stresslet(const Particles& p, const PairList& list, const ForceField& f,
                                const Params& prm, const std::vector<double>& V, double c) {
   Stress3 S = Stress3::Zero();
-  for (int i = 0; i < p.size(); ++i) S.y() += c * isolated_stresslet_xy(p.radius[i]);
+  for (int i = 0; i < p.owned(); ++i) S.y() += c * isolated_stresslet_xy(p.radius[i]);
   for_each_lubricated_pair(p, list, f, prm, [&](int, const Pair& q, const PairResistance& r) {
+    if (!counted_here(p, q)) return;
     const Vec6 s = -r.R_SU * pair_velocity(V, q.i, q.j) + c * r.R_SE;
     S += s.head<3>() + s.tail<3>();
   });
@@ -139,8 +141,8 @@ double strain_dissipation(const Particles& p, const PairList& list, const ForceF
   return hydrodynamic_stresslet(p, list, f, prm, zero, 1.0).y();  // E:S/γ̇² = S_xy per unit γ̇
 }
 
-double interaction_power(const PairList& list, const ForceField& f, const Params& prm,
-                         const std::vector<double>& V, double rate) {
+double interaction_power(const Particles& p, const PairList& list, const ForceField& f,
+                         const Params& prm, const std::vector<double>& V, double rate) {
   // Forces act on the relative velocity U_i − U_j' of the image pair; torques on the
   // absolute angular velocities Ω = W̃ + Ω∞. Rolling quasi-forces act only through torques.
   const auto& pairs = list.pairs();
@@ -149,11 +151,12 @@ double interaction_power(const PairList& list, const ForceField& f, const Params
   double P = 0;
   for (std::size_t k = 0; k < pairs.size(); ++k) {
     const PairGeometry& g = f.geometry[k];
-    if (g.h <= prm.h_cut)
+    if (g.h <= prm.h_cut && counted_here(p, pairs[k]))
       P += repulsion_force(g.h, g.n, rp).dot(relative_velocity(V, pairs[k].i, pairs[k].j, g, rate));
   }
   for (const ContactRecord& c : f.contacts) {
     const Pair& q = pairs[c.pair];
+    if (!counted_here(p, q)) continue;
     const PairGeometry& g = f.geometry[c.pair];
     const Vec2 F = -c.fn * g.n + c.Ft;
     P += F.dot(relative_velocity(V, q.i, q.j, g, rate)) +

@@ -12,10 +12,14 @@ void check(PetscErrorCode ierr, const char* where) {
   if (ierr) throw SolveError(std::string("PETSc error ") + std::to_string(ierr) + " in " + where);
 }
 
+// The first (local size) entries of `in`: this rank's rows; ghost entries follow them.
 void to_vec(const std::vector<double>& in, Vec v) {
+  PetscInt n;
+  check(VecGetLocalSize(v, &n), "VecGetLocalSize");
+  if (in.size() < static_cast<std::size_t>(n)) throw SolveError("vector shorter than the system");
   PetscScalar* a;
   check(VecGetArray(v, &a), "VecGetArray");
-  std::memcpy(a, in.data(), in.size() * sizeof(double));
+  std::memcpy(a, in.data(), n * sizeof(double));
   check(VecRestoreArray(v, &a), "VecRestoreArray");
 }
 
@@ -24,7 +28,8 @@ void from_vec(Vec v, std::vector<double>& out) {
   check(VecGetLocalSize(v, &n), "VecGetLocalSize");
   const PetscScalar* a;
   check(VecGetArrayRead(v, &a), "VecGetArrayRead");
-  out.assign(a, a + n);
+  if (out.size() < static_cast<std::size_t>(n)) out.resize(n);
+  std::copy(a, a + n, out.begin());
   check(VecRestoreArrayRead(v, &a), "VecRestoreArrayRead");
 }
 
@@ -76,8 +81,19 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   VecDestroy(&b_);
   VecDestroy(&x_);
   VecDestroy(&r_);
-  std::vector<PetscInt> nnz(n, 1);  // upper-triangular block columns per block row
-  for (const auto& [i, j] : pattern) ++nnz[std::min(i, j)];
+  n_ = n;
+  // Block nonzeros per owned block row, in the diagonal (owned columns) and off-diagonal
+  // parts: upper triangle only for SBAIJ, both triangles otherwise.
+  std::vector<PetscInt> d_upper(n, 1), o_upper(n, 0), d_full(n, 1), o_full(n, 0);
+  for (const auto& [i, j] : pattern) {
+    const bool both = mine(i) && mine(j);
+    for (int k : {i, j}) {
+      if (!mine(k)) continue;
+      const int other = k == i ? j : i;
+      ++(both ? d_full[k] : o_full[k]);
+      if (rows_[k] < rows_[other]) ++(both ? d_upper[k] : o_upper[k]);
+    }
+  }
   check(MatCreate(comm_, &A_), "MatCreate");
   check(MatSetSizes(A_, 3 * n, 3 * n, PETSC_DETERMINE, PETSC_DETERMINE), "MatSetSizes");
   check(MatSetType(A_, default_type_), "MatSetType");
@@ -88,41 +104,47 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
         "PetscObjectTypeCompareAny");
   upper_only_ = sym;
   if (upper_only_) {
-    check(MatSeqSBAIJSetPreallocation(A_, 3, 0, nnz.data()), "MatSeqSBAIJSetPreallocation");
-    check(MatMPISBAIJSetPreallocation(A_, 3, 0, nnz.data(), 0, nullptr), "MatMPISBAIJSetPreallocation");
+    check(MatSeqSBAIJSetPreallocation(A_, 3, 0, d_upper.data()), "MatSeqSBAIJSetPreallocation");
+    check(MatMPISBAIJSetPreallocation(A_, 3, 0, d_upper.data(), 0, o_upper.data()), "MatMPISBAIJSetPreallocation");
     check(MatSetOption(A_, MAT_IGNORE_LOWER_TRIANGULAR, PETSC_TRUE), "MatSetOption");
   } else {
-    std::vector<PetscInt> full(n, 1), full_scalar(3 * n);
-    for (const auto& [i, j] : pattern) ++full[i], ++full[j];
-    for (int k = 0; k < 3 * n; ++k) full_scalar[k] = 3 * full[k / 3];
-    check(MatSeqBAIJSetPreallocation(A_, 3, 0, full.data()), "MatSeqBAIJSetPreallocation");
-    check(MatMPIBAIJSetPreallocation(A_, 3, 0, full.data(), 0, nullptr), "MatMPIBAIJSetPreallocation");
-    check(MatSeqAIJSetPreallocation(A_, 0, full_scalar.data()), "MatSeqAIJSetPreallocation");
-    check(MatMPIAIJSetPreallocation(A_, 0, full_scalar.data(), 0, nullptr), "MatMPIAIJSetPreallocation");
+    std::vector<PetscInt> d_scalar(3 * n), o_scalar(3 * n);
+    for (int k = 0; k < 3 * n; ++k) d_scalar[k] = 3 * d_full[k / 3], o_scalar[k] = 3 * o_full[k / 3];
+    check(MatSeqBAIJSetPreallocation(A_, 3, 0, d_full.data()), "MatSeqBAIJSetPreallocation");
+    check(MatMPIBAIJSetPreallocation(A_, 3, 0, d_full.data(), 0, o_full.data()), "MatMPIBAIJSetPreallocation");
+    check(MatSeqAIJSetPreallocation(A_, 0, d_scalar.data()), "MatSeqAIJSetPreallocation");
+    check(MatMPIAIJSetPreallocation(A_, 0, d_scalar.data(), 0, o_scalar.data()), "MatMPIAIJSetPreallocation");
     check(MatSetOption(A_, MAT_SYMMETRIC, PETSC_TRUE), "MatSetOption");
   }
+  // Every rank sets only its own rows: nothing to communicate at assembly.
+  check(MatSetOption(A_, MAT_NO_OFF_PROC_ENTRIES, PETSC_TRUE), "MatSetOption");
   // Fix the pattern with explicit zero blocks, so pairs entering the lubrication range later
   // reuse it (and the symbolic factorisation).
   const PetscScalar zero[9] = {0};
-  for (PetscInt i = 0; i < n; ++i)
-    check(MatSetValuesBlocked(A_, 1, &i, 1, &i, zero, INSERT_VALUES), "MatSetValuesBlocked");
-  for (const auto& [i, j] : pattern) {
-    const PetscInt r = std::min(i, j), c = std::max(i, j);
-    check(MatSetValuesBlocked(A_, 1, &r, 1, &c, zero, INSERT_VALUES), "MatSetValuesBlocked");
-    if (!upper_only_) check(MatSetValuesBlocked(A_, 1, &c, 1, &r, zero, INSERT_VALUES), "MatSetValuesBlocked");
-  }
+  for (int i = 0; i < n; ++i)
+    check(MatSetValuesBlocked(A_, 1, &rows_[i], 1, &rows_[i], zero, INSERT_VALUES), "MatSetValuesBlocked");
+  for (const auto& [i, j] : pattern)
+    for (int k : {i, j}) {
+      const int other = k == i ? j : i;
+      if (mine(k) && (!upper_only_ || rows_[k] < rows_[other]))
+        check(MatSetValuesBlocked(A_, 1, &rows_[k], 1, &rows_[other], zero, INSERT_VALUES), "MatSetValuesBlocked");
+    }
   check(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
   check(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
   check(MatSetOption(A_, MAT_NEW_NONZERO_LOCATION_ERR, PETSC_TRUE), "MatSetOption");
   check(MatCreateVecs(A_, &x_, &b_), "MatCreateVecs");
   check(VecDuplicate(b_, &r_), "VecDuplicate");
-  n_ = n;
   since_factor_ = 0;  // a new pattern is always factorised afresh
 }
 
-void PetscResistanceSolver::begin_assembly(int n, const std::vector<PairIndex>& pattern,
-                                           bool pattern_changed) {
-  if (pattern_changed || n != n_ || !A_) create_matrix(n, pattern);
+void PetscResistanceSolver::begin_assembly(int n, const std::vector<std::int64_t>& rows,
+                                           const std::vector<PairIndex>& pattern, bool pattern_changed) {
+  if (pattern_changed || n != n_ || !A_) {
+    rows_.resize(rows.empty() ? n : rows.size());
+    for (std::size_t k = 0; k < rows_.size(); ++k)
+      rows_[k] = rows.empty() ? static_cast<PetscInt>(k) : static_cast<PetscInt>(rows[k]);
+    create_matrix(n, pattern);
+  }
   if (pending_lag_) {
     if (!pattern_changed) apply_lag(*pending_lag_);
     pending_lag_.reset();
@@ -185,22 +207,23 @@ void PetscResistanceSolver::apply_lag(const SolverLag& lag) {
 
 void PetscResistanceSolver::add_self(int i, double translation, double rotation) {
   const PetscScalar d[9] = {translation, 0, 0, 0, translation, 0, 0, 0, rotation};
-  const PetscInt r = i;
-  check(MatSetValuesBlocked(A_, 1, &r, 1, &r, d, ADD_VALUES), "MatSetValuesBlocked");
+  check(MatSetValuesBlocked(A_, 1, &rows_[i], 1, &rows_[i], d, ADD_VALUES), "MatSetValuesBlocked");
 }
 
 void PetscResistanceSolver::add_pair(int, int i, int j, const Mat6& block) {
-  // Row-major 3×3 blocks; SBAIJ stores only the upper triangle (block row min(i,j)).
+  // Row-major 3×3 blocks of this rank's rows; SBAIJ stores only the upper triangle (block
+  // row of the lower global row).
   PetscScalar v[9];
-  auto put = [&](PetscInt r, PetscInt c, int br, int bc) {
+  auto put = [&](int r, int c, int br, int bc) {
+    if (!mine(r) || (upper_only_ && rows_[r] > rows_[c])) return;
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) v[3 * a + b] = block(3 * br + a, 3 * bc + b);
-    check(MatSetValuesBlocked(A_, 1, &r, 1, &c, v, ADD_VALUES), "MatSetValuesBlocked");
+    check(MatSetValuesBlocked(A_, 1, &rows_[r], 1, &rows_[c], v, ADD_VALUES), "MatSetValuesBlocked");
   };
   put(i, i, 0, 0);
   put(j, j, 1, 1);
-  if (i < j || !upper_only_) put(i, j, 0, 1);
-  if (i > j || !upper_only_) put(j, i, 1, 0);
+  put(i, j, 0, 1);
+  put(j, i, 1, 0);
 }
 
 void PetscResistanceSolver::end_assembly() {
@@ -217,7 +240,7 @@ void PetscResistanceSolver::end_assembly() {
 void PetscResistanceSolver::initial_guess(const std::vector<double>& x) {
   PetscReal bnorm = 0, rnorm = 0;
   check(VecNorm(b_, NORM_2, &bnorm), "VecNorm");
-  if (x.size() != static_cast<std::size_t>(3 * n_) || bnorm == 0) {
+  if (x.size() < static_cast<std::size_t>(3 * n_) || bnorm == 0) {
     check(VecSet(x_, 0.0), "VecSet");
     return;
   }

@@ -901,7 +901,7 @@ TEST(Solvers, PetscWarmStartWithSmallRightHandSide) {
   PetscResistanceSolver petsc(PETSC_COMM_WORLD, 1);
   DenseResistanceSolver dense;
   for (ResistanceSolver* solver : {static_cast<ResistanceSolver*>(&petsc), static_cast<ResistanceSolver*>(&dense)}) {
-    solver->begin_assembly(n, pattern, true);
+    solver->begin_assembly(n, {}, pattern, true);
     for (int i = 0; i < n; ++i) solver->add_self(i, drag_translation(1.0), drag_rotation(1.0));
     solver->add_pair(0, 0, 1, r01.R_FU);
     solver->add_pair(1, 1, 2, r12.R_FU);

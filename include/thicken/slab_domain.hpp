@@ -1,0 +1,91 @@
+// The spatial decomposition across MPI ranks (architecture.md, "Decomposition"): slabs
+// stacked along y (the gradient direction), cut for equal particle counts. The Lees–Edwards
+// boundary then joins the last slab to the first; ghosts keep their owners' wrapped
+// coordinates and the nearest-image separation of the box supplies the shift, the image
+// index and so the velocity offset, exactly as on one rank.
+//
+// At each pair-list rebuild, particles that left their slab migrate to the new owner with the
+// springs of their contacts; owned particles are ordered by id and numbered contiguously
+// across ranks (PETSc rows); every particle within the pair reach of another slab is sent
+// there as a ghost. Slabs are recut when the particle counts drift apart by more than the
+// balance tolerance.
+#pragma once
+#include "thicken/dynamics.hpp"
+#include <mpi.h>
+#include <stdexcept>
+
+namespace thicken {
+
+struct DomainError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// The whole system on one rank, as gathered for output and checkpoints (in id order).
+struct GatheredState {
+  State state;                  // particles (no ghosts) and the pair list, by id
+  std::vector<int> owner;       // rank owning each particle
+  std::vector<std::vector<double>> fields;  // the gathered 3-per-particle fields
+  Evaluation evaluation;        // rate and contact records (pair = index into state.pairs)
+  explicit GatheredState(const Params& p) : state(p) {}
+};
+
+class SlabDomain : public Domain {
+ public:
+  SlabDomain(MPI_Comm comm, const Params& prm);
+
+  int ranks() const override { return size_; }
+  int rank() const { return rank_; }
+  MPI_Comm comm() const { return comm_; }
+  double sum(double x) const override;
+  double max(double x) const override;
+  void sum(double* x, int n) const override;
+  bool any(bool x) const override;
+
+  void rebuild(State& s, const std::vector<std::vector<double>*>& fields) override;
+  void refresh_ghosts(Particles& p) const override;
+  void refresh_field(std::vector<double>& v) const override;
+  const std::vector<std::int64_t>& rows() const override { return rows_; }
+
+  // Takes this rank's share of a whole system that every rank holds (a packing, or a
+  // checkpoint with its pair list): owned particles by `owner` when given (a checkpoint of
+  // the same rank count, with its `cuts`), else by equal-count slabs; the pairs touching
+  // them, ghosts and PETSc rows. `fields` (3 per particle of `whole`) are cut alike.
+  void distribute(const State& whole, State& local, const std::vector<int>& owner = {},
+                  const std::vector<double>& cuts = {},
+                  const std::vector<std::vector<double>*>& fields = {});
+  // The whole system on rank 0 (other ranks get an empty one): owned particles with their
+  // `fields`, the pairs each counted once, the contact records of `e` if given.
+  void gather(const State& local, const Evaluation* e, const std::vector<const std::vector<double>*>& fields,
+              GatheredState& out) const;
+
+  // y of the slab boundaries: cuts[r] ≤ y < cuts[r + 1] is rank r's, cuts[0] = 0, cuts[P] = L_y.
+  const std::vector<double>& cuts() const { return cuts_; }
+  // max over ranks of owned particles / mean.
+  double imbalance(const Particles& p) const;
+  // Ghosts held by this rank.
+  int ghost_count() const { return ghost_count_; }
+
+ private:
+  MPI_Comm comm_;
+  int rank_ = 0, size_ = 1;
+  double range_;              // h_cut + skin: the pair list range (surface gap)
+  double balance_tolerance_;
+  std::vector<double> cuts_;
+  std::vector<std::int64_t> rows_;
+  int ghost_count_ = 0;
+  // Ghost refresh: per rank, the owned local indices sent to it and the ghost slots filled
+  // from it, in the same order on both sides.
+  std::vector<std::vector<int>> send_, recv_;
+
+  int owner_of(double y) const;
+  double reach(const Particles& p) const;   // 2 a_max + range: largest centre distance of a pair
+  bool near_slab(double y, int r, double reach) const;
+  void equal_count_cuts(const Particles& p, double Ly);
+  // All-to-all of double buffers: out[r] goes to rank r; returns what came, by source rank.
+  std::vector<std::vector<double>> exchange(const std::vector<std::vector<double>>& out) const;
+  // After the ghosts of p are in place (their owners in `ghost_owner`): refresh lists, rows.
+  void link_ghosts(Particles& p, const std::vector<int>& ghost_owner);
+  void refresh(double* data, int stride) const;
+};
+
+}  // namespace thicken

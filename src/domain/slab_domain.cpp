@@ -1,0 +1,559 @@
+#include "thicken/slab_domain.hpp"
+#include "thicken/stages.hpp"
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <string>
+#include <unordered_map>
+
+namespace thicken {
+
+namespace {
+
+// A particle in messages: id, x, y, radius, ψ, Ũx, Ũy, W̃, then 3 per carried field.
+constexpr int kParticleWords = 8;
+// A contact spring in messages: id_a, id_b, ξ^t, ξ^r.
+constexpr int kSpringWords = 6;
+
+void put_particle(std::vector<double>& b, const Particles& p, int i,
+                  const std::vector<std::vector<double>*>& fields) {
+  b.insert(b.end(), {double(p.id[i]), p.pos[i].x(), p.pos[i].y(), p.radius[i], p.psi[i], p.U[i].x(),
+                     p.U[i].y(), p.W[i]});
+  for (const auto* f : fields)
+    for (int c = 0; c < 3; ++c) b.push_back(static_cast<std::size_t>(3 * i + c) < f->size() ? (*f)[3 * i + c] : 0.0);
+}
+
+// Appends the particle at b[k...] to p (and the fields); returns the next offset.
+std::size_t take_particle(const std::vector<double>& b, std::size_t k, Particles& p,
+                          const std::vector<std::vector<double>*>& fields) {
+  const int i = p.size();
+  p.resize(i + 1);
+  p.id[i] = static_cast<std::int64_t>(b[k]);
+  p.pos[i] = Vec2(b[k + 1], b[k + 2]);
+  p.radius[i] = b[k + 3];
+  p.psi[i] = b[k + 4];
+  p.U[i] = Vec2(b[k + 5], b[k + 6]);
+  p.W[i] = b[k + 7];
+  k += kParticleWords;
+  for (auto* f : fields) {
+    f->resize(3 * (i + 1), 0.0);
+    for (int c = 0; c < 3; ++c) (*f)[3 * i + c] = b[k++];
+  }
+  return k;
+}
+
+// Reorders particles [first, size) and the fields by the permutation `order` of that range.
+void permute(Particles& p, int first, const std::vector<int>& order,
+             const std::vector<std::vector<double>*>& fields) {
+  const Particles old = p;
+  std::vector<std::vector<double>> old_fields;
+  for (const auto* f : fields) old_fields.push_back(*f);
+  for (std::size_t k = 0; k < order.size(); ++k) {
+    const int to = first + static_cast<int>(k), from = first + order[k];
+    p.id[to] = old.id[from];
+    p.pos[to] = old.pos[from];
+    p.radius[to] = old.radius[from];
+    p.psi[to] = old.psi[from];
+    p.U[to] = old.U[from];
+    p.W[to] = old.W[from];
+    for (std::size_t m = 0; m < fields.size(); ++m)
+      for (int c = 0; c < 3; ++c) (*fields[m])[3 * to + c] = old_fields[m][3 * from + c];
+  }
+}
+
+// Sorts particles [first, size) by id; returns the permutation applied (new k ← old order[k]).
+std::vector<int> sort_by_id(Particles& p, int first, const std::vector<std::vector<double>*>& fields) {
+  std::vector<int> order(p.size() - first);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return p.id[first + a] < p.id[first + b]; });
+  permute(p, first, order, fields);
+  return order;
+}
+
+void truncate(Particles& p, int n) {
+  p.id.resize(n);
+  p.pos.resize(n);
+  p.radius.resize(n);
+  p.psi.resize(n);
+  p.U.resize(n);
+  p.W.resize(n);
+}
+
+}  // namespace
+
+SlabDomain::SlabDomain(MPI_Comm comm, const Params& prm)
+    : comm_(comm), range_(prm.h_cut + prm.pair_skin), balance_tolerance_(prm.balance_tolerance) {
+  MPI_Comm_rank(comm_, &rank_);
+  MPI_Comm_size(comm_, &size_);
+  send_.resize(size_);
+  recv_.resize(size_);
+}
+
+double SlabDomain::sum(double x) const {
+  StageScope stage(Stage::comm);
+  MPI_Allreduce(MPI_IN_PLACE, &x, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  return x;
+}
+
+double SlabDomain::max(double x) const {
+  StageScope stage(Stage::comm);
+  MPI_Allreduce(MPI_IN_PLACE, &x, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  return x;
+}
+
+void SlabDomain::sum(double* x, int n) const {
+  StageScope stage(Stage::comm);
+  MPI_Allreduce(MPI_IN_PLACE, x, n, MPI_DOUBLE, MPI_SUM, comm_);
+}
+
+bool SlabDomain::any(bool x) const {
+  StageScope stage(Stage::comm);
+  int v = x ? 1 : 0;
+  MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_INT, MPI_MAX, comm_);
+  return v != 0;
+}
+
+int SlabDomain::owner_of(double y) const {
+  const auto it = std::upper_bound(cuts_.begin() + 1, cuts_.end() - 1, y);
+  return static_cast<int>(it - (cuts_.begin() + 1));
+}
+
+double SlabDomain::reach(const Particles& p) const {
+  double a_max = 0;
+  for (int i = 0; i < p.owned(); ++i) a_max = std::max(a_max, p.radius[i]);
+  return 2 * max(a_max) + range_;
+}
+
+bool SlabDomain::near_slab(double y, int r, double reach) const {
+  // Periodic distance in y from y to [cuts_[r], cuts_[r+1]); the x shift of the Lees–Edwards
+  // images does not change it.
+  const double Ly = cuts_.back(), lo = cuts_[r], hi = cuts_[r + 1];
+  for (double image : {y - Ly, y, y + Ly})
+    if (image > lo - reach && image < hi + reach) return true;
+  return false;
+}
+
+double SlabDomain::imbalance(const Particles& p) const {
+  const double n = p.owned();
+  const double total = sum(n), largest = max(n);
+  return total > 0 ? largest / (total / size_) : 1.0;
+}
+
+void SlabDomain::equal_count_cuts(const Particles& p, double Ly) {
+  // Every y on every rank, sorted: the cuts sit halfway between the particles that split
+  // the count evenly. Deterministic for a given configuration, whatever the rank count.
+  int n = p.owned();
+  std::vector<int> counts(size_), offsets(size_, 0);
+  {
+    StageScope stage(Stage::comm);
+    MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
+  }
+  for (int r = 1; r < size_; ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
+  const int total = offsets.back() + counts.back();
+  std::vector<double> mine(n), all(total);
+  for (int i = 0; i < n; ++i) mine[i] = p.pos[i].y();
+  {
+    StageScope stage(Stage::comm);
+    MPI_Allgatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), offsets.data(), MPI_DOUBLE, comm_);
+  }
+  std::sort(all.begin(), all.end());
+  cuts_.assign(size_ + 1, 0.0);
+  cuts_[size_] = Ly;
+  for (int r = 1; r < size_; ++r) {
+    const std::size_t k = static_cast<std::size_t>(r) * total / size_;
+    cuts_[r] = k == 0 ? 0.0 : 0.5 * (all[k - 1] + all[k]);
+  }
+}
+
+std::vector<std::vector<double>> SlabDomain::exchange(const std::vector<std::vector<double>>& out) const {
+  StageScope stage(Stage::comm);
+  std::vector<int> send_counts(size_), recv_counts(size_), send_offsets(size_, 0), recv_offsets(size_, 0);
+  for (int r = 0; r < size_; ++r) send_counts[r] = static_cast<int>(out[r].size());
+  MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, comm_);
+  for (int r = 1; r < size_; ++r) {
+    send_offsets[r] = send_offsets[r - 1] + send_counts[r - 1];
+    recv_offsets[r] = recv_offsets[r - 1] + recv_counts[r - 1];
+  }
+  std::vector<double> sendbuf, recvbuf(recv_offsets.back() + recv_counts.back());
+  for (const auto& b : out) sendbuf.insert(sendbuf.end(), b.begin(), b.end());
+  MPI_Alltoallv(sendbuf.data(), send_counts.data(), send_offsets.data(), MPI_DOUBLE, recvbuf.data(),
+                recv_counts.data(), recv_offsets.data(), MPI_DOUBLE, comm_);
+  std::vector<std::vector<double>> in(size_);
+  for (int r = 0; r < size_; ++r)
+    in[r].assign(recvbuf.begin() + recv_offsets[r], recvbuf.begin() + recv_offsets[r] + recv_counts[r]);
+  return in;
+}
+
+void SlabDomain::link_ghosts(Particles& p, const std::vector<int>& ghost_owner) {
+  // Each rank tells the owners which ghosts it holds (ids, in its slot order); the owners
+  // answer every refresh with those particles in that order.
+  const int owned = p.owned();
+  std::vector<std::vector<double>> ask(size_);
+  for (auto& r : recv_) r.clear();
+  for (int g = 0; g < p.ghosts; ++g) {
+    ask[ghost_owner[g]].push_back(double(p.id[owned + g]));
+    recv_[ghost_owner[g]].push_back(owned + g);
+  }
+  const auto asked = exchange(ask);
+  std::unordered_map<std::int64_t, int> local;
+  for (int i = 0; i < owned; ++i) local.emplace(p.id[i], i);
+  for (int r = 0; r < size_; ++r) {
+    send_[r].clear();
+    for (double id : asked[r]) {
+      const auto it = local.find(static_cast<std::int64_t>(id));
+      if (it == local.end())
+        throw DomainError("rank " + std::to_string(r) + " asked for particle " +
+                          std::to_string(static_cast<std::int64_t>(id)) + ", not owned by rank " +
+                          std::to_string(rank_));
+      send_[r].push_back(it->second);
+    }
+  }
+  ghost_count_ = p.ghosts;
+  // Contiguous PETSc rows: rank r owns [offset_r, offset_r + owned_r).
+  long long n = owned, offset = 0;
+  {
+    StageScope stage(Stage::comm);
+    MPI_Exscan(&n, &offset, 1, MPI_LONG_LONG, MPI_SUM, comm_);
+  }
+  if (rank_ == 0) offset = 0;
+  std::vector<double> rows(p.size(), 0.0);
+  for (int i = 0; i < owned; ++i) rows[i] = double(offset + i);
+  refresh(rows.data(), 1);
+  rows_.assign(p.size(), 0);
+  for (int i = 0; i < p.size(); ++i) rows_[i] = static_cast<std::int64_t>(rows[i]);
+}
+
+void SlabDomain::refresh(double* data, int stride) const {
+  std::vector<std::vector<double>> out(size_);
+  for (int r = 0; r < size_; ++r)
+    for (int i : send_[r]) out[r].insert(out[r].end(), data + stride * i, data + stride * (i + 1));
+  const auto in = exchange(out);
+  for (int r = 0; r < size_; ++r)
+    for (std::size_t k = 0; k < recv_[r].size(); ++k)
+      std::copy(in[r].begin() + stride * k, in[r].begin() + stride * (k + 1), data + stride * recv_[r][k]);
+}
+
+void SlabDomain::refresh_ghosts(Particles& p) const {
+  std::vector<double> b(3 * p.size());
+  for (int i = 0; i < p.size(); ++i) {
+    b[3 * i] = p.pos[i].x();
+    b[3 * i + 1] = p.pos[i].y();
+    b[3 * i + 2] = p.psi[i];
+  }
+  refresh(b.data(), 3);
+  for (int i = p.owned(); i < p.size(); ++i) {
+    p.pos[i] = Vec2(b[3 * i], b[3 * i + 1]);
+    p.psi[i] = b[3 * i + 2];
+  }
+}
+
+void SlabDomain::refresh_field(std::vector<double>& v) const { refresh(v.data(), 3); }
+
+void SlabDomain::rebuild(State& s, const std::vector<std::vector<double>*>& fields) {
+  Particles& p = s.particles;
+  const SpringHistory history_before = s.pairs.history(p);
+  const int owned_before = p.owned();
+  // Drop the ghosts; they are renewed below.
+  truncate(p, owned_before);
+  p.ghosts = 0;
+  for (auto* f : fields) f->resize(3 * owned_before, 0.0);
+  const double reach_now = reach(p);
+
+  if (cuts_.empty() || imbalance(p) > 1 + balance_tolerance_) equal_count_cuts(p, s.box.Ly);
+
+  // Migration: particles to their slab's owner, each with the springs of its contacts.
+  std::vector<int> dest(owned_before);
+  for (int i = 0; i < owned_before; ++i) dest[i] = owner_of(p.pos[i].y());
+  std::vector<std::vector<double>> parts(size_), springs(size_);
+  std::unordered_map<std::int64_t, int> local;
+  for (int i = 0; i < owned_before; ++i) local.emplace(p.id[i], i);
+  for (int i = 0; i < owned_before; ++i)
+    if (dest[i] != rank_) put_particle(parts[dest[i]], p, i, fields);
+  for (const auto& [key, sp] : history_before) {
+    const std::int64_t a = static_cast<std::int64_t>(key >> 32), b = static_cast<std::int64_t>(key & 0xffffffffu);
+    for (std::int64_t id : {a, b}) {
+      const auto it = local.find(id);
+      if (it == local.end() || dest[it->second] == rank_) continue;
+      springs[dest[it->second]].insert(springs[dest[it->second]].end(),
+                                       {double(a), double(b), sp.xi_t.x(), sp.xi_t.y(), sp.xi_r.x(), sp.xi_r.y()});
+    }
+  }
+  // Keep those that stay, then append the arrivals.
+  std::vector<int> stay;
+  for (int i = 0; i < owned_before; ++i)
+    if (dest[i] == rank_) stay.push_back(i);
+  permute(p, 0, stay, fields);
+  truncate(p, static_cast<int>(stay.size()));
+  for (auto* f : fields) f->resize(3 * stay.size());
+  const auto arrived = exchange(parts);
+  const auto arrived_springs = exchange(springs);
+  for (const auto& b : arrived)
+    for (std::size_t k = 0; k < b.size();) k = take_particle(b, k, p, fields);
+  SpringHistory history = history_before;
+  for (const auto& b : arrived_springs)
+    for (std::size_t k = 0; k + kSpringWords <= b.size(); k += kSpringWords) {
+      ContactSprings sp;
+      sp.xi_t = Vec2(b[k + 2], b[k + 3]);
+      sp.xi_r = Vec2(b[k + 4], b[k + 5]);
+      history.emplace(pair_key(static_cast<std::int64_t>(b[k]), static_cast<std::int64_t>(b[k + 1])), sp);
+    }
+  sort_by_id(p, 0, fields);
+
+  // Ghosts: every owned particle within the reach of another slab goes there.
+  std::vector<std::vector<double>> ghosts_out(size_);
+  for (int r = 0; r < size_; ++r) {
+    if (r == rank_) continue;
+    for (int i = 0; i < p.size(); ++i)
+      if (near_slab(p.pos[i].y(), r, reach_now)) put_particle(ghosts_out[r], p, i, {});
+  }
+  const auto ghosts_in = exchange(ghosts_out);
+  const int owned = p.size();
+  std::vector<int> ghost_owner;
+  for (int r = 0; r < size_; ++r)
+    for (std::size_t k = 0; k < ghosts_in[r].size(); k += kParticleWords) {
+      take_particle(ghosts_in[r], k, p, {});
+      ghost_owner.push_back(r);
+    }
+  p.ghosts = p.size() - owned;
+  {
+    const std::vector<int> order = sort_by_id(p, owned, {});
+    std::vector<int> sorted_owner(order.size());
+    for (std::size_t k = 0; k < order.size(); ++k) sorted_owner[k] = ghost_owner[order[k]];
+    ghost_owner.swap(sorted_owner);
+  }
+  for (auto* f : fields) f->resize(3 * p.size(), 0.0);
+  link_ghosts(p, ghost_owner);
+  s.pairs.build(s.box, p, 0.5 * (reach_now - range_), history);
+}
+
+void SlabDomain::distribute(const State& whole, State& local, const std::vector<int>& owner,
+                            const std::vector<double>& cuts,
+                            const std::vector<std::vector<double>*>& fields) {
+  const Particles& w = whole.particles;
+  local.box = whole.box;
+  local.time = whole.time;
+  local.step = whole.step;
+  if (static_cast<int>(cuts.size()) == size_ + 1 && static_cast<int>(owner.size()) == w.size()) {
+    cuts_ = cuts;
+  } else {
+    // Equal-count slabs of the whole system (each rank holds all of it: rank 0's view decides).
+    Particles all = w;
+    all.ghosts = 0;
+    Particles none;
+    equal_count_cuts(rank_ == 0 ? all : none, whole.box.Ly);
+  }
+  const double a_max = *std::max_element(w.radius.begin(), w.radius.end());
+  if (whole.box.Ly / size_ < 2 * a_max + range_)
+    throw DomainError("too many MPI ranks for this box: " + std::to_string(size_) + " slabs of height " +
+                      std::to_string(whole.box.Ly / size_) + " are thinner than the pair reach " +
+                      std::to_string(2 * a_max + range_) + " (2 a_max + h_cut + pair_skin); use at most " +
+                      std::to_string(static_cast<int>(whole.box.Ly / (2 * a_max + range_))) +
+                      " ranks, or a larger -N");
+  auto owner_at = [&](int i) { return owner.size() == static_cast<std::size_t>(w.size()) && !cuts.empty()
+                                          ? owner[i] : owner_of(w.pos[i].y()); };
+
+  // Owned particles (whole is in id order, so they are too), then the ghosts the pairs need
+  // and those within reach, in id order.
+  std::vector<std::vector<double>> whole_fields;
+  for (const auto* f : fields) whole_fields.push_back(*f);
+  Particles& p = local.particles;
+  p = Particles{};
+  std::vector<std::vector<double>*> none;
+  std::vector<int> index_of(w.size(), -1), ghost_owner;
+  auto take = [&](int i, bool with_fields) {
+    index_of[i] = p.size();
+    p.resize(p.size() + 1);
+    const int k = p.size() - 1;
+    p.id[k] = w.id[i];
+    p.pos[k] = w.pos[i];
+    p.radius[k] = w.radius[i];
+    p.psi[k] = w.psi[i];
+    p.U[k] = w.U[i];
+    p.W[k] = w.W[i];
+    for (std::size_t m = 0; m < fields.size(); ++m) {
+      fields[m]->resize(3 * p.size(), 0.0);
+      for (int c = 0; c < 3; ++c)
+        (*fields[m])[3 * k + c] = with_fields && whole_fields[m].size() >= static_cast<std::size_t>(3 * w.size())
+                                      ? whole_fields[m][3 * i + c] : 0.0;
+    }
+  };
+  for (int i = 0; i < w.size(); ++i)
+    if (owner_at(i) == rank_) take(i, true);
+  const int owned = p.size();
+  const auto& wp = whole.pairs.pairs();
+  std::vector<char> ghost(w.size(), 0);
+  for (const Pair& q : wp) {
+    const bool oi = owner_at(q.i) == rank_, oj = owner_at(q.j) == rank_;
+    if (oi && !oj) ghost[q.j] = 1;
+    if (oj && !oi) ghost[q.i] = 1;
+  }
+  const double reach_now = 2 * a_max + range_;
+  for (int i = 0; i < w.size(); ++i)
+    if (owner_at(i) != rank_ && (ghost[i] || near_slab(w.pos[i].y(), rank_, reach_now))) {
+      take(i, false);
+      ghost_owner.push_back(owner_at(i));
+    }
+  p.ghosts = p.size() - owned;
+  link_ghosts(p, ghost_owner);
+
+  // The pairs touching owned particles, in canonical order; their rebuild bookkeeping.
+  std::vector<Pair> pairs;
+  for (const Pair& q : wp) {
+    if (index_of[q.i] < 0 || index_of[q.j] < 0) continue;
+    if (index_of[q.i] >= owned && index_of[q.j] >= owned) continue;
+    Pair l = q;
+    l.i = index_of[q.i];
+    l.j = index_of[q.j];
+    pairs.push_back(l);
+  }
+  canonical_order(p, pairs);
+  std::vector<Vec2> moved;
+  const auto& wm = whole.pairs.moved();
+  if (wm.size() == static_cast<std::size_t>(w.size())) {
+    moved.assign(p.size(), Vec2::Zero());
+    for (int i = 0; i < w.size(); ++i)
+      if (index_of[i] >= 0 && index_of[i] < owned) moved[index_of[i]] = wm[i];
+  }
+  local.pairs.restore(std::move(pairs), std::move(moved), whole.pairs.strain_at_build(),
+                      whole.pairs.rebuilds(), a_max);
+}
+
+void SlabDomain::gather(const State& local, const Evaluation* e,
+                        const std::vector<const std::vector<double>*>& fields, GatheredState& out) const {
+  StageScope stage(Stage::comm);
+  const Particles& p = local.particles;
+  const int owned = p.owned();
+  // Owned particles: the particle words, moved, 3 per field.
+  std::vector<double> mine;
+  const auto& moved = local.pairs.moved();
+  for (int i = 0; i < owned; ++i) {
+    mine.insert(mine.end(), {double(p.id[i]), p.pos[i].x(), p.pos[i].y(), p.radius[i], p.psi[i], p.U[i].x(),
+                             p.U[i].y(), p.W[i]});
+    mine.push_back(moved.size() > static_cast<std::size_t>(i) ? moved[i].x() : 0.0);
+    mine.push_back(moved.size() > static_cast<std::size_t>(i) ? moved[i].y() : 0.0);
+    for (const auto* f : fields)
+      for (int c = 0; c < 3; ++c) mine.push_back(f->size() > static_cast<std::size_t>(3 * i + c) ? (*f)[3 * i + c] : 0.0);
+  }
+  // Counted pairs: ids, contact, springs, and the contact record if any.
+  constexpr int kRecordWords = 19;
+  std::vector<int> record_of(local.pairs.pairs().size(), -1);
+  if (e)
+    for (std::size_t c = 0; c < e->forces.contacts.size(); ++c) record_of[e->forces.contacts[c].pair] = int(c);
+  std::vector<double> pairs;
+  const auto& lp = local.pairs.pairs();
+  for (std::size_t k = 0; k < lp.size(); ++k) {
+    const Pair& q = lp[k];
+    if (!counted_here(p, q)) continue;
+    pairs.insert(pairs.end(), {double(p.id[q.i]), double(p.id[q.j]), q.contact ? 1.0 : 0.0, q.springs.xi_t.x(),
+                               q.springs.xi_t.y(), q.springs.xi_r.x(), q.springs.xi_r.y()});
+    if (record_of[k] < 0) {
+      pairs.insert(pairs.end(), kRecordWords, 0.0);
+      continue;
+    }
+    const ContactRecord& r = e->forces.contacts[record_of[k]];
+    pairs.insert(pairs.end(), {1.0, r.delta, r.fn, r.Ft.x(), r.Ft.y(), r.Fr.x(), r.Fr.y(), r.xi_t.x(), r.xi_t.y(),
+                               r.xi_r.x(), r.xi_r.y(), r.torque_i, r.torque_j, r.mu_s, r.mu_r,
+                               r.sliding_capped ? 1.0 : 0.0, r.rolling_capped ? 1.0 : 0.0, 0.0, 0.0});
+  }
+  auto gatherv = [&](const std::vector<double>& in, std::vector<int>& counts) {
+    int n = static_cast<int>(in.size());
+    counts.assign(size_, 0);
+    MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm_);
+    std::vector<int> offsets(size_, 0);
+    for (int r = 1; r < size_; ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
+    std::vector<double> all(rank_ == 0 ? offsets.back() + counts.back() : 0);
+    MPI_Gatherv(in.data(), n, MPI_DOUBLE, all.data(), counts.data(), offsets.data(), MPI_DOUBLE, 0, comm_);
+    return all;
+  };
+  std::vector<int> particle_counts, pair_counts;
+  const std::vector<double> all_particles = gatherv(mine, particle_counts);
+  const std::vector<double> all_pairs = gatherv(pairs, pair_counts);
+
+  State& g = out.state;
+  g.box = local.box;
+  g.time = local.time;
+  g.step = local.step;
+  g.particles = Particles{};
+  out.owner.clear();
+  out.fields.assign(fields.size(), {});
+  out.evaluation = Evaluation{};
+  out.evaluation.rate = e ? e->rate : 0.0;
+  if (rank_ != 0) return;
+  const std::size_t words = kParticleWords + 2 + 3 * fields.size();
+  const std::size_t n = all_particles.size() / words;
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return all_particles[a * words] < all_particles[b * words];
+  });
+  std::vector<int> source(n);
+  {
+    std::size_t k = 0;
+    for (int r = 0; r < size_; ++r)
+      for (std::size_t m = 0; m < particle_counts[r] / words; ++m) source[k++] = r;
+  }
+  Particles& gp = g.particles;
+  gp.resize(static_cast<int>(n));
+  std::vector<Vec2> gmoved(n);
+  std::unordered_map<std::int64_t, int> index;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double* b = &all_particles[order[k] * words];
+    gp.id[k] = static_cast<std::int64_t>(b[0]);
+    gp.pos[k] = Vec2(b[1], b[2]);
+    gp.radius[k] = b[3];
+    gp.psi[k] = b[4];
+    gp.U[k] = Vec2(b[5], b[6]);
+    gp.W[k] = b[7];
+    gmoved[k] = Vec2(b[8], b[9]);
+    for (std::size_t m = 0; m < fields.size(); ++m)
+      for (int c = 0; c < 3; ++c) out.fields[m].push_back(b[10 + 3 * m + c]);
+    out.owner.push_back(source[order[k]]);
+    index.emplace(gp.id[k], static_cast<int>(k));
+  }
+  const std::size_t pair_words = 7 + kRecordWords;
+  std::vector<Pair> gpairs;
+  std::vector<ContactRecord> records;
+  for (std::size_t k = 0; k + pair_words <= all_pairs.size(); k += pair_words) {
+    const double* b = &all_pairs[k];
+    Pair q;
+    q.i = index.at(static_cast<std::int64_t>(b[0]));
+    q.j = index.at(static_cast<std::int64_t>(b[1]));
+    q.contact = b[2] != 0;
+    q.springs.xi_t = Vec2(b[3], b[4]);
+    q.springs.xi_r = Vec2(b[5], b[6]);
+    gpairs.push_back(q);
+  }
+  // Canonical order of the whole list, with the records following their pairs.
+  std::vector<std::size_t> pair_order(gpairs.size());
+  std::iota(pair_order.begin(), pair_order.end(), 0);
+  std::sort(pair_order.begin(), pair_order.end(), [&](std::size_t a, std::size_t b) {
+    return std::make_pair(gpairs[a].i, gpairs[a].j) < std::make_pair(gpairs[b].i, gpairs[b].j);
+  });
+  std::vector<Pair> sorted;
+  for (std::size_t k : pair_order) {
+    const double* b = &all_pairs[k * pair_words + 7];
+    sorted.push_back(gpairs[k]);
+    if (b[0] == 0) continue;
+    ContactRecord r;
+    r.pair = static_cast<int>(sorted.size() - 1);
+    r.delta = b[1];
+    r.fn = b[2];
+    r.Ft = Vec2(b[3], b[4]);
+    r.Fr = Vec2(b[5], b[6]);
+    r.xi_t = Vec2(b[7], b[8]);
+    r.xi_r = Vec2(b[9], b[10]);
+    r.torque_i = b[11];
+    r.torque_j = b[12];
+    r.mu_s = b[13];
+    r.mu_r = b[14];
+    r.sliding_capped = b[15] != 0;
+    r.rolling_capped = b[16] != 0;
+    records.push_back(r);
+  }
+  out.evaluation.forces.contacts = std::move(records);
+  const bool has_moved = !moved.empty();
+  g.pairs.restore(std::move(sorted), has_moved ? std::move(gmoved) : std::vector<Vec2>{},
+                  local.pairs.strain_at_build(), local.pairs.rebuilds(), local.pairs.a_max());
+}
+
+}  // namespace thicken
