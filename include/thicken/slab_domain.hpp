@@ -62,8 +62,9 @@ class SlabDomain : public Domain {
   const std::vector<double>& cuts() const { return cuts_; }
   // max over ranks of owned particles / mean.
   double imbalance(const Particles& p) const;
-  // Ghosts held by this rank.
+  // Ghosts held by this rank; particles that left this rank at rebuilds so far.
   int ghost_count() const { return ghost_count_; }
+  long migrated() const { return migrated_; }
 
  private:
   MPI_Comm comm_;
@@ -73,6 +74,7 @@ class SlabDomain : public Domain {
   std::vector<double> cuts_;
   std::vector<std::int64_t> rows_;
   int ghost_count_ = 0;
+  long migrated_ = 0;
   // Ghost refresh: per rank, the owned local indices sent to it and the ghost slots filled
   // from it, in the same order on both sides.
   std::vector<std::vector<int>> send_, recv_;

@@ -268,7 +268,10 @@ void SlabDomain::rebuild(State& s, const std::vector<std::vector<double>*>& fiel
   std::unordered_map<std::int64_t, int> local;
   for (int i = 0; i < owned_before; ++i) local.emplace(p.id[i], i);
   for (int i = 0; i < owned_before; ++i)
-    if (dest[i] != rank_) put_particle(parts[dest[i]], p, i, fields);
+    if (dest[i] != rank_) {
+      put_particle(parts[dest[i]], p, i, fields);
+      ++migrated_;
+    }
   for (const auto& [key, sp] : history_before) {
     const std::int64_t a = static_cast<std::int64_t>(key >> 32), b = static_cast<std::int64_t>(key & 0xffffffffu);
     for (std::int64_t id : {a, b}) {

@@ -76,6 +76,12 @@ PetscResistanceSolver::~PetscResistanceSolver() {
 }
 
 void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& pattern) {
+  // Migration changes this rank's share of the rows: KSP cannot take operators of another
+  // local size without a reset (which keeps its type and options; collective, so every rank
+  // resets when one must).
+  int resize = A_ && n != n_ ? 1 : 0;
+  MPI_Allreduce(MPI_IN_PLACE, &resize, 1, MPI_INT, MPI_MAX, comm_);
+  if (resize) check(KSPReset(ksp_), "KSPReset");
   MatDestroy(&A_);
   MatDestroy(&factored_);
   VecDestroy(&b_);

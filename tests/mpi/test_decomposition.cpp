@@ -1,0 +1,237 @@
+// The spatial decomposition under mpiexec -n 1, 2 and 4: the pairs found in parallel are the
+// serial pairs (across the Lees–Edwards boundary at a non-zero offset too), contact springs
+// survive particles crossing slab, Lees–Edwards and x boundaries, and K steps of the
+// decomposed dynamics reproduce the one-rank run to round-off.
+#include "thicken/packing.hpp"
+#include "thicken/petsc_solver.hpp"
+#include "thicken/slab_domain.hpp"
+#include <gtest/gtest.h>
+#include <petscsys.h>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <set>
+
+using namespace thicken;
+
+namespace {
+
+int world_size() {
+  int n = 1;
+  MPI_Comm_size(PETSC_COMM_WORLD, &n);
+  return n;
+}
+
+bool root() {
+  int r = 0;
+  MPI_Comm_rank(PETSC_COMM_WORLD, &r);
+  return r == 0;
+}
+
+State packed(const Params& prm, int N, double phi, unsigned seed, double strain) {
+  PackingRequest req;
+  req.N = N;
+  req.phi = phi;
+  req.seed = seed;
+  req.min_gap = prm.h_r;
+  req.interaction_range = prm.h_cut;
+  const Packing pk = make_packing(req);
+  State s(prm);
+  s.box = pk.box;
+  s.box.strain = strain;
+  s.particles.resize(N);
+  for (int i = 0; i < N; ++i) {
+    s.particles.id[i] = i;
+    s.particles.pos[i] = pk.pos[i];
+    s.particles.radius[i] = pk.radius[i];
+    s.box.wrap(s.particles.pos[i]);
+  }
+  return s;
+}
+
+std::set<std::pair<std::int64_t, std::int64_t>> id_pairs(const State& s) {
+  std::set<std::pair<std::int64_t, std::int64_t>> out;
+  for (const Pair& q : s.pairs.pairs()) out.emplace(s.particles.id[q.i], s.particles.id[q.j]);
+  return out;
+}
+
+}  // namespace
+
+TEST(Decomposition, ParallelPairsEqualSerialPairsAcrossLeesEdwards) {
+  Params prm;
+  // Strain 0.37: a Lees–Edwards offset that is no multiple of anything in the box.
+  const State whole = packed(prm, 300, 0.74, 3, 0.37);
+  SlabDomain domain(PETSC_COMM_WORLD, prm);
+  State local(prm);
+  domain.distribute(whole, local);
+  domain.rebuild(local, {});
+  EXPECT_EQ(domain.ghost_count(), local.particles.ghosts);
+  if (world_size() > 1) EXPECT_GT(local.particles.ghosts, 0);
+  // Every local pair has an owned particle; ghosts are copies of their owners.
+  for (const Pair& q : local.pairs.pairs()) EXPECT_TRUE(q.i < local.particles.owned() || q.j < local.particles.owned());
+
+  GatheredState g(prm);
+  domain.gather(local, nullptr, {}, g);
+  if (!root()) return;
+  ASSERT_EQ(g.state.particles.size(), 300);
+  for (int i = 0; i < 300; ++i) EXPECT_EQ(g.state.particles.id[i], i);
+  const auto brute = find_pairs_brute_force(whole.box, whole.particles.pos, whole.particles.radius,
+                                            prm.h_cut + prm.pair_skin);
+  std::set<std::pair<std::int64_t, std::int64_t>> serial;
+  int across = 0;
+  for (const auto& [i, j] : brute) {
+    serial.emplace(i, j);
+    across += whole.box.separation(whole.particles.pos[i], whole.particles.pos[j]).ky != 0;
+  }
+  EXPECT_GT(across, 5) << "the test needs pairs across the Lees–Edwards boundary";
+  EXPECT_EQ(id_pairs(g.state), serial);
+  EXPECT_EQ(g.state.pairs.pairs().size(), brute.size()) << "a pair counted twice or missed";
+}
+
+TEST(Decomposition, SpringsFollowParticlesAcrossEveryBoundary) {
+  Params prm;
+  const State whole = packed(prm, 300, 0.74, 5, 0.21);
+  SlabDomain domain(PETSC_COMM_WORLD, prm);
+  State local(prm);
+  domain.distribute(whole, local);
+  domain.rebuild(local, {});
+  // Give every pair springs that encode its ids; both ranks holding a pair set the same.
+  auto springs_of = [](std::int64_t a, std::int64_t b) {
+    ContactSprings sp;
+    sp.xi_t = Vec2(1e-3 * a + 1e-6 * b, -1e-3 * b);
+    sp.xi_r = Vec2(2e-4 * a, 3e-4 * b + 1e-7 * a);
+    return sp;
+  };
+  Particles& p = local.particles;
+  for (Pair& q : local.pairs.pairs()) {
+    q.contact = true;
+    q.springs = springs_of(p.id[q.i], p.id[q.j]);
+  }
+  const auto before = [&] {
+    GatheredState g(prm);
+    domain.gather(local, nullptr, {}, g);
+    return id_pairs(g.state);
+  }();
+  // A uniform translation keeps every nearest-image separation: the same pairs must come
+  // back, with their springs, after the particles crossed slab boundaries (0.6 of a slab
+  // up), the Lees–Edwards boundary (those wrapping through y = L_y) and x = L_x.
+  const Vec2 shift(0.3 * whole.box.Lx, 0.6 * whole.box.Ly / world_size());
+  int crossed_le = 0;
+  for (int i = 0; i < p.owned(); ++i) {
+    p.pos[i] += shift;
+    crossed_le += local.box.wrap(p.pos[i]) != 0;
+  }
+  domain.refresh_ghosts(p);
+  domain.rebuild(local, {});
+  EXPECT_GT(domain.sum(crossed_le), 5);
+  GatheredState g(prm);
+  domain.gather(local, nullptr, {}, g);
+  if (!root()) return;
+  EXPECT_EQ(id_pairs(g.state), before);
+  int checked = 0;
+  for (const Pair& q : g.state.pairs.pairs()) {
+    const ContactSprings want = springs_of(g.state.particles.id[q.i], g.state.particles.id[q.j]);
+    ASSERT_TRUE(q.contact);
+    EXPECT_EQ(q.springs.xi_t, want.xi_t);
+    EXPECT_EQ(q.springs.xi_r, want.xi_r);
+    ++checked;
+  }
+  EXPECT_GT(checked, 500);
+}
+
+TEST(Decomposition, StepsEqualTheOneRankRunToRoundOff) {
+  Params prm;
+  prm.mu_r = 0.3;
+  prm.stress = 10;
+  // Larger steps and a thin skin: rebuilds and migrations within a few dozen steps.
+  prm.disp_max = 4e-3;
+  prm.pair_skin = 0.05;
+  const State whole = packed(prm, 300, 0.74, 7, 0.0);
+
+  // The reference: the same state on one rank (every rank computes it alone).
+  PetscResistanceSolver serial_solver(PETSC_COMM_SELF, prm.pc_lag);
+  Dynamics serial_dyn(prm, serial_solver);
+  State ref = whole;
+  serial_dyn.begin_step(ref);
+
+  PetscResistanceSolver solver(PETSC_COMM_WORLD, prm.pc_lag);
+  SlabDomain domain(PETSC_COMM_WORLD, prm);
+  Dynamics dyn(prm, solver, domain);
+  State s(prm);
+  domain.distribute(whole, s);
+  dyn.begin_step(s);
+
+  constexpr int kSteps = 60;
+  for (int k = 0; k < kSteps; ++k) {
+    serial_dyn.finish_step(ref);
+    const Evaluation& er = serial_dyn.begin_step(ref);
+    dyn.finish_step(s);
+    const Evaluation& e = dyn.begin_step(s);
+    // Global quantities agree on every rank at every step.
+    EXPECT_NEAR(e.rate, er.rate, 1e-10 * std::abs(er.rate)) << "step " << k;
+    EXPECT_NEAR(e.stress.total_xy(), er.stress.total_xy(), 1e-9 * std::abs(er.stress.total_xy()));
+    EXPECT_NEAR(e.stress.pressure(), er.stress.pressure(), 1e-8 * std::abs(er.stress.pressure()));
+    EXPECT_LT(std::abs(e.power_residual), 1e-9);
+  }
+  EXPECT_NEAR(s.box.strain, ref.box.strain, 1e-10 * ref.box.strain);
+  EXPECT_EQ(s.step, ref.step);
+  EXPECT_GT(s.pairs.rebuilds(), 3) << "the test should cover pair-list rebuilds";
+  // Four slabs have boundaries enough for particles to migrate within these steps.
+  if (world_size() == 4) EXPECT_GT(domain.sum(domain.migrated()), 0) << "and migrations";
+
+  GatheredState g(prm);
+  const Evaluation& e = dyn.begin_step(s);
+  domain.gather(s, &e, {}, g);
+  if (!root()) return;
+  const Particles& gp = g.state.particles;
+  const Particles& rp = ref.particles;
+  ASSERT_EQ(gp.size(), rp.size());
+  double dpos = 0, du = 0, umax = 0;
+  for (int i = 0; i < rp.size(); ++i) {
+    ASSERT_EQ(gp.id[i], rp.id[i]);
+    dpos = std::max(dpos, ref.box.separation(rp.pos[i], gp.pos[i]).d.norm());
+    du = std::max({du, (gp.U[i] - rp.U[i]).norm(), std::abs(gp.W[i] - rp.W[i])});
+    umax = std::max(umax, rp.U[i].norm());
+  }
+  // Round-off of different summation orders and factorisations (MUMPS vs PETSc's
+  // Cholesky), grown over 60 steps: stated tolerances, far below a wrong term.
+  std::printf("  %d ranks vs 1 after %d steps: |dR| %.2e, |dU| %.2e (max |U| %.2e), rate %.17g vs %.17g\n",
+              world_size(), kSteps, dpos, du, umax, e.rate, ref.box.strain > 0 ? serial_dyn.begin_step(ref).rate : 0.0);
+  EXPECT_LT(dpos, 1e-10);
+  EXPECT_LT(du, 1e-9 * umax);
+  std::map<std::pair<std::int64_t, std::int64_t>, ContactSprings> springs;
+  for (const Pair& q : ref.pairs.pairs())
+    if (q.contact) springs[{rp.id[q.i], rp.id[q.j]}] = q.springs;
+  int contacts = 0;
+  for (const Pair& q : g.state.pairs.pairs()) {
+    if (!q.contact) continue;
+    ++contacts;
+    const auto it = springs.find({gp.id[q.i], gp.id[q.j]});
+    ASSERT_NE(it, springs.end());
+    EXPECT_LT((it->second.xi_t - q.springs.xi_t).norm(), 1e-10);
+    EXPECT_LT((it->second.xi_r - q.springs.xi_r).norm(), 1e-10);
+  }
+  EXPECT_EQ(contacts, static_cast<int>(springs.size()));
+  EXPECT_GT(contacts, 10);
+}
+
+TEST(Decomposition, TooManyRanksForTheBoxIsAClearError) {
+  Params prm;
+  // N = 20: L_y ≈ 11 holds 3 slabs of the pair reach 2·1.4 + 0.5, so -n 4 must be refused.
+  const State whole = packed(prm, 20, 0.74, 1, 0.0);
+  const int most = static_cast<int>(whole.box.Ly / (2 * prm.a_large + prm.h_cut + prm.pair_skin));
+  ASSERT_EQ(most, 3);
+  SlabDomain domain(PETSC_COMM_WORLD, prm);
+  State local(prm);
+  if (world_size() <= most) {
+    EXPECT_NO_THROW(domain.distribute(whole, local));
+    return;
+  }
+  try {
+    domain.distribute(whole, local);
+    ADD_FAILURE() << "no error for " << world_size() << " ranks";
+  } catch (const DomainError& e) {
+    EXPECT_NE(std::string(e.what()).find("too many MPI ranks"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("at most 3 ranks"), std::string::npos) << e.what();
+  }
+}
