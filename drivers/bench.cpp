@@ -5,10 +5,13 @@
 #include "thicken/dynamics.hpp"
 #include "thicken/options.hpp"
 #include "thicken/petsc_solver.hpp"
+#include "thicken/slab_domain.hpp"
 #include "thicken/stages.hpp"
 #include <petscsys.h>
 #include <sys/resource.h>
 #include <cstdio>
+#include <string>
+#include <vector>
 
 namespace thicken {
 
@@ -24,44 +27,50 @@ double cpu_seconds() {
 struct BenchOptions {
   PetscInt steps = 50;
   PetscReal warmup_strain = 0.05;
+  std::string scaling;  // "", strong or weak
 };
 
 BenchOptions read_bench_options() {
   BenchOptions b;
   PetscOptionsGetInt(nullptr, nullptr, "-bench_steps", &b.steps, nullptr);
   PetscOptionsGetReal(nullptr, nullptr, "-bench_warmup_strain", &b.warmup_strain, nullptr);
+  char mode[16] = "";
+  PetscBool set = PETSC_FALSE;
+  PetscOptionsGetString(nullptr, nullptr, "-bench_scaling", mode, sizeof mode, &set);
+  b.scaling = mode;
   if (b.steps < 1) throw OptionError("option -bench_steps must be >= 1");
   if (b.warmup_strain < 0) throw OptionError("option -bench_warmup_strain must be >= 0");
+  if (set && b.scaling != "strong" && b.scaling != "weak")
+    throw OptionError("option -bench_scaling must be strong or weak, not '" + b.scaling + "'");
   return b;
 }
 
-}  // namespace
+struct BenchResult {
+  int N = 0, ranks = 1;
+  double per_step = 0, cpu_per_step = 0, steps_per_strain = 0, its_per_solve = 0, kb_per_particle = 0;
+  double stage[kStageCount] = {0};  // seconds per step
+  std::size_t pairs = 0, contacts = 0;
+};
 
-int command_bench() {
-  const Params p = read_params();
-  const BenchOptions b = read_bench_options();
-  PetscResistanceSolver solver(PETSC_COMM_WORLD, p.pc_lag);
-  if (help_requested()) {
-    if (is_root())
-      std::printf("  -bench_steps <%d>: steps timed\n  -bench_warmup_strain <%g>: strain sheared "
-                  "before timing\n", static_cast<int>(b.steps), b.warmup_strain);
-    return 0;
-  }
-  const int ranks = require_one_rank("bench");
+// Times b.steps steps of the state of p on the ranks of comm (after the warm-up strain).
+BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bool check_options) {
+  PetscResistanceSolver solver(comm, p.pc_lag);
+  SlabDomain domain(comm, p);
   const Configuration c = initial_configuration(p);
-  State s(p);
-  s.box = c.box;
-  s.particles = c.particles;
-  Dynamics dyn(p, solver);
+  State whole(p), s(p);
+  whole.box = c.box;
+  whole.particles = c.particles;
+  domain.distribute(whole, s);
+  Dynamics dyn(p, solver, domain);
   dyn.begin_step(s);
-  reject_unused_options();
+  if (check_options) reject_unused_options();
   while (s.box.strain < b.warmup_strain) {
     dyn.finish_step(s);
     dyn.begin_step(s);
   }
-
   reset_stage_clock();
   long iterations = 0, solves = 0;
+  MPI_Barrier(comm);
   const double strain0 = s.box.strain, t0 = wall_seconds(), c0 = cpu_seconds();
   for (PetscInt k = 0; k < b.steps; ++k) {
     dyn.finish_step(s);
@@ -69,31 +78,98 @@ int command_bench() {
     iterations += e.solve_E.iterations + e.solve_P.iterations;
     solves += p.control == Control::stress ? 2 : 1;
   }
-  const double wall = wall_seconds() - t0, cpu = cpu_seconds() - c0, dstrain = s.box.strain - strain0;
+  BenchResult r;
+  r.ranks = domain.ranks();
+  r.N = static_cast<int>(domain.sum(s.particles.owned()));
+  // The slowest rank sets the pace.
+  r.per_step = domain.max(wall_seconds() - t0) / b.steps;
+  r.cpu_per_step = domain.max(cpu_seconds() - c0) / b.steps;
+  const double dstrain = s.box.strain - strain0;
+  r.steps_per_strain = dstrain > 0 ? b.steps / dstrain : 0;
+  r.its_per_solve = solves ? double(iterations) / solves : 0.0;
+  for (int k = 0; k < kStageCount; ++k) r.stage[k] = domain.max(stage_seconds(static_cast<Stage>(k))) / b.steps;
   struct rusage ru;
   getrusage(RUSAGE_SELF, &ru);
-  const double per_step = wall / b.steps;
-  const double steps_per_strain = dstrain > 0 ? b.steps / dstrain : 0;
-  if (is_root()) {
-    std::printf("bench: N = %d, phi = %.4f, stress = %g, mu_r = %g, ranks = %d, steps = %d from strain %.4f, "
-                "pairs = %zu, contacts = %zu\n",
-                s.particles.size(), p.phi, p.stress, p.mu_r, ranks, static_cast<int>(b.steps), strain0,
-                s.pairs.pairs().size(), dyn.begin_step(s).forces.contacts.size());
-    std::printf("  time per step      %10.4f ms (CPU %.4f ms)\n", 1e3 * per_step, 1e3 * cpu / b.steps);
-    std::printf("  steps per strain   %10.0f\n", steps_per_strain);
-    std::printf("  time per strain    %10.2f s\n", per_step * steps_per_strain);
-    std::printf("  KSP its per solve  %10.2f\n", solves ? double(iterations) / solves : 0.0);
-    std::printf("  peak memory        %10.2f kB per particle (max RSS %.1f MB)\n",
-                ru.ru_maxrss / double(s.particles.size()), ru.ru_maxrss / 1024.0);
-    for (int k = 0; k < kStageCount; ++k)
-      std::printf("  stage %-9s   %10.4f ms/step (%4.1f %%)\n", stage_name(static_cast<Stage>(k)),
-                  1e3 * stage_seconds(static_cast<Stage>(k)) / b.steps,
-                  100 * stage_seconds(static_cast<Stage>(k)) / wall);
-    std::printf("BENCH N=%d ranks=%d ms_per_step=%.4f cpu_ms_per_step=%.4f steps_per_strain=%.1f "
-                "s_per_strain=%.3f ksp_its=%.2f kB_per_particle=%.2f\n",
-                s.particles.size(), ranks, 1e3 * per_step, 1e3 * cpu / b.steps, steps_per_strain,
-                per_step * steps_per_strain,
-                solves ? double(iterations) / solves : 0.0, ru.ru_maxrss / double(s.particles.size()));
+  r.kb_per_particle = domain.sum(double(ru.ru_maxrss)) / r.N;  // all ranks' peak memory per particle
+  r.pairs = static_cast<std::size_t>(domain.sum(double(s.pairs.pairs().size())));
+  r.contacts = static_cast<std::size_t>(domain.sum(double(dyn.begin_step(s).forces.contacts.size())));
+  return r;
+}
+
+void print_result(const Params& p, const BenchOptions& b, const BenchResult& r) {
+  std::printf("bench: N = %d, phi = %.4f, stress = %g, mu_r = %g, ranks = %d, steps = %d, "
+              "pairs held = %zu, contacts held = %zu (pairs across slabs counted on both sides)\n",
+              r.N, p.phi, p.stress, p.mu_r, r.ranks, static_cast<int>(b.steps), r.pairs, r.contacts);
+  std::printf("  time per step      %10.4f ms (CPU %.4f ms)\n", 1e3 * r.per_step, 1e3 * r.cpu_per_step);
+  std::printf("  steps per strain   %10.0f\n", r.steps_per_strain);
+  std::printf("  time per strain    %10.2f s\n", r.per_step * r.steps_per_strain);
+  std::printf("  KSP its per solve  %10.2f\n", r.its_per_solve);
+  std::printf("  peak memory        %10.2f kB per particle (all ranks)\n", r.kb_per_particle);
+  for (int k = 0; k < kStageCount; ++k)
+    std::printf("  stage %-9s   %10.4f ms/step (%4.1f %%)\n", stage_name(static_cast<Stage>(k)),
+                1e3 * r.stage[k], 100 * r.stage[k] / r.per_step);
+}
+
+void print_bench_line(const BenchResult& r, double efficiency) {
+  std::printf("BENCH N=%d ranks=%d ms_per_step=%.4f cpu_ms_per_step=%.4f steps_per_strain=%.1f "
+              "s_per_strain=%.3f ksp_its=%.2f kB_per_particle=%.2f",
+              r.N, r.ranks, 1e3 * r.per_step, 1e3 * r.cpu_per_step, r.steps_per_strain,
+              r.per_step * r.steps_per_strain, r.its_per_solve, r.kb_per_particle);
+  for (int k = 0; k < kStageCount; ++k) std::printf(" %s_ms=%.4f", stage_name(static_cast<Stage>(k)), 1e3 * r.stage[k]);
+  if (efficiency > 0) std::printf(" efficiency=%.3f", efficiency);
+  std::printf("\n");
+}
+
+}  // namespace
+
+int command_bench() {
+  const Params p = read_params();
+  const BenchOptions b = read_bench_options();
+  if (help_requested()) {
+    PetscResistanceSolver solver(PETSC_COMM_WORLD, p.pc_lag);
+    if (is_root())
+      std::printf("  -bench_steps <%d>: steps timed\n  -bench_warmup_strain <%g>: strain sheared "
+                  "before timing\n  -bench_scaling <strong|weak>: time on 1, 2, 4, ... of the ranks "
+                  "(weak: N per rank fixed at -N)\n", static_cast<int>(b.steps), b.warmup_strain);
+    return 0;
+  }
+  const int size = world_rank_count();
+  if (b.scaling.empty()) {
+    const BenchResult r = time_steps(p, b, PETSC_COMM_WORLD, true);
+    if (is_root()) {
+      print_result(p, b, r);
+      print_bench_line(r, 0);
+    }
+    return 0;
+  }
+  // Scaling: the same benchmark on the first k ranks, k = 1, 2, 4, ..., size; the others wait.
+  std::vector<int> counts;
+  for (int k = 1; k < size; k *= 2) counts.push_back(k);
+  counts.push_back(size);
+  int rank = 0;
+  MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+  double reference = 0;
+  if (is_root())
+    std::printf("%s scaling, %s: ranks, N, ms/step, efficiency against 1 rank\n", b.scaling.c_str(),
+                b.scaling == "weak" ? "N per rank fixed" : "N fixed");
+  for (int k : counts) {
+    MPI_Comm comm;
+    MPI_Comm_split(PETSC_COMM_WORLD, rank < k ? 0 : MPI_UNDEFINED, rank, &comm);
+    Params q = p;
+    if (b.scaling == "weak") q.N = p.N * k;
+    BenchResult r;
+    if (comm != MPI_COMM_NULL) {
+      r = time_steps(q, b, comm, k == counts.front());
+      MPI_Comm_free(&comm);
+    }
+    MPI_Barrier(PETSC_COMM_WORLD);
+    if (!is_root()) continue;
+    if (k == 1) reference = r.per_step;
+    // Strong: T1 / (k Tk); weak: T1 / Tk.
+    const double efficiency = b.scaling == "weak" ? reference / r.per_step : reference / (k * r.per_step);
+    print_result(q, b, r);
+    print_bench_line(r, efficiency);
+    std::fflush(stdout);
   }
   return 0;
 }

@@ -2,6 +2,7 @@
 #pragma once
 #include "thicken/params.hpp"
 #include "thicken/runfile.hpp"
+#include <functional>
 
 namespace thicken {
 
@@ -22,7 +23,10 @@ constexpr int kExitInterrupted = 75;
 Configuration initial_configuration(const Params& p);
 bool help_requested();
 bool is_root();
-// The MPI size, after refusing more than one rank for commands not yet decomposed.
-int require_one_rank(const char* command);
+int world_rank_count();
+
+// Runs fn on rank 0 only (file output, locks); an exception there is raised on every rank
+// with the same message, so that all ranks stop together instead of waiting for rank 0.
+void on_root(const std::function<void()>& fn);
 
 }  // namespace thicken

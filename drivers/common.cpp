@@ -13,13 +13,28 @@ bool is_root() {
   return rank == 0;
 }
 
-int require_one_rank(const char* command) {
+int world_rank_count() {
   int size = 1;
   MPI_Comm_size(PETSC_COMM_WORLD, &size);
-  if (size > 1)
-    throw OptionError(std::string("`thicken ") + command + "` runs on one MPI rank in this version: "
-                      "the spatial decomposition is not implemented yet (use mpiexec -n 1)");
   return size;
+}
+
+void on_root(const std::function<void()>& fn) {
+  std::string error;
+  if (is_root()) {
+    try {
+      fn();
+    } catch (const std::exception& e) {
+      error = e.what();
+      if (error.empty()) error = "unknown error";
+    }
+  }
+  int length = static_cast<int>(error.size());
+  MPI_Bcast(&length, 1, MPI_INT, 0, PETSC_COMM_WORLD);
+  if (length == 0) return;
+  error.resize(length);
+  MPI_Bcast(error.data(), length, MPI_CHAR, 0, PETSC_COMM_WORLD);
+  throw std::runtime_error(error);
 }
 
 bool help_requested() {

@@ -8,6 +8,7 @@
 #include "thicken/packing.hpp"
 #include "thicken/petsc_solver.hpp"
 #include "thicken/run_lock.hpp"
+#include "thicken/slab_domain.hpp"
 #include "thicken/stages.hpp"
 #include <petscsys.h>
 #include <cmath>
@@ -22,10 +23,10 @@ namespace thicken {
 
 namespace {
 
-// Names the first non-finite quantity of an evaluation, or returns "".
+// Names the first non-finite quantity of an evaluation on this rank, or returns "".
 std::string non_finite(const State& s, const Evaluation& e) {
   if (!std::isfinite(e.rate)) return "shear rate";
-  for (int i = 0; i < s.particles.size(); ++i) {
+  for (int i = 0; i < s.particles.owned(); ++i) {
     if (!s.particles.U[i].allFinite() || !std::isfinite(s.particles.W[i])) {
       std::ostringstream m;
       m << "velocity of particle " << s.particles.id[i];
@@ -33,6 +34,22 @@ std::string non_finite(const State& s, const Evaluation& e) {
     }
   }
   return "";
+}
+
+// The message of the lowest rank that has one, on every rank ("" if none has).
+std::string first_message(const std::string& mine) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+  MPI_Comm_size(PETSC_COMM_WORLD, &size);
+  int from = mine.empty() ? size : rank;
+  MPI_Allreduce(MPI_IN_PLACE, &from, 1, MPI_INT, MPI_MIN, PETSC_COMM_WORLD);
+  if (from == size) return "";
+  std::string m = mine;
+  int length = static_cast<int>(m.size());
+  MPI_Bcast(&length, 1, MPI_INT, from, PETSC_COMM_WORLD);
+  m.resize(length);
+  MPI_Bcast(m.data(), length, MPI_CHAR, from, PETSC_COMM_WORLD);
+  return m;
 }
 
 double row_value(const Row& row, const char* name) {
@@ -121,56 +138,77 @@ int command_run() {
   const Params p = resumed ? restart_params(resumed->checkpoint, restart) : read_params();
   PetscResistanceSolver solver(PETSC_COMM_WORLD, p.pc_lag);  // reads -ksp_*/-pc_*
   if (help_requested()) return 0;
-  const int size = require_one_rank("run");
+  const int size = world_rank_count();
   const std::string run_path = p.output + ".h5";
-  const RunLock lock(p.output);  // held until the run returns, by success or by error
-  if (!resumed && !p.force && file_exists(run_path)) {
-    // Said before any work; RunFile refuses too.
-    std::string hint;
-    if (file_exists(checkpoint_path(p.output)) || file_exists(previous_checkpoint_path(p.output)))
-      hint = ", or continue that run with -restart " + checkpoint_path(p.output);
-    throw RunFileError("'" + run_path + "' exists; refusing to overwrite it (give -force to replace it, "
-                       "or another -output" + hint + ")");
-  }
+  std::unique_ptr<RunLock> lock;  // rank 0 holds it until the run returns, by success or by error
+  on_root([&] {
+    lock = std::make_unique<RunLock>(p.output);
+    if (!resumed && !p.force && file_exists(run_path)) {
+      // Said before any work; RunFile refuses too.
+      std::string hint;
+      if (file_exists(checkpoint_path(p.output)) || file_exists(previous_checkpoint_path(p.output)))
+        hint = ", or continue that run with -restart " + checkpoint_path(p.output);
+      throw RunFileError("'" + run_path + "' exists; refusing to overwrite it (give -force to replace it, "
+                         "or another -output" + hint + ")");
+    }
+  });
   install_stop_handlers();
 
   const bool root = is_root();
+  // Every rank holds the whole initial configuration (or checkpoint) and keeps its slab.
+  SlabDomain domain(PETSC_COMM_WORLD, p);
   State s(p);
-  Dynamics dyn(p, solver);
+  Dynamics dyn(p, solver, domain);
   RunBookkeeping book;
   if (resumed) {
-    restore_checkpoint(resumed->checkpoint, s, dyn, solver);
+    restore_checkpoint(resumed->checkpoint, s, dyn, solver, domain);
     book = resumed->checkpoint.run;
   } else {
     const Configuration c = initial_configuration(p);
-    s.box = c.box;
-    s.particles = c.particles;
+    State whole(p);
+    whole.box = c.box;
+    whole.particles = c.particles;
+    domain.distribute(whole, s);
   }
-  const int N = s.particles.size();
+  const int N = static_cast<int>(domain.sum(s.particles.owned()));
+
 
   // The first solve reads the remaining solver options (-mat_type, -mat_mumps_*): only then
   // can unknown options be told apart, and only then is the run file created or reopened.
   const Evaluation* e = &dyn.begin_step(s);
   reject_unused_options();
-  std::unique_ptr<RunFile> out;
-  if (resumed) {
-    const Checkpoint& ck = resumed->checkpoint;
-    out = std::make_unique<RunFile>(run_path, RunFileAppend{book.timeseries_rows, book.snapshots, ck.run_id});
-  } else {
-    out = std::make_unique<RunFile>(run_path, p.force);
-    // Checkpoints of that name belong to a run this file replaces: a restart must not find them.
-    for (const std::string& old : {checkpoint_path(p.output), previous_checkpoint_path(p.output),
-                                   checkpoint_path(p.output) + ".tmp"})
-      std::remove(old.c_str());
-  }
-  out->write_parameters(p, size);
+  // The run file exists on rank 0 only; `out` is a null sink elsewhere.
+  std::unique_ptr<RunFile> file;
+  on_root([&] {
+    if (resumed) {
+      const Checkpoint& ck = resumed->checkpoint;
+      file = std::make_unique<RunFile>(run_path, RunFileAppend{book.timeseries_rows, book.snapshots, ck.run_id});
+    } else {
+      file = std::make_unique<RunFile>(run_path, p.force);
+      // Checkpoints of that name belong to a run this file replaces: a restart must not find them.
+      for (const std::string& old : {checkpoint_path(p.output), previous_checkpoint_path(p.output),
+                                     checkpoint_path(p.output) + ".tmp"})
+        std::remove(old.c_str());
+    }
+    file->write_parameters(p, size);
+  });
+  RunFile* out = file.get();
+  // Snapshots go through rank 0: the whole state gathered there in id order (collective).
+  GatheredState gathered(p);
+  auto write_snapshot = [&](const Evaluation* ev) {
+    domain.gather(s, ev, {}, gathered);
+    if (root) out->write_snapshot(gathered.state, ev ? &gathered.evaluation : nullptr);
+  };
+  double covered = 0;
+  for (int i = 0; i < s.particles.owned(); ++i) covered += kPi * s.particles.radius[i] * s.particles.radius[i];
+  const double phi_now = domain.sum(covered) / s.box.area();
   if (root && resumed)
     std::printf("thicken run: restart from %s at strain %.6g (step %lld) -> strain %g, appending to %s\n",
                 resumed->path.c_str(), s.box.strain, static_cast<long long>(s.step), p.strain,
                 run_path.c_str());
   else if (root)
     std::printf("thicken run: N = %d, phi = %.4f, %s = %g, mu_s = %g%s, mu_r = %s, strain %g -> %s.h5\n",
-                N, area_fraction(s.box, s.particles.radius),
+                N, phi_now,
                 p.control == Control::stress ? "stress" : "shear_rate",
                 p.control == Control::stress ? p.stress : p.shear_rate, p.mu_s,
                 p.mu_s_texture == Texture::sin4 ? " (sin4 texture)" : "",
@@ -178,6 +216,10 @@ int command_run() {
                     ? ("sin4 texture, " + std::string(to_string(p.friction_rule)) + " rule").c_str()
                     : format_number(p.mu_r).c_str(),
                 p.strain, p.output.c_str());
+  if (root && size > 1)
+    std::printf("  %d ranks: slabs along y, %.0f%% above the mean particle count at most, %d ghosts on rank 0\n",
+                size, 100 * (domain.imbalance(s.particles) - 1), s.particles.ghosts);
+  else domain.imbalance(s.particles);  // collective
 
   JamDetector jam(p.jam_rate, p.jam_steps);
   jam.restore(book.jam_slow_steps);
@@ -198,27 +240,30 @@ int command_run() {
   // with it. Writing it never changes the trajectory.
   auto capture = [&] {
     const RunBookkeeping b{next_snapshot, next_progress, strain_sum_rate, time_steady, stress_sum,
-                           jam.slow_steps(), out->rows(), out->snapshots()};
-    return capture_checkpoint(p, size, out->run_id(), s, dyn, solver, b);
+                           jam.slow_steps(), out ? out->rows() : 0, out ? out->snapshots() : 0};
+    return capture_checkpoint(p, out ? out->run_id() : "", s, dyn, solver, domain, b);
   };
   // The run file is flushed first, so that it holds at least the rows the checkpoint counts.
   // A checkpoint that cannot be written is not fatal: the previous one still continues the run.
   auto commit = [&](const Checkpoint& c) {
     StageScope io(Stage::io);
-    out->flush();
     last_flush = last_checkpoint = wall_seconds();
     if (p.checkpoint_every_strain > 0) next_checkpoint = next_multiple(s.box.strain, p.checkpoint_every_strain);
-    if (!root) return true;
-    try {
-      write_checkpoint(p.output, c);
-      return true;
-    } catch (const CheckpointError& err) {
-      std::fprintf(stderr, "thicken: warning: checkpoint not written: %s\n", err.what());
-      return false;
+    int written = 1;
+    if (root) {
+      out->flush();
+      try {
+        write_checkpoint(p.output, c);
+      } catch (const CheckpointError& err) {
+        std::fprintf(stderr, "thicken: warning: checkpoint not written: %s\n", err.what());
+        written = 0;
+      }
     }
+    MPI_Bcast(&written, 1, MPI_INT, 0, PETSC_COMM_WORLD);
+    return written != 0;
   };
   auto check_finite = [&] {
-    if (const std::string bad = non_finite(s, *e); !bad.empty())
+    if (const std::string bad = first_message(non_finite(s, *e)); !bad.empty())
       throw SolveError("non-finite " + bad + " at step " + std::to_string(s.step));
   };
 
@@ -228,12 +273,12 @@ int command_run() {
       const double t0 = wall_seconds();
       if (s.box.strain >= next_snapshot) {
         StageScope io(Stage::io);
-        out->write_snapshot(s, e);
+        write_snapshot(e);
         next_snapshot += p.snapshot_every;
       }
-      Row row = timeseries_row(s, *e, 0.0, p.h_r, 0.0);
+      Row row = timeseries_row(s, *e, 0.0, p.h_r, 0.0, domain);
       const double rate = e->rate, eta = relative_viscosity(e->stress.total_xy(), e->rate);
-      const int contacts = static_cast<int>(e->forces.contacts.size());
+      const int contacts = static_cast<int>(row_value(row, "contacts"));
       const double strain_before = s.box.strain;
       const double dt = dyn.finish_step(s);
       const double step_rate = (s.box.strain - strain_before) / dt;  // the rate strain advanced at
@@ -243,13 +288,13 @@ int command_run() {
         if (std::string(k) == "wall_time") v = wall_seconds() - t0;
         if (std::string(k) == "step_rejections") v = dyn.rejections();
       }
-      if (s.step % p.timeseries_every == 0) {
+      if (root && s.step % p.timeseries_every == 0) {
         StageScope io(Stage::io);
         out->append_row(row);
         // Flush now and then so that a killed job leaves a readable file.
         if (wall_seconds() - last_flush > 30) {
           out->flush();
-          lock.refresh();
+          lock->refresh();
           last_flush = wall_seconds();
         }
       }
@@ -275,9 +320,12 @@ int command_run() {
         std::fflush(stdout);
         next_progress += p.progress_every;
       }
-      const int signal = stop_signal;
-      const bool due = jammed || signal || s.box.strain >= p.strain || s.box.strain >= next_checkpoint ||
-                       (p.checkpoint_every_minutes > 0 && wall_seconds() - last_checkpoint >= 60 * p.checkpoint_every_minutes);
+      // Every rank must take the same decision: the signal of any rank, rank 0's clock.
+      int stop[2] = {stop_signal, root && p.checkpoint_every_minutes > 0 &&
+                                      wall_seconds() - last_checkpoint >= 60 * p.checkpoint_every_minutes};
+      if (size > 1) MPI_Allreduce(MPI_IN_PLACE, stop, 2, MPI_INT, MPI_MAX, PETSC_COMM_WORLD);
+      const int signal = stop[0];
+      const bool due = jammed || signal || s.box.strain >= p.strain || s.box.strain >= next_checkpoint || stop[1];
       std::optional<Checkpoint> pending;
       if (due) pending = capture();
       if (signal) {
@@ -297,16 +345,17 @@ int command_run() {
       // good checkpoint.
       if (pending) commit(*pending);
     }
-    if (state == "completed" || state == "jammed")
-      out->write_snapshot(s, e);  // the final state with its velocities
+    if (state == "completed" || state == "jammed") write_snapshot(e);  // the final state with its velocities
   } catch (const SolveError& err) {
     state = "failed";
     message = err.what();
     status = kExitFault;
-    out->write_snapshot(s, nullptr);  // the last configuration reached
+    write_snapshot(nullptr);  // the last configuration reached
   }
-  out->set_state(state, message);
-  out->flush();
+  if (root) {
+    out->set_state(state, message);
+    out->flush();
+  }
 
   const double wall = wall_seconds() - t_start;
   if (root) {

@@ -8,6 +8,7 @@
 #include "thicken/dynamics.hpp"
 #include "thicken/petsc_solver.hpp"
 #include "thicken/runfile.hpp"
+#include "thicken/slab_domain.hpp"
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -44,23 +45,29 @@ struct Checkpoint {
   Box box;                     // L_x, L_y, strain
   double time = 0;
   std::int64_t step = 0;
-  Particles particles;         // id, position, radius, ψ, last Ũ and W̃
+  Particles particles;         // id, position, radius, ψ, last Ũ and W̃ (in id order)
+  std::vector<std::int64_t> owner;  // rank owning each particle when written
+  std::vector<double> cuts;    // slab boundaries in y (ranks + 1 values)
   SavedPairs pairs;
   std::vector<Vec2> moved;     // pair-list displacements since its build, per particle
   double strain_at_build = 0;
   int rebuilds = 0;
-  DynamicsMemory dynamics;
-  SolverLag solver;
+  DynamicsMemory dynamics;     // 3 per particle, in id order
+  SolverLag solver;            // the rows of every rank, from global row 0
   RunBookkeeping run;
 };
 
-// The state between Dynamics::finish_step and the next begin_step.
-Checkpoint capture_checkpoint(const Params& p, int ranks, const std::string& run_id, const State& s,
+// The state between Dynamics::finish_step and the next begin_step, gathered from every rank
+// of the domain (collective): complete on rank 0, empty elsewhere.
+Checkpoint capture_checkpoint(const Params& p, const std::string& run_id, const State& s,
                               const Dynamics& dyn, const PetscResistanceSolver& solver,
-                              const RunBookkeeping& run);
-// Puts a checkpoint back into a State made for its parameters, the Dynamics and the solver;
-// the next begin_step then continues as the original run did.
-void restore_checkpoint(const Checkpoint& c, State& s, Dynamics& dyn, PetscResistanceSolver& solver);
+                              const SlabDomain& domain, const RunBookkeeping& run);
+// Puts a checkpoint (read on every rank) back into a State made for its parameters, the
+// Dynamics, the solver and the domain; on the rank count it was written with, the next
+// begin_step continues bit for bit as the original run did, on another one to round-off
+// (the particles are redistributed and the preconditioner is refactorised).
+void restore_checkpoint(const Checkpoint& c, State& s, Dynamics& dyn, PetscResistanceSolver& solver,
+                        SlabDomain& domain);
 
 std::string checkpoint_path(const std::string& output);           // <output>.chk.h5
 std::string previous_checkpoint_path(const std::string& output);  // <output>.chk.prev.h5

@@ -17,6 +17,7 @@ namespace thicken {
 // the rows of this rank; only meaningful for a restart on the same rank count and pattern).
 struct SolverLag {
   long since_factor = 0;
+  std::int64_t first_row = 0;  // global (scalar) row of row_start[0]
   std::vector<std::int64_t> row_start, columns;  // empty: the next assembly refactorises
   std::vector<double> values;
 };

@@ -181,6 +181,10 @@ void visit(Io& io, C& c) {
   io.array("psi", c.particles.psi);
   io.vec2s("velocity", c.particles.U);
   io.array("omega", c.particles.W);
+  io.array("owner", c.owner);
+
+  io.group("decomposition");
+  io.array("cuts", c.cuts);
 
   io.group("pairs");
   io.array("id_i", c.pairs.id_i);
@@ -238,6 +242,8 @@ void check_consistent(const Checkpoint& c) {
       c.pairs.xi_r.size() != m)
     bad("pair arrays of different lengths");
   if (!c.moved.empty() && c.moved.size() != n) bad("pair-list displacements not one per particle");
+  if (c.owner.size() != n) bad("owner ranks not one per particle");
+  if (c.cuts.size() != static_cast<std::size_t>(c.ranks) + 1) bad("slab boundaries not ranks + 1");
   for (const auto* v : {&c.dynamics.start_VE, &c.dynamics.start_VP, &c.dynamics.start_V,
                         &c.dynamics.predictor_VE, &c.dynamics.predictor_VP, &c.dynamics.predictor_V})
     if (!v->empty() && v->size() != 3 * n) bad("warm-start vector not 3 per particle");
@@ -266,46 +272,102 @@ std::string directory_of(const std::string& path) {
 
 }  // namespace
 
-Checkpoint capture_checkpoint(const Params& p, int ranks, const std::string& run_id, const State& s,
+namespace {
+
+// The preconditioner rows of every rank on rank 0, in rank (= global row) order.
+SolverLag gather_lag(const SolverLag& mine, MPI_Comm comm) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  SolverLag all;
+  all.since_factor = mine.since_factor;
+  int saved = mine.row_start.empty() ? 0 : 1;
+  MPI_Allreduce(MPI_IN_PLACE, &saved, 1, MPI_INT, MPI_MIN, comm);
+  if (!saved) return all;
+  std::vector<double> lengths, columns(mine.columns.begin(), mine.columns.end());
+  for (std::size_t r = 0; r + 1 < mine.row_start.size(); ++r)
+    lengths.push_back(double(mine.row_start[r + 1] - mine.row_start[r]));
+  auto gatherv = [&](const std::vector<double>& in) {
+    int n = static_cast<int>(in.size());
+    std::vector<int> counts(size), offsets(size, 0);
+    MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
+    for (int r = 1; r < size; ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
+    std::vector<double> out(rank == 0 ? offsets.back() + counts.back() : 0);
+    MPI_Gatherv(in.data(), n, MPI_DOUBLE, out.data(), counts.data(), offsets.data(), MPI_DOUBLE, 0, comm);
+    return out;
+  };
+  const std::vector<double> all_lengths = gatherv(lengths), all_columns = gatherv(columns),
+                            all_values = gatherv(mine.values);
+  if (rank != 0) return all;
+  all.first_row = 0;
+  all.row_start.push_back(0);
+  for (double l : all_lengths) all.row_start.push_back(all.row_start.back() + static_cast<std::int64_t>(l));
+  all.columns.assign(all_columns.begin(), all_columns.end());
+  all.values = all_values;
+  return all;
+}
+
+}  // namespace
+
+Checkpoint capture_checkpoint(const Params& p, const std::string& run_id, const State& s,
                               const Dynamics& dyn, const PetscResistanceSolver& solver,
-                              const RunBookkeeping& run) {
+                              const SlabDomain& domain, const RunBookkeeping& run) {
+  const DynamicsMemory m = dyn.memory();
+  GatheredState g(p);
+  domain.gather(s, nullptr, {&m.start_VE, &m.start_VP, &m.start_V, &m.predictor_VE, &m.predictor_VP, &m.predictor_V},
+                g);
+  SolverLag lag = gather_lag(solver.lag_state(), domain.comm());
   Checkpoint c;
+  if (domain.rank() != 0) return c;
   c.params = p;
-  c.ranks = ranks;
+  c.ranks = domain.ranks();
   c.run_id = run_id;
-  c.box = s.box;
-  c.time = s.time;
-  c.step = s.step;
-  c.particles = s.particles;
-  const auto& ids = s.particles.id;
-  for (const Pair& q : s.pairs.pairs()) {
+  c.box = g.state.box;
+  c.time = g.state.time;
+  c.step = g.state.step;
+  c.particles = g.state.particles;
+  c.owner.assign(g.owner.begin(), g.owner.end());
+  c.cuts = domain.cuts();
+  const auto& ids = c.particles.id;
+  for (const Pair& q : g.state.pairs.pairs()) {
     c.pairs.id_i.push_back(ids[q.i]);
     c.pairs.id_j.push_back(ids[q.j]);
     c.pairs.contact.push_back(q.contact ? 1 : 0);
     c.pairs.xi_t.push_back(q.springs.xi_t);
     c.pairs.xi_r.push_back(q.springs.xi_r);
   }
-  c.moved = s.pairs.moved();
-  c.strain_at_build = s.pairs.strain_at_build();
-  c.rebuilds = s.pairs.rebuilds();
-  c.dynamics = dyn.memory();
-  c.solver = solver.lag_state();
+  c.moved = g.state.pairs.moved();
+  c.strain_at_build = g.state.pairs.strain_at_build();
+  c.rebuilds = g.state.pairs.rebuilds();
+  c.dynamics.dt_limit = m.dt_limit;
+  // Vectors that did not exist yet (before the first solve) stay empty.
+  std::vector<double>* fields[] = {&c.dynamics.start_VE, &c.dynamics.start_VP, &c.dynamics.start_V,
+                                   &c.dynamics.predictor_VE, &c.dynamics.predictor_VP, &c.dynamics.predictor_V};
+  const std::vector<double>* local[] = {&m.start_VE, &m.start_VP, &m.start_V, &m.predictor_VE, &m.predictor_VP, &m.predictor_V};
+  for (int k = 0; k < 6; ++k)
+    if (!local[k]->empty()) *fields[k] = g.fields[k];
+  c.solver = lag;
   c.run = run;
   return c;
 }
 
-void restore_checkpoint(const Checkpoint& c, State& s, Dynamics& dyn, PetscResistanceSolver& solver) {
-  s.box = c.box;
-  s.time = c.time;
-  s.step = c.step;
-  s.particles = c.particles;
-  std::unordered_map<std::int64_t, int> local;
-  for (int k = 0; k < s.particles.size(); ++k)
-    if (!local.emplace(s.particles.id[k], k).second)
-      throw CheckpointError("particle id " + std::to_string(s.particles.id[k]) + " appears twice");
+void restore_checkpoint(const Checkpoint& c, State& s, Dynamics& dyn, PetscResistanceSolver& solver,
+                        SlabDomain& domain) {
+  State whole(c.params);
+  whole.box = c.box;
+  whole.time = c.time;
+  whole.step = c.step;
+  whole.particles = c.particles;
+  std::unordered_map<std::int64_t, int> index_of;
+  for (int k = 0; k < whole.particles.size(); ++k) {
+    if (!index_of.emplace(whole.particles.id[k], k).second)
+      throw CheckpointError("particle id " + std::to_string(whole.particles.id[k]) + " appears twice");
+    if (k > 0 && whole.particles.id[k] < whole.particles.id[k - 1])
+      throw CheckpointError("particles not in id order");
+  }
   auto index = [&](std::int64_t id) {
-    const auto it = local.find(id);
-    if (it == local.end()) throw CheckpointError("pair names unknown particle id " + std::to_string(id));
+    const auto it = index_of.find(id);
+    if (it == index_of.end()) throw CheckpointError("pair names unknown particle id " + std::to_string(id));
     return it->second;
   };
   std::vector<Pair> pairs(c.pairs.id_i.size());
@@ -316,10 +378,20 @@ void restore_checkpoint(const Checkpoint& c, State& s, Dynamics& dyn, PetscResis
     pairs[k].springs.xi_t = c.pairs.xi_t[k];
     pairs[k].springs.xi_r = c.pairs.xi_r[k];
   }
-  s.pairs.restore(std::move(pairs), c.moved, c.strain_at_build, c.rebuilds,
-                  *std::max_element(s.particles.radius.begin(), s.particles.radius.end()));
-  dyn.restore(c.dynamics);
-  solver.restore_lag(c.solver);
+  const auto& r = whole.particles.radius;
+  whole.pairs.restore(std::move(pairs), c.moved, c.strain_at_build, c.rebuilds,
+                      r.empty() ? 0.0 : *std::max_element(r.begin(), r.end()));
+  DynamicsMemory m = c.dynamics;
+  const bool same_ranks = c.ranks == domain.ranks();
+  std::vector<int> owner;
+  if (same_ranks) owner.assign(c.owner.begin(), c.owner.end());
+  std::vector<std::vector<double>*> fields;
+  for (auto* f : {&m.start_VE, &m.start_VP, &m.start_V, &m.predictor_VE, &m.predictor_VP, &m.predictor_V})
+    if (!f->empty()) fields.push_back(f);
+  domain.distribute(whole, s, owner, same_ranks ? c.cuts : std::vector<double>{}, fields);
+  dyn.restore(m);
+  // The saved factor's rows follow the saved ownership; elsewhere the first assembly refactorises.
+  if (same_ranks) solver.restore_lag(c.solver);
 }
 
 std::string checkpoint_path(const std::string& output) { return output + ".chk.h5"; }

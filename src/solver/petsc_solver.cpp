@@ -170,6 +170,7 @@ SolverLag PetscResistanceSolver::lag_state() const {
   if (since_factor_ % pc_lag_ == 0 || !factored_) return lag;
   PetscInt first, last;
   check(MatGetOwnershipRange(factored_, &first, &last), "MatGetOwnershipRange");
+  lag.first_row = first;
   // SBAIJ hands out its stored (upper) rows only after this call.
   if (upper_only_) check(MatGetRowUpperTriangular(factored_), "MatGetRowUpperTriangular");
   lag.row_start.push_back(0);
@@ -192,11 +193,13 @@ void PetscResistanceSolver::apply_lag(const SolverLag& lag) {
   if (lag.row_start.empty()) return;
   PetscInt first, last;
   check(MatGetOwnershipRange(A_, &first, &last), "MatGetOwnershipRange");
-  if (lag.row_start.size() != static_cast<std::size_t>(last - first + 1))
+  // The saved rows may be those of every rank: take this rank's.
+  const std::int64_t rows = static_cast<std::int64_t>(lag.row_start.size()) - 1;
+  if (first < lag.first_row || last > lag.first_row + rows)
     throw SolveError("the saved preconditioner matrix does not fit the restored system");
   std::vector<PetscInt> cols;
   for (PetscInt r = first; r < last; ++r) {
-    const std::int64_t b = lag.row_start[r - first], e = lag.row_start[r - first + 1];
+    const std::int64_t b = lag.row_start[r - lag.first_row], e = lag.row_start[r - lag.first_row + 1];
     cols.assign(lag.columns.begin() + b, lag.columns.begin() + e);
     check(MatSetValues(A_, 1, &r, static_cast<PetscInt>(cols.size()), cols.data(), lag.values.data() + b,
                        INSERT_VALUES),
