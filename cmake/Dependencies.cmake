@@ -40,6 +40,12 @@ target_include_directories(thicken::hdf5 INTERFACE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(thicken::hdf5 INTERFACE ${HDF5_LIBRARIES})
 target_compile_definitions(thicken::hdf5 INTERFACE ${HDF5_DEFINITIONS})
 
+# libyaml: campaign files (thicken campaign). PETSc's own YAML support does not export it.
+pkg_check_modules(YAML IMPORTED_TARGET yaml-0.1)
+if(NOT YAML_FOUND)
+  thicken_missing("libyaml (yaml-0.1)" "libyaml-dev")
+endif()
+
 find_path(METIS_INCLUDE_DIR metis.h PATH_SUFFIXES metis)
 find_library(METIS_LIBRARY metis)
 if(NOT METIS_INCLUDE_DIR OR NOT METIS_LIBRARY)

@@ -11,6 +11,8 @@ int command_run();
 int command_bench();
 // The run file is -file or the bare argument among argv that is no option's value.
 int command_analyze(int argc, char** argv);
+// The campaign file and action are the bare arguments among argv (thicken campaign f.yaml run).
+int command_campaign(int argc, char** argv);
 
 // Exit status of a run stopped by a fatal numerical fault (NaN, failed solve).
 constexpr int kExitFault = 3;

@@ -21,10 +21,11 @@ const char* kUsage =
     "  pack    write a random overlap-free packing to <output>.h5 (-N, -phi, -seed, -mixture)\n"
     "  analyze steady-state statistics of a run file -> /analysis, <run>.analysis.json, CSV tables\n"
     "  bench   time a fixed number of steps of a sheared state: per step, per stage, per strain\n"
+    "  campaign <file.yaml> [run|status|slurm]  run, follow or submit the runs of a campaign file\n"
     "  info    version, MPI, PETSc and HDF5, available sparse solvers\n"
     "  help    this text; 'thicken <command> -help' lists every option with its default\n";
 
-const char* kCommands[] = {"run", "pack", "analyze", "bench", "info", "help"};
+const char* kCommands[] = {"run", "pack", "analyze", "bench", "campaign", "info", "help"};
 
 bool is_command(const char* s) {
   for (const char* c : kCommands)
@@ -59,6 +60,7 @@ int main(int argc, char** argv) {
     else if (command == "pack") status = thicken::command_pack();
     else if (command == "analyze") status = thicken::command_analyze(argc, argv);
     else if (command == "bench") status = thicken::command_bench();
+    else if (command == "campaign") status = thicken::command_campaign(argc, argv);
     else if (command == "info") status = thicken::command_info();
     else {
       // "help", or no command: the usage, and with -help every option and its default.

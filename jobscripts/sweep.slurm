@@ -3,7 +3,9 @@
 # count) with the columns
 #   phi  stress  surface
 # where surface names share/examples/<surface>.yaml (mu_r0, mu_r0.3, mu_r0.5, textured).
-# Run k is called <PREFIX>_<surface>_phi<phi>_s<stress>. Each task restarts itself like
+# Run k is called <PREFIX>_<surface>_phi<phi>_s<stress>. A line whose second word starts with
+# '-' is a run of a campaign table (written by `thicken campaign FILE slurm`):
+#   NAME  -option value ...    (thicken run options; the run is called NAME) Each task restarts itself like
 # run.slurm: on SIGUSR1 before the time limit thicken checkpoints and exits 75, and that one
 # task is resubmitted (as a one-element array with the same index).
 #
@@ -38,6 +40,17 @@ source "$THICKEN_HOME/jobscripts/thicken-job.sh" || exit 1
 cd "${SLURM_SUBMIT_DIR:-.}" || exit 1
 
 line=$(grep -Ev '^[[:space:]]*(#|$)' "$TABLE" | sed -n "${TASK}p")
+read -r -a words <<<"$line"
+if [[ ${words[1]:-} == -* ]]; then
+  name=${words[0]}
+  echo "sweep: task $TASK: campaign run $name"
+  # EXTRA is split into words on purpose.
+  # shellcheck disable=SC2086
+  run_thicken "$name" "${words[@]:1}" $EXTRA
+  status=$?
+  resubmit_if_interrupted "$status" --array="$TASK" "$SCRIPT"
+  exit $?
+fi
 read -r phi stress surface rest <<<"$line"
 if [[ -z ${surface:-} || -n ${rest:-} ]]; then
   echo "sweep: line $TASK of $TABLE is not 'phi stress surface': '$line'" >&2

@@ -3,6 +3,7 @@
 #pragma once
 #include "thicken/params.hpp"
 #include <stdexcept>
+#include <string>
 
 namespace thicken {
 
@@ -18,5 +19,13 @@ Params read_params(const Params& defaults = Params());
 void validate(const Params& p);
 // Throws OptionError naming every option in the database that no part of the program read.
 void reject_unused_options();
+
+// What an option of `thicken run` takes; `unknown`: no such option of Params.
+enum class OptionKind { unknown, real, integer, text, flag };
+// Checks the text value of one `thicken run` option (name without '-') outside the options
+// database (campaign files): a number for numeric options, within its range. Consistency
+// between options and the allowed words of text options are left to `thicken run`.
+// Returns the kind; throws OptionError with the message of read_params for a bad value.
+OptionKind check_option_value(const std::string& name, const std::string& value);
 
 }  // namespace thicken

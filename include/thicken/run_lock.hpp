@@ -21,6 +21,8 @@ class RunLock {
   const std::string& path() const { return path_; }
   // Marks the lock as alive (call more often than kStaleSeconds).
   void refresh() const;
+  // Whether another process holds the lock of `output` now (a stale lock does not count).
+  static bool held(const std::string& output);
   static constexpr double kStaleSeconds = 600;
 
  private:

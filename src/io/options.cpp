@@ -1,6 +1,8 @@
 #include "thicken/options.hpp"
 #include <petscsys.h>
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -149,6 +151,40 @@ PetscErrorCode read_into(Params& p, std::string& mix, std::string& tex_r, std::s
 }
 
 }  // namespace
+
+OptionKind check_option_value(const std::string& name, const std::string& value) {
+  Params p;
+  const std::string option = "-" + name;
+  auto number = [&](bool integer) {
+    char* end = nullptr;
+    const double v = std::strtod(value.c_str(), &end);
+    if (value.empty() || *end != '\0' || (integer && v != std::floor(v)))
+      throw OptionError("option " + option + " = '" + value + "' is not " + (integer ? "an integer" : "a number"));
+    return v;
+  };
+  for (auto& o : real_options(p))
+    if (option == o.name) {
+      *o.value = number(false);
+      check_range(o);
+      return OptionKind::real;
+    }
+  for (auto& o : int_options(p))
+    if (option == o.name) {
+      const double v = number(true);
+      *o.value = static_cast<int>(std::clamp(v, -2147483648.0, 2147483647.0));
+      check_range(o);
+      return OptionKind::integer;
+    }
+  if (name == "seed") {
+    if (number(true) < 0) throw OptionError("option -seed = " + value + " must be >= 0");
+    return OptionKind::integer;
+  }
+  for (const char* t : {"mixture", "mu_r_texture", "mu_s_texture", "friction_rule", "integrator", "init",
+                        "output", "restart"})
+    if (name == t) return OptionKind::text;
+  if (name == "force") return OptionKind::flag;
+  return OptionKind::unknown;
+}
 
 Params read_params(const Params& defaults) {
   Params p = defaults;

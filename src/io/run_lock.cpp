@@ -38,24 +38,35 @@ bool create_exclusive(const std::string& path) {
   return true;
 }
 
+// Whether the lock at path is held by a live process: it names one on this host that
+// exists, or one elsewhere that touched it within kStaleSeconds. A holder on this host that
+// no longer exists left a stale lock (SIGKILL); so did one elsewhere that stopped touching
+// it (a job killed on another node).
+bool live_holder(const std::string& path, std::string& host, long& pid) {
+  std::ifstream in(path);
+  in >> host >> pid;
+  struct stat st;
+  if (stat(path.c_str(), &st) != 0) return false;
+  const bool untouched = std::difftime(std::time(nullptr), st.st_mtime) > RunLock::kStaleSeconds;
+  const bool dead_here = host == host_name() && pid > 0 &&
+                         kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
+  return !(untouched || dead_here);
+}
+
 }  // namespace
+
+bool RunLock::held(const std::string& output) {
+  std::string host;
+  long pid = 0;
+  return live_holder(output + ".lock", host, pid);
+}
 
 RunLock::RunLock(const std::string& output) : path_(output + ".lock") {
   for (int attempt = 0; attempt < 2; ++attempt) {
     if (create_exclusive(path_)) return;
-    std::ifstream in(path_);
     std::string host;
     long pid = 0;
-    in >> host >> pid;
-    // A holder on this host that no longer exists left a stale lock (SIGKILL); so did one
-    // elsewhere that stopped touching it (a job killed on another node).
-    struct stat st;
-    const bool untouched = stat(path_.c_str(), &st) == 0 &&
-                           std::difftime(std::time(nullptr), st.st_mtime) > kStaleSeconds;
-    const bool dead_here = host == host_name() && pid > 0 &&
-                           kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
-    const bool stale = untouched || dead_here;
-    if (!stale) {
+    if (live_holder(path_, host, pid)) {
       std::ostringstream m;
       m << "output '" << output << "' is in use by process " << pid << " on " << host
         << " (lock " << path_ << "); wait for it, choose another -output, or remove the lock "

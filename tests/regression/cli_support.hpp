@@ -1,18 +1,20 @@
 // Support code shared by the end-to-end tests of the `thicken` executable (test_cli.cpp,
-// test_analyze.cpp, test_checkpoint.cpp): finding the binary next to the tests directory
-// (<build>/tests/test_x → <build>/thicken), running it in a directory and capturing its
-// status and output, and small HDF5 reading helpers.
+// test_analyze.cpp, test_checkpoint.cpp, test_campaign.cpp): finding the binary next to the
+// tests directory (<build>/tests/test_x → <build>/thicken), running it in a directory (or
+// in the background) and capturing its status and output, and small HDF5 reading helpers.
 #pragma once
 
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <thread>
 #include <unistd.h>
 #include <vector>
 
@@ -70,6 +72,39 @@ inline Result run_thicken(const std::string& dir, const std::string& exe, const 
                           args + " > '" + log + "' 2>&1";
   const int raw = std::system(cmd.c_str());
   return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(log)};
+}
+
+// Starts `cd dir && exec 'exe' args > log 2>&1` in the background (log relative to dir);
+// the pid is that of thicken itself.
+inline pid_t start_thicken(const std::string& dir, const std::string& exe, const std::string& args,
+                           const std::string& log) {
+  const std::string cmd = "cd '" + dir + "' && exec '" + exe + "' " + args + " > '" + log + "' 2>&1";
+  const pid_t pid = fork();
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  return pid;
+}
+
+// Exit status of a child, or 128 + signal when a signal ended it.
+inline int wait_for(pid_t pid) {
+  int raw = 0;
+  waitpid(pid, &raw, 0);
+  return WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
+}
+
+// Polls until pred() holds (true) or the child exits or 60 s pass (false).
+template <class Pred>
+bool wait_until(pid_t pid, Pred pred) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < end) {
+    if (pred()) return true;
+    int raw;
+    if (waitpid(pid, &raw, WNOHANG) == pid) return pred();  // reaped; caller must not wait again
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  return false;
 }
 
 // ---- HDF5 reading helpers --------------------------------------------------------------

@@ -34,6 +34,8 @@ using thicken_test::h5_text;
 using thicken_test::Result;
 using thicken_test::slurp;
 using thicken_test::thicken_exe;
+using thicken_test::wait_for;
+using thicken_test::wait_until;
 
 using thicken::Checkpoint;
 using thicken::CheckpointError;
@@ -54,33 +56,7 @@ Result run_in(const std::string& dir, const std::string& args, const std::string
 
 // Starts `thicken args` in dir in the background; its output goes to dir/log_name.
 pid_t start_in(const std::string& dir, const std::string& args, const std::string& log_name) {
-  const std::string cmd = "cd '" + dir + "' && exec '" + thicken_exe() + "' " + args + " > '" + log_name + "' 2>&1";
-  const pid_t pid = fork();
-  if (pid == 0) {
-    execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));
-    _exit(127);
-  }
-  return pid;
-}
-
-// Exit status of a child, or 128 + signal when a signal ended it.
-int wait_for(pid_t pid) {
-  int raw = 0;
-  waitpid(pid, &raw, 0);
-  return WIFEXITED(raw) ? WEXITSTATUS(raw) : 128 + WTERMSIG(raw);
-}
-
-// Polls until pred() holds (true) or the child exits or 60 s pass (false).
-template <class Pred>
-bool wait_until(pid_t pid, Pred pred) {
-  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (std::chrono::steady_clock::now() < end) {
-    if (pred()) return true;
-    int raw;
-    if (waitpid(pid, &raw, WNOHANG) == pid) return pred();  // reaped; caller must not wait again
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
-  return false;
+  return thicken_test::start_thicken(dir, thicken_exe(), args, log_name);
 }
 
 // The links of an HDF5 group (its datasets are read with h5_read).

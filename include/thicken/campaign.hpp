@@ -1,0 +1,78 @@
+// A campaign (docs/user-guide.md, "Campaigns"): a YAML description of many `thicken run`s
+// (surface conditions × φ × σ̃ × seeds, plus extra single runs), expanded into runs with
+// deterministic names, and the state of each run read back from its files. The command that
+// launches, follows and submits them is drivers/campaign.cpp.
+#pragma once
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace thicken {
+
+// A malformed campaign file: the message starts with "<file>:<line>:" and names the key.
+struct CampaignError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Options as (name without '-', value as written), in the order they are passed.
+using OptionList = std::vector<std::pair<std::string, std::string>>;
+
+struct CampaignRun {
+  std::string name;     // <surface>/<run name>, relative to the campaign directory
+  std::string surface;
+  std::string phi, stress, seed;  // as written in the file
+  OptionList options;   // every `thicken run` option of the run except -output
+  double strain = 0;    // the target strain (-strain)
+  bool extra = false;   // one of the `extra:` runs
+};
+
+struct Campaign {
+  std::string file;                   // the YAML file
+  std::string dir;                    // output directory (`dir:`, default: the file's stem)
+  std::vector<std::string> surfaces;  // in file order
+  std::vector<CampaignRun> runs;      // grid runs (surface, φ, σ̃, seed order), then extras
+};
+
+// Parses and expands a campaign; `file` names it in error messages. Throws CampaignError.
+Campaign parse_campaign(const std::string& text, const std::string& file);
+Campaign read_campaign(const std::string& path);
+
+// `thicken run` arguments for a run whose output is `output` (without .h5).
+std::vector<std::string> run_arguments(const CampaignRun& run, const std::string& output);
+
+// ---- state of a run on disk ---------------------------------------------------------------
+
+enum class RunState { pending, running, partial, done, jammed, failed };
+const char* to_string(RunState s);
+
+// What the campaign remembers of a run: <output>.campaign, written after each attempt.
+struct RunRecord {
+  std::string state;        // the outcome of the last attempt: done | jammed | interrupted | failed
+  int exit_status = 0;      // of the last attempt
+  double wall = 0;          // seconds over all attempts
+  int attempts = 0;
+  std::string log_tail;     // of a failed attempt
+};
+std::string record_path(const std::string& output);  // <output>.campaign
+// An absent or unreadable record reads as attempts = 0.
+RunRecord read_record(const std::string& output);
+void write_record(const std::string& output, const RunRecord& r);  // atomically (rename)
+
+struct RunStatus {
+  RunState state = RunState::pending;
+  double strain = -1;        // reached (newest readable checkpoint); < 0: unknown
+  bool checkpoint = false;   // a checkpoint exists: continue with -restart
+  bool run_file = false;     // <output>.h5 exists
+  RunRecord record;
+};
+// The state of the run with output `output` and target strain `target`, from its lock, run
+// file (state attribute), checkpoint (strain) and record. A live lock: running; a run file
+// `completed` with a checkpoint at the target, or `jammed`: done or jammed; a failed record
+// (or run file `failed`): failed; a checkpoint: partial; else pending.
+RunStatus run_status(const std::string& output, double target);
+
+// The last `lines` lines of a text file ("" when unreadable).
+std::string file_tail(const std::string& path, int lines);
+
+}  // namespace thicken
