@@ -19,10 +19,6 @@ namespace thicken {
 
 namespace {
 
-// The options a campaign sets itself, and those its lists give.
-const char* kCampaignOwned[] = {"output", "restart", "force"};
-const char* kListGiven[] = {"phi", "stress", "seed"};
-
 bool one_of(const std::string& s, std::initializer_list<const char*> words) {
   for (const char* w : words)
     if (s == w) return true;
@@ -195,27 +191,34 @@ class CampaignParser {
 
   // One `thicken run` option: a known name, a value of its type and range.
   void add_option(OptionList& list, yaml_node_t* key_node, yaml_node_t* value, const std::string& key) {
-    if (one_of(key, {kCampaignOwned[0], kCampaignOwned[1], kCampaignOwned[2]}))
+    if (one_of(key, {"output", "restart", "force"}))
       y_.fail(key_node, key, "set by the campaign itself; remove it");
-    if (one_of(key, {kListGiven[0], kListGiven[1], kListGiven[2]}))
+    if (one_of(key, {"phi", "stress", "seed"}))
       y_.fail(key_node, key, "given by the phi:, stress: and seeds: lists (an extra: run has its own)");
     const std::string v = y_.scalar(value, key);
     if (v.empty()) y_.fail(value, key, "no value");
     if (v.find_first_of(" \t\n'\"\\$`") != std::string::npos)
       y_.fail(value, key, "a value without spaces, quotes or shell characters is needed");
     const bool solver = key.rfind("ksp_", 0) == 0 || key.rfind("pc_", 0) == 0 || key.rfind("mat_", 0) == 0;
-    if (!solver) {
-      OptionKind kind;
-      try {
-        kind = check_option_value(key, v);
-      } catch (const OptionError& e) {
-        y_.fail(value, key, e.what());
-      }
-      if (kind == OptionKind::unknown)
-        y_.fail(key_node, key, "not an option of thicken run (see 'thicken run -help'), and not a campaign "
-                               "key (surfaces, phi, stress, seeds, extra, dir)");
-    }
+    OptionKind kind = OptionKind::text;
+    if (!solver) checked_value(value, key, key, &kind);
+    if (kind == OptionKind::unknown)
+      y_.fail(key_node, key, "not an option of thicken run (see 'thicken run -help'), and not a campaign "
+                             "key (surfaces, phi, stress, seeds, extra, dir)");
     set_option(list, key, v);
+  }
+
+  // The value of a scalar node checked as the value of `option`; errors name `key`.
+  std::string checked_value(yaml_node_t* n, const std::string& key, const std::string& option,
+                            OptionKind* kind = nullptr) {
+    const std::string v = y_.scalar(n, key);
+    try {
+      const OptionKind k = check_option_value(option, v);
+      if (kind) *kind = k;
+    } catch (const OptionError& e) {
+      y_.fail(n, key, e.what());
+    }
+    return v;
   }
 
   void read_surfaces(yaml_node_t* n) {
@@ -238,13 +241,7 @@ class CampaignParser {
   Values numbers(yaml_node_t* n, const char* key) {
     Values out;
     for (yaml_node_t* item : y_.items(n, key)) {
-      const std::string v = y_.scalar(item, key);
-      try {
-        check_option_value(key, v);
-      } catch (const OptionError& e) {
-        y_.fail(item, key, e.what());
-      }
-      out.emplace_back(v, item);
+      out.emplace_back(checked_value(item, key, key), item);
     }
     return out;
   }
@@ -263,12 +260,7 @@ class CampaignParser {
       return out;
     }
     for (yaml_node_t* item : y_.items(n, "seeds")) {
-      const std::string v = y_.scalar(item, "seeds");
-      try {
-        check_option_value("seed", v);
-      } catch (const OptionError& e) {
-        y_.fail(item, "seeds", e.what());
-      }
+      const std::string v = checked_value(item, "seeds", "seed");
       out.emplace_back(std::to_string(std::strtol(v.c_str(), nullptr, 10)), item);
     }
     return out;
@@ -276,12 +268,7 @@ class CampaignParser {
 
   CampaignRun make_run(const std::string& surface, const std::string& phi, const std::string& stress,
                        const std::string& seed) {
-    CampaignRun r;
-    r.surface = surface;
-    r.phi = phi;
-    r.stress = stress;
-    r.seed = seed;
-    r.options = common_;
+    CampaignRun r{"", surface, phi, stress, seed, common_, 0, false};
     for (const auto& [k, v] : surface_options_[surface]) set_option(r.options, k, v);
     return r;
   }
@@ -310,13 +297,7 @@ class CampaignParser {
         surface = y_.scalar(value, key);
         if (!surface_options_.count(surface)) y_.fail(value, key, "no surface condition '" + surface + "' in surfaces:");
       } else if (key == "phi" || key == "stress" || key == "seed") {
-        const std::string v = y_.scalar(value, key);
-        try {
-          check_option_value(key, v);
-        } catch (const OptionError& err) {
-          y_.fail(value, key, err.what());
-        }
-        (key == "phi" ? phi : key == "stress" ? stress : seed) = v;
+        (key == "phi" ? phi : key == "stress" ? stress : seed) = checked_value(value, key, key);
       } else if (key == "name") {
         name = y_.scalar(value, key);
         if (!safe_name(name)) y_.fail(value, key, "a run name: letters, digits and . _ - + only");
