@@ -3,6 +3,7 @@
 // rank's per-snapshot statistics are summed into a table with MPI_Allreduce and merged in
 // snapshot order, so the results do not depend on the number of ranks. Rank 0 writes
 // /analysis into the run file, <run>.analysis.json and <run>.<table>.csv.
+#include "analyze.hpp"
 #include "commands.hpp"
 #include "thicken/analysis.hpp"
 #include "thicken/analysis_io.hpp"
@@ -26,35 +27,14 @@ struct AnalyzeOptions {
 
 AnalyzeOptions read_analyze_options() {
   AnalyzeOptions o;
-  PetscReal r = 0;
-  PetscInt i = 0;
-  PetscBool set = PETSC_FALSE;
-  auto real = [&](const char* name, double& v) {
-    r = v;
-    PetscOptionsGetReal(nullptr, nullptr, name, &r, &set);
-    if (set) {
-      if (!std::isfinite(r)) throw OptionError(std::string("option ") + name + " must be a finite number");
-      v = r;
-    }
-  };
-  auto integer = [&](const char* name, int& v, int lo) {
-    i = v;
-    PetscOptionsGetInt(nullptr, nullptr, name, &i, &set);
-    if (set) {
-      if (i < lo) throw OptionError(std::string("option ") + name + " = " + std::to_string(i) + " must be >= " + std::to_string(lo));
-      v = static_cast<int>(i);
-    }
-  };
-  real("-from_strain", o.a.from_strain);
-  real("-corr_range", o.a.corr_range);
-  integer("-corr_bins", o.a.corr_bins, 0);
-  integer("-omega_bins", o.a.omega_bins, 1);
-  real("-omega_max", o.a.omega_max);
-  integer("-mu_bins", o.a.mu_bins, 1);
-  integer("-blocks", o.a.blocks, 1);
-  char buf[PETSC_MAX_PATH_LEN] = "";
-  PetscOptionsGetString(nullptr, nullptr, "-file", buf, sizeof buf, &set);
-  if (set) o.file = buf;
+  option_real("-from_strain", o.a.from_strain);
+  option_real("-corr_range", o.a.corr_range);
+  option_int("-corr_bins", o.a.corr_bins, 0);
+  option_int("-omega_bins", o.a.omega_bins, 1);
+  option_real("-omega_max", o.a.omega_max);
+  option_int("-mu_bins", o.a.mu_bins, 1);
+  option_int("-blocks", o.a.blocks, 1);
+  option_string("-file", o.file);
   if (!(o.a.corr_range > 0)) throw OptionError("option -corr_range must be > 0");
   if (!(o.a.omega_max > 0)) throw OptionError("option -omega_max must be > 0");
   return o;
@@ -76,9 +56,7 @@ void print_help(const AnalysisOptions& d) {
 
 // The run file: -file, or the one bare argument that is not an option's value.
 std::string run_path(int argc, char** argv, const std::string& from_option) {
-  std::vector<std::string> bare;
-  for (int k = 1; k < argc; ++k)
-    if (argv[k][0] != '-' && (k == 1 || argv[k - 1][0] != '-')) bare.push_back(argv[k]);
+  std::vector<std::string> bare = bare_arguments(argc, argv);
   if (!from_option.empty()) bare.insert(bare.begin(), from_option);
   if (bare.empty())
     throw OptionError("thicken analyze: no run file given (thicken analyze <run.h5> [options], or -file <run.h5>)");
@@ -87,12 +65,51 @@ std::string run_path(int argc, char** argv, const std::string& from_option) {
   return bare.front();
 }
 
+}  // namespace
+
+bool option_real(const char* name, double& v) {
+  PetscReal r = v;
+  PetscBool set = PETSC_FALSE;
+  PetscOptionsGetReal(nullptr, nullptr, name, &r, &set);
+  if (!set) return false;
+  if (!std::isfinite(r)) throw OptionError(std::string("option ") + name + " must be a finite number");
+  v = r;
+  return true;
+}
+
+bool option_int(const char* name, int& v, int lo) {
+  PetscInt i = v;
+  PetscBool set = PETSC_FALSE;
+  PetscOptionsGetInt(nullptr, nullptr, name, &i, &set);
+  if (!set) return false;
+  if (i < lo) throw OptionError(std::string("option ") + name + " = " + std::to_string(i) + " must be >= " + std::to_string(lo));
+  v = static_cast<int>(i);
+  return true;
+}
+
+bool option_string(const char* name, std::string& v) {
+  char buf[PETSC_MAX_PATH_LEN] = "";
+  PetscBool set = PETSC_FALSE;
+  PetscOptionsGetString(nullptr, nullptr, name, buf, sizeof buf, &set);
+  if (set) v = buf;
+  return set;
+}
+
+std::vector<std::string> bare_arguments(int argc, char** argv) {
+  std::vector<std::string> bare;
+  for (int k = 1; k < argc; ++k)
+    if (argv[k][0] != '-' && (k == 1 || argv[k - 1][0] != '-')) bare.push_back(argv[k]);
+  return bare;
+}
+
 std::string stem_of(const std::string& path) {
   const std::string ext = ".h5";
   if (path.size() > ext.size() && path.compare(path.size() - ext.size(), ext.size(), ext) == 0)
     return path.substr(0, path.size() - ext.size());
   return path;
 }
+
+namespace {
 
 std::string pm(double v, double e) {
   char buf[96];
@@ -137,21 +154,12 @@ void print_summary(const std::string& path, const AnalysisResults& r, const std:
 
 }  // namespace
 
-int command_analyze(int argc, char** argv) {
-  const AnalyzeOptions o = read_analyze_options();
-  if (help_requested()) {
-    if (is_root()) print_help(AnalysisOptions{});
-    reject_unused_options();
-    return 0;
-  }
-  reject_unused_options();
-  const std::string path = run_path(argc, argv, o.file);
-  MPI_Comm comm = PETSC_COMM_WORLD;
+AnalysedRun analyse_run_file(const std::string& path, const AnalysisOptions& options, MPI_Comm comm, bool quiet) {
   int rank = 0, size = 1;
   MPI_Comm_rank(comm, &rank);
   MPI_Comm_size(comm, &size);
 
-  RunMetadata meta;
+  AnalysedRun out;
   TimeSeries ts;
   std::vector<SnapshotInfo> infos;
   AnalysisSetup setup;
@@ -161,11 +169,11 @@ int command_analyze(int argc, char** argv) {
   std::string error;
   try {
     RunFileReader reader(path);
-    meta = reader.metadata();
+    out.meta = reader.metadata();
     ts = reader.timeseries();
     infos = reader.snapshots();
-    const RunInfo run = run_info(meta);
-    AnalysisOptions a = o.a;
+    const RunInfo run = run_info(out.meta);
+    AnalysisOptions a = options;
     for (std::size_t k = 0; k < infos.size(); ++k)
       if (steady_snapshot(infos[k].strain, infos[k].shear_rate, a.from_strain)) steady.push_back(static_cast<int>(k));
     // Nearest-image pair counts are complete only while 2 a_max + range <= L/2.
@@ -178,7 +186,7 @@ int command_analyze(int argc, char** argv) {
         const double w = a.corr_range / bins;
         const int keep = static_cast<int>(std::floor(limit / w));
         if (keep < 1) throw AnalysisIOError("the box is too small for gap correlations");
-        if (rank == 0)
+        if (rank == 0 && !quiet)
           std::fprintf(stderr, "thicken analyze: warning: -corr_range %g reduced to %g (box %g x %g: nearest "
                        "images only reach L/2 - 2 a_max)\n", a.corr_range, keep * w, s0.Lx, s0.Ly);
         a.corr_range = keep * w;
@@ -208,17 +216,31 @@ int command_analyze(int argc, char** argv) {
     MPI_Allreduce(MPI_IN_PLACE, table.data(), static_cast<int>(table.size()), MPI_DOUBLE, MPI_SUM, comm);
   std::vector<SnapshotStatistics> per(steady.size(), empty_statistics(setup));
   for (std::size_t p = 0; p < steady.size(); ++p) per[p].unpack(table, p * width);
-  const AnalysisResults results = finish_analysis(setup, ts, static_cast<int>(infos.size()), per);
-
+  out.results = finish_analysis(setup, ts, static_cast<int>(infos.size()), per);
   MPI_Barrier(comm);  // every reader has closed the file
-  if (rank == 0) {
-    write_analysis_h5(path, results);
-    const std::string stem = stem_of(path);
-    std::vector<std::string> written = {stem + ".analysis.json"};
-    write_analysis_json(written.front(), path, results, meta);
-    for (const std::string& p : write_analysis_csv(stem, results)) written.push_back(p);
-    print_summary(path, results, written);
+  return out;
+}
+
+std::vector<std::string> write_analysis_outputs(const std::string& path, const AnalysedRun& run) {
+  write_analysis_h5(path, run.results);
+  const std::string stem = stem_of(path);
+  std::vector<std::string> written = {stem + ".analysis.json"};
+  write_analysis_json(written.front(), path, run.results, run.meta);
+  for (const std::string& p : write_analysis_csv(stem, run.results)) written.push_back(p);
+  return written;
+}
+
+int command_analyze(int argc, char** argv) {
+  const AnalyzeOptions o = read_analyze_options();
+  if (help_requested()) {
+    if (is_root()) print_help(AnalysisOptions{});
+    reject_unused_options();
+    return 0;
   }
+  reject_unused_options();
+  const std::string path = run_path(argc, argv, o.file);
+  const AnalysedRun run = analyse_run_file(path, o.a, PETSC_COMM_WORLD);
+  if (is_root()) print_summary(path, run.results, write_analysis_outputs(path, run));
   return 0;
 }
 

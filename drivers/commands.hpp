@@ -11,6 +11,9 @@ int command_run();
 int command_bench();
 // The run file is -file or the bare argument among argv that is no option's value.
 int command_analyze(int argc, char** argv);
+// Run files and directories, and the plot target, are the bare arguments.
+int command_sweep(int argc, char** argv);
+int command_plot(int argc, char** argv);
 
 // Exit status of a run stopped by a fatal numerical fault (NaN, failed solve).
 constexpr int kExitFault = 3;

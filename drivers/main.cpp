@@ -20,11 +20,13 @@ const char* kUsage =
     "  run     pack (or read -init) and shear at imposed -stress or -shear_rate; writes <output>.h5\n"
     "  pack    write a random overlap-free packing to <output>.h5 (-N, -phi, -seed, -mixture)\n"
     "  analyze steady-state statistics of a run file -> /analysis, <run>.analysis.json, CSV tables\n"
+    "  sweep   cross-run products of many run files: phi_m(stress) fits, flow curves, states -> CSV, JSON, HDF5\n"
+    "  plot    figures (PNG, PDF) of a sweep output directory or of an analysed run file\n"
     "  bench   time a fixed number of steps of a sheared state: per step, per stage, per strain\n"
     "  info    version, MPI, PETSc and HDF5, available sparse solvers\n"
     "  help    this text; 'thicken <command> -help' lists every option with its default\n";
 
-const char* kCommands[] = {"run", "pack", "analyze", "bench", "info", "help"};
+const char* kCommands[] = {"run", "pack", "analyze", "sweep", "plot", "bench", "info", "help"};
 
 bool is_command(const char* s) {
   for (const char* c : kCommands)
@@ -58,6 +60,8 @@ int main(int argc, char** argv) {
     if (command == "run") status = thicken::command_run();
     else if (command == "pack") status = thicken::command_pack();
     else if (command == "analyze") status = thicken::command_analyze(argc, argv);
+    else if (command == "sweep") status = thicken::command_sweep(argc, argv);
+    else if (command == "plot") status = thicken::command_plot(argc, argv);
     else if (command == "bench") status = thicken::command_bench();
     else if (command == "info") status = thicken::command_info();
     else {

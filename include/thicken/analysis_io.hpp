@@ -48,6 +48,8 @@ class RunFileReader {
   TimeSeries timeseries() const;
   std::vector<SnapshotInfo> snapshots() const;  // in index order
   Snapshot snapshot(int index) const;
+  // The attributes of /analysis (as written by write_analysis_h5); false when there is none.
+  bool analysis_attributes(RunMetadata& out) const;
 
  private:
   std::string path_;

@@ -260,11 +260,11 @@ def plain_log_ticks(ax, axis="y"):
     set_lim(lo, hi)
 
 
-def save(fig, outdir, stem, name, formats, written):
+def save(fig, outdir, stem, name, formats, written, creator="plot_run.py"):
     """Save `fig` as <outdir>/<stem>.<name>.<fmt> for every format; record the paths."""
     for ext in formats:
         path = os.path.join(outdir, f"{stem}.{name}.{ext}")
-        meta = {"Creator": "thicken share/plotting/plot_run.py"}
+        meta = {"Creator": f"thicken share/plotting/{creator}"}
         if ext == "png":
             meta = {"Software": meta["Creator"]}
         fig.savefig(path, format=ext, metadata=meta)

@@ -2,6 +2,7 @@
 #include "thicken/analysis_io.hpp"
 #include "thicken/info.hpp"
 #include "h5.hpp"
+#include "text.hpp"
 #include <hdf5.h>
 #include <algorithm>
 #include <cmath>
@@ -176,37 +177,12 @@ std::vector<double> edges_of(const GapBins& b) {
   return e;
 }
 
-// ---- text ------------------------------------------------------------------------------
+// ---- text ----------------------------------------------------------------------------
 
-std::string num(double v) {
-  if (!std::isfinite(v)) return "nan";
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
-std::string json_num(double v) { return std::isfinite(v) ? num(v) : "null"; }
-
-std::string json_str(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          out += buf;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
+using text::json_num;
+using text::json_str;
+using text::num;
+using text::utc_now;
 
 struct Table {
   std::vector<std::string> header;
@@ -228,13 +204,6 @@ struct Table {
     if (!out) throw AnalysisIOError("error writing '" + path + "'");
   }
 };
-
-std::string utc_now() {
-  std::time_t now = std::time(nullptr);
-  char buf[64];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
-  return buf;
-}
 
 }  // namespace
 
@@ -297,6 +266,16 @@ RunMetadata RunFileReader::metadata() const {
   H5Aiterate2(g, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_attribute, &m);
   H5Gclose(g);
   return m;
+}
+
+bool RunFileReader::analysis_attributes(RunMetadata& out) const {
+  if (!has_link(file_, "analysis")) return false;
+  hid_t g = H5Gopen2(file_, "analysis", H5P_DEFAULT);
+  if (g < 0) return false;
+  hsize_t idx = 0;
+  H5Aiterate2(g, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_attribute, &out);
+  H5Gclose(g);
+  return true;
 }
 
 TimeSeries RunFileReader::timeseries() const {
