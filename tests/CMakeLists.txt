@@ -62,6 +62,12 @@ if(_thicken_plot_python)
                    $<TARGET_FILE_DIR:thicken>)
   set_tests_properties(test_plot PROPERTIES LABELS "regression" TIMEOUT 300
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;MPLBACKEND=Agg")
+  # thicken sweep + thicken plot on synthetic run files (share/plotting/plot_sweep.py).
+  add_test(NAME test_plot_sweep
+           COMMAND "${_thicken_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/regression/test_plot_sweep.py
+                   $<TARGET_FILE_DIR:thicken>)
+  set_tests_properties(test_plot_sweep PROPERTIES LABELS "regression" TIMEOUT 300
+                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;MPLBACKEND=Agg")
 else()
   message(STATUS "test_plot: not registered (no Python importing numpy, h5py and matplotlib; "
                  "apt-get install python3-h5py python3-matplotlib, or -DTHICKEN_PLOT_PYTHON=...)")

@@ -54,6 +54,7 @@ bool read_attribute(hid_t obj, const char* name, double* num, std::string* str) 
       char* buf = nullptr;
       hid_t mt = H5Tcopy(H5T_C_S1);
       H5Tset_size(mt, H5T_VARIABLE);
+      H5Tset_cset(mt, H5Tget_cset(t));  // UTF-8 strings (h5py's default) do not convert to ASCII
       if (H5Aread(a, mt, &buf) >= 0 && buf) {
         *str = buf;
         ok = true;

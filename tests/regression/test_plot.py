@@ -62,6 +62,29 @@ def png_size(path):
     return struct.unpack(">II", head[16:24])
 
 
+def check_png_file(test, path, min_bytes=10_000):
+    """A PNG of at least min_bytes, 600 x 400 px."""
+    test.assertTrue(os.path.isfile(path), f"missing {path}")
+    size = os.path.getsize(path)
+    test.assertGreater(size, min_bytes, f"{path}: only {size} bytes")
+    with open(path, "rb") as f:
+        test.assertEqual(f.read(8), PNG_MAGIC, f"{path}: not a PNG")
+    width, height = png_size(path)
+    test.assertGreaterEqual(width, 600, f"{path}: {width} px wide")
+    test.assertGreaterEqual(height, 400, f"{path}: {height} px high")
+
+
+def check_pdf_file(test, path, min_bytes=5_000):
+    """A complete PDF of at least min_bytes."""
+    test.assertTrue(os.path.isfile(path), f"missing {path}")
+    size = os.path.getsize(path)
+    test.assertGreater(size, min_bytes, f"{path}: only {size} bytes")
+    with open(path, "rb") as f:
+        data = f.read()
+    test.assertTrue(data.startswith(b"%PDF-"), f"{path}: not a PDF")
+    test.assertIn(b"%%EOF", data[-64:], f"{path}: truncated PDF")
+
+
 class PlotRunTest(unittest.TestCase):
     tmp = None
     failed = False
@@ -106,23 +129,10 @@ class PlotRunTest(unittest.TestCase):
                               capture_output=True, text=True, timeout=timeout)
 
     def check_png(self, path):
-        self.assertTrue(os.path.isfile(path), f"missing {path}")
-        size = os.path.getsize(path)
-        self.assertGreater(size, 10_000, f"{path}: only {size} bytes")
-        with open(path, "rb") as f:
-            self.assertEqual(f.read(8), PNG_MAGIC, f"{path}: not a PNG")
-        width, height = png_size(path)
-        self.assertGreaterEqual(width, 600, f"{path}: {width} px wide")
-        self.assertGreaterEqual(height, 400, f"{path}: {height} px high")
+        check_png_file(self, path)
 
     def check_pdf(self, path):
-        self.assertTrue(os.path.isfile(path), f"missing {path}")
-        size = os.path.getsize(path)
-        self.assertGreater(size, 5_000, f"{path}: only {size} bytes")
-        with open(path, "rb") as f:
-            data = f.read()
-        self.assertTrue(data.startswith(b"%PDF-"), f"{path}: not a PDF")
-        self.assertIn(b"%%EOF", data[-64:], f"{path}: truncated PDF")
+        check_pdf_file(self, path)
 
     # -----------------------------------------------------------------------------------
 
