@@ -18,7 +18,6 @@ Exit status: 0 when figures were written, 2 for a missing or unreadable file or 
 /analysis (run `thicken analyze` first), 1 for an unexpected error.
 """
 
-import argparse
 import math
 import os
 import sys
@@ -40,7 +39,6 @@ except ImportError as err:  # the wrong interpreter is the usual cause
     sys.exit(2)
 
 PROG = "plot_run.py"
-FORMATS = ("png", "pdf", "svg", "eps")
 C = ts.COLORS
 
 
@@ -459,53 +457,22 @@ FIGURES = (
 )
 
 
-def parse_args(argv):
-    ap = argparse.ArgumentParser(
-        prog=PROG,
-        description="Figures (PNG/PDF) of one run file analysed by `thicken analyze`.",
-        epilog="Run with /usr/bin/python3 (Debian's numpy, h5py, matplotlib).")
-    ap.add_argument("run", help="run file <output>.h5 with /analysis")
-    ap.add_argument("-o", "--outdir", default=None,
-                    help="directory for the figures (default: the run file's directory)")
-    ap.add_argument("--format", default="png,pdf",
-                    help="comma-separated formats among %s (default png,pdf)" % ",".join(FORMATS))
-    ap.add_argument("--dpi", type=float, default=200, help="resolution of raster output")
-    args = ap.parse_args(argv)
-    formats = [f.strip().lower().lstrip(".") for f in args.format.split(",") if f.strip()]
-    bad = [f for f in formats if f not in FORMATS]
-    if bad or not formats:
-        ap.error(f"--format: unknown format {','.join(bad) or '(none)'}; choose among "
-                 + ",".join(FORMATS))
-    args.formats = list(dict.fromkeys(formats))
-    return args
-
-
 def main(argv=None):
-    args = parse_args(sys.argv[1:] if argv is None else argv)
+    args = ts.parse_plot_args(
+        sys.argv[1:] if argv is None else argv, PROG,
+        "Figures (PNG/PDF) of one run file analysed by `thicken analyze`.", "run",
+        "run file <output>.h5 with /analysis",
+        "directory for the figures (default: the run file's directory)")
     try:
         run = load(args.run)
     except InputError as err:
         sys.stderr.write(f"{PROG}: {err}\n")
         return 2
     outdir = args.outdir or os.path.dirname(os.path.abspath(args.run))
-    os.makedirs(outdir, exist_ok=True)
     stem = os.path.basename(args.run)
     if stem.endswith(".h5"):
         stem = stem[:-3]
-    ts.apply_style()
-    plt.rcParams["savefig.dpi"] = args.dpi
-    written, skipped = [], []
-    for name, make in FIGURES:
-        fig, why = make(run)
-        if fig is None:
-            skipped.append(f"{name} ({why})")
-            continue
-        ts.save(fig, outdir, stem, name, args.formats, written)
-    for path in written:
-        print(path)
-    for s in skipped:
-        print(f"{PROG}: skipped {s}", file=sys.stderr)
-    if not written:
+    if not ts.draw_all(FIGURES, run, outdir, stem, args, PROG):
         a = run["analysis"]
         sys.stderr.write(f"{PROG}: {args.run}: nothing to plot (analysis state "
                          f"'{a.get('state', '?')}', {int(a.get('snapshots_used', 0) or 0)} "

@@ -19,7 +19,6 @@ Needs numpy, h5py and matplotlib (Debian: python3-numpy, python3-h5py, python3-m
 Exit status: 0 when figures were written, 2 for a missing or unreadable sweep, 1 otherwise.
 """
 
-import argparse
 import math
 import os
 import sys
@@ -41,7 +40,6 @@ except ImportError as err:  # the wrong interpreter is the usual cause
     sys.exit(2)
 
 PROG = "plot_sweep.py"
-FORMATS = ("png", "pdf", "svg", "eps")
 C = ts.COLORS
 SURFACE_COLORS = [C[k] for k in ("blue", "vermillion", "green", "purple", "orange", "sky")]
 STRESS_MARKERS = ["o", "s", "^", "D", "v", "P", "X"]
@@ -450,47 +448,18 @@ FIGURES = (
 )
 
 
-def parse_args(argv):
-    ap = argparse.ArgumentParser(prog=PROG, description="Figures (PNG/PDF) of a thicken sweep.",
-                                 epilog="Run with /usr/bin/python3, or use `thicken plot <dir>`.")
-    ap.add_argument("sweep", help="directory written by thicken sweep (or its sweep.h5)")
-    ap.add_argument("-o", "--outdir", default=None, help="directory for the figures")
-    ap.add_argument("--format", default="png,pdf",
-                    help="comma-separated formats among %s (default png,pdf)" % ",".join(FORMATS))
-    ap.add_argument("--dpi", type=float, default=200, help="resolution of raster output")
-    args = ap.parse_args(argv)
-    formats = [f.strip().lower().lstrip(".") for f in args.format.split(",") if f.strip()]
-    bad = [f for f in formats if f not in FORMATS]
-    if bad or not formats:
-        ap.error(f"--format: unknown format {','.join(bad) or '(none)'}; choose among "
-                 + ",".join(FORMATS))
-    args.formats = list(dict.fromkeys(formats))
-    return args
-
-
 def main(argv=None):
-    args = parse_args(sys.argv[1:] if argv is None else argv)
+    args = ts.parse_plot_args(
+        sys.argv[1:] if argv is None else argv, PROG, "Figures (PNG/PDF) of a thicken sweep.",
+        "sweep", "directory written by thicken sweep (or its sweep.h5)",
+        "directory for the figures (default: the sweep directory)")
     try:
         s = load(args.sweep)
     except InputError as err:
         sys.stderr.write(f"{PROG}: {err}\n")
         return 2
     outdir = args.outdir or os.path.dirname(os.path.abspath(s["path"]))
-    os.makedirs(outdir, exist_ok=True)
-    ts.apply_style()
-    plt.rcParams["savefig.dpi"] = args.dpi
-    written, skipped = [], []
-    for name, make in FIGURES:
-        fig, why = make(s)
-        if fig is None:
-            skipped.append(f"{name} ({why})")
-            continue
-        ts.save(fig, outdir, "sweep", name, args.formats, written, creator=PROG)
-    for path in written:
-        print(path)
-    for item in skipped:
-        print(f"{PROG}: skipped {item}", file=sys.stderr)
-    if not written:
+    if not ts.draw_all(FIGURES, s, outdir, "sweep", args, PROG):
         sys.stderr.write(f"{PROG}: {args.sweep}: nothing to plot\n")
         return 2
     return 0

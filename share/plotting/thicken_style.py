@@ -12,6 +12,7 @@ stresses per length in F0/a_s (sigma~), viscosities in eta0 l_z.
 import logging
 import math
 import os
+import sys
 
 import matplotlib
 
@@ -270,3 +271,51 @@ def save(fig, outdir, stem, name, formats, written, creator="plot_run.py"):
         fig.savefig(path, format=ext, metadata=meta)
         written.append(path)
     plt.close(fig)
+
+
+# ---------------------------------------------------------------------------------------
+# Command line and the figure loop shared by plot_run.py and plot_sweep.py
+
+FORMATS = ("png", "pdf", "svg", "eps")
+
+
+def parse_plot_args(argv, prog, description, input_name, input_help, outdir_help):
+    """The common command line: <input> [-o outdir] [--format png,pdf] [--dpi 200]."""
+    import argparse
+
+    ap = argparse.ArgumentParser(
+        prog=prog, description=description,
+        epilog="Run with /usr/bin/python3 (Debian's numpy, h5py, matplotlib), or thicken plot.")
+    ap.add_argument(input_name, help=input_help)
+    ap.add_argument("-o", "--outdir", default=None, help=outdir_help)
+    ap.add_argument("--format", default="png,pdf",
+                    help="comma-separated formats among %s (default png,pdf)" % ",".join(FORMATS))
+    ap.add_argument("--dpi", type=float, default=200, help="resolution of raster output")
+    args = ap.parse_args(argv)
+    formats = [f.strip().lower().lstrip(".") for f in args.format.split(",") if f.strip()]
+    bad = [f for f in formats if f not in FORMATS]
+    if bad or not formats:
+        ap.error(f"--format: unknown format {','.join(bad) or '(none)'}; choose among "
+                 + ",".join(FORMATS))
+    args.formats = list(dict.fromkeys(formats))
+    return args
+
+
+def draw_all(figures, data, outdir, stem, args, prog):
+    """Draw every (name, make) of `figures` from `data`; print the paths written and the
+    figures skipped (make returns (None, why)); returns the paths written."""
+    os.makedirs(outdir, exist_ok=True)
+    apply_style()
+    plt.rcParams["savefig.dpi"] = args.dpi
+    written, skipped = [], []
+    for name, make in figures:
+        fig, why = make(data)
+        if fig is None:
+            skipped.append(f"{name} ({why})")
+            continue
+        save(fig, outdir, stem, name, args.formats, written, creator=prog)
+    for path in written:
+        print(path)
+    for item in skipped:
+        print(f"{prog}: skipped {item}", file=sys.stderr)
+    return written

@@ -199,17 +199,26 @@ class PlotRunTest(unittest.TestCase):
         self.assertIn("no such file", p.stderr)
 
 
-def main():
-    global THICKEN
+def thicken_from_argv(prog):
+    """The binary named by argv[1] or THICKEN_BUILD_DIR; None (usage printed) if there is none."""
     arg = sys.argv[1] if len(sys.argv) > 1 else os.environ.get("THICKEN_BUILD_DIR", "")
-    THICKEN = find_thicken(arg)
-    if THICKEN is None:
+    exe = find_thicken(arg)
+    if exe is None:
         sys.stderr.write(
-            "usage: test_plot.py <build dir or thicken binary> (or THICKEN_BUILD_DIR=...)\n"
+            f"usage: {prog} <build dir or thicken binary> (or THICKEN_BUILD_DIR=...)\n"
             f"no executable thicken found from '{arg}'\n")
-        return 2
+    return exe
+
+
+def run_unittests():
     prog = unittest.main(argv=[sys.argv[0], "-v"], exit=False)
     return 0 if prog.result.wasSuccessful() else 1
+
+
+def main():
+    global THICKEN
+    THICKEN = thicken_from_argv("test_plot.py")
+    return 2 if THICKEN is None else run_unittests()
 
 
 if __name__ == "__main__":

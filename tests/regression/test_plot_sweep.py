@@ -22,7 +22,8 @@ import unittest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from test_plot import check_pdf_file, check_png_file, environment, find_thicken  # noqa: E402
+from test_plot import (check_pdf_file, check_png_file, environment, run_unittests,  # noqa: E402
+                       thicken_from_argv)
 
 import h5py  # noqa: E402
 import numpy as np  # noqa: E402
@@ -145,13 +146,8 @@ class PlotSweepTest(unittest.TestCase):
 
 def main():
     global THICKEN
-    arg = sys.argv[1] if len(sys.argv) > 1 else os.environ.get("THICKEN_BUILD_DIR", "")
-    THICKEN = find_thicken(arg)
-    if THICKEN is None:
-        sys.stderr.write("usage: test_plot_sweep.py <build dir or thicken binary>\n")
-        return 2
-    prog = unittest.main(argv=[sys.argv[0], "-v"], exit=False)
-    return 0 if prog.result.wasSuccessful() else 1
+    THICKEN = thicken_from_argv("test_plot_sweep.py")
+    return 2 if THICKEN is None else run_unittests()
 
 
 if __name__ == "__main__":

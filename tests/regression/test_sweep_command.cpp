@@ -174,19 +174,17 @@ TEST_F(SweepCommand, RecoversPhiMFromSyntheticRunsEndToEnd) {
 }
 
 TEST_F(SweepCommand, BadInvocationsAreNamed) {
-  Result r = run("sweep");
-  EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("no run files"), std::string::npos) << r.output;
-  r = run("sweep nowhere -sweep_output x");
-  EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("nowhere"), std::string::npos) << r.output;
-  r = run("sweep runs/rate.h5 -sweep_output x");
-  EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("none of the 1 files"), std::string::npos) << r.output;
-  r = run("sweep runs -newtonian_tol 2");
-  EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("-newtonian_tol"), std::string::npos) << r.output;
-  r = run("plot nowhere");
-  EXPECT_NE(r.status, 0);
-  EXPECT_NE(r.output.find("nowhere"), std::string::npos) << r.output;
+  // Each refused with a non-zero status and a message naming the problem.
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"sweep", "no run files"},
+      {"sweep nowhere -sweep_output x", "nowhere"},
+      {"sweep runs/rate.h5 -sweep_output x", "none of the 1 files"},
+      {"sweep runs -newtonian_tol 2", "-newtonian_tol"},
+      {"plot nowhere", "nowhere"},
+  };
+  for (const auto& [args, text] : cases) {
+    const Result r = run(args);
+    EXPECT_NE(r.status, 0) << args;
+    EXPECT_NE(r.output.find(text), std::string::npos) << args << ": " << r.output;
+  }
 }
