@@ -154,6 +154,9 @@ struct SweepFit {
   std::string surface;
   double stress = kNaN;
   MaronPierceFit fit;
+  // The lowest φ at this σ̃ where every run jammed (NaN if none): a fitted φ_m above it is
+  // noted in fit.message (the fit uses flowing points only and does not know it).
+  double phi_jammed = kNaN;
 };
 
 struct SweepCurve {

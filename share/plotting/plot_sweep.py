@@ -200,15 +200,20 @@ def fig_eta_phi(s):
                 ax.plot(x, y, color=color, lw=1.1, ls="--", zorder=2)
                 ax.axvline(fit["phi_m"], color=color, lw=0.8, ls=":", zorder=1)
         ax.set_yscale("log")
-        ymax = top * 8
-        ax.set_ylim(bottom=max(1.0, ax.get_ylim()[0]), top=ymax)
-        # jammed points (no eta_r) at the top edge
+        ax.set_ylim(bottom=max(1.0, ax.get_ylim()[0]), top=top * 12)
+        # jammed φ (no η_r) as × in a strip along the top edge, labelled
+        strip = ax.get_xaxis_transform()
+        any_jam = False
         for k, stress in enumerate(stresses_of(pts, surface)):
             idx = rows(pts, surface=surface, stress=stress)
             jam = [i for i in idx if pts["state"][i] == "jammed"]
             if jam:
-                ax.plot(pts["phi"][jam], [ymax / 1.6] * len(jam), ls="none", marker="x", ms=7,
-                        mew=1.6, color=SURFACE_COLORS[k % len(SURFACE_COLORS)], zorder=4)
+                any_jam = True
+                ax.plot(pts["phi"][jam], [0.95 - 0.05 * k] * len(jam), transform=strip, ls="none",
+                        marker="x", ms=7, mew=1.6, color=SURFACE_COLORS[k % len(SURFACE_COLORS)],
+                        clip_on=False, zorder=4)
+        if any_jam:
+            ax.axhspan(top * 3, top * 12, color="0.94", lw=0, zorder=0)
         ax.set_xlabel(r"area fraction $\phi$")
         ax.set_ylabel(ETA_LABEL)
         ax.set_title(surface_text(surface))
@@ -216,9 +221,9 @@ def fig_eta_phi(s):
         handles += [Line2D([], [], color="0.3", ls="--", lw=1.1),
                     Line2D([], [], color="0.3", ls="none", marker="o", mfc="white"),
                     Line2D([], [], color="0.3", ls="none", marker="x", mew=1.6)]
-        labels += [r"fit $C(1-\phi/\phi_m)^{-\alpha}$", "not fitted (some seeds jammed)",
-                   "jammed (no flow)"]
-        ax.legend(handles, labels, loc="upper left", fontsize=7.5)
+        labels += [r"fit $C(1-\phi/\phi_m)^{-\alpha}$; dotted: $\phi_m$", "not fitted (some seeds jammed)",
+                   "jammed: every seed (grey strip)"]
+        ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(0, 0.86), fontsize=7.5)
     fig.tight_layout()
     return fig, None
 
@@ -309,10 +314,12 @@ def fig_flow_curves(s):
         ax_rate.legend(handles, labels, loc="upper left", fontsize=7.5)
         lo, hi = ax_eta.get_xlim()
         ax_eta.set_xlim(lo / 1.5, hi * 1.5)
-    fig.text(0.5, -0.01, "classes: Newtonian |s| < tol, CST 0 < s < 1, DST s ≥ 1 or jams at a higher "
-             r"$\tilde\sigma$, where s = d ln $\eta_r$ / d ln $\tilde\sigma$ = 1 − d ln $\dot\gamma$ / d ln $\tilde\sigma$",
-             ha="center", va="top", fontsize=7.5, color="0.3")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    tol = s["attrs"].get("newtonian_tol", "0.1")
+    fig.text(0.5, 0.005, r"s = d ln $\eta_r$ / d ln $\tilde\sigma$ = 1 − d ln $\dot\gamma$ / d ln $\tilde\sigma$"
+             f" between neighbouring stresses:\nNewtonian |s| < {tol}, CST (continuous thickening) "
+             f"{tol} ≤ s < 1, DST s ≥ 1 or jams at a higher stress",
+             ha="center", va="bottom", fontsize=7.5, color="0.3")
     return fig, None
 
 
@@ -320,7 +327,7 @@ def fig_state_diagram(s):
     runs = s["runs"]
     if not runs:
         return None, "no runs"
-    fig, axes = panels(len(s["surfaces"]), width=4.6, height=3.9)
+    fig, axes = panels(len(s["surfaces"]), width=6.8, height=3.9)
     for ax, surface in zip(axes, s["surfaces"]):
         idx = rows(runs, surface=surface)
         seen = set()
@@ -343,14 +350,14 @@ def fig_state_diagram(s):
             ax.errorbar(fits["phi_m"][fi], fits["stress"][fi], xerr=fits["phi_m_err"][fi], fmt="-|",
                         color=C["purple"], lw=1.6, capsize=3, label=r"$\phi_m(\tilde\sigma)$")
         ax.set_yscale("log")
-        lo, hi = ax.get_ylim()
-        ax.set_ylim(lo / 3, hi * 3)
-        xl = ax.get_xlim()
-        ax.set_xlim(xl[0] - 0.01, xl[1] + 0.01)
+        ys = runs["stress"][idx]
+        ax.set_ylim(ys.min() / 3, ys.max() * 3)
+        xs = list(runs["phi"][idx]) + ([v for v in fits["phi_m"][fi] if np.isfinite(v)] if len(fi) else [])
+        ax.set_xlim(min(xs) - 0.02, max(xs) + 0.03)
         ax.set_xlabel(r"area fraction $\phi$")
         ax.set_ylabel(STRESS_LABEL)
         ax.set_title(surface_text(surface))
-        ax.legend(loc="upper left", fontsize=7.5)
+        ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7.5)
     fig.tight_layout()
     return fig, None
 

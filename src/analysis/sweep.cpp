@@ -450,6 +450,11 @@ SweepResults analyse_sweep(const std::vector<SweepRun>& runs, const SweepOptions
     f.surface = key.first;
     f.stress = key.second;
     f.fit = fit_maron_pierce(phi, eta, err, o.fit);
+    for (const SweepPoint* p : pts)
+      if (p->state == "jammed") f.phi_jammed = std::fmin(f.phi_jammed, p->phi);
+    if (f.fit.ok && f.fit.phi_m > f.phi_jammed)
+      f.fit.message += std::string(f.fit.message.empty() ? "" : "; ") + "phi_m above the lowest jammed phi " +
+                       g_format(f.phi_jammed);
     if (f.fit.ok)
       for (SweepPoint* p : pts) {
         p->dphi = p->phi - f.fit.phi_m;

@@ -174,20 +174,21 @@ Products tabulate(const SweepResults& r) {
   }
 
   t.phi_m.header = {"surface", "stress", "phi_m", "phi_m_err", "n_points", "alpha", "alpha_err", "C", "C_err",
-                    "chi2", "dof", "cov_scale", "phi_m_err_boot", "form", "ok", "phi_used", "message"};
+                    "chi2", "dof", "cov_scale", "phi_m_err_boot", "form", "ok", "phi_used", "phi_jammed", "message"};
   for (const SweepFit& f : r.fits) {
     const MaronPierceFit& m = f.fit;
     t.phi_m.rows.push_back({f.surface, key(f.stress), num(m.phi_m), num(m.phi_m_err), std::to_string(m.n),
                             num(m.alpha), num(m.alpha_err), num(m.C), num(m.C_err), num(m.chi2),
                             std::to_string(m.dof), num(m.scale), num(m.phi_m_err_boot), m.form, yes(m.ok),
-                            joined(m.phi_used), m.message});
+                            joined(m.phi_used), key(f.phi_jammed), m.message});
     Columns& h = t.h_fits;
     h.str("surface").push_back(f.surface);
     h.num("stress").push_back(f.stress);
     for (auto [n, v] : std::vector<std::pair<const char*, double>>{
              {"phi_m", m.phi_m}, {"phi_m_err", m.phi_m_err}, {"n_points", double(m.n)}, {"alpha", m.alpha},
              {"alpha_err", m.alpha_err}, {"C", m.C}, {"C_err", m.C_err}, {"chi2", m.chi2}, {"dof", double(m.dof)},
-             {"cov_scale", m.scale}, {"phi_m_err_boot", m.phi_m_err_boot}, {"ok", double(m.ok)}})
+             {"cov_scale", m.scale}, {"phi_m_err_boot", m.phi_m_err_boot}, {"ok", double(m.ok)},
+             {"phi_jammed", f.phi_jammed}})
       h.num(n).push_back(v);
     h.str("form").push_back(m.form);
     h.str("phi_used").push_back(joined(m.phi_used));
@@ -321,8 +322,9 @@ void write_json(const std::string& path, const SweepResults& r, const std::vecto
         << json_num(m.phi_m_err_boot) << ", \"alpha\": " << json_num(m.alpha) << ", \"alpha_err\": "
         << json_num(m.alpha_err) << ", \"C\": " << json_num(m.C) << ", \"C_err\": " << json_num(m.C_err)
         << ", \"chi2\": " << json_num(m.chi2) << ", \"dof\": " << m.dof << ", \"n_points\": " << m.n
-        << ", \"form\": " << json_str(m.form) << ", \"phi_used\": [";
-    for (std::size_t i = 0; i < m.phi_used.size(); ++i) out << (i ? ", " : "") << json_num(m.phi_used[i]);
+        << ", \"form\": " << json_str(m.form) << ", \"phi_jammed\": " << json_num(r.fits[k].phi_jammed)
+        << ", \"phi_used\": [";
+    for (std::size_t i = 0; i < m.phi_used.size(); ++i) out << (i ? ", " : "") << key(m.phi_used[i]);
     out << "], \"message\": " << json_str(m.message) << "}";
   }
   out << "\n  ],\n  \"flow_class\": [";
