@@ -30,6 +30,7 @@ try:
     import numpy as np
     import thicken_style as ts
     from matplotlib import pyplot as plt
+    from matplotlib import ticker
     from matplotlib.lines import Line2D
 except ImportError as err:  # the wrong interpreter is the usual cause
     sys.stderr.write(
@@ -170,7 +171,7 @@ def fig_eta_phi(s):
     pts = s["points"]
     if not pts:
         return None, "no points"
-    fig, axes = panels(len(s["surfaces"]))
+    fig, axes = panels(len(s["surfaces"]), height=5.6)
     for ax, surface in zip(axes, s["surfaces"]):
         top = 1.0
         for k, stress in enumerate(stresses_of(pts, surface)):
@@ -194,7 +195,7 @@ def fig_eta_phi(s):
             if ok.any():
                 top = max(top, np.nanmax(eta[ok] + np.nan_to_num(err[ok])))
             if fit is not None:
-                lo = min(phi[used].min() - 0.02, fit["phi_m"] - 0.25)
+                lo = phi[used].min() - 0.03
                 x = fit["phi_m"] - np.geomspace(fit["phi_m"] - lo, 1e-3, 300)
                 y = fit["C"] * (1 - x / fit["phi_m"]) ** (-fit["alpha"])
                 ax.plot(x, y, color=color, lw=1.1, ls="--", zorder=2)
@@ -214,6 +215,7 @@ def fig_eta_phi(s):
                         clip_on=False, zorder=4)
         if any_jam:
             ax.axhspan(top * 3, top * 12, color="0.94", lw=0, zorder=0)
+            ax.text(0.02, 0.95, "jammed", transform=ax.transAxes, va="center", fontsize=8, color="0.35")
         ax.set_xlabel(r"area fraction $\phi$")
         ax.set_ylabel(ETA_LABEL)
         ax.set_title(surface_text(surface))
@@ -223,7 +225,7 @@ def fig_eta_phi(s):
                     Line2D([], [], color="0.3", ls="none", marker="x", mew=1.6)]
         labels += [r"fit $C(1-\phi/\phi_m)^{-\alpha}$; dotted: $\phi_m$", "not fitted (some seeds jammed)",
                    "jammed: every seed (grey strip)"]
-        ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(0, 0.86), fontsize=7.5)
+        ax.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, -0.16), fontsize=7.5)
     fig.tight_layout()
     return fig, None
 
@@ -244,7 +246,8 @@ def fig_phi_m(s):
                     color=SURFACE_COLORS[k % len(SURFACE_COLORS)], capsize=3,
                     label=surface_text(surface))
         for i in idx:
-            ax.annotate(f"{int(fits['n_points'][i])} pts", (fits["stress"][i], fits["phi_m"][i]),
+            free = "free" if fits["alpha_err"][i] > 0 else "fixed"
+            ax.annotate(f"{int(fits['n_points'][i])} pts, α {free}", (fits["stress"][i], fits["phi_m"][i]),
                         textcoords="offset points", xytext=(6, -10), fontsize=7, color="0.35")
     ax.set_xscale("log")
     ax.set_xlabel(STRESS_LABEL)
@@ -267,7 +270,7 @@ def fig_flow_curves(s):
     if not pts:
         return None, "no points"
     n = len(s["surfaces"])
-    fig, axes = plt.subplots(2, n, figsize=(4.8 * n, 6.6), squeeze=False, sharex="col")
+    fig, axes = plt.subplots(2, n, figsize=(6.8 * n, 6.6), squeeze=False, sharex="col")
     for col, surface in enumerate(s["surfaces"]):
         ax_rate, ax_eta = axes[0, col], axes[1, col]
         phis = sorted({float(pts["phi"][i]) for i in rows(pts, surface=surface)})
@@ -311,7 +314,7 @@ def fig_flow_curves(s):
         handles, labels = ax_rate.get_legend_handles_labels()
         handles.append(Line2D([], [], color="0.3", ls="none", marker="x", mew=1.6))
         labels.append("jammed (rate 0)")
-        ax_rate.legend(handles, labels, loc="upper left", fontsize=7.5)
+        ax_rate.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7.5)
         lo, hi = ax_eta.get_xlim()
         ax_eta.set_xlim(lo / 1.5, hi * 1.5)
     fig.tight_layout(rect=(0, 0.05, 1, 1))
@@ -387,6 +390,7 @@ def matched_axes(s, axes, quantities, logs):
             ax.set_yscale("log")
         ax.set_xlabel(DPHI_LABEL)
         ax.set_ylabel(label)
+        ax.xaxis.set_major_locator(ticker.MaxNLocator(5))
 
 
 def legend_handles(s):
@@ -412,7 +416,7 @@ def fig_matched(s):
     if not has_matched(s):
         return None, "no phi_m, hence no dphi"
     fig, axes = plt.subplots(1, 3, figsize=(12.6, 3.9),
-                             gridspec_kw={"width_ratios": [1, 1, 0.62]})
+                             gridspec_kw={"width_ratios": [1, 1, 0.5]})
     matched_axes(s, axes[:2], [("eta_r", ETA_LABEL), ("mu_macro", r"$\mu = \Sigma_{xy}/P$")],
                  [True, False])
     axes[2].axis("off")
