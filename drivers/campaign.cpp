@@ -440,7 +440,9 @@ int command_campaign(int argc, char** argv) {
   }
   Settings s = read_settings(argc, argv);
   reject_unused_options();
-  require_one_rank("campaign");
+  if (world_rank_count() > 1)
+    throw OptionError("`thicken campaign` is a process pool and runs on one rank; give -campaign_ranks R "
+                      "to run each simulation under mpiexec -n R");
   if (s.file.empty())
     throw OptionError("thicken campaign: no campaign file given (thicken campaign <file.yaml> [run|status|slurm])");
   if (s.action != "run" && s.action != "status" && s.action != "slurm")

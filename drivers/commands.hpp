@@ -14,6 +14,9 @@ int command_bench();
 int command_analyze(int argc, char** argv);
 // The campaign file and action are the bare arguments among argv (thicken campaign f.yaml run).
 int command_campaign(int argc, char** argv);
+// Run files and directories, and the plot target, are the bare arguments.
+int command_sweep(int argc, char** argv);
+int command_plot(int argc, char** argv);
 
 // Exit status of a run stopped by a fatal numerical fault (NaN, failed solve).
 constexpr int kExitFault = 3;
