@@ -1,6 +1,7 @@
 // The resistance problem on PETSc: R_FU as a sparse symmetric matrix with block size 3,
 // solved with KSP. Defaults: CG preconditioned by a sparse Cholesky factorisation (PETSc's
-// own on AIJ with AMD ordering on one rank, MUMPS on SBAIJ across ranks), refactorised every
+// own on AIJ with AMD ordering on one rank below kMumpsFromParticles, MUMPS on SBAIJ above
+// and across ranks), refactorised every
 // -pc_lag assemblies (a failed lagged solve is refactorised and retried). Every -ksp_*, -pc_*
 // and -mat_type option overrides them. The nonzero pattern (and so the symbolic
 // factorisation) is kept while the pair list is unchanged.
@@ -24,7 +25,10 @@ struct SolverLag {
 
 class PetscResistanceSolver : public ResistanceSolver {
  public:
-  PetscResistanceSolver(MPI_Comm comm, int pc_lag);
+  // particles: the size of the system, which picks the default factorisation (below).
+  PetscResistanceSolver(MPI_Comm comm, int pc_lag, long particles = 0);
+  // From this many particles up, one rank also factorises with MUMPS on SBAIJ storage.
+  static constexpr long kMumpsFromParticles = 6000;
   ~PetscResistanceSolver() override;
   PetscResistanceSolver(const PetscResistanceSolver&) = delete;
   PetscResistanceSolver& operator=(const PetscResistanceSolver&) = delete;

@@ -35,20 +35,22 @@ void from_vec(Vec v, std::vector<double>& out) {
 
 }  // namespace
 
-PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag)
+PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, long particles)
     : comm_(comm), pc_lag_(pc_lag < 1 ? 1 : pc_lag) {
   int size = 1;
   MPI_Comm_size(comm_, &size);
-  // Defaults measured with `thicken bench` (docs/performance.md): on one rank PETSc's own
-  // Cholesky of AIJ storage with AMD ordering (CG around a lagged MUMPS factor is 1.6× slower
-  // at N = 10³); across ranks MUMPS on SBAIJ. CG around the factor makes a lagged one safe.
-  default_type_ = size == 1 ? MATAIJ : MATSBAIJ;
+  // Defaults measured with `thicken bench` (docs/performance.md): on one rank and N = 10³
+  // PETSc's own Cholesky of AIJ storage with AMD ordering (CG around a lagged MUMPS factor is
+  // 1.6× slower); from N ≈ 10⁴, and across ranks, MUMPS on SBAIJ (1.2× faster than PETSc's at
+  // N = 10⁴, 1.7× at 4·10⁴). CG around the factor makes a lagged one safe.
+  const bool petsc_factor = size == 1 && particles < kMumpsFromParticles;
+  default_type_ = petsc_factor ? MATAIJ : MATSBAIJ;
   check(KSPCreate(comm_, &ksp_), "KSPCreate");
   check(KSPSetType(ksp_, KSPCG), "KSPSetType");
   PC pc;
   check(KSPGetPC(ksp_, &pc), "KSPGetPC");
   check(PCSetType(pc, PCCHOLESKY), "PCSetType");
-  if (size == 1) {
+  if (petsc_factor) {
     check(PCFactorSetMatSolverType(pc, MATSOLVERPETSC), "PCFactorSetMatSolverType");
     check(PCFactorSetMatOrderingType(pc, MATORDERINGAMD), "PCFactorSetMatOrderingType");
   } else {

@@ -436,4 +436,119 @@ TEST_F(Checkpoints, JobscriptsAreValidAndResubmitOnlyOnStatus75) {
   EXPECT_EQ(lines, 1) << "dry run must not submit";
 }
 
+
+// ---- Runs decomposed over MPI ranks (issue 4/5) --------------------------------------------
+
+// The same short run under mpiexec -n P. N = 200 at φ = 0.72 leaves room for 4 slabs.
+const std::string kParallelArgs = "-N 200 -phi 0.72 -stress 10 -mu_r 0.3 -steady_from 0.002 -progress_every 0.5";
+
+Result run_ranks(const std::string& dir, int ranks, const std::string& args) {
+  return thicken_test::run_thicken(dir, thicken_exe(), args, dir + "/last.log",
+                                   "mpiexec --oversubscribe --allow-run-as-root -n " + std::to_string(ranks));
+}
+
+// Largest |a − b| / max|a| over every column (relative to the column's scale).
+double worst_relative(const RunData& a, const RunData& b, std::string* where) {
+  double worst = 0;
+  for (const auto& [name, x] : a.series) {
+    const std::vector<double>& y = b.series.at(name);
+    if (x.size() != y.size() || name.rfind("ksp_", 0) == 0 || name == "power_residual" || name == "step_rejections")
+      continue;  // solver internals differ between factorisations; rows are checked apart
+    double scale = 0;
+    for (double v : x) scale = std::max(scale, std::abs(v));
+    for (std::size_t k = 0; k < x.size(); ++k) {
+      const double rel = scale > 0 ? std::abs(x[k] - y[k]) / scale : 0;
+      if (rel > worst) {
+        worst = rel;
+        *where = name + "[" + std::to_string(k) + "]";
+      }
+    }
+  }
+  return worst;
+}
+
+class ParallelRuns : public ::testing::Test {
+ protected:
+  std::string dir;
+  void SetUp() override {
+    if (std::system("command -v mpiexec > /dev/null 2>&1") != 0) GTEST_SKIP() << "no mpiexec on PATH";
+    drop_mpi_environment();
+    dir = make_temp_dir();
+    ASSERT_FALSE(dir.empty());
+  }
+  void TearDown() override {
+    if (HasFailure()) std::printf("[parallel] kept %s for inspection\n", dir.c_str());
+    else if (!dir.empty() && std::system(("rm -rf '" + dir + "'").c_str()) != 0) std::printf("could not remove %s\n", dir.c_str());
+  }
+};
+
+// The run on 2 and 4 ranks equals the run on 1 to round-off, row by row (~60 steps with
+// pair-list rebuilds), with the same contact counts; the final snapshot is in id order.
+TEST_F(ParallelRuns, TwoAndFourRanksReproduceOneRank) {
+  ASSERT_EQ(run_ranks(dir, 1, "run " + kParallelArgs + " -strain 0.012 -output p1").status, 0);
+  const RunData one = read_run(dir + "/p1.h5");
+  ASSERT_GT(one.series.at("step").size(), 40u);
+  for (int ranks : {2, 4}) {
+    const std::string name = "p" + std::to_string(ranks);
+    const Result r = run_ranks(dir, ranks, "run " + kParallelArgs + " -strain 0.012 -output " + name);
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_NE(r.output.find(std::to_string(ranks) + " ranks: slabs along y"), std::string::npos) << r.output;
+    const RunData many = read_run(dir + "/" + name + ".h5");
+    ASSERT_EQ(many.series.at("step").size(), one.series.at("step").size());
+    EXPECT_EQ(many.series.at("contacts"), one.series.at("contacts"));
+    std::string where;
+    const double worst = worst_relative(one, many, &where);
+    EXPECT_LT(worst, 1e-9) << "at " << where;
+    double dpos = 0;
+    const auto &a = one.last.at("position"), &b = many.last.at("position");
+    ASSERT_EQ(a.size(), b.size());
+    for (std::size_t k = 0; k < a.size(); ++k) dpos = std::max(dpos, std::abs(a[k] - b[k]));
+    EXPECT_LT(dpos, 1e-9);
+    std::printf("[measured] %d ranks vs 1: largest relative difference %.2g (%s), final positions %.2g\n", ranks,
+                worst, where.c_str(), dpos);
+  }
+}
+
+// Restart on the rank count of the checkpoint: bit for bit with a deterministic parallel
+// solver (block Jacobi + Cholesky; MUMPS itself differs from run to run at the 1e-13 level).
+TEST_F(ParallelRuns, RestartOnTwoRanksIsBitForBitWithADeterministicSolver) {
+  const std::string solver = " -pc_type bjacobi -sub_pc_type cholesky -mat_type aij";
+  ASSERT_EQ(run_ranks(dir, 2, "run " + kParallelArgs + solver + " -strain 0.012 -output u").status, 0);
+  ASSERT_EQ(run_ranks(dir, 2, "run " + kParallelArgs + solver + " -strain 0.006 -output h").status, 0);
+  const Result r = run_ranks(dir, 2, "run -restart h.chk.h5 -strain 0.012" + solver);
+  ASSERT_EQ(r.status, 0) << r.output;
+  expect_identical(read_run(dir + "/u.h5"), read_run(dir + "/h.h5"));
+}
+
+// A checkpoint written on 2 ranks continues on 1 and on 4 (redistributed, refactorised),
+// matching the uninterrupted 2-rank run to round-off; no row is lost or repeated.
+TEST_F(ParallelRuns, RestartOnAnotherRankCountMatchesToRoundOff) {
+  ASSERT_EQ(run_ranks(dir, 2, "run " + kParallelArgs + " -strain 0.012 -output u").status, 0);
+  ASSERT_EQ(run_ranks(dir, 2, "run " + kParallelArgs + " -strain 0.006 -output h").status, 0);
+  const RunData ref = read_run(dir + "/u.h5");
+  for (int ranks : {1, 4}) {
+    const std::string name = "h" + std::to_string(ranks);
+    for (const char* suffix : {".h5", ".chk.h5"})
+      ASSERT_EQ(std::system(("cp '" + dir + "/h" + suffix + "' '" + dir + "/" + name + suffix + "'").c_str()), 0);
+    const Result r = run_ranks(dir, ranks, "run -restart " + name + ".chk.h5 -strain 0.012");
+    ASSERT_EQ(r.status, 0) << r.output;
+    const RunData got = read_run(dir + "/" + name + ".h5");
+    const std::vector<double>& step = got.series.at("step");
+    ASSERT_EQ(step.size(), ref.series.at("step").size());
+    for (std::size_t k = 0; k < step.size(); ++k) ASSERT_EQ(step[k], double(k)) << "row " << k;
+    std::string where;
+    const double worst = worst_relative(ref, got, &where);
+    EXPECT_LT(worst, 1e-9) << "at " << where;
+    std::printf("[measured] 2-rank checkpoint continued on %d: largest relative difference %.2g (%s)\n", ranks,
+                worst, where.c_str());
+  }
+}
+
+TEST_F(ParallelRuns, TooManyRanksForTheBoxIsRefusedClearly) {
+  const Result r = run_ranks(dir, 4, "run -N 20 -phi 0.74 -strain 0.01 -output small");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("too many MPI ranks for this box"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("at most 3 ranks"), std::string::npos) << r.output;
+}
+
 }  // namespace
