@@ -384,7 +384,7 @@ TEST_F(Checkpoints, RunRefusesToOverwriteWithoutForce) {
 // passes -restart when a checkpoint exists. sbatch and thicken are stand-ins.
 TEST_F(Checkpoints, JobscriptsAreValidAndResubmitOnlyOnStatus75) {
   const std::string src = THICKEN_SOURCE_DIR;
-  for (const char* f : {"run.slurm", "sweep.slurm", "thicken-job.sh"})
+  for (const char* f : {"run.slurm", "sweep.slurm", "strong-scaling.slurm", "thicken-job.sh"})
     EXPECT_EQ(std::system(("bash -n '" + src + "/jobscripts/" + f + "'").c_str()), 0) << f;
   std::ofstream(dir + "/sbatch") << "#!/bin/bash\necho \"$* RESUBMITS=$RESUBMITS\" >> sbatch.log\n";
   // Stand-in thicken: with WAIT_FOR_USR1 set it waits for SIGUSR1, then leaves a checkpoint
@@ -542,6 +542,33 @@ TEST_F(ParallelRuns, RestartOnAnotherRankCountMatchesToRoundOff) {
     std::printf("[measured] 2-rank checkpoint continued on %d: largest relative difference %.2g (%s)\n", ranks,
                 worst, where.c_str());
   }
+}
+
+// The strong-scaling jobscript runs bench over 1..P ranks and tabulates the BENCH lines.
+TEST_F(ParallelRuns, StrongScalingJobscriptWritesItsTable) {
+  const std::string src = THICKEN_SOURCE_DIR;
+  const std::string cmd = "cd '" + dir + "' && THICKEN='" + thicken_exe() + "' THICKEN_HOME='" + src +
+                          "' RANKS=2 LAUNCH='mpiexec --oversubscribe --allow-run-as-root -n 2' "
+                          "ARGS='-N 300 -phi 0.74 -stress 10' STEPS=3 WARMUP=0 NAME=ss bash '" + src +
+                          "/jobscripts/strong-scaling.slurm' > job.out 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir + "/job.out");
+  std::istringstream table(slurp(dir + "/ss.tsv"));
+  std::string header, line;
+  std::getline(table, header);
+  EXPECT_EQ(header.rfind("ranks\tN\tms_per_step", 0), 0u) << header;
+  int rows = 0;
+  while (std::getline(table, line)) {
+    std::istringstream row(line);
+    int ranks = 0, N = 0;
+    double ms = 0;
+    row >> ranks >> N >> ms;
+    EXPECT_EQ(ranks, rows == 0 ? 1 : 2) << line;
+    EXPECT_EQ(N, 300) << line;
+    EXPECT_GT(ms, 0) << line;
+    ++rows;
+  }
+  EXPECT_EQ(rows, 2) << slurp(dir + "/ss.tsv");
+  EXPECT_NE(slurp(dir + "/ss.log").find("Summary of Stages"), std::string::npos) << "-log_view stages missing";
 }
 
 TEST_F(ParallelRuns, TooManyRanksForTheBoxIsRefusedClearly) {

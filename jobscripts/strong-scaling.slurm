@@ -1,0 +1,48 @@
+#!/bin/bash
+# Strong scaling of one state over 1, 2, 4, ..., P ranks in one job: `thicken bench
+# -bench_scaling strong` times the same packing on the first k ranks for each k and prints one
+# BENCH line per k (time per step, stage split, KSP iterations, efficiency T1 / (k Tk)).
+# This script collects them into <NAME>.tsv. Weak scaling: MODE=weak (N per rank fixed).
+#
+#   sbatch --ntasks=16 --export=ALL,NAME=strong-4e4,ARGS="-N 40000 -phi 0.76 -stress 50 -mu_r 0.3" strong-scaling.slurm
+#   DRY_RUN=1 bash strong-scaling.slurm     # prints the command instead of running it
+#
+#SBATCH --job-name=thicken-scaling
+#SBATCH --ntasks=16
+#SBATCH --cpus-per-task=1
+#SBATCH --exclusive
+#SBATCH --time=02:00:00
+#SBATCH --output=%x-%j.out
+
+set -u
+
+# ---- site settings: edit or pass with --export ------------------------------------------
+THICKEN_HOME=${THICKEN_HOME:-$HOME/thicken}
+THICKEN=${THICKEN:-$THICKEN_HOME/build/thicken}
+RANKS=${RANKS:-${SLURM_NTASKS:-16}}
+LAUNCH=${LAUNCH:-srun -n $RANKS}           # or "mpiexec -n $RANKS"
+# ---- the benchmark ------------------------------------------------------------------------
+NAME=${NAME:-strong-scaling}
+MODE=${MODE:-strong}
+ARGS=${ARGS:--N 40000 -phi 0.76 -stress 50 -mu_r 0.3}
+STEPS=${STEPS:-10}
+WARMUP=${WARMUP:-0.0005}
+
+cd "${SLURM_SUBMIT_DIR:-.}" || exit 1
+# ARGS and LAUNCH are split into words on purpose.
+# shellcheck disable=SC2086
+cmd=($LAUNCH "$THICKEN" bench $ARGS -bench_steps "$STEPS" -bench_warmup_strain "$WARMUP" -bench_scaling "$MODE" -log_view)
+if [ -n "${DRY_RUN:-}" ]; then
+  echo "${cmd[*]} > $NAME.log"
+  echo "grep ^BENCH $NAME.log -> $NAME.tsv"
+  exit 0
+fi
+"${cmd[@]}" > "$NAME.log" 2>&1
+status=$?
+{
+  printf 'ranks\tN\tms_per_step\tcpu_ms_per_step\tsolve_ms\tassembly_ms\tcomm_ms\tksp_its\tefficiency\n'
+  grep '^BENCH' "$NAME.log" | sed 's/[A-Za-z_]*=/ /g' | awk '{printf "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n", $3, $2, $4, $5, $12, $11, $15, $8, $16}'
+} > "$NAME.tsv"
+echo "thicken bench ($MODE scaling, up to $RANKS ranks): status $status, table $NAME.tsv"
+cat "$NAME.tsv"
+exit $status
