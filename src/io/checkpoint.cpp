@@ -17,7 +17,7 @@ namespace thicken {
 namespace {
 
 constexpr const char* kFormat = "thicken checkpoint";
-constexpr std::int64_t kFormatVersion = 1;
+constexpr std::int64_t kFormatVersion = 2;  // 2: owner ranks and slab cuts (MPI decomposition)
 
 // 64-bit FNV-1a over everything the checkpoint stores, in the order it is stored.
 struct Fnv1a {
