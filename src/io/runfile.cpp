@@ -341,6 +341,23 @@ void RunFile::write_snapshot(const State& s, const Evaluation* e) {
       mu_s.push_back(r.mu_s);
     }
   }
+  // Per particle, for ParaView: the net contact force (normal + sliding) and the number of
+  // contacts. F on i = −|F^n| n + F^t with n from i to the nearest image of j.
+  std::vector<Vec2> contact_force(p.size(), Vec2::Zero());
+  std::vector<double> contact_count(p.size(), 0.0);
+  if (e) {
+    for (const ContactRecord& r : e->forces.contacts) {
+      const Pair& q = s.pairs.pairs()[r.pair];
+      const Vec2 n = s.box.separation(p.pos[q.i], p.pos[q.j]).d.normalized();
+      const Vec2 F = -r.fn * n + r.Ft;
+      contact_force[q.i] += F;
+      contact_force[q.j] -= F;
+      contact_count[q.i] += 1;
+      contact_count[q.j] += 1;
+    }
+  }
+  dataset(g, "contact_force", flat(contact_force), 2);
+  dataset(g, "contact_count", contact_count);
   dataset(c, "i", ci);
   dataset(c, "j", cj);
   dataset(c, "delta", delta);

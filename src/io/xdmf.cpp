@@ -47,6 +47,8 @@ void write_xdmf(const std::string& xdmf_path, const std::string& h5_path,
                               {"orientation", "Scalar", 1, "Float"},
                               {"velocity", "Vector", 2, "Float"},
                               {"omega", "Scalar", 1, "Float"},
+                              {"contact_force", "Vector", 2, "Float"},
+                              {"contact_count", "Scalar", 1, "Float"},
                               {"id", "Scalar", 1, "Int"}};
       for (const Field& f : fields) {
         out << "    <Attribute Name=\"" << f.name << "\" AttributeType=\"" << f.kind

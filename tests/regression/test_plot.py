@@ -186,12 +186,22 @@ class PlotRunTest(unittest.TestCase):
                 self.assertAlmostEqual(float(g.find("Time").get("Value")),
                                        f["snapshots"][index].attrs["strain"], places=12)
                 items = g.findall(".//DataItem")
-                self.assertEqual(len(items), 6)  # position + 5 point fields
+                self.assertEqual(len(items), 8)  # position + 7 point fields
                 for item in items:
                     name, path = item.text.strip().split(":")
                     self.assertEqual(name, "X.h5")
                     dims = tuple(int(d) for d in item.get("Dimensions").split())
                     self.assertEqual(f[path].shape, dims, path)
+            # The per-particle contact forces of the last snapshot: Newton's third law makes
+            # them sum to zero; they match the per-pair records (count, largest |F|).
+            import numpy as np
+            last = f["snapshots"][str(len(f["snapshots"]) - 1)]
+            force, count = last["contact_force"][:], last["contact_count"][:]
+            fn = last["contacts/fn"][:]
+            self.assertGreater(len(fn), 0, "the test run should end with contacts")
+            self.assertEqual(count.sum(), 2 * len(fn))
+            self.assertLess(np.abs(force.sum(axis=0)).max(), 1e-9 * max(fn.max(), 1e-300))
+            self.assertGreater(np.linalg.norm(force, axis=1).max(), 0.1 * fn.max())
 
     def test_missing_file(self):
         p = self.plot_run(["does_not_exist.h5"])
