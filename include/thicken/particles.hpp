@@ -20,6 +20,15 @@ struct Particles {
 
   int size() const { return static_cast<int>(pos.size()); }  // owned + ghosts
   int owned() const { return size() - ghosts; }
+  // Particle k takes the state of particle i of `from`.
+  void copy_from(int k, const Particles& from, int i) {
+    id[k] = from.id[i];
+    pos[k] = from.pos[i];
+    radius[k] = from.radius[i];
+    psi[k] = from.psi[i];
+    U[k] = from.U[i];
+    W[k] = from.W[i];
+  }
   void resize(int n) {
     id.resize(n);
     pos.resize(n, Vec2::Zero());

@@ -50,12 +50,7 @@ void permute(Particles& p, int first, const std::vector<int>& order,
   for (const auto* f : fields) old_fields.push_back(*f);
   for (std::size_t k = 0; k < order.size(); ++k) {
     const int to = first + static_cast<int>(k), from = first + order[k];
-    p.id[to] = old.id[from];
-    p.pos[to] = old.pos[from];
-    p.radius[to] = old.radius[from];
-    p.psi[to] = old.psi[from];
-    p.U[to] = old.U[from];
-    p.W[to] = old.W[from];
+    p.copy_from(to, old, from);
     for (std::size_t m = 0; m < fields.size(); ++m)
       for (int c = 0; c < 3; ++c) (*fields[m])[3 * to + c] = old_fields[m][3 * from + c];
   }
@@ -361,18 +356,12 @@ void SlabDomain::distribute(const State& whole, State& local, const std::vector<
   for (const auto* f : fields) whole_fields.push_back(*f);
   Particles& p = local.particles;
   p = Particles{};
-  std::vector<std::vector<double>*> none;
   std::vector<int> index_of(w.size(), -1), ghost_owner;
   auto take = [&](int i, bool with_fields) {
     index_of[i] = p.size();
     p.resize(p.size() + 1);
     const int k = p.size() - 1;
-    p.id[k] = w.id[i];
-    p.pos[k] = w.pos[i];
-    p.radius[k] = w.radius[i];
-    p.psi[k] = w.psi[i];
-    p.U[k] = w.U[i];
-    p.W[k] = w.W[i];
+    p.copy_from(k, w, i);
     for (std::size_t m = 0; m < fields.size(); ++m) {
       fields[m]->resize(3 * p.size(), 0.0);
       for (int c = 0; c < 3; ++c)
