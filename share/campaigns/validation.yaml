@@ -1,13 +1,16 @@
 # The validation campaign of issue 8: mu_s = 1 and four surface conditions (those of
-# share/examples/*.yaml), phi = 0.70 ... 0.82 in steps of 0.02 with 0.77 and 0.79 added near
-# jamming, sigma~ = 1, 10, 100, one seed: 4 x 9 x 3 = 108 runs, plus a finite-size check.
+# share/examples/*.yaml), phi = 0.70 ... 0.82 in steps of 0.02, sigma~ = 1, 10, 100, one seed:
+# 4 x 7 x 3 = 84 runs, plus a finite-size check. Strain 2 (steady state from 0.5) keeps the
+# whole campaign near 2 core-hours; add 0.77 and 0.79 (and raise -strain: the campaign then
+# continues the finished runs from their checkpoints) for a denser grid near jamming.
 #   build/thicken campaign share/campaigns/validation.yaml run      # local, 2 at a time on 2 cores
 #   build/thicken campaign share/campaigns/validation.yaml status
 #   build/thicken campaign share/campaigns/validation.yaml slurm    # or as a SLURM job array
 # Runs go to validation/<surface>/phi<phi>_s<stress>_seed1 (docs/user-guide.md, "Campaigns").
 #
-# N = 128 and strain 3 (steady state from strain 1) are chosen so that the whole campaign
-# fits in a few hours on 2 cores. Measured on the 2-core development machine (2026-12-16,
+# N = 128 was chosen so that the whole campaign fits in a few hours on 2 cores (first sized
+# for strain 3 and 9 values of phi, the estimate below; 2/3 of the strain and 7/9 of the phi
+# values bring it to ~2 core-hours). Measured on the 2-core development machine (2026-12-16,
 # shared, load average 3-7, N = 128, strain 0.1 each, `nice`):
 #   phi 0.72 sigma 10 textured   1.9 ms/step   6.4e3 steps/strain   ->  12 s per unit strain
 #   phi 0.76 sigma 10 mu_r 0     1.8 ms/step  10.9e3 steps/strain   ->  20 s
@@ -26,13 +29,13 @@ surfaces:
   mu_r0.3: {mu_r: 0.3}
   mu_r0.5: {mu_r: 0.5}
   textured: {mu_r_texture: sin4, friction_rule: min}
-phi: [0.70, 0.72, 0.74, 0.76, 0.77, 0.78, 0.79, 0.80, 0.82]
+phi: [0.70, 0.72, 0.74, 0.76, 0.78, 0.80, 0.82]
 stress: [1, 10, 100]
 seeds: [1]
 N: 128
 mu_s: 1
-strain: 3
-steady_from: 1
+strain: 2
+steady_from: 0.5
 snapshot_every: 0.25
 checkpoint_every_strain: 0.5
 extra:
