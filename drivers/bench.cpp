@@ -5,7 +5,7 @@
 #include "thicken/dynamics.hpp"
 #include "thicken/options.hpp"
 #include "thicken/petsc_solver.hpp"
-#include "thicken/slab_domain.hpp"
+#include "thicken/spatial_domain.hpp"
 #include "thicken/stages.hpp"
 #include <petscsys.h>
 #include <sys/resource.h>
@@ -55,7 +55,7 @@ struct BenchResult {
 // Times b.steps steps of the state of p on the ranks of comm (after the warm-up strain).
 BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bool check_options) {
   PetscResistanceSolver solver(comm, p.pc_lag, p.N);
-  SlabDomain domain(comm, p);
+  SpatialDomain domain(comm, p);
   const Configuration c = initial_configuration(p);
   State whole(p), s(p);
   whole.box = c.box;

@@ -8,7 +8,7 @@
 #include "thicken/packing.hpp"
 #include "thicken/petsc_solver.hpp"
 #include "thicken/run_lock.hpp"
-#include "thicken/slab_domain.hpp"
+#include "thicken/spatial_domain.hpp"
 #include "thicken/stages.hpp"
 #include <petscsys.h>
 #include <cmath>
@@ -157,7 +157,7 @@ int command_run() {
 
   const bool root = is_root();
   // Every rank holds the whole initial configuration (or checkpoint) and keeps its slab.
-  SlabDomain domain(PETSC_COMM_WORLD, p);
+  SpatialDomain domain(PETSC_COMM_WORLD, p);
   State s(p);
   Dynamics dyn(p, solver, domain);
   RunBookkeeping book;
@@ -217,10 +217,11 @@ int command_run() {
                     ? ("sin4 texture, " + std::string(to_string(p.friction_rule)) + " rule").c_str()
                     : format_number(p.mu_r).c_str(),
                 p.strain, p.output.c_str());
+  const double imbalance = domain.imbalance(s.particles);  // collective
   if (root && size > 1)
-    std::printf("  %d ranks: slabs along y, %.0f%% above the mean particle count at most, %d ghosts on rank 0\n",
-                size, 100 * (domain.imbalance(s.particles) - 1), s.particles.ghosts);
-  else domain.imbalance(s.particles);  // collective
+    std::printf("  %d ranks: %s, %.0f%% above the mean particle count at most, %d ghosts on rank 0\n", size,
+                domain.uses_cells() ? "METIS partition of cells one pair reach wide" : "slabs along y",
+                100 * (imbalance - 1), s.particles.ghosts);
 
   JamDetector jam(p.jam_rate, p.jam_steps);
   jam.restore(book.jam_slow_steps);

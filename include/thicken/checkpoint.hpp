@@ -8,7 +8,7 @@
 #include "thicken/dynamics.hpp"
 #include "thicken/petsc_solver.hpp"
 #include "thicken/runfile.hpp"
-#include "thicken/slab_domain.hpp"
+#include "thicken/spatial_domain.hpp"
 #include <cstdint>
 #include <stdexcept>
 #include <string>
@@ -47,7 +47,7 @@ struct Checkpoint {
   std::int64_t step = 0;
   Particles particles;         // id, position, radius, ψ, last Ũ and W̃ (in id order)
   std::vector<std::int64_t> owner;  // rank owning each particle when written
-  std::vector<double> cuts;    // slab boundaries in y (ranks + 1 values)
+  std::vector<double> partition;  // SpatialDomain::partition(): slab cuts or cell owners
   SavedPairs pairs;
   std::vector<Vec2> moved;     // pair-list displacements since its build, per particle
   double strain_at_build = 0;
@@ -61,13 +61,13 @@ struct Checkpoint {
 // of the domain (collective): complete on rank 0, empty elsewhere.
 Checkpoint capture_checkpoint(const Params& p, const std::string& run_id, const State& s,
                               const Dynamics& dyn, const PetscResistanceSolver& solver,
-                              const SlabDomain& domain, const RunBookkeeping& run);
+                              const SpatialDomain& domain, const RunBookkeeping& run);
 // Puts a checkpoint (read on every rank) back into a State made for its parameters, the
 // Dynamics, the solver and the domain; on the rank count it was written with, the next
 // begin_step continues bit for bit as the original run did, on another one to round-off
 // (the particles are redistributed and the preconditioner is refactorised).
 void restore_checkpoint(const Checkpoint& c, State& s, Dynamics& dyn, PetscResistanceSolver& solver,
-                        SlabDomain& domain);
+                        SpatialDomain& domain);
 
 std::string checkpoint_path(const std::string& output);           // <output>.chk.h5
 std::string previous_checkpoint_path(const std::string& output);  // <output>.chk.prev.h5

@@ -1,7 +1,7 @@
 // How the dynamics see the spatial decomposition (architecture.md, "Decomposition"): the
 // particles this rank owns and the ghosts it holds, the reductions over ranks, and the
 // exchanges that keep ghosts equal to their owners. The base class is the one-rank case,
-// where every call is trivial; SlabDomain (slab_domain.hpp) decomposes across MPI ranks.
+// where every call is trivial; SpatialDomain (spatial_domain.hpp) decomposes across MPI ranks.
 //
 // The contract the dynamics rely on: ghosts are exact copies of their owners' positions,
 // orientations and velocities (so a pair between an owned particle and a ghost is evaluated

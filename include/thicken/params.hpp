@@ -47,8 +47,9 @@ struct Params {
   int jam_steps = 200;             // ... for this many consecutive steps: shear jammed
   int pc_lag = 2;                  // refactorise every pc_lag assemblies (2: once per Heun step)
 
-  // Parallel decomposition (slab_domain.hpp)
+  // Parallel decomposition (spatial_domain.hpp)
   double balance_tolerance = 0.1;  // recut the slabs when max/mean owned particles exceeds 1 + this
+  std::string partition = "auto";  // slabs | metis | auto (slabs unless thinner than the pair reach)
 
   // Output
   std::string output = "thicken_run";

@@ -184,7 +184,7 @@ void visit(Io& io, C& c) {
   io.array("owner", c.owner);
 
   io.group("decomposition");
-  io.array("cuts", c.cuts);
+  io.array("partition", c.partition);
 
   io.group("pairs");
   io.array("id_i", c.pairs.id_i);
@@ -243,7 +243,7 @@ void check_consistent(const Checkpoint& c) {
     bad("pair arrays of different lengths");
   if (!c.moved.empty() && c.moved.size() != n) bad("pair-list displacements not one per particle");
   if (c.owner.size() != n) bad("owner ranks not one per particle");
-  if (c.cuts.size() != static_cast<std::size_t>(c.ranks) + 1) bad("slab boundaries not ranks + 1");
+  if (c.partition.empty()) bad("no partition of the ranks");
   for (const auto* v : {&c.dynamics.start_VE, &c.dynamics.start_VP, &c.dynamics.start_V,
                         &c.dynamics.predictor_VE, &c.dynamics.predictor_VP, &c.dynamics.predictor_V})
     if (!v->empty() && v->size() != 3 * n) bad("warm-start vector not 3 per particle");
@@ -311,7 +311,7 @@ SolverLag gather_lag(const SolverLag& mine, MPI_Comm comm) {
 
 Checkpoint capture_checkpoint(const Params& p, const std::string& run_id, const State& s,
                               const Dynamics& dyn, const PetscResistanceSolver& solver,
-                              const SlabDomain& domain, const RunBookkeeping& run) {
+                              const SpatialDomain& domain, const RunBookkeeping& run) {
   const DynamicsMemory m = dyn.memory();
   GatheredState g(p);
   domain.gather(s, nullptr, {&m.start_VE, &m.start_VP, &m.start_V, &m.predictor_VE, &m.predictor_VP, &m.predictor_V},
@@ -327,7 +327,7 @@ Checkpoint capture_checkpoint(const Params& p, const std::string& run_id, const 
   c.step = g.state.step;
   c.particles = g.state.particles;
   c.owner.assign(g.owner.begin(), g.owner.end());
-  c.cuts = domain.cuts();
+  c.partition = domain.partition();
   const auto& ids = c.particles.id;
   for (const Pair& q : g.state.pairs.pairs()) {
     c.pairs.id_i.push_back(ids[q.i]);
@@ -352,7 +352,7 @@ Checkpoint capture_checkpoint(const Params& p, const std::string& run_id, const 
 }
 
 void restore_checkpoint(const Checkpoint& c, State& s, Dynamics& dyn, PetscResistanceSolver& solver,
-                        SlabDomain& domain) {
+                        SpatialDomain& domain) {
   State whole(c.params);
   whole.box = c.box;
   whole.time = c.time;
@@ -388,7 +388,7 @@ void restore_checkpoint(const Checkpoint& c, State& s, Dynamics& dyn, PetscResis
   std::vector<std::vector<double>*> fields;
   for (auto* f : {&m.start_VE, &m.start_VP, &m.start_V, &m.predictor_VE, &m.predictor_VP, &m.predictor_V})
     if (!f->empty()) fields.push_back(f);
-  domain.distribute(whole, s, owner, same_ranks ? c.cuts : std::vector<double>{}, fields);
+  domain.distribute(whole, s, owner, same_ranks ? c.partition : std::vector<double>{}, fields);
   dyn.restore(m);
   // The saved factor's rows follow the saved ownership; elsewhere the first assembly refactorises.
   if (same_ranks) solver.restore_lag(c.solver);

@@ -144,6 +144,8 @@ PetscErrorCode read_into(Params& p, std::string& mix, std::string& tex_r, std::s
   PetscCall(str("-integrator", "time integrator: heun | euler", integ, PetscOptionsObject));
   PetscCall(str("-init", "initial configuration: a run/pack .h5 file or a text file", p.init, PetscOptionsObject));
   PetscCall(str("-output", "run name: writes <name>.h5", p.output, PetscOptionsObject));
+  PetscCall(str("-partition", "MPI decomposition: auto | slabs | metis (cells; auto: slabs unless thinner than the pair reach)",
+                p.partition, PetscOptionsObject));
   PetscCall(str("-restart", "continue from the checkpoint <name>.chk.h5 (appends to <name>.h5)", p.restart, PetscOptionsObject));
   PetscBool force = p.force ? PETSC_TRUE : PETSC_FALSE;
   PetscCall(PetscOptionsBool("-force", "overwrite an existing run file", "", force, &force, nullptr));
@@ -182,7 +184,7 @@ OptionKind check_option_value(const std::string& name, const std::string& value)
     return OptionKind::integer;
   }
   for (const char* t : {"mixture", "mu_r_texture", "mu_s_texture", "friction_rule", "integrator", "init",
-                        "output", "restart"})
+                        "output", "restart", "partition"})
     if (name == t) return OptionKind::text;
   if (name == "force") return OptionKind::flag;
   return OptionKind::unknown;
@@ -199,6 +201,8 @@ Params read_params(const Params& defaults) {
   if (mix != "number" && mix != "area")
     throw OptionError("option -mixture: '" + mix + "' is not a mixture; allowed: number, area");
   p.mixture = mix;
+  if (p.partition != "auto" && p.partition != "slabs" && p.partition != "metis")
+    throw OptionError("option -partition: '" + p.partition + "' is not a partition; allowed: auto, slabs, metis");
   p.mu_r_texture = parse_choice("-mu_r_texture", tex_r, parse_texture);
   p.mu_s_texture = parse_choice("-mu_s_texture", tex_s, parse_texture);
   p.friction_rule = parse_choice("-friction_rule", rule, parse_friction_rule);

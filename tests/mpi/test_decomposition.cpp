@@ -1,10 +1,11 @@
-// The spatial decomposition under mpiexec -n 1, 2 and 4: the pairs found in parallel are the
-// serial pairs (across the Lees–Edwards boundary at a non-zero offset too), contact springs
-// survive particles crossing slab, Lees–Edwards and x boundaries, and K steps of the
-// decomposed dynamics reproduce the one-rank run to round-off.
+// The spatial decomposition under mpiexec -n 1, 2 and 4, with slabs and with the METIS cell
+// partition: the pairs found in parallel are the serial pairs (across the Lees–Edwards
+// boundary at a non-zero offset too), contact springs survive particles crossing subdomain,
+// Lees–Edwards and x boundaries, and K steps of the decomposed dynamics reproduce the
+// one-rank run to round-off.
 #include "thicken/packing.hpp"
 #include "thicken/petsc_solver.hpp"
-#include "thicken/slab_domain.hpp"
+#include "thicken/spatial_domain.hpp"
 #include <gtest/gtest.h>
 #include <petscsys.h>
 #include <cmath>
@@ -57,11 +58,20 @@ std::set<std::pair<std::int64_t, std::int64_t>> id_pairs(const State& s) {
 
 }  // namespace
 
-TEST(Decomposition, ParallelPairsEqualSerialPairsAcrossLeesEdwards) {
-  Params prm;
+class Decomposition : public ::testing::TestWithParam<const char*> {
+ protected:
+  Params params() const {
+    Params p;
+    p.partition = GetParam();
+    return p;
+  }
+};
+
+TEST_P(Decomposition, ParallelPairsEqualSerialPairsAcrossLeesEdwards) {
+  const Params prm = params();
   // Strain 0.37: a Lees–Edwards offset that is no multiple of anything in the box.
   const State whole = packed(prm, 300, 0.74, 3, 0.37);
-  SlabDomain domain(PETSC_COMM_WORLD, prm);
+  SpatialDomain domain(PETSC_COMM_WORLD, prm);
   State local(prm);
   domain.distribute(whole, local);
   domain.rebuild(local, {});
@@ -88,10 +98,10 @@ TEST(Decomposition, ParallelPairsEqualSerialPairsAcrossLeesEdwards) {
   EXPECT_EQ(g.state.pairs.pairs().size(), brute.size()) << "a pair counted twice or missed";
 }
 
-TEST(Decomposition, SpringsFollowParticlesAcrossEveryBoundary) {
-  Params prm;
+TEST_P(Decomposition, SpringsFollowParticlesAcrossEveryBoundary) {
+  const Params prm = params();
   const State whole = packed(prm, 300, 0.74, 5, 0.21);
-  SlabDomain domain(PETSC_COMM_WORLD, prm);
+  SpatialDomain domain(PETSC_COMM_WORLD, prm);
   State local(prm);
   domain.distribute(whole, local);
   domain.rebuild(local, {});
@@ -139,8 +149,8 @@ TEST(Decomposition, SpringsFollowParticlesAcrossEveryBoundary) {
   EXPECT_GT(checked, 500);
 }
 
-TEST(Decomposition, StepsEqualTheOneRankRunToRoundOff) {
-  Params prm;
+TEST_P(Decomposition, StepsEqualTheOneRankRunToRoundOff) {
+  Params prm = params();
   prm.mu_r = 0.3;
   prm.stress = 10;
   // Larger steps and a thin skin: rebuilds and migrations within a few dozen steps.
@@ -155,7 +165,7 @@ TEST(Decomposition, StepsEqualTheOneRankRunToRoundOff) {
   serial_dyn.begin_step(ref);
 
   PetscResistanceSolver solver(PETSC_COMM_WORLD, prm.pc_lag);
-  SlabDomain domain(PETSC_COMM_WORLD, prm);
+  SpatialDomain domain(PETSC_COMM_WORLD, prm);
   Dynamics dyn(prm, solver, domain);
   State s(prm);
   domain.distribute(whole, s);
@@ -176,7 +186,7 @@ TEST(Decomposition, StepsEqualTheOneRankRunToRoundOff) {
   EXPECT_NEAR(s.box.strain, ref.box.strain, 1e-10 * ref.box.strain);
   EXPECT_EQ(s.step, ref.step);
   EXPECT_GT(s.pairs.rebuilds(), 3) << "the test should cover pair-list rebuilds";
-  // Four slabs have boundaries enough for particles to migrate within these steps.
+  // Four subdomains have boundaries enough for particles to migrate within these steps.
   if (world_size() == 4) EXPECT_GT(domain.sum(domain.migrated()), 0) << "and migrations";
 
   GatheredState g(prm);
@@ -195,8 +205,8 @@ TEST(Decomposition, StepsEqualTheOneRankRunToRoundOff) {
   }
   // Round-off of different summation orders and factorisations (MUMPS vs PETSc's
   // Cholesky), grown over 60 steps: stated tolerances, far below a wrong term.
-  std::printf("  %d ranks vs 1 after %d steps: |dR| %.2e, |dU| %.2e (max |U| %.2e), rate %.17g vs %.17g\n",
-              world_size(), kSteps, dpos, du, umax, e.rate, ref.box.strain > 0 ? serial_dyn.begin_step(ref).rate : 0.0);
+  std::printf("  %s, %d ranks vs 1 after %d steps: |dR| %.2e, |dU| %.2e (max |U| %.2e), rate %.17g vs %.17g\n",
+              GetParam(), world_size(), kSteps, dpos, du, umax, e.rate, ref.box.strain > 0 ? serial_dyn.begin_step(ref).rate : 0.0);
   EXPECT_LT(dpos, 1e-10);
   EXPECT_LT(du, 1e-9 * umax);
   std::map<std::pair<std::int64_t, std::int64_t>, ContactSprings> springs;
@@ -215,23 +225,34 @@ TEST(Decomposition, StepsEqualTheOneRankRunToRoundOff) {
   EXPECT_GT(contacts, 10);
 }
 
-TEST(Decomposition, TooManyRanksForTheBoxIsAClearError) {
+INSTANTIATE_TEST_SUITE_P(Partitions, Decomposition, ::testing::Values("slabs", "metis"));
+
+// N = 20: L_y ≈ 11 holds 3 slabs of the pair reach 2·1.4 + 0.5, so -n 4 must be refused
+// with -partition slabs; the default (auto) then partitions 9 cells with METIS instead.
+TEST(DecompositionLimits, TooManyRanksForSlabsIsAClearErrorAndAutoFallsBackToCells) {
   Params prm;
-  // N = 20: L_y ≈ 11 holds 3 slabs of the pair reach 2·1.4 + 0.5, so -n 4 must be refused.
-  const State whole = packed(prm, 20, 0.74, 1, 0.0);
+  prm.partition = "slabs";
+  State whole = packed(prm, 20, 0.74, 1, 0.0);
   const int most = static_cast<int>(whole.box.Ly / (2 * prm.a_large + prm.h_cut + prm.pair_skin));
   ASSERT_EQ(most, 3);
-  SlabDomain domain(PETSC_COMM_WORLD, prm);
+  SpatialDomain slabs(PETSC_COMM_WORLD, prm);
   State local(prm);
   if (world_size() <= most) {
-    EXPECT_NO_THROW(domain.distribute(whole, local));
-    return;
+    EXPECT_NO_THROW(slabs.distribute(whole, local));
+    EXPECT_FALSE(slabs.uses_cells());
+  } else {
+    try {
+      slabs.distribute(whole, local);
+      ADD_FAILURE() << "no error for " << world_size() << " ranks";
+    } catch (const DomainError& e) {
+      EXPECT_NE(std::string(e.what()).find("too many MPI ranks"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("at most 3 ranks"), std::string::npos) << e.what();
+    }
   }
-  try {
-    domain.distribute(whole, local);
-    ADD_FAILURE() << "no error for " << world_size() << " ranks";
-  } catch (const DomainError& e) {
-    EXPECT_NE(std::string(e.what()).find("too many MPI ranks"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("at most 3 ranks"), std::string::npos) << e.what();
-  }
+  prm.partition = "auto";
+  SpatialDomain automatic(PETSC_COMM_WORLD, prm);
+  State other(prm);
+  automatic.distribute(whole, other);
+  EXPECT_EQ(automatic.uses_cells(), world_size() > most);
+  EXPECT_EQ(static_cast<int>(automatic.sum(other.particles.owned())), 20);
 }

@@ -488,11 +488,14 @@ TEST_F(ParallelRuns, TwoAndFourRanksReproduceOneRank) {
   ASSERT_EQ(run_ranks(dir, 1, "run " + kParallelArgs + " -strain 0.012 -output p1").status, 0);
   const RunData one = read_run(dir + "/p1.h5");
   ASSERT_GT(one.series.at("step").size(), 40u);
-  for (int ranks : {2, 4}) {
-    const std::string name = "p" + std::to_string(ranks);
-    const Result r = run_ranks(dir, ranks, "run " + kParallelArgs + " -strain 0.012 -output " + name);
+  const std::pair<int, std::string> cases[] = {{2, "slabs"}, {4, "slabs"}, {4, "metis"}};
+  for (const auto& [ranks, partition] : cases) {
+    const std::string name = "p" + std::to_string(ranks) + partition;
+    const Result r = run_ranks(dir, ranks, "run " + kParallelArgs + " -strain 0.012 -partition " + partition +
+                                               " -output " + name);
     ASSERT_EQ(r.status, 0) << r.output;
-    EXPECT_NE(r.output.find(std::to_string(ranks) + " ranks: slabs along y"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find(std::to_string(ranks) + " ranks: " + (partition == "slabs" ? "slabs along y" : "METIS")),
+              std::string::npos) << r.output;
     const RunData many = read_run(dir + "/" + name + ".h5");
     ASSERT_EQ(many.series.at("step").size(), one.series.at("step").size());
     EXPECT_EQ(many.series.at("contacts"), one.series.at("contacts"));
@@ -504,8 +507,8 @@ TEST_F(ParallelRuns, TwoAndFourRanksReproduceOneRank) {
     ASSERT_EQ(a.size(), b.size());
     for (std::size_t k = 0; k < a.size(); ++k) dpos = std::max(dpos, std::abs(a[k] - b[k]));
     EXPECT_LT(dpos, 1e-9);
-    std::printf("[measured] %d ranks vs 1: largest relative difference %.2g (%s), final positions %.2g\n", ranks,
-                worst, where.c_str(), dpos);
+    std::printf("[measured] %d ranks (%s) vs 1: largest relative difference %.2g (%s), final positions %.2g\n",
+                ranks, partition.c_str(), worst, where.c_str(), dpos);
   }
 }
 
@@ -572,10 +575,17 @@ TEST_F(ParallelRuns, StrongScalingJobscriptWritesItsTable) {
 }
 
 TEST_F(ParallelRuns, TooManyRanksForTheBoxIsRefusedClearly) {
-  const Result r = run_ranks(dir, 4, "run -N 20 -phi 0.74 -strain 0.01 -output small");
+  const Result r = run_ranks(dir, 4, "run -N 20 -phi 0.74 -strain 0.01 -partition slabs -output small");
   EXPECT_EQ(r.status, 1) << r.output;
   EXPECT_NE(r.output.find("too many MPI ranks for this box"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("at most 3 ranks"), std::string::npos) << r.output;
+}
+
+// Cells of one pair reach: 4 ranks on a box too small for 4 slabs (N = 24: 3 x 3 cells) run with METIS.
+TEST_F(ParallelRuns, AutoPartitionUsesCellsWhereSlabsWouldBeTooThin) {
+  const Result r = run_ranks(dir, 4, "run -N 24 -phi 0.74 -strain 0.004 -output cells");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("4 ranks: METIS"), std::string::npos) << r.output;
 }
 
 }  // namespace

@@ -1,8 +1,10 @@
-#include "thicken/slab_domain.hpp"
+#include "thicken/spatial_domain.hpp"
 #include "thicken/stages.hpp"
+#include <metis.h>
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <set>
 #include <string>
 #include <unordered_map>
 
@@ -76,65 +78,176 @@ void truncate(Particles& p, int n) {
 
 }  // namespace
 
-SlabDomain::SlabDomain(MPI_Comm comm, const Params& prm)
-    : comm_(comm), range_(prm.h_cut + prm.pair_skin), balance_tolerance_(prm.balance_tolerance) {
+SpatialDomain::SpatialDomain(MPI_Comm comm, const Params& prm)
+    : comm_(comm), range_(prm.h_cut + prm.pair_skin), balance_tolerance_(prm.balance_tolerance),
+      mode_(prm.partition) {
   MPI_Comm_rank(comm_, &rank_);
   MPI_Comm_size(comm_, &size_);
   send_.resize(size_);
   recv_.resize(size_);
 }
 
-double SlabDomain::sum(double x) const {
+double SpatialDomain::sum(double x) const {
   StageScope stage(Stage::comm);
   MPI_Allreduce(MPI_IN_PLACE, &x, 1, MPI_DOUBLE, MPI_SUM, comm_);
   return x;
 }
 
-double SlabDomain::max(double x) const {
+double SpatialDomain::max(double x) const {
   StageScope stage(Stage::comm);
   MPI_Allreduce(MPI_IN_PLACE, &x, 1, MPI_DOUBLE, MPI_MAX, comm_);
   return x;
 }
 
-void SlabDomain::sum(double* x, int n) const {
+void SpatialDomain::sum(double* x, int n) const {
   StageScope stage(Stage::comm);
   MPI_Allreduce(MPI_IN_PLACE, x, n, MPI_DOUBLE, MPI_SUM, comm_);
 }
 
-bool SlabDomain::any(bool x) const {
+bool SpatialDomain::any(bool x) const {
   StageScope stage(Stage::comm);
   int v = x ? 1 : 0;
   MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_INT, MPI_MAX, comm_);
   return v != 0;
 }
 
-int SlabDomain::owner_of(double y) const {
-  const auto it = std::upper_bound(cuts_.begin() + 1, cuts_.end() - 1, y);
+int SpatialDomain::cell_of(const Box& box, const Vec2& r) const {
+  const int cx = std::clamp(static_cast<int>(r.x() / (box.Lx / cells_x_)), 0, cells_x_ - 1);
+  const int cy = std::clamp(static_cast<int>(r.y() / (box.Ly / cells_y_)), 0, cells_y_ - 1);
+  return cy * cells_x_ + cx;
+}
+
+int SpatialDomain::owner_of(const Box& box, const Vec2& r) const {
+  if (uses_cells()) return cell_owner_[cell_of(box, r)];
+  const auto it = std::upper_bound(cuts_.begin() + 1, cuts_.end() - 1, r.y());
   return static_cast<int>(it - (cuts_.begin() + 1));
 }
 
-double SlabDomain::reach(const Particles& p) const {
+double SpatialDomain::reach(const Particles& p) const {
   double a_max = 0;
   for (int i = 0; i < p.owned(); ++i) a_max = std::max(a_max, p.radius[i]);
   return 2 * max(a_max) + range_;
 }
 
-bool SlabDomain::near_slab(double y, int r, double reach) const {
-  // Periodic distance in y from y to [cuts_[r], cuts_[r+1]); the x shift of the Lees–Edwards
-  // images does not change it.
-  const double Ly = cuts_.back(), lo = cuts_[r], hi = cuts_[r + 1];
-  for (double image : {y - Ly, y, y + Ly})
+// Calls visit(cell) for every cell that holds points within `reach` of the column range
+// [x_lo, x_hi] of row cy, across the Lees–Edwards boundary with its current shift (the rows
+// above the top are row 0 seen shifted by +Δx, as in the cell list of pairs.cpp).
+template <class Visit>
+void for_cells_near(const Box& box, int nx, int ny, int cy, double x_lo, double x_hi, double reach, Visit visit) {
+  const double cw = box.Lx / nx;
+  for (int dy = -1; dy <= 1; ++dy) {
+    int row = cy + dy;
+    double shift = 0;
+    if (row >= ny) row -= ny, shift = box.offset();
+    if (row < 0) row += ny, shift = -box.offset();
+    const int lo = static_cast<int>(std::floor((x_lo - shift - reach) / cw));
+    const int hi = static_cast<int>(std::floor((x_hi - shift + reach) / cw));
+    for (int k = 0; k < std::min(hi - lo + 1, nx); ++k) visit(row * nx + ((lo + k) % nx + nx) % nx);
+  }
+}
+
+bool SpatialDomain::near(const Box& box, const Vec2& r, int rank, double reach) const {
+  if (uses_cells()) {
+    bool found = false;
+    const int cy = cell_of(box, r) / cells_x_;
+    for_cells_near(box, cells_x_, cells_y_, cy, r.x(), r.x(), reach, [&](int c) { found = found || cell_owner_[c] == rank; });
+    return found;
+  }
+  // Periodic distance in y from y to the slab [cuts_[r], cuts_[r+1]); the x shift of the
+  // Lees–Edwards images does not change it.
+  const double Ly = cuts_.back(), lo = cuts_[rank], hi = cuts_[rank + 1];
+  for (double image : {r.y() - Ly, r.y(), r.y() + Ly})
     if (image > lo - reach && image < hi + reach) return true;
   return false;
 }
 
-double SlabDomain::imbalance(const Particles& p) const {
+void SpatialDomain::metis_cells(const Box& box, const Particles& p, double reach) {
+  cells_x_ = std::max(1, static_cast<int>(box.Lx / reach));
+  cells_y_ = std::max(1, static_cast<int>(box.Ly / reach));
+  const int n = cells_x_ * cells_y_;
+  if (n < size_)
+    throw DomainError("too many MPI ranks for this box: " + std::to_string(size_) + " ranks but only " +
+                      std::to_string(n) + " cells of one pair reach (" + std::to_string(reach) +
+                      "); use at most " + std::to_string(n) + " ranks, or a larger -N");
+  cell_owner_.assign(n, 0);
+  cuts_.clear();
+  // Vertex weights: 1 + particles in the cell (every rank's, summed); edges: cells within
+  // one reach, across the Lees–Edwards boundary at the current offset, made symmetric.
+  std::vector<idx_t> weight(n, 0);
+  for (int i = 0; i < p.owned(); ++i) ++weight[cell_of(box, p.pos[i])];
+  {
+    StageScope stage(Stage::comm);
+    MPI_Allreduce(MPI_IN_PLACE, weight.data(), n, MPI_INT32_T, MPI_SUM, comm_);
+  }
+  for (idx_t& w : weight) w += 1;
+  if (size_ == 1) return;
+  const double cw = box.Lx / cells_x_;
+  std::vector<std::set<idx_t>> adjacent(n);
+  for (int c = 0; c < n; ++c) {
+    const int cx = c % cells_x_, cy = c / cells_x_;
+    for_cells_near(box, cells_x_, cells_y_, cy, cx * cw, (cx + 1) * cw, 0.5 * cw, [&](int d) {
+      if (d == c) return;
+      adjacent[c].insert(d);
+      adjacent[d].insert(c);
+    });
+  }
+  std::vector<idx_t> xadj(1, 0), adjncy;
+  for (const auto& a : adjacent) {
+    adjncy.insert(adjncy.end(), a.begin(), a.end());
+    xadj.push_back(static_cast<idx_t>(adjncy.size()));
+  }
+  idx_t vertices = n, constraints = 1, parts = size_, cut = 0;
+  idx_t options[METIS_NOPTIONS];
+  METIS_SetDefaultOptions(options);
+  options[METIS_OPTION_SEED] = 1;  // the same partition on every rank and every run
+  std::vector<idx_t> part(n, 0);
+  const int status = METIS_PartGraphKway(&vertices, &constraints, xadj.data(), adjncy.data(), weight.data(), nullptr,
+                                         nullptr, &parts, nullptr, nullptr, options, &cut, part.data());
+  if (status != METIS_OK) throw DomainError("METIS could not partition the cell graph (status " + std::to_string(status) + ")");
+  for (int c = 0; c < n; ++c) cell_owner_[c] = static_cast<int>(part[c]);
+}
+
+void SpatialDomain::partition_anew(const Box& box, const Particles& p, double reach) {
+  const bool slabs_fit = box.Ly / size_ >= reach;
+  if (mode_ == "metis" || (mode_ == "auto" && !slabs_fit)) {
+    metis_cells(box, p, reach);
+    return;
+  }
+  if (!slabs_fit)
+    throw DomainError("too many MPI ranks for this box: " + std::to_string(size_) + " slabs of height " +
+                      std::to_string(box.Ly / size_) + " are thinner than the pair reach " + std::to_string(reach) +
+                      " (2 a_max + h_cut + pair_skin); use at most " + std::to_string(static_cast<int>(box.Ly / reach)) +
+                      " ranks, a larger -N, or -partition metis");
+  cell_owner_.clear();
+  equal_count_cuts(p, box.Ly);
+}
+
+std::vector<double> SpatialDomain::partition() const {
+  if (!uses_cells()) return cuts_;
+  std::vector<double> out = {-double(cells_x_), -double(cells_y_)};
+  out.insert(out.end(), cell_owner_.begin(), cell_owner_.end());
+  return out;
+}
+
+void SpatialDomain::set_partition(const std::vector<double>& saved) {
+  if (!saved.empty() && saved[0] < 0) {
+    cells_x_ = static_cast<int>(-saved[0]);
+    cells_y_ = static_cast<int>(-saved[1]);
+    cell_owner_.assign(saved.begin() + 2, saved.end());
+    cuts_.clear();
+  } else {
+    cuts_ = saved;
+    cell_owner_.clear();
+  }
+}
+
+double SpatialDomain::imbalance(const Particles& p) const {
   const double n = p.owned();
   const double total = sum(n), largest = max(n);
   return total > 0 ? largest / (total / size_) : 1.0;
 }
 
-void SlabDomain::equal_count_cuts(const Particles& p, double Ly) {
+void SpatialDomain::equal_count_cuts(const Particles& p, double Ly) {
   // Every y on every rank, sorted: the cuts sit halfway between the particles that split
   // the count evenly. Deterministic for a given configuration, whatever the rank count.
   int n = p.owned();
@@ -160,7 +273,7 @@ void SlabDomain::equal_count_cuts(const Particles& p, double Ly) {
   }
 }
 
-std::vector<std::vector<double>> SlabDomain::exchange(const std::vector<std::vector<double>>& out) const {
+std::vector<std::vector<double>> SpatialDomain::exchange(const std::vector<std::vector<double>>& out) const {
   StageScope stage(Stage::comm);
   std::vector<int> send_counts(size_), recv_counts(size_), send_offsets(size_, 0), recv_offsets(size_, 0);
   for (int r = 0; r < size_; ++r) send_counts[r] = static_cast<int>(out[r].size());
@@ -179,7 +292,7 @@ std::vector<std::vector<double>> SlabDomain::exchange(const std::vector<std::vec
   return in;
 }
 
-void SlabDomain::link_ghosts(Particles& p, const std::vector<int>& ghost_owner) {
+void SpatialDomain::link_ghosts(Particles& p, const std::vector<int>& ghost_owner) {
   // Each rank tells the owners which ghosts it holds (ids, in its slot order); the owners
   // answer every refresh with those particles in that order.
   const int owned = p.owned();
@@ -218,7 +331,7 @@ void SlabDomain::link_ghosts(Particles& p, const std::vector<int>& ghost_owner) 
   for (int i = 0; i < p.size(); ++i) rows_[i] = static_cast<std::int64_t>(rows[i]);
 }
 
-void SlabDomain::refresh(double* data, int stride) const {
+void SpatialDomain::refresh(double* data, int stride) const {
   std::vector<std::vector<double>> out(size_);
   for (int r = 0; r < size_; ++r)
     for (int i : send_[r]) out[r].insert(out[r].end(), data + stride * i, data + stride * (i + 1));
@@ -228,7 +341,7 @@ void SlabDomain::refresh(double* data, int stride) const {
       std::copy(in[r].begin() + stride * k, in[r].begin() + stride * (k + 1), data + stride * recv_[r][k]);
 }
 
-void SlabDomain::refresh_ghosts(Particles& p) const {
+void SpatialDomain::refresh_ghosts(Particles& p) const {
   std::vector<double> b(3 * p.size());
   for (int i = 0; i < p.size(); ++i) {
     b[3 * i] = p.pos[i].x();
@@ -242,9 +355,9 @@ void SlabDomain::refresh_ghosts(Particles& p) const {
   }
 }
 
-void SlabDomain::refresh_field(std::vector<double>& v) const { refresh(v.data(), 3); }
+void SpatialDomain::refresh_field(std::vector<double>& v) const { refresh(v.data(), 3); }
 
-void SlabDomain::rebuild(State& s, const std::vector<std::vector<double>*>& fields) {
+void SpatialDomain::rebuild(State& s, const std::vector<std::vector<double>*>& fields) {
   Particles& p = s.particles;
   const SpringHistory history_before = s.pairs.history(p);
   const int owned_before = p.owned();
@@ -254,11 +367,11 @@ void SlabDomain::rebuild(State& s, const std::vector<std::vector<double>*>& fiel
   for (auto* f : fields) f->resize(3 * owned_before, 0.0);
   const double reach_now = reach(p);
 
-  if (cuts_.empty() || imbalance(p) > 1 + balance_tolerance_) equal_count_cuts(p, s.box.Ly);
+  if ((cuts_.empty() && !uses_cells()) || imbalance(p) > 1 + balance_tolerance_) partition_anew(s.box, p, reach_now);
 
   // Migration: particles to their slab's owner, each with the springs of its contacts.
   std::vector<int> dest(owned_before);
-  for (int i = 0; i < owned_before; ++i) dest[i] = owner_of(p.pos[i].y());
+  for (int i = 0; i < owned_before; ++i) dest[i] = owner_of(s.box, p.pos[i]);
   std::vector<std::vector<double>> parts(size_), springs(size_);
   std::unordered_map<std::int64_t, int> local;
   for (int i = 0; i < owned_before; ++i) local.emplace(p.id[i], i);
@@ -302,7 +415,7 @@ void SlabDomain::rebuild(State& s, const std::vector<std::vector<double>*>& fiel
   for (int r = 0; r < size_; ++r) {
     if (r == rank_) continue;
     for (int i = 0; i < p.size(); ++i)
-      if (near_slab(p.pos[i].y(), r, reach_now)) put_particle(ghosts_out[r], p, i, {});
+      if (near(s.box, p.pos[i], r, reach_now)) put_particle(ghosts_out[r], p, i, {});
   }
   const auto ghosts_in = exchange(ghosts_out);
   const int owned = p.size();
@@ -324,31 +437,25 @@ void SlabDomain::rebuild(State& s, const std::vector<std::vector<double>*>& fiel
   s.pairs.build(s.box, p, 0.5 * (reach_now - range_), history);
 }
 
-void SlabDomain::distribute(const State& whole, State& local, const std::vector<int>& owner,
-                            const std::vector<double>& cuts,
+void SpatialDomain::distribute(const State& whole, State& local, const std::vector<int>& owner,
+                            const std::vector<double>& partition,
                             const std::vector<std::vector<double>*>& fields) {
   const Particles& w = whole.particles;
   local.box = whole.box;
   local.time = whole.time;
   local.step = whole.step;
-  if (static_cast<int>(cuts.size()) == size_ + 1 && static_cast<int>(owner.size()) == w.size()) {
-    cuts_ = cuts;
+  const double a_max = *std::max_element(w.radius.begin(), w.radius.end());
+  const double reach_now = 2 * a_max + range_;
+  const bool saved = !partition.empty() && static_cast<int>(owner.size()) == w.size();
+  if (saved) {
+    set_partition(partition);
   } else {
-    // Equal-count slabs of the whole system (each rank holds all of it: rank 0's view decides).
+    // A new partition of the whole system (each rank holds all of it: rank 0's view decides).
     Particles all = w;
     all.ghosts = 0;
-    Particles none;
-    equal_count_cuts(rank_ == 0 ? all : none, whole.box.Ly);
+    partition_anew(whole.box, rank_ == 0 ? all : Particles{}, reach_now);
   }
-  const double a_max = *std::max_element(w.radius.begin(), w.radius.end());
-  if (whole.box.Ly / size_ < 2 * a_max + range_)
-    throw DomainError("too many MPI ranks for this box: " + std::to_string(size_) + " slabs of height " +
-                      std::to_string(whole.box.Ly / size_) + " are thinner than the pair reach " +
-                      std::to_string(2 * a_max + range_) + " (2 a_max + h_cut + pair_skin); use at most " +
-                      std::to_string(static_cast<int>(whole.box.Ly / (2 * a_max + range_))) +
-                      " ranks, or a larger -N");
-  auto owner_at = [&](int i) { return owner.size() == static_cast<std::size_t>(w.size()) && !cuts.empty()
-                                          ? owner[i] : owner_of(w.pos[i].y()); };
+  auto owner_at = [&](int i) { return saved ? owner[i] : owner_of(whole.box, w.pos[i]); };
 
   // Owned particles (whole is in id order, so they are too), then the ghosts the pairs need
   // and those within reach, in id order.
@@ -379,9 +486,8 @@ void SlabDomain::distribute(const State& whole, State& local, const std::vector<
     if (oi && !oj) ghost[q.j] = 1;
     if (oj && !oi) ghost[q.i] = 1;
   }
-  const double reach_now = 2 * a_max + range_;
   for (int i = 0; i < w.size(); ++i)
-    if (owner_at(i) != rank_ && (ghost[i] || near_slab(w.pos[i].y(), rank_, reach_now))) {
+    if (owner_at(i) != rank_ && (ghost[i] || near(whole.box, w.pos[i], rank_, reach_now))) {
       take(i, false);
       ghost_owner.push_back(owner_at(i));
     }
@@ -410,7 +516,7 @@ void SlabDomain::distribute(const State& whole, State& local, const std::vector<
                       whole.pairs.rebuilds(), a_max);
 }
 
-void SlabDomain::gather(const State& local, const Evaluation* e,
+void SpatialDomain::gather(const State& local, const Evaluation* e,
                         const std::vector<const std::vector<double>*>& fields, GatheredState& out) const {
   StageScope stage(Stage::comm);
   const Particles& p = local.particles;

@@ -1,18 +1,23 @@
 // The spatial decomposition across MPI ranks (architecture.md, "Decomposition"): slabs
-// stacked along y (the gradient direction), cut for equal particle counts. The Lees–Edwards
-// boundary then joins the last slab to the first; ghosts keep their owners' wrapped
+// stacked along y (the gradient direction), cut for equal particle counts, or — where slabs
+// would be thinner than the pair reach (-partition auto) or on request (-partition metis) —
+// a METIS partition of a grid of cells at least one pair reach wide, weighted by particle
+// count, with edges to the neighbour cells including those across the Lees–Edwards
+// boundary at the current offset. The Lees–Edwards boundary joins the last slab to the
+// first; ghosts keep their owners' wrapped
 // coordinates and the nearest-image separation of the box supplies the shift, the image
 // index and so the velocity offset, exactly as on one rank.
 //
 // At each pair-list rebuild, particles that left their slab migrate to the new owner with the
 // springs of their contacts; owned particles are ordered by id and numbered contiguously
 // across ranks (PETSc rows); every particle within the pair reach of another slab is sent
-// there as a ghost. Slabs are recut when the particle counts drift apart by more than the
-// balance tolerance.
+// there as a ghost. Slabs are recut (cells repartitioned) when the particle counts drift
+// apart by more than the balance tolerance.
 #pragma once
 #include "thicken/dynamics.hpp"
 #include <mpi.h>
 #include <stdexcept>
+#include <string>
 
 namespace thicken {
 
@@ -29,9 +34,9 @@ struct GatheredState {
   explicit GatheredState(const Params& p) : state(p) {}
 };
 
-class SlabDomain : public Domain {
+class SpatialDomain : public Domain {
  public:
-  SlabDomain(MPI_Comm comm, const Params& prm);
+  SpatialDomain(MPI_Comm comm, const Params& prm);
 
   int ranks() const override { return size_; }
   int rank() const { return rank_; }
@@ -51,15 +56,18 @@ class SlabDomain : public Domain {
   // the same rank count, with its `cuts`), else by equal-count slabs; the pairs touching
   // them, ghosts and PETSc rows. `fields` (3 per particle of `whole`) are cut alike.
   void distribute(const State& whole, State& local, const std::vector<int>& owner = {},
-                  const std::vector<double>& cuts = {},
+                  const std::vector<double>& partition = {},
                   const std::vector<std::vector<double>*>& fields = {});
   // The whole system on rank 0 (other ranks get an empty one): owned particles with their
   // `fields`, the pairs each counted once, the contact records of `e` if given.
   void gather(const State& local, const Evaluation* e, const std::vector<const std::vector<double>*>& fields,
               GatheredState& out) const;
 
-  // y of the slab boundaries: cuts[r] ≤ y < cuts[r + 1] is rank r's, cuts[0] = 0, cuts[P] = L_y.
-  const std::vector<double>& cuts() const { return cuts_; }
+  // The partition, for checkpoints. Slabs: y of the boundaries, cuts[r] ≤ y < cuts[r + 1] is
+  // rank r's, cuts[0] = 0, cuts[P] = L_y. Cells: {−cells_x, −cells_y, owner of each cell
+  // row by row} (the negative head tells the two apart).
+  std::vector<double> partition() const;
+  bool uses_cells() const { return !cell_owner_.empty(); }
   // max over ranks of owned particles / mean.
   double imbalance(const Particles& p) const;
   // Ghosts held by this rank; particles that left this rank at rebuilds so far.
@@ -71,7 +79,10 @@ class SlabDomain : public Domain {
   int rank_ = 0, size_ = 1;
   double range_;              // h_cut + skin: the pair list range (surface gap)
   double balance_tolerance_;
-  std::vector<double> cuts_;
+  std::string mode_;           // auto | slabs | metis
+  std::vector<double> cuts_;   // slabs
+  int cells_x_ = 0, cells_y_ = 0;
+  std::vector<int> cell_owner_;  // cells (METIS): rank of each cell, row by row
   std::vector<std::int64_t> rows_;
   int ghost_count_ = 0;
   long migrated_ = 0;
@@ -79,10 +90,16 @@ class SlabDomain : public Domain {
   // from it, in the same order on both sides.
   std::vector<std::vector<int>> send_, recv_;
 
-  int owner_of(double y) const;
+  int owner_of(const Box& box, const Vec2& r) const;
   double reach(const Particles& p) const;   // 2 a_max + range: largest centre distance of a pair
-  bool near_slab(double y, int r, double reach) const;
+  // Whether a particle at r is within one pair reach of rank `rank`'s subdomain.
+  bool near(const Box& box, const Vec2& r, int rank, double reach) const;
   void equal_count_cuts(const Particles& p, double Ly);
+  // New partition of the owned particles of every rank: slabs, or METIS on cells.
+  void partition_anew(const Box& box, const Particles& p, double reach);
+  void metis_cells(const Box& box, const Particles& p, double reach);
+  int cell_of(const Box& box, const Vec2& r) const;
+  void set_partition(const std::vector<double>& saved);
   // All-to-all of double buffers: out[r] goes to rank r; returns what came, by source rank.
   std::vector<std::vector<double>> exchange(const std::vector<std::vector<double>>& out) const;
   // After the ghosts of p are in place (their owners in `ghost_owner`): refresh lists, rows.
