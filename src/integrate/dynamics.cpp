@@ -218,6 +218,10 @@ double Dynamics::finish_step(State& s) {
     // by 20 % per accepted step.
     if (!pred_storage_) pred_storage_ = std::make_unique<State>(prm_);
     State& q = *pred_storage_;
+    // The predictor's solves start from this step's start solutions (one dt away).
+    e1_.VE = e0_.VE;
+    e1_.VP = e0_.VP;
+    e1_.V = e0_.V;
     // A change that does not shrink with dt is a discontinuity of the model (a pair crossing
     // h_cut, a contact forming), not an instability: the step is then accepted.
     constexpr double kTolerance = 0.5;
