@@ -37,9 +37,12 @@ run_thicken() {
   local pid=$!
   # With --signal=B:USR1@300 SLURM signals this shell only: pass the signal on. A trapped
   # signal makes `wait` return early, so wait again until thicken itself has exited.
-  local forwarded
+  # Under a launcher (mpiexec, srun) SIGTERM would abort the job step: pass SIGUSR1 instead,
+  # which the launcher forwards to every rank (they checkpoint at the same step, exit 75).
+  local forwarded term_as=TERM
+  [[ -n "$LAUNCH" ]] && term_as=USR1
   trap 'forwarded=1; kill -USR1 "$pid" 2>/dev/null' USR1
-  trap 'forwarded=1; kill -TERM "$pid" 2>/dev/null' TERM
+  trap 'forwarded=1; kill -"$term_as" "$pid" 2>/dev/null' TERM
   local status
   while :; do
     forwarded=0
