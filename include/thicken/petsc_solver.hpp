@@ -40,6 +40,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   void end_assembly() override;
   SolveStats solve(const std::vector<double>& rhs, std::vector<double>& x, const char* what) override;
   void multiply(const std::vector<double>& x, std::vector<double>& y) override;
+  void set_relative_tolerance(double rtol) override;
 
   KSP ksp() const { return ksp_; }
 
@@ -55,6 +56,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   long since_factor_ = 0;    // assemblies since the last factorisation
   bool lagged_ = false;      // the current preconditioner is an older factor
   MatType default_type_;
+  double rtol_ = 1e-10;              // the configured relative tolerance (-ksp_rtol)
   int n_ = -1;                       // owned particles (block rows of this rank)
   std::vector<PetscInt> rows_;       // global block row per local particle
   bool upper_only_ = true;  // SBAIJ (default) or a full-storage type from -mat_type

@@ -41,6 +41,8 @@ class ResistanceSolver {
   // initial guess on entry; entries beyond 3n are left alone). `what` names the system.
   virtual SolveStats solve(const std::vector<double>& rhs, std::vector<double>& x,
                            const char* what) = 0;
+  // Relative tolerance of the following solves (iterative solvers; ≤ 0: the configured one).
+  virtual void set_relative_tolerance(double) {}
   // y = R x on this rank's rows (first 3n entries; y is resized to at least 3n).
   virtual void multiply(const std::vector<double>& x, std::vector<double>& y) = 0;
 };

@@ -228,6 +228,7 @@ double Dynamics::finish_step(State& s) {
     constexpr int kMaxHalvings = 20;
     double previous = HUGE_VAL;
     bool unstable = false;
+    solver_.set_relative_tolerance(prm_.predictor_rtol);
     for (;;) {
       q.box = s.box;
       q.particles = s.particles;
@@ -241,6 +242,7 @@ double Dynamics::finish_step(State& s) {
       dt *= 0.5;
       ++rejections_;
     }
+    solver_.set_relative_tolerance(0);
     dt_limit_ = unstable ? dt : 1.2 * dt_limit_;
     spring_rates_per_pair(q, e1_, rt1_, rr1_);
     const auto& qp = q.pairs.pairs();

@@ -76,6 +76,8 @@ std::vector<RealOption> real_options(Params& p) {
       {"-dstrain_max", "largest strain increment per step", &p.dstrain_max, 0, kInf, true, true},
       {"-dt_max", "largest time step (t0)", &p.dt_max, 0, kInf, true, true},
       {"-pair_skin", "pair-list skin beyond h_cut (a_s)", &p.pair_skin, 0, kInf, true, true},
+      {"-predictor_rtol", "relative tolerance of the CG solves of the Heun predictor (start and corrector keep -ksp_rtol)",
+       &p.predictor_rtol, 0, 1, true, true},
       {"-balance_tolerance", "MPI: recut the slabs when the largest rank holds more than (1 + this) x the mean",
        &p.balance_tolerance, 0, kInf, false, true},
       {"-jam_rate", "shear jamming: |γ̇ t0| below this ...", &p.jam_rate, 0, kInf, false, true},

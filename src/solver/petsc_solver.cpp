@@ -1,5 +1,6 @@
 #include "thicken/petsc_solver.hpp"
 #include "thicken/stages.hpp"
+#include <algorithm>
 #include <cstring>
 #include <string>
 
@@ -59,6 +60,7 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, long par
   // No divergence test: a warm start from a much larger previous solution is legitimate.
   check(KSPSetTolerances(ksp_, 1e-10, 1e-30, 1e300, 500), "KSPSetTolerances");
   check(KSPSetFromOptions(ksp_), "KSPSetFromOptions");
+  check(KSPGetTolerances(ksp_, &rtol_, nullptr, nullptr, nullptr), "KSPGetTolerances");
   KSPType type;
   check(KSPGetType(ksp_, &type), "KSPGetType");
   const bool direct = std::strcmp(type, KSPPREONLY) == 0;
@@ -293,6 +295,11 @@ SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vec
                      " iterations, residual " + std::to_string(st.residual));
   from_vec(x_, x);
   return st;
+}
+
+void PetscResistanceSolver::set_relative_tolerance(double rtol) {
+  check(KSPSetTolerances(ksp_, rtol > 0 ? std::max(rtol, rtol_) : rtol_, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT),
+        "KSPSetTolerances");
 }
 
 void PetscResistanceSolver::multiply(const std::vector<double>& x, std::vector<double>& y) {
