@@ -23,6 +23,9 @@ constexpr int kExitFault = 3;
 // Exit status of a run stopped by SIGTERM or SIGUSR1 after writing its checkpoint: continue
 // it with -restart (EX_TEMPFAIL of sysexits.h; jobscripts/ resubmit on it).
 constexpr int kExitInterrupted = 75;
+// Exit status of a run stopped because its run file could not be written (disk full, file-size
+// limit): the last checkpoint is kept; continue with -restart once there is room (EX_IOERR).
+constexpr int kExitOutput = 74;
 
 // Packs (or reads -init) the initial configuration for the parameters.
 Configuration initial_configuration(const Params& p);

@@ -23,17 +23,33 @@ namespace thicken {
 
 namespace {
 
-// Names the first non-finite quantity of an evaluation on this rank, or returns "".
-std::string non_finite(const State& s, const Evaluation& e) {
-  if (!std::isfinite(e.rate)) return "shear rate";
+// Names the first fault of an evaluation on this rank, or returns "": a non-finite quantity,
+// or a runaway contact overlap (δ_n beyond overlap_max h_r, the largest one here is named).
+// Contacts are looked at on the rank that counts their pair (domain.hpp).
+std::string non_finite(const State& s, const Evaluation& e, const Params& p) {
+  if (!std::isfinite(e.rate)) return "non-finite shear rate";
   for (int i = 0; i < s.particles.owned(); ++i) {
     if (!s.particles.U[i].allFinite() || !std::isfinite(s.particles.W[i])) {
       std::ostringstream m;
-      m << "velocity of particle " << s.particles.id[i];
+      m << "non-finite velocity of particle " << s.particles.id[i];
       return m.str();
     }
   }
-  return "";
+  double largest = p.overlap_max * p.h_r;
+  const ContactRecord* worst = nullptr;
+  for (const ContactRecord& r : e.forces.contacts) {
+    const double delta = std::isnan(r.delta) ? HUGE_VAL : r.delta;
+    if (delta > largest && counted_here(s.particles, s.pairs.pairs()[r.pair])) {
+      largest = delta;
+      worst = &r;
+    }
+  }
+  if (!worst) return "";
+  const Pair& q = s.pairs.pairs()[worst->pair];
+  std::ostringstream m;
+  m << "runaway overlap of particles " << s.particles.id[q.i] << " and " << s.particles.id[q.j]
+    << ": delta_n/h_r = " << worst->delta / p.h_r << " > -overlap_max " << p.overlap_max;
+  return m.str();
 }
 
 // The message of the lowest rank that has one, on every rank ("" if none has).
@@ -77,6 +93,9 @@ void install_stop_handlers() {
   sa.sa_flags = SA_RESTART;
   sigaction(SIGTERM, &sa, nullptr);
   sigaction(SIGUSR1, &sa, nullptr);
+  // Beyond a file-size limit (ulimit -f) a write then fails with EFBIG and is reported like a
+  // full disk, instead of SIGXFSZ ending the process without a word.
+  std::signal(SIGXFSZ, SIG_IGN);
 }
 
 std::string string_option(const char* name) {
@@ -175,7 +194,15 @@ int command_run() {
 
   // The first solve reads the remaining solver options (-mat_type, -mat_mumps_*): only then
   // can unknown options be told apart, and only then is the run file created or reopened.
-  const Evaluation* e = &dyn.begin_step(s);
+  // A failed first solve is a numerical fault like any later one: it is raised in the loop
+  // below, once the run file exists to record it.
+  const Evaluation* e = nullptr;
+  std::optional<SolveError> first_fault;
+  try {
+    e = &dyn.begin_step(s);
+  } catch (const SolveError& err) {
+    first_fault = err;
+  }
   reject_unused_options();
   // The run file exists on rank 0 only; `out` is a null sink elsewhere.
   std::unique_ptr<RunFile> file;
@@ -262,12 +289,46 @@ int command_run() {
     MPI_Bcast(&written, 1, MPI_INT, 0, PETSC_COMM_WORLD);
     return written != 0;
   };
+  // The final snapshot and state go to the run file before the final checkpoint: a run killed
+  // in between is complete on disk, or continues from the previous checkpoint and ends the same.
+  bool finished = false;
+  auto finish_run_file = [&] {
+    write_snapshot(e);  // the final state with its velocities
+    if (root) {
+      out->set_state(state, message);
+      out->flush();
+    }
+    finished = true;
+  };
+  // Rank 0 could not write the run file (disk full, file-size limit). The other ranks wait in
+  // a collective, and HDF5 1.10 crashes when it closes such a file at MPI_Finalize: say so,
+  // release the lock and end every rank now.
+  auto output_fault = [&](const RunFileError& err) {
+    std::fprintf(stderr, "thicken: error: %s; run stopped at strain %g (step %lld), exit status %d: %s\n",
+                 err.what(), s.box.strain, static_cast<long long>(s.step), kExitOutput,
+                 file_exists(checkpoint_path(p.output))
+                     ? ("continue with -restart " + checkpoint_path(p.output) + " once the output can be written").c_str()
+                     : "no checkpoint was written yet");
+    std::fflush(stdout);
+    std::fflush(stderr);
+    lock.reset();
+    if (size == 1) std::_Exit(kExitOutput);
+    MPI_Abort(PETSC_COMM_WORLD, kExitOutput);
+  };
+  auto guarded = [&](const std::function<void()>& io) {
+    try {
+      io();
+    } catch (const RunFileError& err) {
+      output_fault(err);
+    }
+  };
   auto check_finite = [&] {
-    if (const std::string bad = first_message(non_finite(s, *e)); !bad.empty())
-      throw SolveError("non-finite " + bad + " at step " + std::to_string(s.step));
+    if (const std::string bad = first_message(non_finite(s, *e, p)); !bad.empty())
+      throw SolveError(bad + " at step " + std::to_string(s.step));
   };
 
   try {
+    if (first_fault) throw *first_fault;
     check_finite();
     while (s.box.strain < p.strain) {
       const double t0 = wall_seconds();
@@ -336,26 +397,32 @@ int command_run() {
         break;
       }
       if (jammed) {
+        finish_run_file();
         commit(*pending);
         break;
       }
       e = &dyn.begin_step(s);
       check_finite();
+      if (s.box.strain >= p.strain) finish_run_file();
       // Only a state whose next evaluation succeeded is checkpointed: a fault keeps the last
       // good checkpoint.
       if (pending) commit(*pending);
     }
-    if (state == "completed" || state == "jammed") write_snapshot(e);  // the final state with its velocities
+    if (!finished && (state == "completed" || state == "jammed")) finish_run_file();
   } catch (const SolveError& err) {
     state = "failed";
     message = err.what();
     status = kExitFault;
-    write_snapshot(nullptr);  // the last configuration reached
+    guarded([&] { write_snapshot(nullptr); });  // the last configuration reached
+  } catch (const RunFileError& err) {
+    output_fault(err);
   }
-  if (root) {
-    out->set_state(state, message);
-    out->flush();
-  }
+  guarded([&] {
+    if (root) {
+      out->set_state(state, message);
+      out->flush();
+    }
+  });
 
   const double wall = wall_seconds() - t_start;
   if (root) {

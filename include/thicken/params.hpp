@@ -46,6 +46,7 @@ struct Params {
   double jam_rate = 1e-5;          // |γ̇̃| below this ...
   int jam_steps = 200;             // ... for this many consecutive steps: shear jammed
   int pc_lag = 2;                  // refactorise every pc_lag assemblies (2: once per Heun step)
+  double overlap_max = 50;         // a contact overlap δ_n beyond this many h_r is a numerical fault
 
   // Parallel decomposition (slab_domain.hpp)
   double balance_tolerance = 0.1;  // recut the slabs when max/mean owned particles exceeds 1 + this

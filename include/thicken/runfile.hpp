@@ -36,7 +36,9 @@ class RunFile {
   // Reopens <path> to continue a run: truncates /timeseries to keep.rows and removes the
   // snapshots from keep.snapshots on, so that what a killed run wrote after its checkpoint
   // is neither duplicated nor missing. Throws RunFileError if the file holds less than that
-  // or belongs to another run.
+  // or belongs to another run. A file damaged after the checkpoint (a write cut short by a
+  // full disk) is rebuilt from what the checkpoint counts; the damaged one is kept as
+  // <path>.damaged.
   RunFile(const std::string& path, const RunFileAppend& keep);
   ~RunFile();
   RunFile(const RunFile&) = delete;
@@ -58,6 +60,7 @@ class RunFile {
   const std::string& run_id() const { return run_id_; }
 
  private:
+  void reopen(const std::string& path, const RunFileAppend& keep);
   hid_t file_ = -1;
   std::string path_;
   std::vector<XdmfSnapshot> xdmf_;  // what <name>.xdmf lists, rewritten with every snapshot

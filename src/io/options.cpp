@@ -79,6 +79,7 @@ std::vector<RealOption> real_options(Params& p) {
       {"-balance_tolerance", "MPI: recut the slabs when the largest rank holds more than (1 + this) x the mean",
        &p.balance_tolerance, 0, kInf, false, true},
       {"-jam_rate", "shear jamming: |γ̇ t0| below this ...", &p.jam_rate, 0, kInf, false, true},
+      {"-overlap_max", "fault: stop the run when a contact overlap exceeds this many h_r", &p.overlap_max, 0, kInf, true, true},
       {"-snapshot_every", "strain between snapshots", &p.snapshot_every, 0, kInf, true, true},
       {"-steady_from", "strain where steady-state statistics start", &p.steady_from, 0, kInf, false, true},
       {"-progress_every", "fraction of the run between progress lines", &p.progress_every, 0, 1, true, false},

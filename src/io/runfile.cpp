@@ -99,6 +99,80 @@ void set_from_number(const ParamRef& r, double v) {
   else **std::get_if<unsigned*>(&r) = static_cast<unsigned>(v);
 }
 
+// An empty, extendible /timeseries column (chunks of 1024 rows).
+hid_t create_column(hid_t group, const char* name) {
+  hsize_t dims = 0, maxdims = H5S_UNLIMITED, chunk = 1024;
+  hid_t sp = H5Screate_simple(1, &dims, &maxdims);
+  hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
+  H5Pset_chunk(pl, 1, &chunk);
+  const hid_t d = H5Dcreate2(group, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, pl, H5P_DEFAULT);
+  H5Pclose(pl);
+  H5Sclose(sp);
+  return d;
+}
+
+// Rebuilds a run file damaged after its checkpoint from the part the checkpoint counts: the
+// root attributes, /parameters, the first keep.rows rows of every column and the snapshots
+// below keep.snapshots, copied into a new file that replaces it (the damaged one becomes
+// <path>.damaged). False, leaving everything as it was, when that part is not readable or
+// the file belongs to another run.
+bool salvage(const std::string& path, const RunFileAppend& keep) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const std::string tmp = path + ".salvage";
+  const hid_t src = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (src < 0) return false;
+  const hid_t dst = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  bool ok = dst >= 0;
+  try {
+    ok = ok && read_text_attr(src, "run_id") == keep.run_id;
+    if (ok) attr(dst, "run_id", keep.run_id);
+    ok = ok && H5Ocopy(src, "parameters", dst, "parameters", H5P_DEFAULT, H5P_DEFAULT) >= 0;
+    const hid_t ts = ok ? H5Gopen2(src, "timeseries", H5P_DEFAULT) : -1;
+    const hid_t to = ok ? H5Gcreate2(dst, "timeseries", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT) : -1;
+    H5G_info_t info{};
+    ok = ts >= 0 && to >= 0 && H5Gget_info(ts, &info) >= 0;
+    const hsize_t rows = static_cast<hsize_t>(keep.rows), start = 0;
+    std::vector<double> v(rows);
+    for (hsize_t k = 0; ok && k < info.nlinks; ++k) {
+      char name[256];
+      ok = H5Lget_name_by_idx(ts, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT) >= 0;
+      const hid_t in = ok ? H5Dopen2(ts, name, H5P_DEFAULT) : -1;
+      const hid_t out = in >= 0 ? create_column(to, name) : -1;
+      const hid_t fs = in >= 0 ? H5Dget_space(in) : -1;
+      hsize_t n = 0;
+      ok = out >= 0 && fs >= 0 && H5Sget_simple_extent_dims(fs, &n, nullptr) == 1 && n >= rows;
+      if (ok && rows > 0) {
+        const hid_t ms = H5Screate_simple(1, &rows, nullptr);
+        ok = H5Sselect_hyperslab(fs, H5S_SELECT_SET, &start, nullptr, &rows, nullptr) >= 0 &&
+             H5Dread(in, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, v.data()) >= 0 &&
+             H5Dset_extent(out, &rows) >= 0 &&
+             H5Dwrite(out, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) >= 0;
+        H5Sclose(ms);
+      }
+      if (fs >= 0) H5Sclose(fs);
+      if (out >= 0) H5Dclose(out);
+      if (in >= 0) H5Dclose(in);
+    }
+    if (ts >= 0) H5Gclose(ts);
+    if (to >= 0) H5Gclose(to);
+    const hid_t snaps = ok ? H5Gopen2(src, "snapshots", H5P_DEFAULT) : -1;
+    const hid_t copy = snaps >= 0 ? H5Gcreate2(dst, "snapshots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT) : -1;
+    ok = copy >= 0;
+    for (int k = 0; ok && k < keep.snapshots; ++k)
+      ok = H5Ocopy(snaps, std::to_string(k).c_str(), copy, std::to_string(k).c_str(), H5P_DEFAULT, H5P_DEFAULT) >= 0;
+    if (copy >= 0) H5Gclose(copy);
+    if (snaps >= 0) H5Gclose(snaps);
+  } catch (const RunFileError&) {
+    ok = false;
+  }
+  H5Fclose(src);
+  ok = dst >= 0 && H5Fclose(dst) >= 0 && ok;
+  ok = ok && std::rename(path.c_str(), (path + ".damaged").c_str()) == 0;
+  ok = ok && std::rename(tmp.c_str(), path.c_str()) == 0;
+  if (!ok) std::remove(tmp.c_str());
+  return ok;
+}
+
 std::string new_run_id() {
   std::random_device rd;
   const std::uint64_t v = (static_cast<std::uint64_t>(rd()) << 32) ^ rd() ^
@@ -169,6 +243,18 @@ RunFile::RunFile(const std::string& path, bool overwrite) {
 }
 
 RunFile::RunFile(const std::string& path, const RunFileAppend& keep) {
+  try {
+    reopen(path, keep);
+  } catch (const RunFileError& err) {
+    if (!salvage(path, keep)) throw;
+    std::fprintf(stderr, "thicken: warning: %s; rebuilt it from the %lld rows and %d snapshots of the "
+                 "checkpoint (the damaged file is kept as %s.damaged)\n",
+                 err.what(), static_cast<long long>(keep.rows), keep.snapshots, path.c_str());
+    reopen(path, keep);
+  }
+}
+
+void RunFile::reopen(const std::string& path, const RunFileAppend& keep) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   if (!exists(path)) throw RunFileError("run file '" + path + "' does not exist: cannot continue the run");
   file_ = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
@@ -271,13 +357,7 @@ void RunFile::append_row(const std::vector<std::pair<const char*, double>>& row)
   hid_t g = H5Gopen2(file_, "timeseries", H5P_DEFAULT);
   if (columns_.empty()) {
     for (const auto& [name, v] : row) {
-      hsize_t dims = 0, maxdims = H5S_UNLIMITED, chunk = 1024;
-      hid_t sp = H5Screate_simple(1, &dims, &maxdims);
-      hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
-      H5Pset_chunk(pl, 1, &chunk);
-      series_[name] = ensure_id(H5Dcreate2(g, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, pl, H5P_DEFAULT), std::string("create dataset timeseries/") + name);
-      H5Pclose(pl);
-      H5Sclose(sp);
+      series_[name] = ensure_id(create_column(g, name), std::string("create dataset timeseries/") + name);
       columns_.push_back(name);
     }
   }
@@ -370,7 +450,10 @@ void RunFile::set_state(const std::string& state, const std::string& message) {
   attr(file_, "state_message", message);
 }
 
-void RunFile::flush() { H5Fflush(file_, H5F_SCOPE_GLOBAL); }
+void RunFile::flush() {
+  if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0)
+    throw RunFileError("cannot write '" + path_ + "' (disk full, or over a file-size limit?)");
+}
 
 namespace {
 
