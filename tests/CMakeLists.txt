@@ -68,6 +68,12 @@ if(_thicken_plot_python)
                    $<TARGET_FILE_DIR:thicken>)
   set_tests_properties(test_plot_sweep PROPERTIES LABELS "regression" TIMEOUT 300
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;MPLBACKEND=Agg")
+  # A short soak (scripts/soak, docs/reliability.md): SIGKILLs at random moments and during
+  # checkpoint writes, restarts, the result compared bit for bit (the same Python: h5py, numpy).
+  add_test(NAME test_soak
+           COMMAND "${_thicken_plot_python}" ${PROJECT_SOURCE_DIR}/scripts/soak --kills 5 --N 64
+                   --strain 0.03 --seed 1 --thicken $<TARGET_FILE:thicken>)
+  set_tests_properties(test_soak PROPERTIES LABELS "regression" TIMEOUT 60)
 else()
   message(STATUS "test_plot: not registered (no Python importing numpy, h5py and matplotlib; "
                  "apt-get install python3-h5py python3-matplotlib, or -DTHICKEN_PLOT_PYTHON=...)")

@@ -1,7 +1,8 @@
 // Support code shared by the end-to-end tests of the `thicken` executable (test_cli.cpp,
 // test_analyze.cpp, test_checkpoint.cpp, test_campaign.cpp): finding the binary next to the
 // tests directory (<build>/tests/test_x → <build>/thicken), running it in a directory (or
-// in the background) and capturing its status and output, and small HDF5 reading helpers.
+// in the background) and capturing its status and output, small HDF5 reading helpers, and
+// the comparison of two run files bit for bit.
 #pragma once
 
 #include <gtest/gtest.h>
@@ -9,7 +10,9 @@
 
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 #include <sys/stat.h>
@@ -144,6 +147,77 @@ inline std::string h5_text(hid_t loc, const std::string& obj, const std::string&
   H5Tclose(t);
   H5Aclose(a);
   return buf.data();
+}
+
+// ---- Run files compared bit for bit -------------------------------------------------
+
+// The links of an HDF5 group (its datasets are read with h5_read).
+inline std::vector<std::string> links(hid_t f, const std::string& group) {
+  std::vector<std::string> out;
+  hid_t g = H5Gopen2(f, group.c_str(), H5P_DEFAULT);
+  if (g < 0) return out;
+  H5G_info_t info;
+  H5Gget_info(g, &info);
+  for (hsize_t k = 0; k < info.nlinks; ++k) {
+    char name[256];
+    H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT);
+    out.push_back(name);
+  }
+  H5Gclose(g);
+  return out;
+}
+
+struct RunData {
+  std::map<std::string, std::vector<double>> series;  // /timeseries without wall_time
+  std::vector<std::string> snapshots;
+  std::map<std::string, std::vector<double>> last;    // the last snapshot's particle data
+  std::string state;
+};
+
+inline RunData read_run(const std::string& path) {
+  RunData r;
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) return r;
+  for (const std::string& c : links(f, "/timeseries"))
+    if (c != "wall_time") r.series[c] = h5_read(f, "/timeseries/" + c);  // wall clock differs
+  r.snapshots = links(f, "/snapshots");
+  if (!r.snapshots.empty()) {
+    const std::string last = "/snapshots/" + std::to_string(r.snapshots.size() - 1) + "/";
+    for (const char* k : {"position", "velocity", "omega", "orientation", "contacts/xi_t", "contacts/fn"})
+      r.last[k] = h5_read(f, last + k);
+  }
+  r.state = h5_text(f, ".", "state");
+  H5Fclose(f);
+  return r;
+}
+
+inline bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
+}
+
+// Every column and the last snapshot equal bit for bit; the steps are 0, 1, 2, ... once each.
+inline void expect_identical(const RunData& ref, const RunData& got) {
+  ASSERT_FALSE(ref.series.empty());
+  ASSERT_EQ(ref.series.size(), got.series.size());
+  const std::size_t rows = ref.series.at("step").size();
+  for (const auto& [name, a] : ref.series) {
+    const std::vector<double>& b = got.series.at(name);
+    EXPECT_EQ(a.size(), b.size()) << name << ": row counts differ";
+    if (same_bits(a, b)) continue;
+    std::size_t k = 0;
+    while (k < std::min(a.size(), b.size()) && std::memcmp(&a[k], &b[k], sizeof(double)) == 0) ++k;
+    ADD_FAILURE() << name << " differs first at row " << k << " of " << rows;
+  }
+  const std::vector<double>& step = got.series.at("step");
+  for (std::size_t k = 0; k < step.size(); ++k)
+    if (step[k] != double(k)) {
+      ADD_FAILURE() << "row " << k << " holds step " << step[k] << " (duplicated or missing steps)";
+      break;
+    }
+  EXPECT_EQ(ref.snapshots, got.snapshots);
+  for (const auto& [name, a] : ref.last) EXPECT_TRUE(same_bits(a, got.last.at(name))) << "last snapshot " << name;
+  EXPECT_EQ(got.state, "completed");
 }
 
 }  // namespace thicken_test
