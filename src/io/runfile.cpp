@@ -1,5 +1,6 @@
 #include "thicken/runfile.hpp"
 #include "thicken/info.hpp"
+#include "thicken/packing.hpp"
 #include "h5.hpp"
 #include <cmath>
 #include <ctime>
@@ -564,6 +565,17 @@ Configuration read_configuration(const std::string& path) {
   const double a_max = *std::max_element(p.radius.begin(), p.radius.end());
   if (c.box.Lx <= 2 * (2 * a_max + 0.3) || c.box.Ly <= 2 * (2 * a_max + 0.3))
     throw RunFileError(path + ": box too small for the interaction range (needs L > 4 a_max + 0.6)");
+  // The pair search lays a grid of cells of side 2 a_max over the box: a box that is huge for
+  // its particles (a typo in an exponent) would ask for more cells than memory or int hold.
+  const double cells = (c.box.Lx / (2 * a_max)) * (c.box.Ly / (2 * a_max)),
+               max_cells = 1e7 + 1e3 * p.size();
+  if (!(cells <= max_cells)) {
+    std::ostringstream s;
+    s << path << ": box " << c.box.Lx << " x " << c.box.Ly << " too large for " << p.size()
+      << " particles (area fraction " << area_fraction(c.box, p.radius) << "): the pair search would need "
+      << cells << " cells of side 2 a_max, at most " << max_cells;
+    throw RunFileError(s.str());
+  }
   for (const auto& [i, j] : find_pairs(c.box, p.pos, p.radius, 0.0)) {
     std::ostringstream s;
     if (c.source_line.empty())

@@ -9,6 +9,7 @@
 #include <hdf5.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -36,6 +37,19 @@ inline std::string thicken_exe() {
   const std::string guess = dirname_of(self) + "/../thicken";
   if (!realpath(guess.c_str(), buf)) return guess;
   return buf;
+}
+
+// A new directory /tmp/<prefix>_XXXXXX ("" if it cannot be made).
+inline std::string make_temp_dir(const std::string& prefix) {
+  std::string tmpl = "/tmp/" + prefix + "_XXXXXX";
+  return mkdtemp(tmpl.data()) ? tmpl : "";
+}
+
+// Removes a test's directory, or keeps it (and says so) after a failure.
+inline void remove_temp_dir(const std::string& dir, bool keep, const char* tag) {
+  if (dir.empty()) return;
+  if (keep) std::printf("[%s] kept %s for inspection\n", tag, dir.c_str());
+  else if (std::system(("rm -rf '" + dir + "'").c_str()) != 0) std::printf("[%s] could not remove %s\n", tag, dir.c_str());
 }
 
 inline bool exists(const std::string& path) {

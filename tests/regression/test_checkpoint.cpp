@@ -29,6 +29,8 @@ namespace {
 
 using thicken_test::drop_mpi_environment;
 using thicken_test::exists;
+using thicken_test::make_temp_dir;
+using thicken_test::remove_temp_dir;
 using thicken_test::expect_identical;
 using thicken_test::h5_read;
 using thicken_test::h5_text;
@@ -46,11 +48,6 @@ using thicken::CheckpointError;
 const std::string kArgs = "-N 50 -phi 0.74 -stress 10 -mu_r 0.3 -progress_every 0.02";
 constexpr double kStrain = 0.2;
 
-std::string make_temp_dir() {
-  char tmpl[] = "/tmp/thicken_chk_XXXXXX";
-  if (!mkdtemp(tmpl)) return "";
-  return tmpl;
-}
 
 // `cd dir && thicken args > log 2>&1`: the status (or -1 when killed by a signal) and output.
 Result run_in(const std::string& dir, const std::string& args, const std::string& log_name = "last.log") {
@@ -77,7 +74,7 @@ class Checkpoints : public ::testing::Test {
 
   static void SetUpTestSuite() {
     drop_mpi_environment();
-    shared_ = make_temp_dir();
+    shared_ = make_temp_dir("thicken_chk");
     const Result a = run_in(shared_, "run " + kArgs + " -strain 0.2 -output ref");
     const Result b = run_in(shared_, "run " + kArgs + " -strain 0.1 -checkpoint_every_strain 0.03 -output half");
     if (a.status != 0 || b.status != 0) {
@@ -86,19 +83,14 @@ class Checkpoints : public ::testing::Test {
     }
     reference_ = read_run(shared_ + "/ref.h5");
   }
-  static void TearDownTestSuite() {
-    if (!shared_.empty() && std::system(("rm -rf '" + shared_ + "'").c_str()) != 0) std::printf("could not remove %s\n", shared_.c_str());
-  }
+  static void TearDownTestSuite() { remove_temp_dir(shared_, false, "checkpoint"); }
   void SetUp() override {
     ASSERT_TRUE(exists(thicken_exe())) << "thicken binary not found at " << thicken_exe();
     ASSERT_FALSE(reference_.series.empty()) << "the reference runs failed";
-    dir = make_temp_dir();
+    dir = make_temp_dir("thicken_chk");
     ASSERT_FALSE(dir.empty());
   }
-  void TearDown() override {
-    if (HasFailure()) std::printf("[checkpoint] kept %s for inspection\n", dir.c_str());
-    else if (std::system(("rm -rf '" + dir + "'").c_str()) != 0) std::printf("could not remove %s\n", dir.c_str());
-  }
+  void TearDown() override { remove_temp_dir(dir, HasFailure(), "checkpoint"); }
   // Copies the half run (run file and both checkpoints) into this test's directory as `name`.
   void copy_half(const std::string& name) {
     for (const char* suffix : {".h5", ".chk.h5", ".chk.prev.h5"}) {

@@ -25,6 +25,8 @@ namespace {
 
 using thicken_test::drop_mpi_environment;
 using thicken_test::exists;
+using thicken_test::make_temp_dir;
+using thicken_test::remove_temp_dir;
 using thicken_test::expect_identical;
 using thicken_test::h5_read;
 using thicken_test::h5_text;
@@ -39,10 +41,6 @@ using thicken_test::wait_until;
 const std::string kArgs = "-N 50 -phi 0.74 -stress 10 -mu_r 0.3 -progress_every 0.5 -checkpoint_every_strain 0.01";
 const std::string kCrippledSolver = "-ksp_type cg -pc_type jacobi -ksp_max_it 1";
 
-std::string make_temp_dir() {
-  char tmpl[] = "/tmp/thicken_faults_XXXXXX";
-  return mkdtemp(tmpl) ? tmpl : "";
-}
 
 // The run file's state attribute ("" when the file cannot be opened).
 std::string run_state(const std::string& path, const char* attr = "state") {
@@ -62,25 +60,20 @@ class Faults : public ::testing::Test {
 
   static void SetUpTestSuite() {
     drop_mpi_environment();
-    shared_ = make_temp_dir();
+    shared_ = make_temp_dir("thicken_faults");
     const Result r = thicken_test::run_thicken(shared_, thicken_exe(), "run " + kArgs + " -strain 0.04 -output ref",
                                                shared_ + "/ref.log");
     if (r.status == 0) reference_ = read_run(shared_ + "/ref.h5");
     else std::printf("reference run failed:\n%s\n", r.output.c_str());
   }
-  static void TearDownTestSuite() {
-    if (!shared_.empty() && std::system(("rm -rf '" + shared_ + "'").c_str()) != 0) std::printf("could not remove %s\n", shared_.c_str());
-  }
+  static void TearDownTestSuite() { remove_temp_dir(shared_, false, "faults"); }
   void SetUp() override {
     ASSERT_TRUE(exists(thicken_exe())) << "thicken binary not found at " << thicken_exe();
     ASSERT_FALSE(reference_.series.empty()) << "the reference run failed";
-    dir = make_temp_dir();
+    dir = make_temp_dir("thicken_faults");
     ASSERT_FALSE(dir.empty());
   }
-  void TearDown() override {
-    if (HasFailure()) std::printf("[faults] kept %s for inspection\n", dir.c_str());
-    else if (std::system(("rm -rf '" + dir + "'").c_str()) != 0) std::printf("could not remove %s\n", dir.c_str());
-  }
+  void TearDown() override { remove_temp_dir(dir, HasFailure(), "faults"); }
   Result run(const std::string& args) { return thicken_test::run_thicken(dir, thicken_exe(), args, dir + "/last.log"); }
 };
 

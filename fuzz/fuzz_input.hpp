@@ -1,0 +1,23 @@
+// Shared by the libFuzzer targets fuzz/fuzz_<reader>.cpp (docs/reliability.md, "Fuzzing"):
+// readers that take a path get the input through a file of this process.
+#pragma once
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <string>
+#include <unistd.h>
+
+namespace thicken_fuzz {
+
+// Writes the input to /tmp/thicken_fuzz_<pid><suffix> (the same file every time) and returns
+// its path.
+inline std::string input_file(const std::uint8_t* data, std::size_t size, const char* suffix) {
+  static const std::string path = "/tmp/thicken_fuzz_" + std::to_string(getpid()) + suffix;
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) return path;
+  if (size) std::fwrite(data, 1, size, f);
+  std::fclose(f);
+  return path;
+}
+
+}  // namespace thicken_fuzz

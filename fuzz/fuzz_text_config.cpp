@@ -1,0 +1,13 @@
+// libFuzzer target: the text configuration reader (read_configuration of a text file: box
+// line, then 'x y radius' lines). Every input must end in a Configuration or a RunFileError.
+#include "fuzz_input.hpp"
+#include "thicken/runfile.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  const std::string path = thicken_fuzz::input_file(data, size, ".txt");
+  try {
+    thicken::read_configuration(path);
+  } catch (const thicken::RunFileError&) {
+  }
+  return 0;
+}
