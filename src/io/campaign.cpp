@@ -13,6 +13,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <set>
 #include <sstream>
 
 namespace thicken {
@@ -280,10 +281,15 @@ class CampaignParser {
     r.strain = Params().strain;
     for (const auto& [k, v] : r.options)
       if (k == "strain") r.strain = to_number(v);
-    for (const CampaignRun& o : c_.runs)
-      if (o.name == r.name) y_.fail(at, "", "run '" + r.name + "' would be made twice (the same surface, phi, stress and seed)");
+    // A set, not a scan of the runs so far: a large grid (seeds: 50000) expands in linear time.
+    if (!names_.insert(r.name).second)
+      y_.fail(at, "", "run '" + r.name + "' would be made twice (the same surface, phi, stress and seed)");
+    if (c_.runs.size() >= kMaxRuns)
+      y_.fail(at, "", "more than " + std::to_string(kMaxRuns) + " runs: split the campaign");
     c_.runs.push_back(std::move(r));
   }
+  static constexpr std::size_t kMaxRuns = 100000;
+  std::set<std::string> names_;
 
   // - {surface: mu_r0.3, phi: 0.76, stress: 10, N: 1600}   (seed, name optional)
   void read_extra(yaml_node_t* e, const std::string& default_seed) {

@@ -265,6 +265,48 @@ void fsync_path(const std::string& path, int flags) {
   if (rc != 0) throw CheckpointError("fsync of '" + path + "' failed: " + std::strerror(errno));
 }
 
+// A trailer after the HDF5 bytes: 8 bytes of magic, then the FNV-1a hash of everything
+// before it. A reader checks it before HDF5 parses the file: HDF5 1.10 reads past its
+// buffers on some damaged files (found by fuzz/fuzz_checkpoint). HDF5 ignores bytes beyond
+// its end of allocation; files written before the trailer existed have none.
+constexpr char kTrailerMagic[8] = {'t', 'h', 'k', 'c', 'h', 'k', '0', '1'};
+constexpr std::size_t kTrailerSize = sizeof kTrailerMagic + sizeof(std::uint64_t);
+
+std::string file_bytes(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw CheckpointError("cannot read '" + path + "': " + std::strerror(errno));
+  std::string bytes;
+  char buf[1 << 16];
+  for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) bytes.append(buf, n);
+  const bool failed = std::ferror(f);
+  std::fclose(f);
+  if (failed) throw CheckpointError("cannot read '" + path + "'");
+  return bytes;
+}
+
+void append_trailer(const std::string& path) {
+  Fnv1a h;
+  const std::string bytes = file_bytes(path);
+  h.add(bytes.data(), bytes.size());
+  std::FILE* f = std::fopen(path.c_str(), "ab");
+  const bool ok = f && std::fwrite(kTrailerMagic, 1, sizeof kTrailerMagic, f) == sizeof kTrailerMagic &&
+                  std::fwrite(&h.h, 1, sizeof h.h, f) == sizeof h.h;
+  if ((f && std::fclose(f) != 0) || !ok) throw CheckpointError("cannot write the checksum trailer of '" + path + "'");
+}
+
+// Throws if the file has a trailer that does not match its bytes.
+void check_trailer(const std::string& path) {
+  const std::string bytes = file_bytes(path);
+  if (bytes.size() < kTrailerSize) return;
+  const std::size_t body = bytes.size() - kTrailerSize;
+  if (bytes.compare(body, sizeof kTrailerMagic, kTrailerMagic, sizeof kTrailerMagic) != 0) return;
+  std::uint64_t stored = 0;
+  std::memcpy(&stored, bytes.data() + body + sizeof kTrailerMagic, sizeof stored);
+  Fnv1a h;
+  h.add(bytes.data(), body);
+  if (h.h != stored) throw CheckpointError("checksum mismatch of the file's bytes: the file is damaged");
+}
+
 std::string directory_of(const std::string& path) {
   const auto k = path.find_last_of('/');
   return k == std::string::npos ? "." : k == 0 ? "/" : path.substr(0, k);
@@ -448,8 +490,14 @@ void write_checkpoint(const std::string& output, const Checkpoint& c) {
     std::remove(tmp.c_str());
     throw;
   }
-  if (H5Fclose(f) < 0) throw CheckpointError("cannot close '" + tmp + "'");
-  fsync_path(tmp, O_RDONLY);
+  try {
+    if (H5Fclose(f) < 0) throw CheckpointError("cannot close '" + tmp + "'");
+    append_trailer(tmp);
+    fsync_path(tmp, O_RDONLY);
+  } catch (const CheckpointError&) {
+    std::remove(tmp.c_str());  // a full disk leaves no partial file behind
+    throw;
+  }
   // Keep the current checkpoint as the previous one. A hard link keeps <output>.chk.h5 in
   // place until the rename below replaces it atomically; where links are not supported,
   // rename (leaving a moment with only .prev and .tmp, which read_checkpoint handles).
@@ -466,6 +514,11 @@ void write_checkpoint(const std::string& output, const Checkpoint& c) {
 Checkpoint read_checkpoint_file(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   if (!exists(path)) throw CheckpointError("'" + path + "' does not exist");
+  try {
+    check_trailer(path);
+  } catch (const CheckpointError& e) {
+    throw CheckpointError("'" + path + "': " + e.what());
+  }
   if (H5Fis_hdf5(path.c_str()) <= 0) throw CheckpointError("'" + path + "' is not a readable HDF5 file (truncated?)");
   hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (f < 0) throw CheckpointError("cannot open '" + path + "' (truncated or damaged?)");

@@ -1,11 +1,17 @@
 // Inputs found by the fuzz targets (fuzz/, scripts/fuzz, docs/reliability.md "Fuzzing") that
 // once crashed a reader, fed to it again from tests/regression/data/: each must now end in the
 // reader's own error.
+#include "thicken/campaign.hpp"
 #include "thicken/checkpoint.hpp"
 #include "thicken/runfile.hpp"
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
 #include <string>
+#include <unistd.h>
 
 namespace {
 
@@ -27,6 +33,52 @@ TEST(FuzzInputs, TextConfigurationWithAHugeBoxIsRefused) {
 // the checkpoint is refused.
 TEST(FuzzInputs, CheckpointWithAnAbsurdMetadataSizeIsRefused) {
   EXPECT_THROW(thicken::read_checkpoint_file(kData + "fuzz_checkpoint_size_field.chk"), thicken::CheckpointError);
+}
+
+// A campaign with `seeds: 0000050015` (50015 runs): the check for a run made twice compared
+// every new run with all before it, ~10^9 string comparisons (a libFuzzer timeout). Now a set;
+// more than 100000 runs are refused.
+TEST(FuzzInputs, CampaignWithManySeedsExpandsQuickly) {
+  std::ifstream in(kData + "fuzz_campaign_many_seeds.yaml");
+  std::stringstream text;
+  text << in.rdbuf();
+  const auto t0 = std::chrono::steady_clock::now();
+  const thicken::Campaign c = thicken::parse_campaign(text.str(), "many.yaml");
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  EXPECT_EQ(c.runs.size(), 50015u);
+  EXPECT_LT(seconds, 5.0);
+  try {
+    thicken::parse_campaign("surfaces: {a: {}, b: {}}\nphi: [0.7, 0.71]\nstress: [1]\nseeds: 30000\n", "big.yaml");
+    ADD_FAILURE() << "120000 runs accepted";
+  } catch (const thicken::CampaignError& e) {
+    EXPECT_NE(std::string(e.what()).find("more than 100000 runs"), std::string::npos) << e.what();
+  }
+  std::printf("[measured] 50015 runs expanded in %.3f s\n", seconds);
+}
+
+// A checkpoint whose attribute message was damaged so that libhdf5 1.10 reads past a heap
+// buffer (H5O__msg_iterate_real, an AddressSanitizer report under the fuzzer). Checkpoints
+// now end in a checksum trailer over their bytes, checked before HDF5 parses them: with a
+// trailer that does not match, the damage is refused without HDF5. (The same bytes without a
+// trailer, the layout of older checkpoints, still reach HDF5: refused there, not crashing
+// without the sanitizer.)
+TEST(FuzzInputs, DamagedCheckpointIsRefusedBeforeHdf5ParsesIt) {
+  const std::string src = kData + "fuzz_checkpoint_attribute_overread.chk";
+  const std::string copy = "/tmp/thicken_fuzz_input_" + std::to_string(getpid()) + ".chk.h5";
+  {
+    std::ifstream in(src, std::ios::binary);
+    std::ofstream out(copy, std::ios::binary);
+    out << in.rdbuf();
+    out.write("thkchk01\0\0\0\0\0\0\0\0", 16);  // the magic, and a checksum that cannot match
+  }
+  try {
+    thicken::read_checkpoint_file(copy);
+    ADD_FAILURE() << "accepted";
+  } catch (const thicken::CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("file's bytes"), std::string::npos) << e.what();
+  }
+  std::remove(copy.c_str());
+  EXPECT_THROW(thicken::read_checkpoint_file(src), thicken::CheckpointError);
 }
 
 }  // namespace
