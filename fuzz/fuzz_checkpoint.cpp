@@ -5,10 +5,6 @@
 #include "thicken/checkpoint.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const std::string path = thicken_fuzz::input_file(data, size, ".chk.h5");
-  try {
-    thicken::read_checkpoint_file(path);
-  } catch (const thicken::CheckpointError&) {
-  }
-  return 0;
+  return thicken_fuzz::feed_file<thicken::CheckpointError>(data, size, ".chk.h5",
+                                                [](const std::string& path) { thicken::read_checkpoint_file(path); });
 }

@@ -20,4 +20,16 @@ inline std::string input_file(const std::uint8_t* data, std::size_t size, const 
   return path;
 }
 
+// Feeds the input to read(path) through that file; an Error is the reader's expected answer to
+// a bad input, anything else (another exception, a crash, a sanitizer report) a finding.
+template <class Error, class Read>
+int feed_file(const std::uint8_t* data, std::size_t size, const char* suffix, Read read) {
+  const std::string path = input_file(data, size, suffix);
+  try {
+    read(path);
+  } catch (const Error&) {
+  }
+  return 0;
+}
+
 }  // namespace thicken_fuzz

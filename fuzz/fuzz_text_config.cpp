@@ -4,10 +4,6 @@
 #include "thicken/runfile.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const std::string path = thicken_fuzz::input_file(data, size, ".txt");
-  try {
-    thicken::read_configuration(path);
-  } catch (const thicken::RunFileError&) {
-  }
-  return 0;
+  return thicken_fuzz::feed_file<thicken::RunFileError>(data, size, ".txt",
+                                                [](const std::string& path) { thicken::read_configuration(path); });
 }

@@ -23,20 +23,7 @@
 
 namespace {
 
-using thicken_test::drop_mpi_environment;
-using thicken_test::exists;
-using thicken_test::make_temp_dir;
-using thicken_test::remove_temp_dir;
-using thicken_test::expect_identical;
-using thicken_test::h5_read;
-using thicken_test::h5_text;
-using thicken_test::read_run;
-using thicken_test::Result;
-using thicken_test::RunData;
-using thicken_test::slurp;
-using thicken_test::thicken_exe;
-using thicken_test::wait_for;
-using thicken_test::wait_until;
+using namespace thicken_test;  // cli_support.hpp: running thicken, reading run files
 
 const std::string kArgs = "-N 50 -phi 0.74 -stress 10 -mu_r 0.3 -progress_every 0.5 -checkpoint_every_strain 0.01";
 const std::string kCrippledSolver = "-ksp_type cg -pc_type jacobi -ksp_max_it 1";
