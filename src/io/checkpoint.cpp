@@ -99,7 +99,7 @@ class Writer {
 
 class Reader {
  public:
-  explicit Reader(hid_t file) : file_(file) {}
+  Reader(hid_t file, std::uint64_t file_bytes) : file_(file), file_bytes_(file_bytes) {}
   ~Reader() { close_group(); }
   void group(const char* name) {
     close_group();
@@ -132,9 +132,13 @@ class Reader {
     if (d < 0) throw CheckpointError("dataset " + where + " missing");
     hid_t sp = H5Dget_space(d);
     hsize_t dims[2] = {0, 1};
-    const int rank = H5Sget_simple_extent_dims(sp, dims, nullptr);
+    // The rank first: dims holds two. A damaged dataspace may claim any size; the data of a
+    // checkpoint's dataset (contiguous, uncompressed) cannot be larger than the file.
+    const int rank = H5Sget_simple_extent_ndims(sp);
+    if (rank >= 1 && rank <= 2) H5Sget_simple_extent_dims(sp, dims, nullptr);
     H5Sclose(sp);
-    if (rank < 1 || (rank == 2) != (cols > 1) || (rank == 2 && dims[1] != cols)) {
+    if (rank < 1 || rank > 2 || (rank == 2) != (cols > 1) || (rank == 2 && dims[1] != cols) ||
+        dims[0] > file_bytes_ / sizeof(T) / cols) {
       H5Dclose(d);
       throw CheckpointError("dataset " + where + " has the wrong shape");
     }
@@ -154,6 +158,7 @@ class Reader {
 
  private:
   hid_t file_, g_ = -1;
+  std::uint64_t file_bytes_;
   std::string group_;
   void close_group() {
     if (g_ >= 0) H5Gclose(g_);
@@ -535,7 +540,8 @@ Checkpoint read_checkpoint_file(const std::string& path) {
     if (version != kFormatVersion)
       throw CheckpointError("format version " + std::to_string(version) + ", this thicken reads " +
                             std::to_string(kFormatVersion));
-    Reader r(f);
+    struct stat st;
+    Reader r(f, stat(path.c_str(), &st) == 0 ? static_cast<std::uint64_t>(st.st_size) : 0);
     visit(r, c);
     hid_t g = H5Gopen2(f, "parameters", H5P_DEFAULT);
     if (g < 0) throw CheckpointError("group /parameters missing");

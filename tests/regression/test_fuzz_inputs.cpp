@@ -35,6 +35,18 @@ TEST(FuzzInputs, CheckpointWithAnAbsurdMetadataSizeIsRefused) {
   EXPECT_THROW(thicken::read_checkpoint_file(kData + "fuzz_checkpoint_size_field.chk"), thicken::CheckpointError);
 }
 
+// A checkpoint whose dataspace claims ~10^16 elements: the reader resized a vector to that
+// (std::bad_alloc, not a CheckpointError, so -restart would not fall back to the previous
+// checkpoint). A dataset larger than the file, or of rank > 2, is now refused by its shape.
+TEST(FuzzInputs, CheckpointDatasetLargerThanTheFileIsRefused) {
+  try {
+    thicken::read_checkpoint_file(kData + "fuzz_checkpoint_huge_dataspace.chk");
+    ADD_FAILURE() << "accepted";
+  } catch (const thicken::CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("wrong shape"), std::string::npos) << e.what();
+  }
+}
+
 // A campaign with `seeds: 0000050015` (50015 runs): the check for a run made twice compared
 // every new run with all before it, ~10^9 string comparisons (a libFuzzer timeout). Now a set;
 // more than 100000 runs are refused.
