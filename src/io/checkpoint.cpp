@@ -99,7 +99,7 @@ class Writer {
 
 class Reader {
  public:
-  explicit Reader(hid_t file) : file_(file) {}
+  Reader(hid_t file, std::uint64_t file_bytes) : file_(file), file_bytes_(file_bytes) {}
   ~Reader() { close_group(); }
   void group(const char* name) {
     close_group();
@@ -132,9 +132,13 @@ class Reader {
     if (d < 0) throw CheckpointError("dataset " + where + " missing");
     hid_t sp = H5Dget_space(d);
     hsize_t dims[2] = {0, 1};
-    const int rank = H5Sget_simple_extent_dims(sp, dims, nullptr);
+    // The rank first: dims holds two. A damaged dataspace may claim any size; the data of a
+    // checkpoint's dataset (contiguous, uncompressed) cannot be larger than the file.
+    const int rank = H5Sget_simple_extent_ndims(sp);
+    if (rank >= 1 && rank <= 2) H5Sget_simple_extent_dims(sp, dims, nullptr);
     H5Sclose(sp);
-    if (rank < 1 || (rank == 2) != (cols > 1) || (rank == 2 && dims[1] != cols)) {
+    if (rank < 1 || rank > 2 || (rank == 2) != (cols > 1) || (rank == 2 && dims[1] != cols) ||
+        dims[0] > file_bytes_ / sizeof(T) / cols) {
       H5Dclose(d);
       throw CheckpointError("dataset " + where + " has the wrong shape");
     }
@@ -154,6 +158,7 @@ class Reader {
 
  private:
   hid_t file_, g_ = -1;
+  std::uint64_t file_bytes_;
   std::string group_;
   void close_group() {
     if (g_ >= 0) H5Gclose(g_);
@@ -263,6 +268,48 @@ void fsync_path(const std::string& path, int flags) {
   const int rc = fsync(fd);
   close(fd);
   if (rc != 0) throw CheckpointError("fsync of '" + path + "' failed: " + std::strerror(errno));
+}
+
+// A trailer after the HDF5 bytes: 8 bytes of magic, then the FNV-1a hash of everything
+// before it. A reader checks it before HDF5 parses the file: HDF5 1.10 reads past its
+// buffers on some damaged files (found by fuzz/fuzz_checkpoint). HDF5 ignores bytes beyond
+// its end of allocation; files written before the trailer existed have none.
+constexpr char kTrailerMagic[8] = {'t', 'h', 'k', 'c', 'h', 'k', '0', '1'};
+constexpr std::size_t kTrailerSize = sizeof kTrailerMagic + sizeof(std::uint64_t);
+
+std::string file_bytes(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw CheckpointError("cannot read '" + path + "': " + std::strerror(errno));
+  std::string bytes;
+  char buf[1 << 16];
+  for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, f)) > 0;) bytes.append(buf, n);
+  const bool failed = std::ferror(f);
+  std::fclose(f);
+  if (failed) throw CheckpointError("cannot read '" + path + "'");
+  return bytes;
+}
+
+void append_trailer(const std::string& path) {
+  Fnv1a h;
+  const std::string bytes = file_bytes(path);
+  h.add(bytes.data(), bytes.size());
+  std::FILE* f = std::fopen(path.c_str(), "ab");
+  const bool ok = f && std::fwrite(kTrailerMagic, 1, sizeof kTrailerMagic, f) == sizeof kTrailerMagic &&
+                  std::fwrite(&h.h, 1, sizeof h.h, f) == sizeof h.h;
+  if ((f && std::fclose(f) != 0) || !ok) throw CheckpointError("cannot write the checksum trailer of '" + path + "'");
+}
+
+// Throws if the file has a trailer that does not match its bytes.
+void check_trailer(const std::string& path) {
+  const std::string bytes = file_bytes(path);
+  if (bytes.size() < kTrailerSize) return;
+  const std::size_t body = bytes.size() - kTrailerSize;
+  if (bytes.compare(body, sizeof kTrailerMagic, kTrailerMagic, sizeof kTrailerMagic) != 0) return;
+  std::uint64_t stored = 0;
+  std::memcpy(&stored, bytes.data() + body + sizeof kTrailerMagic, sizeof stored);
+  Fnv1a h;
+  h.add(bytes.data(), body);
+  if (h.h != stored) throw CheckpointError("checksum mismatch of the file's bytes: the file is damaged");
 }
 
 std::string directory_of(const std::string& path) {
@@ -448,8 +495,14 @@ void write_checkpoint(const std::string& output, const Checkpoint& c) {
     std::remove(tmp.c_str());
     throw;
   }
-  if (H5Fclose(f) < 0) throw CheckpointError("cannot close '" + tmp + "'");
-  fsync_path(tmp, O_RDONLY);
+  try {
+    if (H5Fclose(f) < 0) throw CheckpointError("cannot close '" + tmp + "'");
+    append_trailer(tmp);
+    fsync_path(tmp, O_RDONLY);
+  } catch (const CheckpointError&) {
+    std::remove(tmp.c_str());  // a full disk leaves no partial file behind
+    throw;
+  }
   // Keep the current checkpoint as the previous one. A hard link keeps <output>.chk.h5 in
   // place until the rename below replaces it atomically; where links are not supported,
   // rename (leaving a moment with only .prev and .tmp, which read_checkpoint handles).
@@ -466,6 +519,11 @@ void write_checkpoint(const std::string& output, const Checkpoint& c) {
 Checkpoint read_checkpoint_file(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   if (!exists(path)) throw CheckpointError("'" + path + "' does not exist");
+  try {
+    check_trailer(path);
+  } catch (const CheckpointError& e) {
+    throw CheckpointError("'" + path + "': " + e.what());
+  }
   if (H5Fis_hdf5(path.c_str()) <= 0) throw CheckpointError("'" + path + "' is not a readable HDF5 file (truncated?)");
   hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (f < 0) throw CheckpointError("cannot open '" + path + "' (truncated or damaged?)");
@@ -482,7 +540,8 @@ Checkpoint read_checkpoint_file(const std::string& path) {
     if (version != kFormatVersion)
       throw CheckpointError("format version " + std::to_string(version) + ", this thicken reads " +
                             std::to_string(kFormatVersion));
-    Reader r(f);
+    struct stat st;
+    Reader r(f, stat(path.c_str(), &st) == 0 ? static_cast<std::uint64_t>(st.st_size) : 0);
     visit(r, c);
     hid_t g = H5Gopen2(f, "parameters", H5P_DEFAULT);
     if (g < 0) throw CheckpointError("group /parameters missing");

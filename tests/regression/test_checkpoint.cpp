@@ -29,8 +29,13 @@ namespace {
 
 using thicken_test::drop_mpi_environment;
 using thicken_test::exists;
+using thicken_test::make_temp_dir;
+using thicken_test::remove_temp_dir;
+using thicken_test::expect_identical;
 using thicken_test::h5_read;
 using thicken_test::h5_text;
+using thicken_test::read_run;
+using thicken_test::RunData;
 using thicken_test::Result;
 using thicken_test::slurp;
 using thicken_test::thicken_exe;
@@ -43,11 +48,6 @@ using thicken::CheckpointError;
 const std::string kArgs = "-N 50 -phi 0.74 -stress 10 -mu_r 0.3 -progress_every 0.02";
 constexpr double kStrain = 0.2;
 
-std::string make_temp_dir() {
-  char tmpl[] = "/tmp/thicken_chk_XXXXXX";
-  if (!mkdtemp(tmpl)) return "";
-  return tmpl;
-}
 
 // `cd dir && thicken args > log 2>&1`: the status (or -1 when killed by a signal) and output.
 Result run_in(const std::string& dir, const std::string& args, const std::string& log_name = "last.log") {
@@ -57,76 +57,6 @@ Result run_in(const std::string& dir, const std::string& args, const std::string
 // Starts `thicken args` in dir in the background; its output goes to dir/log_name.
 pid_t start_in(const std::string& dir, const std::string& args, const std::string& log_name) {
   return thicken_test::start_thicken(dir, thicken_exe(), args, log_name);
-}
-
-// The links of an HDF5 group (its datasets are read with h5_read).
-std::vector<std::string> links(hid_t f, const std::string& group) {
-  std::vector<std::string> out;
-  hid_t g = H5Gopen2(f, group.c_str(), H5P_DEFAULT);
-  if (g < 0) return out;
-  H5G_info_t info;
-  H5Gget_info(g, &info);
-  for (hsize_t k = 0; k < info.nlinks; ++k) {
-    char name[256];
-    H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT);
-    out.push_back(name);
-  }
-  H5Gclose(g);
-  return out;
-}
-
-
-struct RunData {
-  std::map<std::string, std::vector<double>> series;  // /timeseries without wall_time
-  std::vector<std::string> snapshots;
-  std::map<std::string, std::vector<double>> last;    // the last snapshot's particle data
-  std::string state;
-};
-
-RunData read_run(const std::string& path) {
-  RunData r;
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) return r;
-  for (const std::string& c : links(f, "/timeseries"))
-    if (c != "wall_time") r.series[c] = h5_read(f, "/timeseries/" + c);  // wall clock differs
-  r.snapshots = links(f, "/snapshots");
-  if (!r.snapshots.empty()) {
-    const std::string last = "/snapshots/" + std::to_string(r.snapshots.size() - 1) + "/";
-    for (const char* k : {"position", "velocity", "omega", "orientation", "contacts/xi_t", "contacts/fn"})
-      r.last[k] = h5_read(f, last + k);
-  }
-  r.state = h5_text(f, ".", "state");
-  H5Fclose(f);
-  return r;
-}
-
-bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0);
-}
-
-// Every column and the last snapshot equal bit for bit; the steps are 0, 1, 2, ... once each.
-void expect_identical(const RunData& ref, const RunData& got) {
-  ASSERT_FALSE(ref.series.empty());
-  ASSERT_EQ(ref.series.size(), got.series.size());
-  const std::size_t rows = ref.series.at("step").size();
-  for (const auto& [name, a] : ref.series) {
-    const std::vector<double>& b = got.series.at(name);
-    EXPECT_EQ(a.size(), b.size()) << name << ": row counts differ";
-    if (same_bits(a, b)) continue;
-    std::size_t k = 0;
-    while (k < std::min(a.size(), b.size()) && std::memcmp(&a[k], &b[k], sizeof(double)) == 0) ++k;
-    ADD_FAILURE() << name << " differs first at row " << k << " of " << rows;
-  }
-  const std::vector<double>& step = got.series.at("step");
-  for (std::size_t k = 0; k < step.size(); ++k)
-    if (step[k] != double(k)) {
-      ADD_FAILURE() << "row " << k << " holds step " << step[k] << " (duplicated or missing steps)";
-      break;
-    }
-  EXPECT_EQ(ref.snapshots, got.snapshots);
-  for (const auto& [name, a] : ref.last) EXPECT_TRUE(same_bits(a, got.last.at(name))) << "last snapshot " << name;
-  EXPECT_EQ(got.state, "completed");
 }
 
 // The state is written on the run file only at the end; the checkpoint is read in-process.
@@ -144,7 +74,7 @@ class Checkpoints : public ::testing::Test {
 
   static void SetUpTestSuite() {
     drop_mpi_environment();
-    shared_ = make_temp_dir();
+    shared_ = make_temp_dir("thicken_chk");
     const Result a = run_in(shared_, "run " + kArgs + " -strain 0.2 -output ref");
     const Result b = run_in(shared_, "run " + kArgs + " -strain 0.1 -checkpoint_every_strain 0.03 -output half");
     if (a.status != 0 || b.status != 0) {
@@ -153,19 +83,14 @@ class Checkpoints : public ::testing::Test {
     }
     reference_ = read_run(shared_ + "/ref.h5");
   }
-  static void TearDownTestSuite() {
-    if (!shared_.empty() && std::system(("rm -rf '" + shared_ + "'").c_str()) != 0) std::printf("could not remove %s\n", shared_.c_str());
-  }
+  static void TearDownTestSuite() { remove_temp_dir(shared_, false, "checkpoint"); }
   void SetUp() override {
     ASSERT_TRUE(exists(thicken_exe())) << "thicken binary not found at " << thicken_exe();
     ASSERT_FALSE(reference_.series.empty()) << "the reference runs failed";
-    dir = make_temp_dir();
+    dir = make_temp_dir("thicken_chk");
     ASSERT_FALSE(dir.empty());
   }
-  void TearDown() override {
-    if (HasFailure()) std::printf("[checkpoint] kept %s for inspection\n", dir.c_str());
-    else if (std::system(("rm -rf '" + dir + "'").c_str()) != 0) std::printf("could not remove %s\n", dir.c_str());
-  }
+  void TearDown() override { remove_temp_dir(dir, HasFailure(), "checkpoint"); }
   // Copies the half run (run file and both checkpoints) into this test's directory as `name`.
   void copy_half(const std::string& name) {
     for (const char* suffix : {".h5", ".chk.h5", ".chk.prev.h5"}) {
@@ -473,7 +398,7 @@ class ParallelRuns : public ::testing::Test {
   void SetUp() override {
     if (std::system("command -v mpiexec > /dev/null 2>&1") != 0) GTEST_SKIP() << "no mpiexec on PATH";
     drop_mpi_environment();
-    dir = make_temp_dir();
+    dir = make_temp_dir("thicken_par");
     ASSERT_FALSE(dir.empty());
   }
   void TearDown() override {

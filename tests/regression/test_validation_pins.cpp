@@ -15,11 +15,6 @@ namespace {
 using thicken_test::Result;
 using thicken_test::thicken_exe;
 
-std::string temp_dir() {
-  char tmpl[] = "/tmp/thicken_pin_XXXXXX";
-  return mkdtemp(tmpl) ? tmpl : "";
-}
-
 double printed(const std::string& output, const std::string& name) {
   std::smatch m;
   if (!std::regex_search(output, m, std::regex(name + " = ([-0-9.eE+]+)"))) return -1;
@@ -31,7 +26,7 @@ double printed(const std::string& output, const std::string& name) {
 // The band ±20 % (≈ 4 standard deviations) fails for a wrong factor 2 in any stress term.
 TEST(ValidationPins, FlowingFrictionalSuspensionViscosity) {
   thicken_test::drop_mpi_environment();
-  const std::string dir = temp_dir();
+  const std::string dir = thicken_test::make_temp_dir("thicken_pin");
   ASSERT_FALSE(dir.empty());
   const Result r = thicken_test::run_thicken(
       dir, thicken_exe(), "run -N 128 -phi 0.70 -stress 10 -mu_s 1 -mu_r 0 -strain 1 -steady_from 0.3 -seed 1 -output a",
@@ -49,7 +44,7 @@ TEST(ValidationPins, FlowingFrictionalSuspensionViscosity) {
 // (it did at strain 0.009 for seed 1).
 TEST(ValidationPins, DenseRollingFrictionStateJams) {
   thicken_test::drop_mpi_environment();
-  const std::string dir = temp_dir();
+  const std::string dir = thicken_test::make_temp_dir("thicken_pin");
   ASSERT_FALSE(dir.empty());
   const Result r = thicken_test::run_thicken(
       dir, thicken_exe(), "run -N 128 -phi 0.80 -stress 10 -mu_s 1 -mu_r 0.3 -strain 0.3 -output j", dir + "/j.log");
