@@ -1,8 +1,10 @@
 # The validation campaign of issue 8: mu_s = 1 and four surface conditions (those of
-# share/examples/*.yaml), phi = 0.70 ... 0.82 in steps of 0.02, sigma~ = 1, 10, 100, one seed:
-# 4 x 7 x 3 = 84 runs, plus a finite-size check. Strain 2 (steady state from 0.5) keeps the
-# whole campaign near 2 core-hours; add 0.77 and 0.79 (and raise -strain: the campaign then
-# continues the finished runs from their checkpoints) for a denser grid near jamming.
+# share/examples/*.yaml), phi = 0.60 ... 0.82 in steps of 0.02, sigma~ = 1, 10, 100, one seed:
+# 4 x 12 x 3 = 144 runs, plus a finite-size check. The first pass (2026-12-16) ran phi >= 0.70
+# only and found every rolling-friction surface jammed from phi = 0.70-0.72 at N = 128, so
+# phi = 0.60-0.68 were added to bracket their jamming points. Strain 2 (steady state from 0.5)
+# keeps the whole campaign near 2.5 core-hours; raise -strain (the campaign then continues the
+# finished runs from their checkpoints) or add values of phi for a finer grid.
 #   build/thicken campaign share/campaigns/validation.yaml run      # local, 2 at a time on 2 cores
 #   build/thicken campaign share/campaigns/validation.yaml status
 #   build/thicken campaign share/campaigns/validation.yaml slurm    # or as a SLURM job array
@@ -29,7 +31,7 @@ surfaces:
   mu_r0.3: {mu_r: 0.3}
   mu_r0.5: {mu_r: 0.5}
   textured: {mu_r_texture: sin4, friction_rule: min}
-phi: [0.70, 0.72, 0.74, 0.76, 0.78, 0.80, 0.82]
+phi: [0.60, 0.62, 0.64, 0.66, 0.68, 0.70, 0.72, 0.74, 0.76, 0.78, 0.80, 0.82]
 stress: [1, 10, 100]
 seeds: [1]
 N: 128
