@@ -33,6 +33,9 @@ bool help_requested();
 bool is_root();
 int world_rank_count();
 
+// `text` of rank `from`, on every rank.
+std::string broadcast_text(std::string text, int from);
+
 // Runs fn on rank 0 only (file output, locks); an exception there is raised on every rank
 // with the same message, so that all ranks stop together instead of waiting for rank 0.
 void on_root(const std::function<void()>& fn);

@@ -29,12 +29,16 @@ void on_root(const std::function<void()>& fn) {
       if (error.empty()) error = "unknown error";
     }
   }
-  int length = static_cast<int>(error.size());
-  MPI_Bcast(&length, 1, MPI_INT, 0, PETSC_COMM_WORLD);
-  if (length == 0) return;
-  error.resize(length);
-  MPI_Bcast(error.data(), length, MPI_CHAR, 0, PETSC_COMM_WORLD);
-  throw std::runtime_error(error);
+  error = broadcast_text(error, 0);
+  if (!error.empty()) throw std::runtime_error(error);
+}
+
+std::string broadcast_text(std::string text, int from) {
+  int length = static_cast<int>(text.size());
+  MPI_Bcast(&length, 1, MPI_INT, from, PETSC_COMM_WORLD);
+  text.resize(length);
+  if (length > 0) MPI_Bcast(text.data(), length, MPI_CHAR, from, PETSC_COMM_WORLD);
+  return text;
 }
 
 bool help_requested() {

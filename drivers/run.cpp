@@ -60,13 +60,7 @@ std::string first_message(const std::string& mine) {
   MPI_Comm_size(PETSC_COMM_WORLD, &size);
   int from = mine.empty() ? size : rank;
   MPI_Allreduce(MPI_IN_PLACE, &from, 1, MPI_INT, MPI_MIN, PETSC_COMM_WORLD);
-  if (from == size) return "";
-  std::string m = mine;
-  int length = static_cast<int>(m.size());
-  MPI_Bcast(&length, 1, MPI_INT, from, PETSC_COMM_WORLD);
-  m.resize(length);
-  MPI_Bcast(m.data(), length, MPI_CHAR, from, PETSC_COMM_WORLD);
-  return m;
+  return from == size ? "" : broadcast_text(mine, from);
 }
 
 double row_value(const Row& row, const char* name) {

@@ -25,6 +25,11 @@ struct DomainError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Every rank's `mine`, concatenated in rank order on rank 0 of comm (empty elsewhere);
+// counts (if given) receives each rank's length on rank 0.
+std::vector<double> gather_to_root(MPI_Comm comm, const std::vector<double>& mine,
+                                   std::vector<int>* counts = nullptr);
+
 // The whole system on one rank, as gathered for output and checkpoints (in id order).
 struct GatheredState {
   State state;                  // particles (no ghosts) and the pair list, by id

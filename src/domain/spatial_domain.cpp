@@ -78,6 +78,20 @@ void truncate(Particles& p, int n) {
 
 }  // namespace
 
+std::vector<double> gather_to_root(MPI_Comm comm, const std::vector<double>& mine, std::vector<int>* counts) {
+  int rank = 0, size = 1;
+  MPI_Comm_rank(comm, &rank);
+  MPI_Comm_size(comm, &size);
+  int n = static_cast<int>(mine.size());
+  std::vector<int> lengths(size, 0), offsets(size, 0);
+  MPI_Gather(&n, 1, MPI_INT, lengths.data(), 1, MPI_INT, 0, comm);
+  for (int r = 1; r < size; ++r) offsets[r] = offsets[r - 1] + lengths[r - 1];
+  std::vector<double> all(rank == 0 ? offsets.back() + lengths.back() : 0);
+  MPI_Gatherv(mine.data(), n, MPI_DOUBLE, all.data(), lengths.data(), offsets.data(), MPI_DOUBLE, 0, comm);
+  if (counts) *counts = lengths;
+  return all;
+}
+
 SpatialDomain::SpatialDomain(MPI_Comm comm, const Params& prm)
     : comm_(comm), range_(prm.h_cut + prm.pair_skin), balance_tolerance_(prm.balance_tolerance),
       mode_(prm.partition) {
@@ -553,19 +567,9 @@ void SpatialDomain::gather(const State& local, const Evaluation* e,
                                r.xi_r.x(), r.xi_r.y(), r.torque_i, r.torque_j, r.mu_s, r.mu_r,
                                r.sliding_capped ? 1.0 : 0.0, r.rolling_capped ? 1.0 : 0.0, 0.0, 0.0});
   }
-  auto gatherv = [&](const std::vector<double>& in, std::vector<int>& counts) {
-    int n = static_cast<int>(in.size());
-    counts.assign(size_, 0);
-    MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm_);
-    std::vector<int> offsets(size_, 0);
-    for (int r = 1; r < size_; ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
-    std::vector<double> all(rank_ == 0 ? offsets.back() + counts.back() : 0);
-    MPI_Gatherv(in.data(), n, MPI_DOUBLE, all.data(), counts.data(), offsets.data(), MPI_DOUBLE, 0, comm_);
-    return all;
-  };
-  std::vector<int> particle_counts, pair_counts;
-  const std::vector<double> all_particles = gatherv(mine, particle_counts);
-  const std::vector<double> all_pairs = gatherv(pairs, pair_counts);
+  std::vector<int> particle_counts;
+  const std::vector<double> all_particles = gather_to_root(comm_, mine, &particle_counts);
+  const std::vector<double> all_pairs = gather_to_root(comm_, pairs);
 
   State& g = out.state;
   g.box = local.box;

@@ -323,9 +323,8 @@ namespace {
 
 // The preconditioner rows of every rank on rank 0, in rank (= global row) order.
 SolverLag gather_lag(const SolverLag& mine, MPI_Comm comm) {
-  int rank = 0, size = 1;
+  int rank = 0;
   MPI_Comm_rank(comm, &rank);
-  MPI_Comm_size(comm, &size);
   SolverLag all;
   all.since_factor = mine.since_factor;
   int saved = mine.row_start.empty() ? 0 : 1;
@@ -334,17 +333,9 @@ SolverLag gather_lag(const SolverLag& mine, MPI_Comm comm) {
   std::vector<double> lengths, columns(mine.columns.begin(), mine.columns.end());
   for (std::size_t r = 0; r + 1 < mine.row_start.size(); ++r)
     lengths.push_back(double(mine.row_start[r + 1] - mine.row_start[r]));
-  auto gatherv = [&](const std::vector<double>& in) {
-    int n = static_cast<int>(in.size());
-    std::vector<int> counts(size), offsets(size, 0);
-    MPI_Gather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
-    for (int r = 1; r < size; ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
-    std::vector<double> out(rank == 0 ? offsets.back() + counts.back() : 0);
-    MPI_Gatherv(in.data(), n, MPI_DOUBLE, out.data(), counts.data(), offsets.data(), MPI_DOUBLE, 0, comm);
-    return out;
-  };
-  const std::vector<double> all_lengths = gatherv(lengths), all_columns = gatherv(columns),
-                            all_values = gatherv(mine.values);
+  const std::vector<double> all_lengths = gather_to_root(comm, lengths),
+                            all_columns = gather_to_root(comm, columns),
+                            all_values = gather_to_root(comm, mine.values);
   if (rank != 0) return all;
   all.first_row = 0;
   all.row_start.push_back(0);

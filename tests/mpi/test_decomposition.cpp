@@ -76,7 +76,9 @@ TEST_P(Decomposition, ParallelPairsEqualSerialPairsAcrossLeesEdwards) {
   domain.distribute(whole, local);
   domain.rebuild(local, {});
   EXPECT_EQ(domain.ghost_count(), local.particles.ghosts);
-  if (world_size() > 1) EXPECT_GT(local.particles.ghosts, 0);
+  if (world_size() > 1) {
+    EXPECT_GT(local.particles.ghosts, 0);
+  }
   // Every local pair has an owned particle; ghosts are copies of their owners.
   for (const Pair& q : local.pairs.pairs()) EXPECT_TRUE(q.i < local.particles.owned() || q.j < local.particles.owned());
 
@@ -187,7 +189,9 @@ TEST_P(Decomposition, StepsEqualTheOneRankRunToRoundOff) {
   EXPECT_EQ(s.step, ref.step);
   EXPECT_GT(s.pairs.rebuilds(), 3) << "the test should cover pair-list rebuilds";
   // Four subdomains have boundaries enough for particles to migrate within these steps.
-  if (world_size() == 4) EXPECT_GT(domain.sum(domain.migrated()), 0) << "and migrations";
+  if (world_size() == 4) {
+    EXPECT_GT(domain.sum(domain.migrated()), 0) << "and migrations";
+  }
 
   GatheredState g(prm);
   const Evaluation& e = dyn.begin_step(s);
