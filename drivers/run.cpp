@@ -216,11 +216,39 @@ int command_run() {
     file->write_parameters(p, size);
   });
   RunFile* out = file.get();
-  // Snapshots go through rank 0: the whole state gathered there in id order (collective).
+  // Snapshots: on several ranks written collectively with parallel HDF5, each rank its own
+  // particles at the rows of their ids (ids 0 … N−1, as packings, text input and checkpoints
+  // give them); otherwise gathered to rank 0 in id order. Collective either way.
+  double id_max = -1;
+  for (int i = 0; i < s.particles.owned(); ++i) id_max = std::max(id_max, double(s.particles.id[i]));
+  const bool parallel_snapshots = size > 1 && domain.max(id_max) == N - 1;
+  // Rank 0's part of a snapshot; its output errors are raised on every rank.
+  auto on_rank0 = [&](const std::function<void()>& io) {
+    std::string error;
+    if (root) {
+      try {
+        io();
+      } catch (const RunFileError& err) {
+        error = err.what();
+      }
+    }
+    if (const std::string e0 = broadcast_text(error, 0); !e0.empty()) throw RunFileError(e0);
+  };
   GatheredState gathered(p);
   auto write_snapshot = [&](const Evaluation* ev) {
-    domain.gather(s, ev, {}, gathered);
-    if (root) out->write_snapshot(gathered.state, ev ? &gathered.evaluation : nullptr);
+    if (!parallel_snapshots) {
+      domain.gather(s, ev, {}, gathered);
+      on_rank0([&] { out->write_snapshot(gathered.state, ev ? &gathered.evaluation : nullptr); });
+      return;
+    }
+    int k = root ? out->snapshots() : 0;
+    MPI_Bcast(&k, 1, MPI_INT, 0, PETSC_COMM_WORLD);
+    on_rank0([&] { out->suspend(); });
+    write_snapshot_collective(run_path, k, PETSC_COMM_WORLD, s, ev);
+    on_rank0([&] {
+      out->resume();
+      out->record_snapshot(N, s.box.strain);
+    });
   };
   double covered = 0;
   for (int i = 0; i < s.particles.owned(); ++i) covered += kPi * s.particles.radius[i] * s.particles.radius[i];

@@ -1,10 +1,12 @@
 // The run file <name>.h5 (docs/file-format.md): /parameters, extendible /timeseries, and
-// /snapshots/<k>. Written by rank 0 (parallel HDF5 run files are a later step); the
+// /snapshots/<k>. Rank 0 writes parameters, time series and state; on several ranks the
+// snapshots are written collectively with parallel HDF5 (write_snapshot_collective). The
 // packing file written by `thicken pack` has the same layout with one snapshot.
 #pragma once
 #include "thicken/dynamics.hpp"
 #include "thicken/xdmf.hpp"
 #include <hdf5.h>
+#include <mpi.h>
 #include <map>
 #include <string>
 #include <vector>
@@ -51,6 +53,11 @@ class RunFile {
   // Writes /snapshots/<k> for the state and (if given) its evaluation, and rewrites the
   // XDMF sidecar <name>.xdmf (ParaView) to list it.
   void write_snapshot(const State& s, const Evaluation* e);
+  // For a snapshot written collectively by every rank (write_snapshot_collective): close the
+  // file before, reopen it and list the snapshot after.
+  void suspend();
+  void resume();
+  void record_snapshot(long particles, double strain);
   // /state attribute: running | completed | jammed | failed, with a message.
   void set_state(const std::string& state, const std::string& message = "");
   void flush();
@@ -82,6 +89,12 @@ struct ParameterDifference {
   std::string name, a, b;  // the name and both values as text
 };
 std::vector<ParameterDifference> differing_parameters(const Params& a, const Params& b);
+
+// /snapshots/<k> of the run file at path, written collectively with parallel HDF5 (MPI-IO)
+// by every rank of comm: each its owned particles, at the rows of their global ids (ids must
+// be 0 … N−1), and the contacts it counts. Collective; a failure on any rank is raised on all.
+void write_snapshot_collective(const std::string& path, int k, MPI_Comm comm, const State& s,
+                               const Evaluation* e);
 
 // Reads the last snapshot of a run/pack file, or the text format
 //   L_x L_y            (first non-comment line)

@@ -377,10 +377,56 @@ void RunFile::append_row(const std::vector<std::pair<const char*, double>>& row)
   rows_ = newsize;
 }
 
-void RunFile::write_snapshot(const State& s, const Evaluation* e) {
-  const std::string name = "snapshots/" + std::to_string(snapshots_);
-  hid_t g = ensure_id(H5Gcreate2(file_, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name);
+namespace {
+
+// Which rows of a snapshot's datasets this process writes: its particles at `particle_rows`
+// of `particles` (empty: rows 0, 1, ... in order) and its contacts from `contact_first` of
+// `contacts`. One process writing everything is the serial case.
+struct SnapshotRows {
+  hsize_t particles = 0, contacts = 0, contact_first = 0;
+  std::vector<hsize_t> particle_rows;
+  hid_t transfer = H5P_DEFAULT;  // collective MPI-IO transfer in the parallel case
+};
+
+// Creates `name` as total × cols (1-D for cols = 1) and writes this process's rows of it.
+template <class T>
+void write_rows(hid_t loc, const char* name, const std::vector<T>& v, hsize_t cols, hsize_t total,
+                const std::vector<hsize_t>* rows, hsize_t first, hid_t transfer) {
+  const hsize_t dims[2] = {total, cols};
+  const hid_t fs = H5Screate_simple(cols == 1 ? 1 : 2, dims, nullptr);
+  const hid_t d = H5Dcreate2(loc, name, h5::native<T>(), fs, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const hsize_t n = v.size() / cols, count = v.size();
+  const hid_t ms = H5Screate_simple(1, &count, nullptr);
+  if (n == 0) {
+    H5Sselect_none(fs);
+    H5Sselect_none(ms);
+  } else if (rows) {
+    std::vector<hsize_t> at;  // (row, column) of each value, in the order of v
+    for (hsize_t r = 0; r < n; ++r)
+      for (hsize_t c = 0; c < cols; ++c) {
+        at.push_back((*rows)[r]);
+        if (cols > 1) at.push_back(c);
+      }
+    H5Sselect_elements(fs, H5S_SELECT_SET, count, at.data());
+  } else {
+    const hsize_t start[2] = {first, 0}, size[2] = {n, cols};
+    H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, nullptr, size, nullptr);
+  }
+  // An empty dataset has no storage to write to (every rank knows `total`, so all skip alike).
+  const bool ok = d >= 0 && (total == 0 || H5Dwrite(d, h5::native<T>(), ms, fs, transfer, v.empty() ? nullptr : v.data()) >= 0);
+  H5Sclose(ms);
+  H5Sclose(fs);
+  if (d >= 0) H5Dclose(d);
+  if (!ok) throw RunFileError(std::string("HDF5: cannot write dataset '") + name + "'");
+}
+
+// /snapshots/<k> for the owned particles of s and the contacts it counts (domain.hpp): the
+// whole system when s is one rank's or a gathered state.
+void write_snapshot_group(hid_t file, int k, const State& s, const Evaluation* e, const SnapshotRows& rows) {
+  const std::string name = "snapshots/" + std::to_string(k);
+  hid_t g = ensure_id(H5Gcreate2(file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name);
   const Particles& p = s.particles;
+  const int n = p.owned();
   const double rate = e ? e->rate : 0.0;
   attr(g, "strain", s.box.strain);
   attr(g, "time", s.time);
@@ -389,27 +435,31 @@ void RunFile::write_snapshot(const State& s, const Evaluation* e) {
   attr(g, "Lx", s.box.Lx);
   attr(g, "Ly", s.box.Ly);
   attr(g, "le_offset", s.box.offset());
-  std::vector<long long> id(p.id.begin(), p.id.end());
-  dataset(g, "id", id);
-  dataset(g, "position", flat(p.pos), 2);
-  dataset(g, "radius", p.radius);
-  dataset(g, "orientation", p.psi);
+  std::vector<std::int64_t> id(p.id.begin(), p.id.begin() + n);
+  std::vector<Vec2> pos(p.pos.begin(), p.pos.begin() + n);
+  std::vector<double> radius(p.radius.begin(), p.radius.begin() + n), psi(p.psi.begin(), p.psi.begin() + n);
   // Lab-frame velocities: U = Ũ + γ̇ y x̂, Ω = W̃ − γ̇/2 (ẑ out of the plane, flow along x).
-  std::vector<Vec2> U(p.size());
-  std::vector<double> omega(p.size());
-  for (int i = 0; i < p.size(); ++i) {
+  std::vector<Vec2> U(n);
+  std::vector<double> omega(n);
+  for (int i = 0; i < n; ++i) {
     U[i] = p.U[i] + Box::affine_velocity(p.pos[i], rate);
     omega[i] = p.W[i] + affine_omega(rate);
   }
-  dataset(g, "velocity", flat(U), 2);
-  dataset(g, "omega", omega);
-  hid_t c = ensure_id(H5Gcreate2(g, "contacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name + "/contacts");
-  std::vector<long long> ci, cj;
+  std::vector<std::int64_t> ci, cj;
   std::vector<double> delta, fn, mu_r, mu_s;
   std::vector<Vec2> ft, fr, xt, xr;
+  // Per particle, for ParaView: the net contact force (normal + sliding) and the number of
+  // contacts. F on i = −|F^n| n + F^t with n from i to the nearest image of j.
+  std::vector<Vec2> contact_force(n, Vec2::Zero());
+  std::vector<double> contact_count(n, 0.0);
   if (e) {
     for (const ContactRecord& r : e->forces.contacts) {
       const Pair& q = s.pairs.pairs()[r.pair];
+      const Vec2 normal = s.box.separation(p.pos[q.i], p.pos[q.j]).d.normalized();
+      const Vec2 F = -r.fn * normal + r.Ft;
+      if (q.i < n) contact_force[q.i] += F, contact_count[q.i] += 1;
+      if (q.j < n) contact_force[q.j] -= F, contact_count[q.j] += 1;
+      if (!counted_here(p, q)) continue;
       ci.push_back(p.id[q.i]);
       cj.push_back(p.id[q.j]);
       delta.push_back(r.delta);
@@ -422,36 +472,97 @@ void RunFile::write_snapshot(const State& s, const Evaluation* e) {
       mu_s.push_back(r.mu_s);
     }
   }
-  // Per particle, for ParaView: the net contact force (normal + sliding) and the number of
-  // contacts. F on i = −|F^n| n + F^t with n from i to the nearest image of j.
-  std::vector<Vec2> contact_force(p.size(), Vec2::Zero());
-  std::vector<double> contact_count(p.size(), 0.0);
-  if (e) {
-    for (const ContactRecord& r : e->forces.contacts) {
-      const Pair& q = s.pairs.pairs()[r.pair];
-      const Vec2 n = s.box.separation(p.pos[q.i], p.pos[q.j]).d.normalized();
-      const Vec2 F = -r.fn * n + r.Ft;
-      contact_force[q.i] += F;
-      contact_force[q.j] -= F;
-      contact_count[q.i] += 1;
-      contact_count[q.j] += 1;
-    }
-  }
-  dataset(g, "contact_force", flat(contact_force), 2);
-  dataset(g, "contact_count", contact_count);
-  dataset(c, "i", ci);
-  dataset(c, "j", cj);
-  dataset(c, "delta", delta);
-  dataset(c, "fn", fn);
-  dataset(c, "ft", flat(ft), 2);
-  dataset(c, "fr", flat(fr), 2);
-  dataset(c, "xi_t", flat(xt), 2);
-  dataset(c, "xi_r", flat(xr), 2);
-  dataset(c, "mu_r", mu_r);
-  dataset(c, "mu_s", mu_s);
+  const std::vector<hsize_t>* at = rows.particle_rows.empty() ? nullptr : &rows.particle_rows;
+  auto particles = [&](const char* what, const auto& v, hsize_t cols) {
+    write_rows(g, what, v, cols, rows.particles, at, 0, rows.transfer);
+  };
+  particles("id", id, 1);
+  particles("position", flat(pos), 2);
+  particles("radius", radius, 1);
+  particles("orientation", psi, 1);
+  particles("velocity", flat(U), 2);
+  particles("omega", omega, 1);
+  particles("contact_force", flat(contact_force), 2);
+  particles("contact_count", contact_count, 1);
+  hid_t c = ensure_id(H5Gcreate2(g, "contacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name + "/contacts");
+  auto contacts = [&](const char* what, const auto& v, hsize_t cols) {
+    write_rows(c, what, v, cols, rows.contacts, nullptr, rows.contact_first, rows.transfer);
+  };
+  contacts("i", ci, 1);
+  contacts("j", cj, 1);
+  contacts("delta", delta, 1);
+  contacts("fn", fn, 1);
+  contacts("ft", flat(ft), 2);
+  contacts("fr", flat(fr), 2);
+  contacts("xi_t", flat(xt), 2);
+  contacts("xi_r", flat(xr), 2);
+  contacts("mu_r", mu_r, 1);
+  contacts("mu_s", mu_s, 1);
   H5Gclose(c);
   H5Gclose(g);
-  xdmf_.push_back({snapshots_, static_cast<long>(p.size()), s.box.strain});
+}
+
+}  // namespace
+
+void RunFile::write_snapshot(const State& s, const Evaluation* e) {
+  SnapshotRows rows;
+  rows.particles = static_cast<hsize_t>(s.particles.owned());
+  rows.contacts = e ? e->forces.contacts.size() : 0;
+  write_snapshot_group(file_, snapshots_, s, e, rows);
+  record_snapshot(s.particles.owned(), s.box.strain);
+}
+
+void RunFile::suspend() {
+  for (auto& [name, d] : series_) H5Dclose(d);
+  series_.clear();
+  if (H5Fclose(file_) < 0) throw RunFileError("cannot close '" + path_ + "' (disk full?)");
+  file_ = -1;
+}
+
+void RunFile::resume() {
+  file_ = ensure_id(H5Fopen(path_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), "reopen " + path_);
+  hid_t g = ensure_id(H5Gopen2(file_, "timeseries", H5P_DEFAULT), "open group timeseries");
+  for (const std::string& c : columns_) series_[c] = ensure_id(H5Dopen2(g, c.c_str(), H5P_DEFAULT), "open timeseries/" + c);
+  H5Gclose(g);
+}
+
+void write_snapshot_collective(const std::string& path, int k, MPI_Comm comm, const State& s, const Evaluation* e) {
+  const Particles& p = s.particles;
+  SnapshotRows rows;
+  long long mine[2] = {p.owned(), 0}, first = 0;
+  if (e)
+    for (const ContactRecord& r : e->forces.contacts) mine[1] += counted_here(p, s.pairs.pairs()[r.pair]);
+  long long total[2];
+  MPI_Allreduce(mine, total, 2, MPI_LONG_LONG, MPI_SUM, comm);
+  MPI_Exscan(&mine[1], &first, 1, MPI_LONG_LONG, MPI_SUM, comm);
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  rows.particles = static_cast<hsize_t>(total[0]);
+  rows.contacts = static_cast<hsize_t>(total[1]);
+  rows.contact_first = rank == 0 ? 0 : static_cast<hsize_t>(first);
+  for (int i = 0; i < p.owned(); ++i) rows.particle_rows.push_back(static_cast<hsize_t>(p.id[i]));  // ids are rows
+  const hid_t access = H5Pcreate(H5P_FILE_ACCESS);
+  H5Pset_fapl_mpio(access, comm, MPI_INFO_NULL);
+  const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, access);
+  H5Pclose(access);
+  rows.transfer = H5Pcreate(H5P_DATASET_XFER);
+  H5Pset_dxpl_mpio(rows.transfer, H5FD_MPIO_COLLECTIVE);
+  std::string error;
+  try {
+    if (file < 0) throw RunFileError("cannot open '" + path + "' with MPI-IO");
+    write_snapshot_group(file, k, s, e, rows);
+  } catch (const RunFileError& err) {
+    error = err.what();
+  }
+  H5Pclose(rows.transfer);
+  if (file >= 0 && H5Fclose(file) < 0 && error.empty()) error = "cannot close '" + path + "'";
+  int failed = error.empty() ? 0 : 1;
+  MPI_Allreduce(MPI_IN_PLACE, &failed, 1, MPI_INT, MPI_MAX, comm);
+  if (failed) throw RunFileError(error.empty() ? "snapshot not written on another rank" : error);
+}
+
+void RunFile::record_snapshot(long particles, double strain) {
+  xdmf_.push_back({snapshots_, particles, strain});
   ++snapshots_;
   // The sidecar is a convenience: failing to write it must not stop a run.
   const std::string stem = path_.size() > 3 && path_.compare(path_.size() - 3, 3, ".h5") == 0

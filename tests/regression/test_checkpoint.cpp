@@ -12,6 +12,7 @@
 
 #include "cli_support.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
@@ -432,6 +433,22 @@ TEST_F(ParallelRuns, TwoAndFourRanksReproduceOneRank) {
     ASSERT_EQ(a.size(), b.size());
     for (std::size_t k = 0; k < a.size(); ++k) dpos = std::max(dpos, std::abs(a[k] - b[k]));
     EXPECT_LT(dpos, 1e-9);
+    // Snapshots written collectively (parallel HDF5) hold the same particles in id order and
+    // the same contacts (in rank order: compared as sorted values).
+    EXPECT_EQ(many.snapshots, one.snapshots);
+    for (const char* k : {"velocity", "omega", "orientation"}) {
+      const auto &x = one.last.at(k), &y = many.last.at(k);
+      ASSERT_EQ(x.size(), y.size()) << k;
+      double scale = 1e-300, d = 0;
+      for (std::size_t m = 0; m < x.size(); ++m) scale = std::max(scale, std::abs(x[m])), d = std::max(d, std::abs(x[m] - y[m]));
+      EXPECT_LT(d, 1e-8 * scale) << k;
+    }
+    std::vector<double> fn1 = one.last.at("contacts/fn"), fnp = many.last.at("contacts/fn");
+    ASSERT_EQ(fn1.size(), fnp.size());
+    ASSERT_GT(fn1.size(), 10u);
+    std::sort(fn1.begin(), fn1.end());
+    std::sort(fnp.begin(), fnp.end());
+    for (std::size_t m = 0; m < fn1.size(); ++m) EXPECT_NEAR(fnp[m], fn1[m], 1e-7 * fn1.back()) << "contact " << m;
     std::printf("[measured] %d ranks (%s) vs 1: largest relative difference %.2g (%s), final positions %.2g\n",
                 ranks, partition.c_str(), worst, where.c_str(), dpos);
   }
