@@ -172,6 +172,17 @@ class PlotRunTest(unittest.TestCase):
         self.assertIn("run thicken analyze first", p.stderr)
         self.assertFalse(os.path.exists(out) and os.listdir(out), "figures written anyway")
 
+    def test_h5dump_reads_the_run_file(self):
+        # HDF5's own reader (hdf5-tools, installed by scripts/setup) accepts the run file and
+        # finds every dataset the XDMF sidecar names.
+        h5dump = shutil.which("h5dump")
+        if not h5dump:
+            self.skipTest("h5dump not installed (apt-get install hdf5-tools)")
+        p = subprocess.run([h5dump, "-H", os.path.join(self.tmp, "X.h5")], capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        for name in ("position", "radius", "velocity", "omega", "contact_force", "contact_count"):
+            self.assertIn('DATASET "%s"' % name, p.stdout)
+
     def test_xdmf_sidecar_matches_the_run_file(self):
         # The XDMF beside the run file parses as XML and every data item names a dataset of
         # the .h5 with the stated dimensions, one grid per snapshot, times = snapshot strains.
