@@ -183,6 +183,34 @@ class PlotRunTest(unittest.TestCase):
         for name in ("position", "radius", "velocity", "omega", "contact_force", "contact_count"):
             self.assertIn('DATASET "%s"' % name, p.stdout)
 
+    def test_paraview_loads_the_xdmf(self):
+        # ParaView's own XDMF reader (python3-paraview, installed by scripts/setup) loads every
+        # snapshot with its point arrays. Run in a child: paraview.simple starts its own
+        # servermanager, which should not live in this test process.
+        script = (
+            "import sys\n"
+            "from paraview.simple import XDMFReader, servermanager\n"
+            "r = XDMFReader(FileNames=[sys.argv[1]])\n"
+            "r.UpdatePipelineInformation()\n"
+            "t = list(r.TimestepValues)\n"
+            "r.UpdatePipeline(t[-1])\n"
+            "d = servermanager.Fetch(r)\n"
+            "pd = d.GetPointData()\n"
+            "print(len(t), d.GetNumberOfPoints(), ' '.join(pd.GetArrayName(i) for i in range(pd.GetNumberOfArrays())))\n")
+        probe = subprocess.run([sys.executable, "-c", "import paraview.simple"], capture_output=True, text=True)
+        if probe.returncode != 0:
+            self.skipTest("ParaView's Python module is not installed (apt-get install python3-paraview)")
+        p = subprocess.run([sys.executable, "-c", script, os.path.join(self.tmp, "X.xdmf")],
+                           capture_output=True, text=True, timeout=240)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        snapshots, points, arrays = p.stdout.strip().splitlines()[-1].split(" ", 2)
+        import h5py
+        with h5py.File(os.path.join(self.tmp, "X.h5"), "r") as f:
+            self.assertEqual(int(snapshots), len(f["snapshots"]))
+            self.assertEqual(int(points), len(f["snapshots/0/radius"]))
+        for name in ("radius", "velocity", "omega", "contact_force", "id"):
+            self.assertIn(name, arrays.split())
+
     def test_xdmf_sidecar_matches_the_run_file(self):
         # The XDMF beside the run file parses as XML and every data item names a dataset of
         # the .h5 with the stated dimensions, one grid per snapshot, times = snapshot strains.
