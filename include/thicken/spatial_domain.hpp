@@ -58,8 +58,9 @@ class SpatialDomain : public Domain {
 
   // Takes this rank's share of a whole system that every rank holds (a packing, or a
   // checkpoint with its pair list): owned particles by `owner` when given (a checkpoint of
-  // the same rank count, with its `cuts`), else by equal-count slabs; the pairs touching
-  // them, ghosts and PETSc rows. `fields` (3 per particle of `whole`) are cut alike.
+  // the same rank count, with its `partition`), else by a new partition (slabs or cells);
+  // the pairs touching them, ghosts and PETSc rows. `fields` (3 per particle of `whole`) are
+  // cut alike.
   void distribute(const State& whole, State& local, const std::vector<int>& owner = {},
                   const std::vector<double>& partition = {},
                   const std::vector<std::vector<double>*>& fields = {});
