@@ -20,17 +20,21 @@ int world_rank_count() {
 }
 
 void on_root(const std::function<void()>& fn) {
+  // The message travels with its kind: 'o' for a run-file (output) error, 'e' otherwise.
   std::string error;
   if (is_root()) {
     try {
       fn();
+    } catch (const RunFileError& e) {
+      error = std::string("o") + e.what();
     } catch (const std::exception& e) {
-      error = e.what();
-      if (error.empty()) error = "unknown error";
+      error = std::string("e") + (*e.what() ? e.what() : "unknown error");
     }
   }
   error = broadcast_text(error, 0);
-  if (!error.empty()) throw std::runtime_error(error);
+  if (error.empty()) return;
+  if (error[0] == 'o') throw RunFileError(error.substr(1));
+  throw std::runtime_error(error.substr(1));
 }
 
 std::string broadcast_text(std::string text, int from) {
@@ -66,15 +70,10 @@ Configuration initial_configuration(const Params& p) {
   req.min_gap = p.h_r;
   req.seed = p.seed;
   req.interaction_range = p.h_cut;
-  Packing pk = make_packing(req);
+  const Packing pk = make_packing(req);
   Configuration c;
   c.box = pk.box;
-  c.particles.resize(p.N);
-  for (int i = 0; i < p.N; ++i) {
-    c.particles.id[i] = i;
-    c.particles.pos[i] = pk.pos[i];
-    c.particles.radius[i] = pk.radius[i];
-  }
+  c.particles = packed_particles(pk);
   return c;
 }
 

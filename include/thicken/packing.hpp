@@ -2,6 +2,7 @@
 // (model.md §1). Pure geometry (Eigen + std), no MPI/PETSc/HDF5.
 #pragma once
 #include "thicken/box.hpp"
+#include "thicken/particles.hpp"
 #include <vector>
 
 namespace thicken {
@@ -43,6 +44,9 @@ int large_count(int N, double a_small, double a_large, double large_fraction, Mi
 // surface gap >= req.min_gap. Throws std::runtime_error with a clear message for an
 // impossible request or if the packing jams before reaching the target.
 Packing make_packing(const PackingRequest& req);
+
+// The particles of a packing at rest: ids 0 … N−1 in packing order, positions, radii.
+Particles packed_particles(const Packing& pk);
 
 // Σ π a² / (L_x L_y).
 double area_fraction(const Box& box, const std::vector<double>& radius);

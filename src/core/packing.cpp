@@ -272,6 +272,18 @@ int large_count(int N, double a_small, double a_large, double f, Mixture mixture
   return best;
 }
 
+Particles packed_particles(const Packing& pk) {
+  Particles p;
+  const int n = static_cast<int>(pk.pos.size());
+  p.resize(n);
+  for (int i = 0; i < n; ++i) {
+    p.id[i] = i;
+    p.pos[i] = pk.pos[i];
+    p.radius[i] = pk.radius[i];
+  }
+  return p;
+}
+
 double area_fraction(const Box& box, const std::vector<double>& radius) {
   double sum = 0;
   for (double a : radius) sum += kPi * a * a;

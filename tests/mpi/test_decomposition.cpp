@@ -40,13 +40,8 @@ State packed(const Params& prm, int N, double phi, unsigned seed, double strain)
   State s(prm);
   s.box = pk.box;
   s.box.strain = strain;
-  s.particles.resize(N);
-  for (int i = 0; i < N; ++i) {
-    s.particles.id[i] = i;
-    s.particles.pos[i] = pk.pos[i];
-    s.particles.radius[i] = pk.radius[i];
-    s.box.wrap(s.particles.pos[i]);
-  }
+  s.particles = packed_particles(pk);
+  for (Vec2& r : s.particles.pos) s.box.wrap(r);
   return s;
 }
 

@@ -82,12 +82,7 @@ State packed_state(const Params& prm, int N, double phi, unsigned seed) {
   const Packing pk = make_packing(req);
   State s(prm);
   s.box = pk.box;
-  s.particles.resize(N);
-  for (int i = 0; i < N; ++i) {
-    s.particles.id[i] = i;
-    s.particles.pos[i] = pk.pos[i];
-    s.particles.radius[i] = pk.radius[i];
-  }
+  s.particles = packed_particles(pk);
   return s;
 }
 
