@@ -37,7 +37,8 @@ int world_rank_count();
 std::string broadcast_text(std::string text, int from);
 
 // Runs fn on rank 0 only (file output, locks); an exception there is raised on every rank
-// with the same message, so that all ranks stop together instead of waiting for rank 0.
+// with the same message (a RunFileError as a RunFileError), so that all ranks stop together
+// instead of waiting for rank 0.
 void on_root(const std::function<void()>& fn);
 
 }  // namespace thicken

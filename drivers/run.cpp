@@ -222,30 +222,18 @@ int command_run() {
   double id_max = -1;
   for (int i = 0; i < s.particles.owned(); ++i) id_max = std::max(id_max, double(s.particles.id[i]));
   const bool parallel_snapshots = size > 1 && domain.max(id_max) == N - 1;
-  // Rank 0's part of a snapshot; its output errors are raised on every rank.
-  auto on_rank0 = [&](const std::function<void()>& io) {
-    std::string error;
-    if (root) {
-      try {
-        io();
-      } catch (const RunFileError& err) {
-        error = err.what();
-      }
-    }
-    if (const std::string e0 = broadcast_text(error, 0); !e0.empty()) throw RunFileError(e0);
-  };
   GatheredState gathered(p);
   auto write_snapshot = [&](const Evaluation* ev) {
     if (!parallel_snapshots) {
       domain.gather(s, ev, {}, gathered);
-      on_rank0([&] { out->write_snapshot(gathered.state, ev ? &gathered.evaluation : nullptr); });
+      on_root([&] { out->write_snapshot(gathered.state, ev ? &gathered.evaluation : nullptr); });
       return;
     }
     int k = root ? out->snapshots() : 0;
     MPI_Bcast(&k, 1, MPI_INT, 0, PETSC_COMM_WORLD);
-    on_rank0([&] { out->suspend(); });
+    on_root([&] { out->suspend(); });
     write_snapshot_collective(run_path, k, PETSC_COMM_WORLD, s, ev);
-    on_rank0([&] {
+    on_root([&] {
       out->resume();
       out->record_snapshot(N, s.box.strain);
     });
