@@ -346,6 +346,7 @@ void SpatialDomain::link_ghosts(Particles& p, const std::vector<int>& ghost_owne
 }
 
 void SpatialDomain::refresh(double* data, int stride) const {
+  if (size_ == 1) return;
   std::vector<std::vector<double>> out(size_);
   for (int r = 0; r < size_; ++r)
     for (int i : send_[r]) out[r].insert(out[r].end(), data + stride * i, data + stride * (i + 1));
@@ -356,6 +357,7 @@ void SpatialDomain::refresh(double* data, int stride) const {
 }
 
 void SpatialDomain::refresh_ghosts(Particles& p) const {
+  if (size_ == 1) return;  // no ghosts: nothing to pack or exchange every step
   std::vector<double> b(3 * p.size());
   for (int i = 0; i < p.size(); ++i) {
     b[3 * i] = p.pos[i].x();
@@ -547,7 +549,7 @@ void SpatialDomain::gather(const State& local, const Evaluation* e,
       for (int c = 0; c < 3; ++c) mine.push_back(f->size() > static_cast<std::size_t>(3 * i + c) ? (*f)[3 * i + c] : 0.0);
   }
   // Counted pairs: ids, contact, springs, and the contact record if any.
-  constexpr int kRecordWords = 19;
+  constexpr int kRecordWords = 17;  // has-record flag, δ, |F^n|, F^t, F^r, ξ^t, ξ^r, torques, μ_s, μ_r, caps
   std::vector<int> record_of(local.pairs.pairs().size(), -1);
   if (e)
     for (std::size_t c = 0; c < e->forces.contacts.size(); ++c) record_of[e->forces.contacts[c].pair] = int(c);
@@ -565,7 +567,7 @@ void SpatialDomain::gather(const State& local, const Evaluation* e,
     const ContactRecord& r = e->forces.contacts[record_of[k]];
     pairs.insert(pairs.end(), {1.0, r.delta, r.fn, r.Ft.x(), r.Ft.y(), r.Fr.x(), r.Fr.y(), r.xi_t.x(), r.xi_t.y(),
                                r.xi_r.x(), r.xi_r.y(), r.torque_i, r.torque_j, r.mu_s, r.mu_r,
-                               r.sliding_capped ? 1.0 : 0.0, r.rolling_capped ? 1.0 : 0.0, 0.0, 0.0});
+                               r.sliding_capped ? 1.0 : 0.0, r.rolling_capped ? 1.0 : 0.0});
   }
   std::vector<int> particle_counts;
   const std::vector<double> all_particles = gather_to_root(comm_, mine, &particle_counts);
