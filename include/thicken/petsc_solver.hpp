@@ -59,6 +59,8 @@ class PetscResistanceSolver : public ResistanceSolver {
   double rtol_ = 1e-10;              // the configured relative tolerance (-ksp_rtol)
   int n_ = -1;                       // owned particles (block rows of this rank)
   std::vector<PetscInt> rows_;       // global block row per local particle
+  bool reorder_ = false;             // one rank, PETSc's factorisation: rows by nested dissection
+  std::vector<PetscInt> position_;   // block of particle i in this rank's vectors (empty: i)
   bool upper_only_ = true;  // SBAIJ (default) or a full-storage type from -mat_type
   Mat A_ = nullptr;
   Vec b_ = nullptr, x_ = nullptr, r_ = nullptr;
@@ -70,6 +72,8 @@ class PetscResistanceSolver : public ResistanceSolver {
   void keep_factored_matrix();
   void apply_lag(const SolverLag& lag);
   void initial_guess(const std::vector<double>& x);  // into x_, for the rhs in b_
+  void to_vec(const std::vector<double>& in, Vec v) const;
+  void from_vec(Vec v, std::vector<double>& out) const;
 };
 
 // Mirrors the thicken stages (stages.hpp) into PETSc's log, so -log_view shows them.

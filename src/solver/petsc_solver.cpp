@@ -1,5 +1,6 @@
 #include "thicken/petsc_solver.hpp"
 #include "thicken/stages.hpp"
+#include <metis.h>
 #include <algorithm>
 #include <cstring>
 #include <string>
@@ -13,28 +14,58 @@ void check(PetscErrorCode ierr, const char* where) {
   if (ierr) throw SolveError(std::string("PETSc error ") + std::to_string(ierr) + " in " + where);
 }
 
-// The first (local size) entries of `in`: this rank's rows; ghost entries follow them.
-void to_vec(const std::vector<double>& in, Vec v) {
-  PetscInt n;
-  check(VecGetLocalSize(v, &n), "VecGetLocalSize");
-  if (in.size() < static_cast<std::size_t>(n)) throw SolveError("vector shorter than the system");
-  PetscScalar* a;
-  check(VecGetArray(v, &a), "VecGetArray");
-  std::memcpy(a, in.data(), n * sizeof(double));
-  check(VecRestoreArray(v, &a), "VecRestoreArray");
-}
-
-void from_vec(Vec v, std::vector<double>& out) {
-  PetscInt n;
-  check(VecGetLocalSize(v, &n), "VecGetLocalSize");
-  const PetscScalar* a;
-  check(VecGetArrayRead(v, &a), "VecGetArrayRead");
-  if (out.size() < static_cast<std::size_t>(n)) out.resize(n);
-  std::copy(a, a + n, out.begin());
-  check(VecRestoreArrayRead(v, &a), "VecRestoreArrayRead");
+// A fill-reducing order of the particles (the new position of each), for a factorisation
+// that takes the matrix's own order (PETSc's Cholesky of SBAIJ): METIS nested dissection of
+// the pair graph, deterministic for a given pattern (so a restart orders alike).
+std::vector<PetscInt> nested_dissection(int n, const std::vector<PairIndex>& pattern) {
+  std::vector<PetscInt> position(n);
+  for (int i = 0; i < n; ++i) position[i] = i;
+  if (n < 3 || pattern.empty()) return position;
+  std::vector<std::vector<idx_t>> adjacent(n);
+  for (const auto& [i, j] : pattern) {
+    adjacent[i].push_back(j);
+    adjacent[j].push_back(i);
+  }
+  std::vector<idx_t> xadj(1, 0), adjncy;
+  for (auto& a : adjacent) {
+    std::sort(a.begin(), a.end());
+    adjncy.insert(adjncy.end(), a.begin(), std::unique(a.begin(), a.end()));
+    xadj.push_back(static_cast<idx_t>(adjncy.size()));
+  }
+  idx_t vertices = n;
+  idx_t options[METIS_NOPTIONS];
+  METIS_SetDefaultOptions(options);
+  options[METIS_OPTION_SEED] = 1;
+  std::vector<idx_t> perm(n), iperm(n);
+  if (METIS_NodeND(&vertices, xadj.data(), adjncy.data(), nullptr, options, perm.data(), iperm.data()) != METIS_OK)
+    throw SolveError("METIS could not order the resistance matrix");
+  for (int i = 0; i < n; ++i) position[i] = static_cast<PetscInt>(iperm[i]);
+  return position;
 }
 
 }  // namespace
+
+// The first 3n entries of `in` (this rank's particles; ghost entries follow them), block i at
+// local row position_[i].
+void PetscResistanceSolver::to_vec(const std::vector<double>& in, Vec v) const {
+  if (in.size() < static_cast<std::size_t>(3 * n_)) throw SolveError("vector shorter than the system");
+  PetscScalar* a;
+  check(VecGetArray(v, &a), "VecGetArray");
+  if (position_.empty()) std::memcpy(a, in.data(), 3 * n_ * sizeof(double));
+  else
+    for (int i = 0; i < n_; ++i) std::memcpy(a + 3 * position_[i], in.data() + 3 * i, 3 * sizeof(double));
+  check(VecRestoreArray(v, &a), "VecRestoreArray");
+}
+
+void PetscResistanceSolver::from_vec(Vec v, std::vector<double>& out) const {
+  const PetscScalar* a;
+  check(VecGetArrayRead(v, &a), "VecGetArrayRead");
+  if (out.size() < static_cast<std::size_t>(3 * n_)) out.resize(3 * n_);
+  if (position_.empty()) std::copy(a, a + 3 * n_, out.begin());
+  else
+    for (int i = 0; i < n_; ++i) std::copy(a + 3 * position_[i], a + 3 * position_[i] + 3, out.begin() + 3 * i);
+  check(VecRestoreArrayRead(v, &a), "VecRestoreArrayRead");
+}
 
 PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, long particles)
     : comm_(comm), pc_lag_(pc_lag < 1 ? 1 : pc_lag) {
@@ -45,7 +76,8 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, long par
   // 1.6× slower); from N ≈ 10⁴, and across ranks, MUMPS on SBAIJ (1.2× faster than PETSc's at
   // N = 10⁴, 1.7× at 4·10⁴). CG around the factor makes a lagged one safe.
   const bool petsc_factor = size == 1 && particles < kMumpsFromParticles;
-  default_type_ = petsc_factor ? MATAIJ : MATSBAIJ;
+  default_type_ = MATSBAIJ;
+  reorder_ = petsc_factor;
   check(KSPCreate(comm_, &ksp_), "KSPCreate");
   check(KSPSetType(ksp_, KSPCG), "KSPSetType");
   PC pc;
@@ -53,7 +85,8 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, long par
   check(PCSetType(pc, PCCHOLESKY), "PCSetType");
   if (petsc_factor) {
     check(PCFactorSetMatSolverType(pc, MATSOLVERPETSC), "PCFactorSetMatSolverType");
-    check(PCFactorSetMatOrderingType(pc, MATORDERINGAMD), "PCFactorSetMatOrderingType");
+    // SBAIJ is factorised in its own order: the particles are numbered by nested dissection.
+    check(PCFactorSetMatOrderingType(pc, MATORDERINGNATURAL), "PCFactorSetMatOrderingType");
   } else {
     check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
   }
@@ -92,16 +125,16 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   VecDestroy(&x_);
   VecDestroy(&r_);
   n_ = n;
-  // Block nonzeros per owned block row, in the diagonal (owned columns) and off-diagonal
+  // Block nonzeros per block row of this rank, in the diagonal (owned columns) and off-diagonal
   // parts: upper triangle only for SBAIJ, both triangles otherwise.
   std::vector<PetscInt> d_upper(n, 1), o_upper(n, 0), d_full(n, 1), o_full(n, 0);
   for (const auto& [i, j] : pattern) {
     const bool both = mine(i) && mine(j);
     for (int k : {i, j}) {
       if (!mine(k)) continue;
-      const int other = k == i ? j : i;
-      ++(both ? d_full[k] : o_full[k]);
-      if (rows_[k] < rows_[other]) ++(both ? d_upper[k] : o_upper[k]);
+      const int other = k == i ? j : i, row = position_.empty() ? k : position_[k];
+      ++(both ? d_full[row] : o_full[row]);
+      if (rows_[k] < rows_[other]) ++(both ? d_upper[row] : o_upper[row]);
     }
   }
   check(MatCreate(comm_, &A_), "MatCreate");
@@ -150,9 +183,15 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
 void PetscResistanceSolver::begin_assembly(int n, const std::vector<std::int64_t>& rows,
                                            const std::vector<PairIndex>& pattern, bool pattern_changed) {
   if (pattern_changed || n != n_ || !A_) {
-    rows_.resize(rows.empty() ? n : rows.size());
-    for (std::size_t k = 0; k < rows_.size(); ++k)
-      rows_[k] = rows.empty() ? static_cast<PetscInt>(k) : static_cast<PetscInt>(rows[k]);
+    if (reorder_) {  // one rank: rows in a fill-reducing order
+      position_ = nested_dissection(n, pattern);
+      rows_ = position_;
+    } else {
+      position_.clear();
+      rows_.resize(rows.empty() ? n : rows.size());
+      for (std::size_t k = 0; k < rows_.size(); ++k)
+        rows_[k] = rows.empty() ? static_cast<PetscInt>(k) : static_cast<PetscInt>(rows[k]);
+    }
     create_matrix(n, pattern);
   }
   if (pending_lag_) {
