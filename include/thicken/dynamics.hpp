@@ -34,6 +34,7 @@ struct StressParts {
 struct Evaluation {
   ForceField forces;
   std::vector<double> rhs_E;
+  StressletOperator stresslets;
   std::vector<double> VE, VP, V;  // Ṽ per unit γ̇, force-driven part, total
   double rate = 0;                // γ̇
   double eta_E = 0;               // η^E: dσ_xy/dγ̇ (solvent + hydrodynamic, per area)

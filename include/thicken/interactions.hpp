@@ -43,9 +43,31 @@ void contact_friction(const Params& prm, const Particles& p, int i, int j, const
 void evaluate_forces(const Box& box, const Particles& p, PairList& list, const Params& prm,
                      ForceField& out);
 
-// Assembles R_FU (drag + lubrication) into the solver and returns R_FE:Ê in rhs_E (3N).
+// The hydrodynamic stresslet summed over the system as a linear function of (Ṽ, c), for one
+// configuration: Σ_α S_α = −Σ_pairs R_SU·(Ṽ_i, Ṽ_j) + c (Σ_pairs R_SE + Σ_i S_iso,i), with R_SU
+// and R_SE summed over the pair's two particles (model.md §3). Holds the pairs this rank counts.
+struct StressletOperator {
+  struct PairBlock {
+    int i, j;
+    Eigen::Matrix<double, 3, 6> R_SU;
+  };
+  std::vector<PairBlock> pairs;
+  Stress3 strain = Stress3::Zero();  // the c-coefficient, isolated spheres included
+  void clear() {
+    pairs.clear();
+    strain.setZero();
+  }
+};
+
+// Assembles R_FU (drag + lubrication) into the solver, returns R_FE:Ê in rhs_E (3N) and the
+// stresslet operator of the same pair blocks (one evaluation of the lubrication functions).
 void assemble_resistance(const Particles& p, const PairList& list, const ForceField& f,
-                         const Params& prm, ResistanceSolver& solver, std::vector<double>& rhs_E);
+                         const Params& prm, ResistanceSolver& solver, std::vector<double>& rhs_E,
+                         StressletOperator& S);
+
+// The stresslet operator alone, as assemble_resistance returns it.
+StressletOperator stresslet_operator(const Particles& p, const PairList& list, const ForceField& f,
+                                     const Params& prm);
 
 // Sums over the system (moments, stresslets, powers) take this rank's share: its owned
 // particles and the pairs it counts (domain.hpp); F^P and R_FE:Ê are complete for owned
@@ -53,12 +75,12 @@ void assemble_resistance(const Particles& p, const PairList& list, const ForceFi
 
 // Hydrodynamic stresslet sum Σ_α S_α for velocities V (3N, = Ṽ) and strain factor c
 // (S = −R_SU·V + R_SE·c, plus the isolated-sphere stresslets times c).
+Stress3 hydrodynamic_stresslet(const StressletOperator& S, const std::vector<double>& V, double c);
 Stress3 hydrodynamic_stresslet(const Particles& p, const PairList& list, const ForceField& f,
                                const Params& prm, const std::vector<double>& V, double c);
 
 // E∞:R_SE:E∞ / γ̇² including the isolated spheres (the strain-strain dissipation).
-double strain_dissipation(const Particles& p, const PairList& list, const ForceField& f,
-                          const Params& prm);
+inline double strain_dissipation(const StressletOperator& S) { return S.strain.y(); }
 
 // Power of the contact, friction and repulsive forces on the particle motion,
 // P_P = Σ_pairs [F_ij·(U_i − U_j') + T_ij Ω_i + T_ji Ω_j] with image velocities.

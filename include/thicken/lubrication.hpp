@@ -38,6 +38,19 @@ struct PairResistance {
 
 PairResistance lubrication_pair(double a_i, double a_j, const Vec2& n, double h,
                                 const LubricationParams& p);
+// The same from the functions of a pair within h_cut; `force` leaves R_SU and R_SE zero (what
+// assembly needs; pair_stresslet below gives the stresslet in the form the sums need).
+enum class LubricationBlocks { all, force };
+PairResistance lubrication_pair(const LubricationFunctions& f, const Vec2& n, LubricationBlocks blocks);
+
+// The pair's stresslet summed over its two particles, S_i + S_j = −R_SU·(Ũ_i, Ũ_j) + R_SE γ̇:
+// the top and bottom rows of lubrication_pair's R_SU and R_SE added, from the functions of
+// lubrication_functions.
+struct PairStresslet {
+  Eigen::Matrix<double, 3, 6> R_SU = Eigen::Matrix<double, 3, 6>::Zero();
+  Eigen::Vector3d R_SE = Eigen::Vector3d::Zero();
+};
+PairStresslet pair_stresslet(const LubricationFunctions& f, const Vec2& n);
 
 // Hydrodynamic force/torque (F_x, F_y, T of i, then of j) and in-plane stresslets
 // (S_xx, S_xy, S_yy of i, then of j) of one pair for the velocities Ũ = V − V∞ and shear rate γ̇.

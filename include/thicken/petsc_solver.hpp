@@ -55,6 +55,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   int pc_lag_;
   long since_factor_ = 0;    // assemblies since the last factorisation
   bool lagged_ = false;      // the current preconditioner is an older factor
+  bool unfactored_ = true;   // no factor of the current pattern yet
   MatType default_type_;
   double rtol_ = 1e-10;              // the configured relative tolerance (-ksp_rtol)
   int n_ = -1;                       // owned particles (block rows of this rank)

@@ -40,7 +40,7 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
     StageScope stage(Stage::assembly);
     evaluate_forces(s.box, p, s.pairs, prm_, e.forces);
     solver_.begin_assembly(owned, domain_.rows(), s.pairs.indices(), pattern_changed);
-    assemble_resistance(p, s.pairs, e.forces, prm_, solver_, e.rhs_E);
+    assemble_resistance(p, s.pairs, e.forces, prm_, solver_, e.rhs_E, e.stresslets);
     solver_.end_assembly();
   }
   StageScope stage(Stage::solve);  // the solves and the stresses that follow from them
@@ -59,8 +59,8 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
     e.solve_P = solver_.solve(e.forces.FP, e.VP, "force-driven (R_FU V^P = F^P)");
     domain_.refresh_field(e.VE);
     domain_.refresh_field(e.VP);
-    const Stress3 SE = global_sum(domain_, hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.VE, 1.0));
-    const Stress3 SP = global_sum(domain_, hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.VP, 0.0));
+    const Stress3 SE = global_sum(domain_, hydrodynamic_stresslet(e.stresslets, e.VE, 1.0));
+    const Stress3 SP = global_sum(domain_, hydrodynamic_stresslet(e.stresslets, e.VP, 0.0));
     e.eta_E = kEta0 + SE.y() / A;
     e.sigma_P = (SP.y() + moments.y()) / A;
     e.rate = (prm_.stress - e.sigma_P) / e.eta_E;
@@ -76,7 +76,7 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
     e.solve_E = {};
     std::fill(e.VP.begin(), e.VP.end(), 0.0);
     e.stress.hydrodynamic =
-        global_sum(domain_, hydrodynamic_stresslet(p, s.pairs, e.forces, prm_, e.V, e.rate)) / A;
+        global_sum(domain_, hydrodynamic_stresslet(e.stresslets, e.V, e.rate)) / A;
   }
 
   StressParts& st = e.stress;
@@ -106,7 +106,7 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
       lever += 0.5 * e.rate * g.h * cross(g.n, c.Ft);
     }
     double terms[4] = {dot(e.V, RV, 3 * owned) - 2 * e.rate * dot(e.V, e.rhs_E, 3 * owned),
-                       strain_dissipation(p, s.pairs, e.forces, prm_),
+                       strain_dissipation(e.stresslets),
                        interaction_power(p, s.pairs, e.forces, prm_, e.V, e.rate), lever};
     domain_.sum(terms, 4);
     e.dissipation = terms[0] + e.rate * e.rate * terms[1];

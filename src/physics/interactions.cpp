@@ -25,7 +25,8 @@ Vec6 pair_velocity(const std::vector<double>& V, int i, int j) {
   return v;
 }
 
-// Calls visit(k, pair, resistance) for every pair of the list within the lubrication range.
+// Calls visit(k, pair, functions, normal) for every pair of the list within the lubrication
+// range, with its lubrication functions.
 template <class Visit>
 void for_each_lubricated_pair(const Particles& p, const PairList& list, const ForceField& f,
                               const Params& prm, Visit visit) {
@@ -35,8 +36,21 @@ void for_each_lubricated_pair(const Particles& p, const PairList& list, const Fo
     const PairGeometry& g = f.geometry[k];
     if (g.h > prm.h_cut) continue;
     const Pair& q = pairs[k];
-    visit(static_cast<int>(k), q, lubrication_pair(p.radius[q.i], p.radius[q.j], g.n, g.h, lp));
+    visit(static_cast<int>(k), q, lubrication_functions(p.radius[q.i], p.radius[q.j], g.h, lp), g.n);
   }
+}
+
+// Adds a pair's stresslet to S, if this rank counts the pair.
+void add_stresslet(const Particles& p, const Pair& q, const LubricationFunctions& fn, const Vec2& n,
+                   StressletOperator& S) {
+  if (!counted_here(p, q)) return;
+  const PairStresslet ps = pair_stresslet(fn, n);
+  S.pairs.push_back({q.i, q.j, ps.R_SU});
+  S.strain += ps.R_SE;
+}
+
+void add_isolated_stresslets(const Particles& p, StressletOperator& S) {
+  for (int i = 0; i < p.owned(); ++i) S.strain.y() += isolated_stresslet_xy(p.radius[i]);
 }
 
 }  // namespace
@@ -110,35 +124,42 @@ void evaluate_forces(const Box& box, const Particles& p, PairList& list, const P
 }
 
 void assemble_resistance(const Particles& p, const PairList& list, const ForceField& f,
-                         const Params& prm, ResistanceSolver& solver, std::vector<double>& rhs_E) {
+                         const Params& prm, ResistanceSolver& solver, std::vector<double>& rhs_E,
+                         StressletOperator& S) {
   rhs_E.assign(3 * p.size(), 0.0);
+  S.clear();
+  add_isolated_stresslets(p, S);
   for (int i = 0; i < p.owned(); ++i)
     solver.add_self(i, drag_translation(p.radius[i]), drag_rotation(p.radius[i]));
-  for_each_lubricated_pair(p, list, f, prm, [&](int k, const Pair& q, const PairResistance& r) {
+  for_each_lubricated_pair(p, list, f, prm, [&](int k, const Pair& q, const LubricationFunctions& fn, const Vec2& n) {
+    const PairResistance r = lubrication_pair(fn, n, LubricationBlocks::force);
     solver.add_pair(k, q.i, q.j, r.R_FU);
     for (int c = 0; c < 3; ++c) {
       rhs_E[3 * q.i + c] += r.R_FE[c];
       rhs_E[3 * q.j + c] += r.R_FE[3 + c];
     }
+    add_stresslet(p, q, fn, n, S);
   });
+}
+
+StressletOperator stresslet_operator(const Particles& p, const PairList& list, const ForceField& f,
+                                     const Params& prm) {
+  StressletOperator S;
+  add_isolated_stresslets(p, S);
+  for_each_lubricated_pair(p, list, f, prm, [&](int, const Pair& q, const LubricationFunctions& fn,
+                                                 const Vec2& n) { add_stresslet(p, q, fn, n, S); });
+  return S;
+}
+
+Stress3 hydrodynamic_stresslet(const StressletOperator& S, const std::vector<double>& V, double c) {
+  Stress3 sum = c * S.strain;
+  for (const auto& b : S.pairs) sum -= b.R_SU * pair_velocity(V, b.i, b.j);
+  return sum;
 }
 
 Stress3 hydrodynamic_stresslet(const Particles& p, const PairList& list, const ForceField& f,
                                const Params& prm, const std::vector<double>& V, double c) {
-  Stress3 S = Stress3::Zero();
-  for (int i = 0; i < p.owned(); ++i) S.y() += c * isolated_stresslet_xy(p.radius[i]);
-  for_each_lubricated_pair(p, list, f, prm, [&](int, const Pair& q, const PairResistance& r) {
-    if (!counted_here(p, q)) return;
-    const Vec6 s = -r.R_SU * pair_velocity(V, q.i, q.j) + c * r.R_SE;
-    S += s.head<3>() + s.tail<3>();
-  });
-  return S;
-}
-
-double strain_dissipation(const Particles& p, const PairList& list, const ForceField& f,
-                          const Params& prm) {
-  const std::vector<double> zero(3 * p.size(), 0.0);
-  return hydrodynamic_stresslet(p, list, f, prm, zero, 1.0).y();  // E:S/γ̇² = S_xy per unit γ̇
+  return hydrodynamic_stresslet(stresslet_operator(p, list, f, prm), V, c);
 }
 
 double interaction_power(const Particles& p, const PairList& list, const ForceField& f,

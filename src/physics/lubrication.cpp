@@ -138,12 +138,37 @@ LubricationFunctions lubrication_functions(double a_i, double a_j, double h,
   return f;
 }
 
+PairStresslet pair_stresslet(const LubricationFunctions& f, const Vec2& n) {
+  // The rows of R_SU and R_SE summed over α = i, j: the tensors of each entry do not depend on
+  // α, so they are weighted by the coefficients summed over α (the forms as in lubrication_pair).
+  PairStresslet s;
+  const Vec2 t = perp(n);
+  const double nEn = n.x() * n.y();
+  const Vec2 En(0.5 * n.y(), 0.5 * n.x());
+  const Vec3 nn_d = nn_dev(n), s_nn = sym2(n, n);
+  double XM = 0, YM = 0;
+  for (int b = 0; b < 2; ++b) {
+    const double XG = f.XG[0][b] + f.XG[1][b], YG = f.YG[0][b] + f.YG[1][b], YH = f.YH[0][b] + f.YH[1][b];
+    for (int k = 0; k < 2; ++k)
+      s.R_SU.col(3 * b + k) = XG * nn_d * n(k) + YG * (sym2(n, Vec2::Unit(k)) - n(k) * s_nn);
+    s.R_SU.col(3 * b + 2) = YH * sym2(n, t);
+    XM += f.XM[0][b] + f.XM[1][b];
+    YM += f.YM[0][b] + f.YM[1][b];
+  }
+  s.R_SE = 1.5 * XM * nn_d * nEn + YM * (sym2(n, En) - nEn * s_nn);
+  return s;
+}
+
 PairResistance lubrication_pair(double a_i, double a_j, const Vec2& n, double h,
                                 const LubricationParams& p) {
+  if (h > p.h_cut) return PairResistance{};
+  return lubrication_pair(lubrication_functions(a_i, a_j, h, p), n, LubricationBlocks::all);
+}
+
+PairResistance lubrication_pair(const LubricationFunctions& f, const Vec2& n, LubricationBlocks blocks) {
   PairResistance r;
-  if (h > p.h_cut) return r;
   r.active = true;
-  const LubricationFunctions f = lubrication_functions(a_i, a_j, h, p);
+  const bool stresslet = blocks == LubricationBlocks::all;
 
   const Vec2 t = perp(n);  // ẑ × n
   const Eigen::Matrix2d nn = n * n.transpose();
@@ -151,31 +176,32 @@ PairResistance lubrication_pair(double a_i, double a_j, const Vec2& n, double h,
   const double nEn = n.x() * n.y();                       // n·Ê·n,  Ê = (x̂ŷ + ŷx̂)/2
   const Vec2 En(0.5 * n.y(), 0.5 * n.x());                // Ê·n
   const double tEn2 = n.x() * n.x() - n.y() * n.y();      // 2 t·Ê·n
+  const Vec3 nn_d = nn_dev(n), s_nn = sym2(n, n), s_nt = sym2(n, t), s_nE = sym2(n, En);
 
   for (int a = 0; a < 2; ++a) {
     const int ra = 3 * a;
     for (int b = 0; b < 2; ++b) {
       const int cb = 3 * b;
-      // F_α ← Ũ_β: X^A nn + Y^A (I − nn).
-      r.R_FU.block<2, 2>(ra, cb) = f.XA[a][b] * nn + f.YA[a][b] * tt;
-      // F_α ← W̃_β: F = −Y^B_βα (n × W) = +Y^B_βα W t, so R = −Y^B_βα t.
-      r.R_FU.block<2, 1>(ra, cb + 2) = -f.YB[b][a] * t;
-      // T_α ← Ũ_β: T = −Y^B_αβ (Ũ × n)_z = +Y^B_αβ t·Ũ, so R = −Y^B_αβ tᵀ.
-      r.R_FU.block<1, 2>(ra + 2, cb) = -f.YB[a][b] * t.transpose();
-      // T_α ← W̃_β: (I − nn)·W ẑ = W ẑ.
-      r.R_FU(ra + 2, cb + 2) = f.YC[a][b];
-
-      // S_α ← Ũ_β (S = −R_SU Ũ): X^G (nn − I/3)(n·Ũ) + Y^G (nŨ + Ũn − 2nn(n·Ũ)).
-      for (int k = 0; k < 2; ++k) {
-        const Vec2 e = Vec2::Unit(k);
-        r.R_SU.block<3, 1>(ra, cb + k) =
-            f.XG[a][b] * nn_dev(n) * n(k) + f.YG[a][b] * (sym2(n, e) - n(k) * sym2(n, n));
+      {
+        // F_α ← Ũ_β: X^A nn + Y^A (I − nn).
+        r.R_FU.block<2, 2>(ra, cb) = f.XA[a][b] * nn + f.YA[a][b] * tt;
+        // F_α ← W̃_β: F = −Y^B_βα (n × W) = +Y^B_βα W t, so R = −Y^B_βα t.
+        r.R_FU.block<2, 1>(ra, cb + 2) = -f.YB[b][a] * t;
+        // T_α ← Ũ_β: T = −Y^B_αβ (Ũ × n)_z = +Y^B_αβ t·Ũ, so R = −Y^B_αβ tᵀ.
+        r.R_FU.block<1, 2>(ra + 2, cb) = -f.YB[a][b] * t.transpose();
+        // T_α ← W̃_β: (I − nn)·W ẑ = W ẑ.
+        r.R_FU(ra + 2, cb + 2) = f.YC[a][b];
       }
-      // S_α ← W̃_β: Y^H (n (W×n) + (W×n) n) = Y^H W (nt + tn).
-      r.R_SU.block<3, 1>(ra, cb + 2) = f.YH[a][b] * sym2(n, t);
-      // S_α ← Ê: (3/2) X^M (nn − I/3)(n·Ê·n) + Y^M (n(Ê·n) + (Ê·n)n − 2nn(n·Ê·n)).
-      r.R_SE.segment<3>(ra) += 1.5 * f.XM[a][b] * nn_dev(n) * nEn +
-                               f.YM[a][b] * (sym2(n, En) - nEn * sym2(n, n));
+      if (stresslet) {
+        // S_α ← Ũ_β (S = −R_SU Ũ): X^G (nn − I/3)(n·Ũ) + Y^G (nŨ + Ũn − 2nn(n·Ũ)).
+        for (int k = 0; k < 2; ++k)
+          r.R_SU.block<3, 1>(ra, cb + k) =
+              f.XG[a][b] * nn_d * n(k) + f.YG[a][b] * (sym2(n, Vec2::Unit(k)) - n(k) * s_nn);
+        // S_α ← W̃_β: Y^H (n (W×n) + (W×n) n) = Y^H W (nt + tn).
+        r.R_SU.block<3, 1>(ra, cb + 2) = f.YH[a][b] * s_nt;
+        // S_α ← Ê: (3/2) X^M (nn − I/3)(n·Ê·n) + Y^M (n(Ê·n) + (Ê·n)n − 2nn(n·Ê·n)).
+        r.R_SE.segment<3>(ra) += 1.5 * f.XM[a][b] * nn_d * nEn + f.YM[a][b] * (s_nE - nEn * s_nn);
+      }
     }
     // Strain on F, T with summed coefficients X^G_α = X^G_1α + X^G_2α (likewise Y^G, Y^H):
     // F_α = X^G_α (n·Ê·n) n + Y^G_α [2Ê·n − 2(n·Ê·n) n] = X^G_α nÊn n + Y^G_α (2 t·Ê·n) t,

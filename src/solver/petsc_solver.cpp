@@ -177,7 +177,13 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   check(MatSetOption(A_, MAT_NEW_NONZERO_LOCATION_ERR, PETSC_TRUE), "MatSetOption");
   check(MatCreateVecs(A_, &x_, &b_), "MatCreateVecs");
   check(VecDuplicate(b_, &r_), "VecDuplicate");
-  since_factor_ = 0;  // a new pattern is always factorised afresh
+  // A new pattern is factorised at once and again at the next assembly; later factorisations
+  // fall on every pc_lag-th assembly after that. For an even lag these are the predictors
+  // (Dynamics assembles start, predictor, start, …), and the next step's start, which lies
+  // O(dt²) from its predictor against O(dt) from its own start, reuses their factor: its CG
+  // converges in fewer iterations than a predictor reusing the start's factor would.
+  since_factor_ = pc_lag_ - 1;
+  unfactored_ = true;
 }
 
 void PetscResistanceSolver::begin_assembly(int n, const std::vector<std::int64_t>& rows,
@@ -255,6 +261,7 @@ void PetscResistanceSolver::apply_lag(const SolverLag& lag) {
   check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
   check(KSPSetUp(ksp_), "KSPSetUp");
   keep_factored_matrix();
+  unfactored_ = false;
 }
 
 void PetscResistanceSolver::add_self(int i, double translation, double rotation) {
@@ -282,7 +289,8 @@ void PetscResistanceSolver::end_assembly() {
   check(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
   check(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
   // Lagged preconditioner: refactorise every pc_lag assemblies; CG corrects the difference.
-  lagged_ = since_factor_ % pc_lag_ != 0;
+  lagged_ = !unfactored_ && since_factor_ % pc_lag_ != 0;
+  unfactored_ = false;
   check(KSPSetReusePreconditioner(ksp_, lagged_ ? PETSC_TRUE : PETSC_FALSE), "KSPSetReusePreconditioner");
   check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
   if (!lagged_) keep_factored_matrix();  // the next solve factorises these values

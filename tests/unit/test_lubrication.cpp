@@ -371,6 +371,24 @@ TEST(LubricationPair, LabelSwapGivesPermutedBlocks) {
   }
 }
 
+// The two reduced forms used by the assembly and the stresslet sums give the full pair's blocks:
+// R_FU and R_FE alone, and the stresslet rows summed over the two particles.
+TEST(LubricationPair, AssemblyAndStressletFormsMatchTheFullBlocks) {
+  for (const auto& c : random_pairs(40, 11)) {
+    const PairResistance r = lubrication_pair(c.a_i, c.a_j, c.n, c.h, kP);
+    const LubricationFunctions f = lubrication_functions(c.a_i, c.a_j, c.h, kP);
+    const PairResistance force = lubrication_pair(f, c.n, LubricationBlocks::force);
+    EXPECT_EQ((force.R_FU - r.R_FU).norm(), 0.0);
+    EXPECT_EQ((force.R_FE - r.R_FE).norm(), 0.0);
+    EXPECT_EQ(force.R_SU.norm() + force.R_SE.norm(), 0.0);
+    const PairStresslet s = pair_stresslet(f, c.n);
+    const Eigen::Matrix<double, 3, 6> rows = r.R_SU.topRows<3>() + r.R_SU.bottomRows<3>();
+    EXPECT_LT((s.R_SU - rows).norm(), 1e-13 * rows.norm());
+    EXPECT_LT((s.R_SE - (r.R_SE.head<3>() + r.R_SE.tail<3>())).norm(), 1e-13 * r.R_SE.norm());
+    EXPECT_GT(rows.norm(), 1e-2);  // within h_cut: the comparison is not of zeros
+  }
+}
+
 // Lorentz reciprocity: the force per unit γ̇ equals the (negative) sensitivity of the total
 // xy-stresslet to Ũ, R_FE = (R_SU.row(1) + R_SU.row(4))ᵀ, which makes the power identity of §7
 // exact. The dissipation D_H = Ũ·R_FU·Ũ − 2γ̇ Ũ·R_FE + γ̇² ΣS_xy is a quadratic form in (Ũ, γ̇):
