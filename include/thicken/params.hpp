@@ -45,8 +45,9 @@ struct Params {
   double dt_max = 1.0;             // upper bound on dt (t0), for nearly arrested states
   double jam_rate = 1e-5;          // |γ̇̃| below this ...
   int jam_steps = 200;             // ... for this many consecutive steps: shear jammed
-  int pc_lag = 2;                  // refactorise every pc_lag assemblies (2: once per Heun step)
-  double predictor_rtol = 1e-10;   // relative tolerance of the Heun predictor's solves
+  int pc_lag = 0;                  // refactorise every pc_lag assemblies; 0: adaptive
+  double pc_lag_factor_cost = 10;  // adaptive lag: a factorisation's cost in CG iterations
+  double predictor_rtol = 0;       // relative tolerance of the Heun predictor's solves (0: -ksp_rtol)
   double overlap_max = 50;         // a contact overlap δ_n beyond this many h_r is a numerical fault
 
   // Parallel decomposition (spatial_domain.hpp)

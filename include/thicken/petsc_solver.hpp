@@ -18,6 +18,7 @@ namespace thicken {
 // the rows of this rank; only meaningful for a restart on the same rank count and pattern).
 struct SolverLag {
   long since_factor = 0;
+  long lag_iterations = 0, assembly_iterations = 0, assembly_solves = 0;  // adaptive lag
   std::int64_t first_row = 0;  // global (scalar) row of row_start[0]
   std::vector<std::int64_t> row_start, columns;  // empty: the next assembly refactorises
   std::vector<double> values;
@@ -26,9 +27,11 @@ struct SolverLag {
 class PetscResistanceSolver : public ResistanceSolver {
  public:
   // particles: the size of the system, which picks the default factorisation (below).
-  PetscResistanceSolver(MPI_Comm comm, int pc_lag, long particles = 0);
+  // pc_lag: refactorise every pc_lag assemblies, or 0 for the adaptive lag, which counts a
+  // factorisation as factor_cost CG iterations (-pc_lag_factor_cost).
+  PetscResistanceSolver(MPI_Comm comm, int pc_lag, long particles = 0, double factor_cost = 10);
   // From this many particles up, one rank also factorises with MUMPS on SBAIJ storage.
-  static constexpr long kMumpsFromParticles = 6000;
+  static constexpr long kMumpsFromParticles = 6000000;
   ~PetscResistanceSolver() override;
   PetscResistanceSolver(const PetscResistanceSolver&) = delete;
   PetscResistanceSolver& operator=(const PetscResistanceSolver&) = delete;
@@ -52,8 +55,11 @@ class PetscResistanceSolver : public ResistanceSolver {
 
  private:
   MPI_Comm comm_;
-  int pc_lag_;
+  int pc_lag_;               // 0: adaptive
+  double factor_cost_;       // a factorisation in CG iterations, for the adaptive lag
   long since_factor_ = 0;    // assemblies since the last factorisation
+  long lag_iterations_ = 0;  // extra CG iterations of the lagged assemblies since then
+  long assembly_iterations_ = 0, assembly_solves_ = 0;  // of the solves since the last assembly
   bool lagged_ = false;      // the current preconditioner is an older factor
   bool unfactored_ = true;   // no factor of the current pattern yet
   MatType default_type_;
@@ -68,9 +74,16 @@ class PetscResistanceSolver : public ResistanceSolver {
   KSP ksp_ = nullptr;
   Mat factored_ = nullptr;  // copy of the matrix of the current factor (pc_lag > 1)
   std::optional<SolverLag> pending_lag_;
+  // One rank (SBAIJ): blocks are added straight into PETSc's value array, at slots found once
+  // per pattern, per particle (diagonal) and per pattern pair (MatSetValuesBlocked's search
+  // was a tenth of the instructions of a step). values_ is set during an assembly only.
+  std::vector<PetscInt> diagonal_slot_, pair_slot_;
+  PetscScalar* values_ = nullptr;
+  void find_block_slots(const std::vector<PairIndex>& pattern);
   void create_matrix(int n, const std::vector<PairIndex>& pattern);
   bool mine(int local) const { return local < n_; }
   void keep_factored_matrix();
+  bool reuse_factor_next() const;  // whether the next assembly keeps the current factor
   void apply_lag(const SolverLag& lag);
   void initial_guess(const std::vector<double>& x);  // into x_, for the rhs in b_
   void to_vec(const std::vector<double>& in, Vec v) const;

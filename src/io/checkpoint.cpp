@@ -75,6 +75,8 @@ class Writer {
     hash.add(&w, sizeof w);
     write_attr(g_, name, H5T_NATIVE_INT64, &w);
   }
+  template <class Int>
+  void optional_integer(const char* name, const Int& v) { integer(name, v); }
   void text(const char* name, const std::string& v) {
     hash.add(name, std::strlen(name));
     hash.add(v);
@@ -119,6 +121,12 @@ class Reader {
     hash.add(name, std::strlen(name));
     hash.add(&w, sizeof w);
     v = static_cast<Int>(w);
+  }
+  // An attribute added within a format version: 0 where an older writer left it out.
+  template <class Int>
+  void optional_integer(const char* name, Int& v) {
+    v = 0;
+    if (H5Aexists(g_, name) > 0) integer(name, v);
   }
   void text(const char* name, std::string& v) {
     v = read_text_attr(g_, name);
@@ -214,6 +222,9 @@ void visit(Io& io, C& c) {
 
   io.group("solver");
   io.integer("since_factor", c.solver.since_factor);
+  io.optional_integer("lag_iterations", c.solver.lag_iterations);
+  io.optional_integer("assembly_iterations", c.solver.assembly_iterations);
+  io.optional_integer("assembly_solves", c.solver.assembly_solves);
   io.array("factor_row_start", c.solver.row_start);
   io.array("factor_columns", c.solver.columns);
   io.array("factor_values", c.solver.values);
@@ -327,6 +338,9 @@ SolverLag gather_lag(const SolverLag& mine, MPI_Comm comm) {
   MPI_Comm_rank(comm, &rank);
   SolverLag all;
   all.since_factor = mine.since_factor;
+  all.lag_iterations = mine.lag_iterations;
+  all.assembly_iterations = mine.assembly_iterations;
+  all.assembly_solves = mine.assembly_solves;
   int saved = mine.row_start.empty() ? 0 : 1;
   MPI_Allreduce(MPI_IN_PLACE, &saved, 1, MPI_INT, MPI_MIN, comm);
   if (!saved) return all;

@@ -76,8 +76,10 @@ std::vector<RealOption> real_options(Params& p) {
       {"-dstrain_max", "largest strain increment per step", &p.dstrain_max, 0, kInf, true, true},
       {"-dt_max", "largest time step (t0)", &p.dt_max, 0, kInf, true, true},
       {"-pair_skin", "pair-list skin beyond h_cut (a_s)", &p.pair_skin, 0, kInf, true, true},
-      {"-predictor_rtol", "relative tolerance of the CG solves of the Heun predictor (start and corrector keep -ksp_rtol)",
-       &p.predictor_rtol, 0, 1, true, true},
+      {"-predictor_rtol", "relative tolerance of the CG solves of the Heun predictor if looser than -ksp_rtol (0: -ksp_rtol; start and corrector keep -ksp_rtol)",
+       &p.predictor_rtol, 0, 1, false, true},
+      {"-pc_lag_factor_cost", "adaptive -pc_lag 0: the cost of one factorisation in CG iterations (a lagged factor is kept while it saves more than it costs)",
+       &p.pc_lag_factor_cost, 0, kInf, false, true},
       {"-balance_tolerance", "MPI: recut the slabs when the largest rank holds more than (1 + this) x the mean",
        &p.balance_tolerance, 0, kInf, false, true},
       {"-jam_rate", "shear jamming: |γ̇ t0| below this ...", &p.jam_rate, 0, kInf, false, true},
@@ -94,7 +96,7 @@ std::vector<IntOption> int_options(Params& p) {
   return {
       {"-N", "number of particles", &p.N, 2, 100000000},
       {"-jam_steps", "... for this many consecutive steps: shear jammed", &p.jam_steps, 1, 1000000000},
-      {"-pc_lag", "refactorise the preconditioner every pc_lag assemblies", &p.pc_lag, 1, 1000000},
+      {"-pc_lag", "refactorise the preconditioner every pc_lag assemblies (0: adaptive, see -pc_lag_factor_cost)", &p.pc_lag, 0, 1000000},
       {"-timeseries_every", "record every k-th step in /timeseries", &p.timeseries_every, 1, 1000000000},
   };
 }

@@ -67,8 +67,8 @@ void PetscResistanceSolver::from_vec(Vec v, std::vector<double>& out) const {
   check(VecRestoreArrayRead(v, &a), "VecRestoreArrayRead");
 }
 
-PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, long particles)
-    : comm_(comm), pc_lag_(pc_lag < 1 ? 1 : pc_lag) {
+PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, long particles, double factor_cost)
+    : comm_(comm), pc_lag_(pc_lag < 0 ? 0 : pc_lag), factor_cost_(factor_cost) {
   int size = 1;
   MPI_Comm_size(comm_, &size);
   // Defaults measured with `thicken bench` (docs/performance.md): on one rank and N = 10³
@@ -91,7 +91,10 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, long par
     check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
   }
   // No divergence test: a warm start from a much larger previous solution is legitimate.
-  check(KSPSetTolerances(ksp_, 1e-10, 1e-30, 1e300, 500), "KSPSetTolerances");
+  // Relative tolerance 10⁻⁷ of the true residual |b − R x| (not CG's preconditioned norm,
+  // which with a lagged factor takes twice the iterations for the same solution): its error
+  // on γ(t) is 10⁻⁴ of the time-step error (scripts/accuracy-check, docs/performance.md).
+  check(KSPSetTolerances(ksp_, 1e-7, 1e-30, 1e300, 500), "KSPSetTolerances");
   check(KSPSetFromOptions(ksp_), "KSPSetFromOptions");
   check(KSPGetTolerances(ksp_, &rtol_, nullptr, nullptr, nullptr), "KSPGetTolerances");
   KSPType type;
@@ -100,6 +103,10 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, long par
   // Warm start from the previous solution, except for a pure direct solve.
   check(KSPSetInitialGuessNonzero(ksp_, direct ? PETSC_FALSE : PETSC_TRUE), "KSPSetInitialGuessNonzero");
   if (direct) pc_lag_ = 1;  // no Krylov correction: a lagged factor would be wrong
+  PetscBool norm_given = PETSC_FALSE;
+  check(PetscOptionsHasName(nullptr, nullptr, "-ksp_norm_type", &norm_given), "PetscOptionsHasName");
+  if (std::strcmp(type, KSPCG) == 0 && !norm_given)
+    check(KSPSetNormType(ksp_, KSP_NORM_UNPRECONDITIONED), "KSPSetNormType");
   install_petsc_stage_hook();
 }
 
@@ -175,15 +182,10 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   check(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
   check(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
   check(MatSetOption(A_, MAT_NEW_NONZERO_LOCATION_ERR, PETSC_TRUE), "MatSetOption");
+  find_block_slots(pattern);
   check(MatCreateVecs(A_, &x_, &b_), "MatCreateVecs");
   check(VecDuplicate(b_, &r_), "VecDuplicate");
-  // A new pattern is factorised at once and again at the next assembly; later factorisations
-  // fall on every pc_lag-th assembly after that. For an even lag these are the predictors
-  // (Dynamics assembles start, predictor, start, …), and the next step's start, which lies
-  // O(dt²) from its predictor against O(dt) from its own start, reuses their factor: its CG
-  // converges in fewer iterations than a predictor reusing the start's factor would.
-  since_factor_ = pc_lag_ - 1;
-  unfactored_ = true;
+  unfactored_ = true;  // a new pattern is always factorised afresh
 }
 
 void PetscResistanceSolver::begin_assembly(int n, const std::vector<std::int64_t>& rows,
@@ -205,6 +207,42 @@ void PetscResistanceSolver::begin_assembly(int n, const std::vector<std::int64_t
     pending_lag_.reset();
   }
   check(MatZeroEntries(A_), "MatZeroEntries");
+  if (!diagonal_slot_.empty()) check(MatSeqSBAIJGetArray(A_, &values_), "MatSeqSBAIJGetArray");
+}
+
+void PetscResistanceSolver::find_block_slots(const std::vector<PairIndex>& pattern) {
+  diagonal_slot_.clear();
+  pair_slot_.clear();
+  PetscBool seq_sbaij = PETSC_FALSE;
+  check(PetscObjectTypeCompare((PetscObject)A_, MATSEQSBAIJ, &seq_sbaij), "PetscObjectTypeCompare");
+  if (!seq_sbaij) return;
+  // Block CSR of the stored (upper) blocks: the slot of block (r, c) is its index in ja.
+  PetscInt rows;
+  const PetscInt *ia, *ja;
+  PetscBool done;
+  check(MatGetRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
+  if (!done) return;
+  auto slot = [&](PetscInt r, PetscInt c) {
+    const PetscInt* at = std::lower_bound(ja + ia[r], ja + ia[r + 1], c);
+    if (at == ja + ia[r + 1] || *at != c) throw SolveError("a pattern block is missing from the matrix");
+    return static_cast<PetscInt>(at - ja);
+  };
+  diagonal_slot_.resize(n_);
+  for (int i = 0; i < n_; ++i) diagonal_slot_[i] = slot(rows_[i], rows_[i]);
+  pair_slot_.reserve(pattern.size());
+  for (const auto& [i, j] : pattern) pair_slot_.push_back(slot(std::min(rows_[i], rows_[j]), std::max(rows_[i], rows_[j])));
+  check(MatRestoreRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
+}
+
+bool PetscResistanceSolver::reuse_factor_next() const {
+  if (unfactored_) return false;
+  if (pc_lag_ > 0) return since_factor_ % pc_lag_ != 0;
+  // Adaptive: the cost of a cycle of L assemblies on one factor is the factorisation (worth
+  // factor_cost CG iterations) plus the extra iterations of its lagged solves, which grow as
+  // the configuration drifts from the factored one. The mean cost per assembly falls as long as
+  // the last assembly's extra iterations stay below it: reuse while extra·L < cycle cost.
+  const long extra = std::max(0L, assembly_iterations_ - assembly_solves_);
+  return extra * since_factor_ < factor_cost_ + lag_iterations_ + extra;
 }
 
 void PetscResistanceSolver::keep_factored_matrix() {
@@ -216,7 +254,10 @@ void PetscResistanceSolver::keep_factored_matrix() {
 SolverLag PetscResistanceSolver::lag_state() const {
   SolverLag lag;
   lag.since_factor = since_factor_;
-  if (since_factor_ % pc_lag_ == 0 || !factored_) return lag;
+  lag.lag_iterations = lag_iterations_;
+  lag.assembly_iterations = assembly_iterations_;
+  lag.assembly_solves = assembly_solves_;
+  if (!reuse_factor_next() || !factored_) return lag;
   PetscInt first, last;
   check(MatGetOwnershipRange(factored_, &first, &last), "MatGetOwnershipRange");
   lag.first_row = first;
@@ -239,6 +280,9 @@ SolverLag PetscResistanceSolver::lag_state() const {
 
 void PetscResistanceSolver::apply_lag(const SolverLag& lag) {
   since_factor_ = lag.since_factor;
+  lag_iterations_ = lag.lag_iterations;
+  assembly_iterations_ = lag.assembly_iterations;
+  assembly_solves_ = lag.assembly_solves;
   if (lag.row_start.empty()) return;
   PetscInt first, last;
   check(MatGetOwnershipRange(A_, &first, &last), "MatGetOwnershipRange");
@@ -265,11 +309,33 @@ void PetscResistanceSolver::apply_lag(const SolverLag& lag) {
 }
 
 void PetscResistanceSolver::add_self(int i, double translation, double rotation) {
+  if (values_) {
+    PetscScalar* d = values_ + 9 * diagonal_slot_[i];
+    d[0] += translation;
+    d[4] += translation;
+    d[8] += rotation;
+    return;
+  }
   const PetscScalar d[9] = {translation, 0, 0, 0, translation, 0, 0, 0, rotation};
   check(MatSetValuesBlocked(A_, 1, &rows_[i], 1, &rows_[i], d, ADD_VALUES), "MatSetValuesBlocked");
 }
 
-void PetscResistanceSolver::add_pair(int, int i, int j, const Mat6& block) {
+void PetscResistanceSolver::add_pair(int pair, int i, int j, const Mat6& block) {
+  if (values_) {
+    // SBAIJ blocks are stored column by column; the diagonal ones in full, of the others the
+    // block row of the lower row.
+    auto add = [&](PetscInt slot, int br, int bc) {
+      PetscScalar* v = values_ + 9 * slot;
+      for (int b = 0; b < 3; ++b)
+        for (int a = 0; a < 3; ++a) v[a + 3 * b] += block(3 * br + a, 3 * bc + b);
+    };
+    if (pair < 0 || pair >= static_cast<int>(pair_slot_.size())) throw SolveError("pair outside the assembled pattern");
+    add(diagonal_slot_[i], 0, 0);
+    add(diagonal_slot_[j], 1, 1);
+    if (rows_[i] < rows_[j]) add(pair_slot_[pair], 0, 1);
+    else add(pair_slot_[pair], 1, 0);
+    return;
+  }
   // Row-major 3×3 blocks of this rank's rows; SBAIJ stores only the upper triangle (block
   // row of the lower global row).
   PetscScalar v[9];
@@ -286,10 +352,16 @@ void PetscResistanceSolver::add_pair(int, int i, int j, const Mat6& block) {
 }
 
 void PetscResistanceSolver::end_assembly() {
+  if (values_) check(MatSeqSBAIJRestoreArray(A_, &values_), "MatSeqSBAIJRestoreArray");
+  values_ = nullptr;
   check(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
   check(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
-  // Lagged preconditioner: refactorise every pc_lag assemblies; CG corrects the difference.
-  lagged_ = !unfactored_ && since_factor_ % pc_lag_ != 0;
+  // Lagged preconditioner: reuse the factor (fixed -pc_lag, or adaptive); CG corrects the
+  // difference.
+  lagged_ = reuse_factor_next();
+  lag_iterations_ = lagged_ ? lag_iterations_ + std::max(0L, assembly_iterations_ - assembly_solves_) : 0;
+  if (!lagged_) since_factor_ = 0;
+  assembly_iterations_ = assembly_solves_ = 0;
   unfactored_ = false;
   check(KSPSetReusePreconditioner(ksp_, lagged_ ? PETSC_TRUE : PETSC_FALSE), "KSPSetReusePreconditioner");
   check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
@@ -324,6 +396,7 @@ SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vec
     // The lagged factor was not good enough: refactorise now and solve again.
     lagged_ = false;
     since_factor_ = 1;
+    lag_iterations_ = 0;
     check(KSPSetReusePreconditioner(ksp_, PETSC_FALSE), "KSPSetReusePreconditioner");
     check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
     keep_factored_matrix();
@@ -335,6 +408,8 @@ SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vec
   PetscInt its;
   check(KSPGetIterationNumber(ksp_, &its), "KSPGetIterationNumber");
   st.iterations = static_cast<int>(its);
+  assembly_iterations_ += its;
+  ++assembly_solves_;
   check(KSPGetResidualNorm(ksp_, &st.residual), "KSPGetResidualNorm");
   if (reason < 0)
     throw SolveError(std::string("the ") + what + " solve failed: KSP reason " +

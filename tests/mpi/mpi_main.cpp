@@ -6,6 +6,12 @@
 int main(int argc, char** argv) {
   ::testing::InitGoogleTest(&argc, argv);
   PetscInitialize(&argc, &argv, nullptr, nullptr);
+  // The identities these tests check (force balance, power, dense = sparse, one rank = many)
+  // hold to the solver's tolerance: solve to 10⁻¹² rather than the run default 10⁻⁷, so that
+  // their bounds test round-off. Runs of the thicken executable keep the defaults.
+  PetscBool given = PETSC_FALSE;
+  PetscOptionsHasName(nullptr, nullptr, "-ksp_rtol", &given);
+  if (!given) PetscOptionsSetValue(nullptr, "-ksp_rtol", "1e-12");
   int rank = 0;
   MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
   if (rank != 0) {
