@@ -46,6 +46,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   void set_relative_tolerance(double rtol) override;
 
   KSP ksp() const { return ksp_; }
+  long factorisations() const { return factorisations_; }  // numeric factorisations so far
 
   SolverLag lag_state() const;
   // Applied by the next begin_assembly that keeps the pattern (a new pattern refactorises
@@ -58,6 +59,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   int pc_lag_;               // 0: adaptive
   double factor_cost_;       // a factorisation in CG iterations, for the adaptive lag
   long since_factor_ = 0;    // assemblies since the last factorisation
+  long factorisations_ = 0;
   long lag_iterations_ = 0;  // extra CG iterations of the lagged assemblies since then
   long assembly_iterations_ = 0, assembly_solves_ = 0;  // of the solves since the last assembly
   bool lagged_ = false;      // the current preconditioner is an older factor

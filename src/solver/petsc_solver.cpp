@@ -360,7 +360,10 @@ void PetscResistanceSolver::end_assembly() {
   // difference.
   lagged_ = reuse_factor_next();
   lag_iterations_ = lagged_ ? lag_iterations_ + std::max(0L, assembly_iterations_ - assembly_solves_) : 0;
-  if (!lagged_) since_factor_ = 0;
+  if (!lagged_) {
+    since_factor_ = 0;
+    ++factorisations_;
+  }
   assembly_iterations_ = assembly_solves_ = 0;
   unfactored_ = false;
   check(KSPSetReusePreconditioner(ksp_, lagged_ ? PETSC_TRUE : PETSC_FALSE), "KSPSetReusePreconditioner");
@@ -397,6 +400,7 @@ SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vec
     lagged_ = false;
     since_factor_ = 1;
     lag_iterations_ = 0;
+    ++factorisations_;
     check(KSPSetReusePreconditioner(ksp_, PETSC_FALSE), "KSPSetReusePreconditioner");
     check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
     keep_factored_matrix();

@@ -888,6 +888,48 @@ TEST(Solvers, PetscEqualsDense) {
 // initial residual exceed 1e5 |b| and KSP stops with DIVERGED_DTOL after 0 iterations, so
 // the run aborts with a "solve failed" fault. The dense solver (and the physics) have no
 // such problem.
+// The adaptive lag (-pc_lag 0) on a chain whose gaps close a little at every assembly: a
+// factorisation counted as `cost` CG iterations, the rule keeps a factor while its lagged solves
+// cost less than refactorising. Cost 0 refactorises every assembly, a huge cost never; cost 10
+// lies between and is cheaper, by the same count, than both.
+TEST(Solvers, AdaptiveLagRefactorisesWhenItPays) {
+  const int n = 40, assemblies = 60;
+  std::vector<PairIndex> pattern;
+  for (int i = 0; i + 1 < n; ++i) pattern.emplace_back(i, i + 1);
+  struct Outcome {
+    long factorisations, extra_iterations;
+    double cost;  // factorisations × 10 + extra iterations
+  };
+  auto run = [&](double cost) {
+    PetscResistanceSolver solver(PETSC_COMM_WORLD, 0, n, cost);
+    std::vector<double> b(3 * n), x;
+    for (int k = 0; k < 3 * n; ++k) b[k] = std::sin(0.7 * k);
+    long extra = 0;
+    for (int a = 0; a < assemblies; ++a) {
+      solver.begin_assembly(n, {}, pattern, a == 0);
+      for (int i = 0; i < n; ++i) solver.add_self(i, drag_translation(1.0), drag_rotation(1.0));
+      for (int i = 0; i + 1 < n; ++i) {
+        const double h = 0.05 * (1.0 + 0.5 * std::sin(0.3 * i)) * std::exp(-0.02 * a * (1 + i % 3));
+        const Vec2 nrm(std::cos(0.4 * i), std::sin(0.4 * i));
+        solver.add_pair(i, i, i + 1, lubrication_pair(1.0, 1.0, nrm, h, LubricationParams{}).R_FU);
+      }
+      solver.end_assembly();
+      for (int rhs = 0; rhs < 2; ++rhs) extra += std::max(0, solver.solve(b, x, "chain").iterations - 1);
+    }
+    return Outcome{solver.factorisations(), extra, 10.0 * solver.factorisations() + extra};
+  };
+  const Outcome always = run(0), never = run(1e9), adaptive = run(10);
+  std::printf("[measured] factorisations / extra CG iterations: cost 0 %ld/%ld, cost 1e9 %ld/%ld, cost 10 %ld/%ld\n",
+              always.factorisations, always.extra_iterations, never.factorisations, never.extra_iterations,
+              adaptive.factorisations, adaptive.extra_iterations);
+  EXPECT_EQ(always.factorisations, assemblies);
+  EXPECT_EQ(never.factorisations, 1);
+  EXPECT_GT(adaptive.factorisations, 1);
+  EXPECT_LT(adaptive.factorisations, assemblies / 2);
+  EXPECT_LT(adaptive.cost, always.cost);
+  EXPECT_LT(adaptive.cost, never.cost);
+}
+
 TEST(Solvers, PetscWarmStartWithSmallRightHandSide) {
   const int n = 3;
   const std::vector<PairIndex> pattern = {{0, 1}, {1, 2}};
