@@ -1,9 +1,8 @@
-// The resistance problem on PETSc: R_FU as a sparse symmetric matrix with block size 3,
+// The resistance problem on PETSc: R_FU as a sparse symmetric matrix with block size 3 (SBAIJ),
 // solved with KSP. Defaults: CG preconditioned by a sparse Cholesky factorisation (PETSc's
-// own on AIJ with AMD ordering on one rank below kMumpsFromParticles, MUMPS on SBAIJ above
-// and across ranks), refactorised every
-// -pc_lag assemblies (a failed lagged solve is refactorised and retried). Every -ksp_*, -pc_*
-// and -mat_type option overrides them. The nonzero pattern (and so the symbolic
+// own on one rank, the particles numbered by nested dissection; MUMPS across ranks), reused
+// while that pays (adaptive -pc_lag 0) or every -pc_lag assemblies (a failed lagged solve is
+// refactorised and retried). Every -ksp_*, -pc_* and -mat_type option overrides them. The nonzero pattern (and so the symbolic
 // factorisation) is kept while the pair list is unchanged.
 #pragma once
 #include "thicken/resistance_solver.hpp"
@@ -26,12 +25,9 @@ struct SolverLag {
 
 class PetscResistanceSolver : public ResistanceSolver {
  public:
-  // particles: the size of the system, which picks the default factorisation (below).
   // pc_lag: refactorise every pc_lag assemblies, or 0 for the adaptive lag, which counts a
   // factorisation as factor_cost CG iterations (-pc_lag_factor_cost).
-  PetscResistanceSolver(MPI_Comm comm, int pc_lag, long particles = 0, double factor_cost = 10);
-  // From this many particles up, one rank also factorises with MUMPS on SBAIJ storage.
-  static constexpr long kMumpsFromParticles = 6000000;
+  PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost = 10);
   ~PetscResistanceSolver() override;
   PetscResistanceSolver(const PetscResistanceSolver&) = delete;
   PetscResistanceSolver& operator=(const PetscResistanceSolver&) = delete;

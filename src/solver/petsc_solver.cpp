@@ -67,15 +67,14 @@ void PetscResistanceSolver::from_vec(Vec v, std::vector<double>& out) const {
   check(VecRestoreArrayRead(v, &a), "VecRestoreArrayRead");
 }
 
-PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, long particles, double factor_cost)
+PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost)
     : comm_(comm), pc_lag_(pc_lag < 0 ? 0 : pc_lag), factor_cost_(factor_cost) {
   int size = 1;
   MPI_Comm_size(comm_, &size);
-  // Defaults measured with `thicken bench` (docs/performance.md): on one rank and N = 10³
-  // PETSc's own Cholesky of AIJ storage with AMD ordering (CG around a lagged MUMPS factor is
-  // 1.6× slower); from N ≈ 10⁴, and across ranks, MUMPS on SBAIJ (1.2× faster than PETSc's at
-  // N = 10⁴, 1.7× at 4·10⁴). CG around the factor makes a lagged one safe.
-  const bool petsc_factor = size == 1 && particles < kMumpsFromParticles;
+  // Defaults measured with `thicken bench` (docs/performance.md): on one rank PETSc's own
+  // Cholesky of SBAIJ storage in nested-dissection order (at N = 10³ 2.8× faster than on AIJ
+  // with AMD, at 10⁴–4·10⁴ as fast as MUMPS or faster, with less memory); across ranks MUMPS.
+  const bool petsc_factor = size == 1;
   default_type_ = MATSBAIJ;
   reorder_ = petsc_factor;
   check(KSPCreate(comm_, &ksp_), "KSPCreate");

@@ -901,7 +901,7 @@ TEST(Solvers, AdaptiveLagRefactorisesWhenItPays) {
     double cost;  // factorisations × 10 + extra iterations
   };
   auto run = [&](double cost) {
-    PetscResistanceSolver solver(PETSC_COMM_WORLD, 0, n, cost);
+    PetscResistanceSolver solver(PETSC_COMM_WORLD, 0, cost);
     std::vector<double> b(3 * n), x;
     for (int k = 0; k < 3 * n; ++k) b[k] = std::sin(0.7 * k);
     long extra = 0;
