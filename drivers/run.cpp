@@ -284,23 +284,20 @@ int command_run() {
     return capture_checkpoint(p, out ? out->run_id() : "", s, dyn, solver, domain, b);
   };
   // The run file is flushed first, so that it holds at least the rows the checkpoint counts.
-  // A checkpoint that cannot be written is not fatal: the previous one still continues the run.
+  // A checkpoint that cannot be written stops the run as an output fault (exit 74, below; the
+  // previous checkpoint is kept): HDF5 may crash closing the failed file at MPI_Finalize.
   auto commit = [&](const Checkpoint& c) {
     StageScope io(Stage::io);
     last_flush = last_checkpoint = wall_seconds();
     if (p.checkpoint_every_strain > 0) next_checkpoint = next_multiple(s.box.strain, p.checkpoint_every_strain);
-    int written = 1;
     if (root) {
       out->flush();
       try {
         write_checkpoint(p.output, c);
       } catch (const CheckpointError& err) {
-        std::fprintf(stderr, "thicken: warning: checkpoint not written: %s\n", err.what());
-        written = 0;
+        throw RunFileError(err.what());  // to output_fault, as a run file that cannot be written
       }
     }
-    MPI_Bcast(&written, 1, MPI_INT, 0, PETSC_COMM_WORLD);
-    return written != 0;
   };
   // The final snapshot and state go to the run file before the final checkpoint: a run killed
   // in between is complete on disk, or continues from the previous checkpoint and ends the same.
@@ -313,9 +310,9 @@ int command_run() {
     }
     finished = true;
   };
-  // Rank 0 could not write the run file (disk full, file-size limit). The other ranks wait in
-  // a collective, and HDF5 1.10 crashes when it closes such a file at MPI_Finalize: say so,
-  // release the lock and end every rank now.
+  // Rank 0 could not write the run file or a checkpoint (disk full, file-size limit). The
+  // other ranks wait in a collective, and HDF5 1.10 crashes when it closes such a file at
+  // MPI_Finalize: say so, release the lock and end every rank now.
   auto output_fault = [&](const RunFileError& err) {
     std::fprintf(stderr, "thicken: error: %s; run stopped at strain %g (step %lld), exit status %d: %s\n",
                  err.what(), s.box.strain, static_cast<long long>(s.step), kExitOutput,
@@ -406,7 +403,8 @@ int command_run() {
         state = "interrupted";
         message = std::string(signal == SIGTERM ? "SIGTERM" : "SIGUSR1") + " at strain " +
                   format_number(s.box.strain) + ": continue with -restart " + checkpoint_path(p.output);
-        status = commit(*pending) ? kExitInterrupted : 1;
+        commit(*pending);
+        status = kExitInterrupted;
         break;
       }
       if (jammed) {

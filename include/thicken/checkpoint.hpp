@@ -2,7 +2,8 @@
 // to continue bit for bit on the same rank count. Particles are stored by global id and the
 // pair list by (id_i, id_j), so that another rank count can read the state later.
 // Owns the layout, the atomic write (temporary file, fsync, rename, previous one kept) and
-// the verified read (completeness marker, checksum) with its fallback to the previous file.
+// the verified read (checksum trailer, completeness marker, checksum) with its fallback to
+// the previous file.
 // It captures and restores the state of the modules but does not decide when to write.
 #pragma once
 #include "thicken/dynamics.hpp"
@@ -77,8 +78,12 @@ std::string output_of_checkpoint(const std::string& path);
 // Writes <output>.chk.h5.tmp, fsyncs it, keeps the current checkpoint as .chk.prev.h5 and
 // renames the temporary to <output>.chk.h5.
 void write_checkpoint(const std::string& output, const Checkpoint& c);
-// Reads one file, verifying its completeness marker, format and checksum.
+// Reads one file, verifying its checksum trailer (before HDF5 parses the file), completeness
+// marker, format and checksum.
 Checkpoint read_checkpoint_file(const std::string& path);
+// Appends the trailer over the file's bytes, write_checkpoint's last step. Tests use it on a
+// checkpoint changed with HDF5 (which drops the trailer) to reach the checks behind it.
+void append_checksum_trailer(const std::string& path);
 
 struct CheckpointRead {
   Checkpoint checkpoint;

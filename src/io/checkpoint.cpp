@@ -272,8 +272,8 @@ void fsync_path(const std::string& path, int flags) {
 
 // A trailer after the HDF5 bytes: 8 bytes of magic, then the FNV-1a hash of everything
 // before it. A reader checks it before HDF5 parses the file: HDF5 1.10 reads past its
-// buffers on some damaged files (found by fuzz/fuzz_checkpoint). HDF5 ignores bytes beyond
-// its end of allocation; files written before the trailer existed have none.
+// buffers on some damaged files (found by fuzz/fuzz_checkpoint), so a file without a valid
+// trailer never reaches HDF5. HDF5 ignores bytes beyond its end of allocation.
 constexpr char kTrailerMagic[8] = {'t', 'h', 'k', 'c', 'h', 'k', '0', '1'};
 constexpr std::size_t kTrailerSize = sizeof kTrailerMagic + sizeof(std::uint64_t);
 
@@ -289,22 +289,13 @@ std::string file_bytes(const std::string& path) {
   return bytes;
 }
 
-void append_trailer(const std::string& path) {
-  Fnv1a h;
-  const std::string bytes = file_bytes(path);
-  h.add(bytes.data(), bytes.size());
-  std::FILE* f = std::fopen(path.c_str(), "ab");
-  const bool ok = f && std::fwrite(kTrailerMagic, 1, sizeof kTrailerMagic, f) == sizeof kTrailerMagic &&
-                  std::fwrite(&h.h, 1, sizeof h.h, f) == sizeof h.h;
-  if ((f && std::fclose(f) != 0) || !ok) throw CheckpointError("cannot write the checksum trailer of '" + path + "'");
-}
-
-// Throws if the file has a trailer that does not match its bytes.
+// Throws unless the file ends in a trailer that matches its bytes.
 void check_trailer(const std::string& path) {
   const std::string bytes = file_bytes(path);
-  if (bytes.size() < kTrailerSize) return;
-  const std::size_t body = bytes.size() - kTrailerSize;
-  if (bytes.compare(body, sizeof kTrailerMagic, kTrailerMagic, sizeof kTrailerMagic) != 0) return;
+  const std::size_t body = bytes.size() < kTrailerSize ? 0 : bytes.size() - kTrailerSize;
+  if (bytes.size() < kTrailerSize || bytes.compare(body, sizeof kTrailerMagic, kTrailerMagic, sizeof kTrailerMagic) != 0)
+    throw CheckpointError("no checksum trailer at its end: written by an older thicken (before the trailer; "
+                          "not readable), or damaged (cut short?)");
   std::uint64_t stored = 0;
   std::memcpy(&stored, bytes.data() + body + sizeof kTrailerMagic, sizeof stored);
   Fnv1a h;
@@ -432,6 +423,18 @@ void restore_checkpoint(const Checkpoint& c, State& s, Dynamics& dyn, PetscResis
   if (same_ranks) solver.restore_lag(c.solver);
 }
 
+void append_checksum_trailer(const std::string& path) {
+  Fnv1a h;
+  const std::string bytes = file_bytes(path);
+  h.add(bytes.data(), bytes.size());
+  std::FILE* f = std::fopen(path.c_str(), "ab");
+  const bool ok = f && std::fwrite(kTrailerMagic, 1, sizeof kTrailerMagic, f) == sizeof kTrailerMagic &&
+                  std::fwrite(&h.h, 1, sizeof h.h, f) == sizeof h.h && std::fflush(f) == 0;
+  const int err = errno;
+  if ((f && std::fclose(f) != 0) || !ok)
+    throw CheckpointError("cannot write the checksum trailer of '" + path + "': " + std::strerror(err));
+}
+
 std::string checkpoint_path(const std::string& output) { return output + ".chk.h5"; }
 std::string previous_checkpoint_path(const std::string& output) { return output + ".chk.prev.h5"; }
 
@@ -446,9 +449,15 @@ void write_checkpoint(const std::string& output, const Checkpoint& c) {
   const std::string path = checkpoint_path(output), tmp = path + ".tmp",
                     prev = previous_checkpoint_path(output);
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  // The reason of a failed HDF5 call, with the operating system's where HDF5 has it.
+  auto failure = [&](const std::string& what) {
+    const std::string os = h5::os_error();
+    return CheckpointError("cannot write the checkpoint '" + tmp + "': " + what + ": " +
+                           (os.empty() ? "disk full, or over a file-size limit?" : os));
+  };
   std::remove(tmp.c_str());
   hid_t f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (f < 0) throw CheckpointError("cannot create '" + tmp + "'");
+  if (f < 0) throw failure("cannot create it");
   try {
     write_text_attr(f, "format", kFormat);
     write_attr(f, "format_version", H5T_NATIVE_INT64, &kFormatVersion);
@@ -481,14 +490,19 @@ void write_checkpoint(const std::string& output, const Checkpoint& c) {
     // Written last: a file without it was cut short.
     const std::int64_t complete = 1;
     write_attr(f, "complete", H5T_NATIVE_INT64, &complete);
+  } catch (const CheckpointError& e) {
+    const CheckpointError error = failure(e.what());
+    H5Fclose(f);
+    std::remove(tmp.c_str());
+    throw error;
   } catch (...) {
     H5Fclose(f);
     std::remove(tmp.c_str());
     throw;
   }
   try {
-    if (H5Fclose(f) < 0) throw CheckpointError("cannot close '" + tmp + "'");
-    append_trailer(tmp);
+    if (H5Fclose(f) < 0) throw failure("cannot close it");
+    append_checksum_trailer(tmp);
     fsync_path(tmp, O_RDONLY);
   } catch (const CheckpointError&) {
     std::remove(tmp.c_str());  // a full disk leaves no partial file behind

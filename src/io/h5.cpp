@@ -23,4 +23,22 @@ bool exists(const std::string& path) {
   return stat(path.c_str(), &st) == 0;
 }
 
+// HDF5's file drivers describe a failed read or write as "..., errno = 28, error message =
+// 'No space left on device', ...".
+std::string os_error() {
+  std::string found;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD,
+           [](unsigned, const H5E_error2_t* e, void* out) -> herr_t {
+             const std::string d = e->desc ? e->desc : "";
+             const std::string key = "error message = '";
+             const auto k = d.find(key);
+             if (k == std::string::npos) return 0;
+             const auto end = d.find('\'', k + key.size());
+             *static_cast<std::string*>(out) = d.substr(k + key.size(), end - k - key.size());
+             return 1;
+           },
+           &found);
+  return found;
+}
+
 }  // namespace thicken::h5

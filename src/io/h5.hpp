@@ -31,6 +31,10 @@ std::vector<Vec2> unflat(const std::vector<double>& v);
 // Whether a file (or anything) exists at path.
 bool exists(const std::string& path);
 
+// The operating system's reason in HDF5's error stack of the last failed call (e.g. "No
+// space left on device"), or "" when HDF5 recorded none. Call it before the next HDF5 call.
+std::string os_error();
+
 template <class Error>
 void ensure(herr_t status, const std::string& what) {
   if (status < 0) throw Error("HDF5: cannot " + what);

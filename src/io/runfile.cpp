@@ -580,8 +580,11 @@ void RunFile::set_state(const std::string& state, const std::string& message) {
 }
 
 void RunFile::flush() {
-  if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0)
-    throw RunFileError("cannot write '" + path_ + "' (disk full, or over a file-size limit?)");
+  if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0) {
+    const std::string os = h5::os_error();
+    throw RunFileError("cannot write '" + path_ + "'" + (os.empty() ? "" : ": " + os) +
+                       " (disk full, or over a file-size limit?)");
+  }
 }
 
 namespace {

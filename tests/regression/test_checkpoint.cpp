@@ -208,7 +208,8 @@ TEST_F(Checkpoints, DamagedNewestCheckpointFallsBackToThePrevious) {
 }
 
 // Damage that HDF5 does not notice is caught by the checksum; a file without the final
-// marker counts as incomplete; with both files unusable the restart refuses.
+// marker counts as incomplete; with both files unusable the restart refuses. HDF5 drops the
+// trailer of a file it rewrites: the changed files are sealed again to reach these checks.
 TEST_F(Checkpoints, ChecksumAndCompletenessMarkerAreVerified) {
   copy_half("c");
   const std::string newest = dir + "/c.chk.h5", prev = dir + "/c.chk.prev.h5";
@@ -222,12 +223,13 @@ TEST_F(Checkpoints, ChecksumAndCompletenessMarkerAreVerified) {
     H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, pos.data());
     H5Dclose(d);
     H5Fclose(f);
+    thicken::append_checksum_trailer(newest);
   }
   try {
     thicken::read_checkpoint_file(newest);
     ADD_FAILURE() << "a changed bit was not noticed";
   } catch (const CheckpointError& e) {
-    EXPECT_NE(std::string(e.what()).find("checksum"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("checksum mismatch: the contents"), std::string::npos) << e.what();
   }
   const thicken::CheckpointRead fallback = thicken::read_checkpoint(newest);
   EXPECT_EQ(fallback.path, prev);
@@ -237,6 +239,7 @@ TEST_F(Checkpoints, ChecksumAndCompletenessMarkerAreVerified) {
     ASSERT_GE(f, 0);
     H5Adelete(f, "complete");
     H5Fclose(f);
+    thicken::append_checksum_trailer(prev);
   }
   try {
     thicken::read_checkpoint_file(prev);
@@ -247,6 +250,29 @@ TEST_F(Checkpoints, ChecksumAndCompletenessMarkerAreVerified) {
   const Result r = run("run " + kArgs + " -strain 0.2 -restart c.chk.h5");
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("no usable checkpoint"), std::string::npos) << r.output;
+}
+
+// A checkpoint without the checksum trailer (as thicken wrote them before the trailer, or
+// one cut short by exactly its trailer) is refused before HDF5 parses it, naming the reason;
+// -restart continues from the previous checkpoint to the uninterrupted result.
+TEST_F(Checkpoints, CheckpointWithoutTrailerIsRefusedAndTheRestartFallsBack) {
+  copy_half("t");
+  const std::string newest = dir + "/t.chk.h5";
+  struct stat st;
+  ASSERT_EQ(stat(newest.c_str(), &st), 0);
+  ASSERT_EQ(truncate(newest.c_str(), st.st_size - 16), 0);  // the trailer: magic and FNV-1a hash
+  try {
+    thicken::read_checkpoint_file(newest);
+    ADD_FAILURE() << "a checkpoint without its trailer was accepted";
+  } catch (const CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("no checksum trailer"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("older thicken"), std::string::npos) << e.what();
+  }
+  const Result r = run("run " + kArgs + " -strain 0.2 -restart t.chk.h5");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("no checksum trailer"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("continuing from the previous checkpoint"), std::string::npos) << r.output;
+  expect_identical(reference_, read_run(dir + "/t.h5"));
 }
 
 // (e) A restart continues the same run: options that contradict the checkpoint are refused by

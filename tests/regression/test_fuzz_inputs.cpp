@@ -28,23 +28,46 @@ TEST(FuzzInputs, TextConfigurationWithAHugeBoxIsRefused) {
   }
 }
 
+// A copy of the input tests/regression/data/<name> as a checkpoint name under /tmp, with
+// `tail` appended.
+std::string copy_of(const std::string& name, const std::string& tail = "") {
+  const std::string copy = "/tmp/thicken_fuzz_input_" + std::to_string(getpid()) + ".chk.h5";
+  std::ifstream in(kData + name, std::ios::binary);
+  std::ofstream out(copy, std::ios::binary);
+  out << in.rdbuf() << tail;
+  return copy;
+}
+
+// The checkpoint inputs were found before the checksum trailer was required and have none. A
+// copy with a valid trailer appended reaches HDF5 and the checks behind it, as damage done
+// before the trailer was computed would.
+std::string sealed_copy(const std::string& name) {
+  const std::string copy = copy_of(name);
+  thicken::append_checksum_trailer(copy);
+  return copy;
+}
+
 // A checkpoint with a damaged metadata size field: HDF5 asks malloc for ~5e18 bytes (an
 // AddressSanitizer report under the fuzzer); without the sanitizer the allocation fails and
 // the checkpoint is refused.
 TEST(FuzzInputs, CheckpointWithAnAbsurdMetadataSizeIsRefused) {
-  EXPECT_THROW(thicken::read_checkpoint_file(kData + "fuzz_checkpoint_size_field.chk"), thicken::CheckpointError);
+  const std::string copy = sealed_copy("fuzz_checkpoint_size_field.chk");
+  EXPECT_THROW(thicken::read_checkpoint_file(copy), thicken::CheckpointError);
+  std::remove(copy.c_str());
 }
 
 // A checkpoint whose dataspace claims ~10^16 elements: the reader resized a vector to that
 // (std::bad_alloc, not a CheckpointError, so -restart would not fall back to the previous
 // checkpoint). A dataset larger than the file, or of rank > 2, is now refused by its shape.
 TEST(FuzzInputs, CheckpointDatasetLargerThanTheFileIsRefused) {
+  const std::string copy = sealed_copy("fuzz_checkpoint_huge_dataspace.chk");
   try {
-    thicken::read_checkpoint_file(kData + "fuzz_checkpoint_huge_dataspace.chk");
+    thicken::read_checkpoint_file(copy);
     ADD_FAILURE() << "accepted";
   } catch (const thicken::CheckpointError& e) {
     EXPECT_NE(std::string(e.what()).find("wrong shape"), std::string::npos) << e.what();
   }
+  std::remove(copy.c_str());
 }
 
 // A campaign with `seeds: 0000050015` (50015 runs): the check for a run made twice compared
@@ -69,28 +92,27 @@ TEST(FuzzInputs, CampaignWithManySeedsExpandsQuickly) {
 }
 
 // A checkpoint whose attribute message was damaged so that libhdf5 1.10 reads past a heap
-// buffer (H5O__msg_iterate_real, an AddressSanitizer report under the fuzzer). Checkpoints
-// now end in a checksum trailer over their bytes, checked before HDF5 parses them: with a
-// trailer that does not match, the damage is refused without HDF5. (The same bytes without a
-// trailer, the layout of older checkpoints, still reach HDF5: refused there, not crashing
-// without the sanitizer.)
+// buffer (H5O__msg_iterate_real, an AddressSanitizer report under the fuzzer). Checkpoints end
+// in a checksum trailer over their bytes, checked before HDF5 parses them: with a trailer that
+// does not match, or (as this input, in the layout of checkpoints older than the trailer)
+// without one, the file is refused without HDF5 seeing it.
 TEST(FuzzInputs, DamagedCheckpointIsRefusedBeforeHdf5ParsesIt) {
-  const std::string src = kData + "fuzz_checkpoint_attribute_overread.chk";
-  const std::string copy = "/tmp/thicken_fuzz_input_" + std::to_string(getpid()) + ".chk.h5";
-  {
-    std::ifstream in(src, std::ios::binary);
-    std::ofstream out(copy, std::ios::binary);
-    out << in.rdbuf();
-    out.write("thkchk01\0\0\0\0\0\0\0\0", 16);  // the magic, and a checksum that cannot match
-  }
+  const std::string name = "fuzz_checkpoint_attribute_overread.chk";
+  // The magic, and a checksum that cannot match.
+  const std::string copy = copy_of(name, std::string("thkchk01\0\0\0\0\0\0\0\0", 16));
   try {
     thicken::read_checkpoint_file(copy);
     ADD_FAILURE() << "accepted";
   } catch (const thicken::CheckpointError& e) {
-    EXPECT_NE(std::string(e.what()).find("file's bytes"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("checksum mismatch of the file's bytes"), std::string::npos) << e.what();
   }
   std::remove(copy.c_str());
-  EXPECT_THROW(thicken::read_checkpoint_file(src), thicken::CheckpointError);
+  try {
+    thicken::read_checkpoint_file(kData + name);
+    ADD_FAILURE() << "accepted";
+  } catch (const thicken::CheckpointError& e) {
+    EXPECT_NE(std::string(e.what()).find("no checksum trailer"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
