@@ -24,12 +24,21 @@ foreach(src ${MPI_TESTS})
   endforeach()
 endforeach()
 
+# LD_PRELOAD library making writes to chosen files fail with ENOSPC (support/enospc_shim.c),
+# for the full-disk tests in test_faults. Not sanitized: it is preloaded into thicken.
+add_library(thicken_enospc_shim MODULE support/enospc_shim.c)
+target_compile_options(thicken_enospc_shim PRIVATE -fno-sanitize=all)
+target_link_options(thicken_enospc_shim PRIVATE -fno-sanitize=all)
+target_link_libraries(thicken_enospc_shim PRIVATE ${CMAKE_DL_LIBS})
+
 # Serial integration tests (tests/regression/test_<x>.cpp): PETSc/HDF5 on one rank.
 file(GLOB REGRESSION_TESTS CONFIGURE_DEPENDS regression/test_*.cpp)
 foreach(src ${REGRESSION_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src} mpi/mpi_main.cpp)
   target_link_libraries(${name} PRIVATE thicken_lib GTest::gtest)
+  target_compile_definitions(${name} PRIVATE THICKEN_ENOSPC_SHIM="$<TARGET_FILE:thicken_enospc_shim>")
+  add_dependencies(${name} thicken_enospc_shim)
   add_test(NAME ${name} COMMAND $<TARGET_FILE:${name}>)
   set_tests_properties(${name} PROPERTIES LABELS "regression" TIMEOUT 600)
 endforeach()

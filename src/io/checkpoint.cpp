@@ -457,7 +457,11 @@ void write_checkpoint(const std::string& output, const Checkpoint& c) {
   };
   std::remove(tmp.c_str());
   hid_t f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (f < 0) throw failure("cannot create it");
+  if (f < 0) {
+    const CheckpointError error = failure("cannot create it");
+    std::remove(tmp.c_str());
+    throw error;
+  }
   try {
     write_text_attr(f, "format", kFormat);
     write_attr(f, "format_version", H5T_NATIVE_INT64, &kFormatVersion);

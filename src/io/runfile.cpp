@@ -234,7 +234,10 @@ RunFile::RunFile(const std::string& path, bool overwrite) {
                        "or another -output)");
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   file_ = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (file_ < 0) throw RunFileError("cannot create '" + path + "' (directory missing or not writable?)");
+  if (file_ < 0) {
+    const std::string os = h5::os_error();
+    throw RunFileError("cannot create '" + path + "' (" + (os.empty() ? "directory missing or not writable?" : os) + ")");
+  }
   H5Gclose(ensure_id(H5Gcreate2(file_, "timeseries", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group timeseries"));
   H5Gclose(ensure_id(H5Gcreate2(file_, "snapshots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group snapshots"));
   run_id_ = new_run_id();

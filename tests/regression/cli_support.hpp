@@ -91,11 +91,12 @@ inline Result run_thicken(const std::string& dir, const std::string& exe, const 
   return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, slurp(log)};
 }
 
-// Starts `cd dir && exec 'exe' args > log 2>&1` in the background (log relative to dir);
-// the pid is that of thicken itself.
+// Starts `cd dir && exec [launcher] 'exe' args > log 2>&1` in the background (log relative to
+// dir); the pid is that of thicken itself, or of the launcher.
 inline pid_t start_thicken(const std::string& dir, const std::string& exe, const std::string& args,
-                           const std::string& log) {
-  const std::string cmd = "cd '" + dir + "' && exec '" + exe + "' " + args + " > '" + log + "' 2>&1";
+                           const std::string& log, const std::string& launcher = "") {
+  const std::string cmd = "cd '" + dir + "' && exec " + (launcher.empty() ? "" : launcher + " ") + "'" + exe + "' " +
+                          args + " > '" + log + "' 2>&1";
   const pid_t pid = fork();
   if (pid == 0) {
     execl("/bin/sh", "sh", "-c", cmd.c_str(), static_cast<char*>(nullptr));

@@ -1,7 +1,8 @@
 // Faults of a running `thicken run`, end to end (docs/reliability.md): a solve that fails
 // (forced with a crippled Krylov solver), a runaway contact overlap (forced with a tiny
-// -overlap_max), an output directory that cannot be written, and a file-size limit reached
-// during the run. Each stops the run with a clear message and a documented status; what
+// -overlap_max), an output directory that cannot be written, and output that cannot be
+// written during the run (a file-size limit, a full tmpfs, ENOSPC from a preloaded library on
+// the checkpoint only, or on the run file on two ranks). Each stops the run with a clear message and a documented status; what
 // the last good checkpoint holds continues the run to the same result as the uninterrupted one.
 // Runs: N = 50, φ = 0.74, σ̃ = 10, μ_r = 0.3 to strain 0.04 (≈ 200 steps, contacts from
 // strain ≈ 0.005, largest overlap ≈ 0.4 h_r).
@@ -11,11 +12,17 @@
 
 #include "cli_support.hpp"
 
+#include <algorithm>
+#include <cerrno>
 #include <csignal>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
+#include <functional>
 #include <regex>
+#include <sched.h>
 #include <string>
+#include <sys/mount.h>
 #include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -144,6 +151,73 @@ TEST_F(Faults, UnwritableOutputDirectoryIsAClearError) {
   ASSERT_EQ(chmod((dir + "/ro").c_str(), 0755), 0);
 }
 
+// ---- Output faults: the run file or a checkpoint cannot be written (exit 74) ---------------
+
+const std::string kDiskArgs = kArgs + " -strain 0.04 -checkpoint_every_strain 0.005 -snapshot_every 0.002";
+
+// kDiskArgs uninterrupted, run once for the tests below.
+const RunData& disk_reference() {
+  static const RunData ref = [] {
+    const std::string d = make_temp_dir("thicken_faults_ref");
+    const Result r = thicken_test::run_thicken(d, thicken_exe(), "run " + kDiskArgs + " -output full", d + "/full.log");
+    EXPECT_EQ(r.status, 0) << r.output;
+    RunData data = read_run(d + "/full.h5");
+    remove_temp_dir(d, false, "faults");
+    return data;
+  }();
+  return ref;
+}
+
+// Starts `thicken run kDiskArgs -output name` in dir (with `launcher` in front), stops it
+// (SIGSTOP) once its first checkpoint exists, calls fault(pid) and lets it go on; returns its
+// exit status, or -1 when it ended before the checkpoint.
+int fault_after_first_checkpoint(const std::string& dir, const std::string& name, const std::function<void(pid_t)>& fault,
+                                 const std::string& launcher = "") {
+  const pid_t pid = thicken_test::start_thicken(dir, thicken_exe(), "run " + kDiskArgs + " -output " + name,
+                                                name + ".log", launcher);
+  if (!wait_until(pid, [&] { return exists(dir + "/" + name + ".chk.h5"); })) return -1;
+  kill(pid, SIGSTOP);
+  fault(pid);
+  kill(pid, SIGCONT);
+  return wait_for(pid);
+}
+
+// What every output fault leaves: the lock released, the run file not marked completed, its
+// rows those of the uninterrupted run so far (at least as many as the checkpoint counts), and
+// a checkpoint that reads without falling back. Returns that checkpoint's strain.
+double expect_consistent_after_output_fault(const std::string& dir, const std::string& name) {
+  EXPECT_FALSE(exists(dir + "/" + name + ".lock")) << "the lock is released";
+  EXPECT_FALSE(exists(dir + "/" + name + ".chk.h5.tmp")) << "no partial checkpoint is left";
+  const thicken::CheckpointRead c = thicken::read_checkpoint(dir + "/" + name + ".chk.h5");
+  EXPECT_TRUE(c.warning.empty()) << c.warning;
+  EXPECT_LT(c.checkpoint.box.strain, 0.04);
+  const RunData stopped = read_run(dir + "/" + name + ".h5");
+  EXPECT_NE(stopped.state, "completed");
+  if (!stopped.series.empty()) {  // empty: the cut-short write damaged the file (the restart rebuilds it)
+    const std::size_t rows = stopped.series.at("step").size();
+    EXPECT_GE(rows, static_cast<std::size_t>(c.checkpoint.run.timeseries_rows));
+    for (const auto& [column, values] : stopped.series) {
+      const std::vector<double>& ref = disk_reference().series.at(column);
+      EXPECT_TRUE(values.size() <= ref.size() && std::equal(values.begin(), values.end(), ref.begin()))
+          << column << ": the rows written differ from the uninterrupted run";
+    }
+  }
+  return c.checkpoint.box.strain;
+}
+
+// The environment that makes the ENOSPC library (tests/support/enospc_shim.c) fail the writes
+// to files matching `match` once `armed` exists, as shell words, each with `before` in front
+// ("-x " for mpiexec). An AddressSanitizer build of thicken would refuse a library preloaded
+// before its runtime without verify_asan_link_order=0.
+std::string enospc_environment(const std::string& match, const std::string& armed, const std::string& before) {
+  std::string words;
+  for (const std::string& w : {"LD_PRELOAD='" + std::string(THICKEN_ENOSPC_SHIM) + "'", "THICKEN_ENOSPC_MATCH='" + match + "'",
+                               "THICKEN_ENOSPC_ARMED='" + armed + "'",
+                               std::string("ASAN_OPTIONS=\"$ASAN_OPTIONS:verify_asan_link_order=0\"")})
+    words += " " + before + w;
+  return words;
+}
+
 // 3b. A file-size limit (RLIMIT_FSIZE, as `ulimit -f` sets; SIGXFSZ is ignored by thicken)
 // reached while the run writes: status 74 with a message naming the file and the checkpoint to
 // continue from, the lock released, the run file not marked completed, the checkpoint intact.
@@ -151,33 +225,131 @@ TEST_F(Faults, UnwritableOutputDirectoryIsAClearError) {
 // write damaged it) to the uninterrupted result. The limit is set on the running process
 // (prlimit): Open MPI's start-up needs larger files than the limit.
 TEST_F(Faults, FileSizeLimitStopsTheRunAndTheCheckpointContinuesIt) {
-  const std::string args = kArgs + " -strain 0.04 -checkpoint_every_strain 0.005 -snapshot_every 0.002";
-  ASSERT_EQ(run("run " + args + " -output full").status, 0);
-  const pid_t pid = thicken_test::start_thicken(dir, thicken_exe(), "run " + args + " -output q", "q.log");
-  ASSERT_TRUE(wait_until(pid, [&] { return exists(dir + "/q.chk.h5"); })) << slurp(dir + "/q.log");
-  kill(pid, SIGSTOP);
-  struct stat st;
-  ASSERT_EQ(stat((dir + "/q.h5").c_str(), &st), 0);
-  const rlim_t limit = static_cast<rlim_t>(st.st_size);  // above the checkpoint's size
-  const struct rlimit rl = {limit, limit};
-  ASSERT_EQ(prlimit(pid, RLIMIT_FSIZE, &rl, nullptr), 0);
-  kill(pid, SIGCONT);
-  const int status = wait_for(pid);
+  rlim_t limit = 0;
+  const int status = fault_after_first_checkpoint(dir, "q", [&](pid_t pid) {
+    struct stat st;
+    ASSERT_EQ(stat((dir + "/q.h5").c_str(), &st), 0);
+    limit = static_cast<rlim_t>(st.st_size);  // above the checkpoint's size
+    const struct rlimit rl = {limit, limit};
+    ASSERT_EQ(prlimit(pid, RLIMIT_FSIZE, &rl, nullptr), 0);
+  });
   const std::string log = slurp(dir + "/q.log");
   ASSERT_EQ(status, 74) << log;
   EXPECT_NE(log.find("cannot write 'q.h5'"), std::string::npos) << log;
   EXPECT_NE(log.find("-restart q.chk.h5"), std::string::npos) << log;
-  EXPECT_FALSE(exists(dir + "/q.lock")) << "the lock is released";
-  EXPECT_NE(run_state(dir + "/q.h5"), "completed");
-  const thicken::CheckpointRead c = thicken::read_checkpoint(dir + "/q.chk.h5");
-  EXPECT_TRUE(c.warning.empty()) << c.warning;
-  EXPECT_LT(c.checkpoint.box.strain, 0.04);
-  const Result r = run("run " + args + " -restart q.chk.h5");
+  const double strain = expect_consistent_after_output_fault(dir, "q");
+  const Result r = run("run " + kDiskArgs + " -restart q.chk.h5");
   ASSERT_EQ(r.status, 0) << r.output;
-  expect_identical(read_run(dir + "/full.h5"), read_run(dir + "/q.h5"));
+  expect_identical(disk_reference(), read_run(dir + "/q.h5"));
   std::printf("[measured] file-size limit %ld bytes: stopped with 74, restart from strain %.4f%s\n",
-              static_cast<long>(limit), c.checkpoint.box.strain,
-              r.output.find("rebuilt") != std::string::npos ? " (run file rebuilt)" : "");
+              static_cast<long>(limit), strain, r.output.find("rebuilt") != std::string::npos ? " (run file rebuilt)" : "");
+}
+
+// Mounts a tmpfs of `bytes` at `where` in a mount namespace of this test process (made once,
+// private, so that nothing outside sees it). "" on success, otherwise why not.
+std::string mount_tmpfs(const std::string& where, std::size_t bytes) {
+  static const std::string unshared = [] {
+    if (unshare(CLONE_NEWNS) != 0) return std::string("unshare(CLONE_NEWNS): ") + std::strerror(errno);
+    if (mount(nullptr, "/", nullptr, MS_REC | MS_PRIVATE, nullptr) != 0)
+      return std::string("making / private: ") + std::strerror(errno);
+    return std::string();
+  }();
+  if (!unshared.empty()) return unshared;
+  const std::string size = "size=" + std::to_string(bytes);
+  if (mount("tmpfs", where.c_str(), "tmpfs", 0, size.c_str()) != 0) return std::string("mount: ") + std::strerror(errno);
+  return "";
+}
+
+// 3c. A really full file system: the run writes on a tmpfs of 4 MiB that is filled up (a file
+// written until ENOSPC) after the first checkpoint. Status 74 naming the OS's reason, the
+// previous checkpoint intact; once the filler is removed, the restart continues to the
+// uninterrupted result. Needs CAP_SYS_ADMIN (root in CI's container); skipped elsewhere.
+TEST_F(Faults, FullFileSystemStopsTheRunAndTheCheckpointContinuesIt) {
+  const std::string disk = dir + "/disk";
+  ASSERT_EQ(mkdir(disk.c_str(), 0755), 0);
+  if (const std::string why = mount_tmpfs(disk, 4 << 20); !why.empty()) GTEST_SKIP() << "cannot mount a tmpfs: " << why;
+  std::size_t filled = 0;
+  const int status = fault_after_first_checkpoint(disk, "d", [&](pid_t) {
+    std::FILE* f = std::fopen((disk + "/filler").c_str(), "wb");
+    ASSERT_NE(f, nullptr);
+    static const char block[4096] = {};
+    while (std::fwrite(block, 1, sizeof block, f) == sizeof block) filled += sizeof block;
+    std::fclose(f);
+  });
+  const std::string log = slurp(disk + "/d.log");
+  ASSERT_EQ(status, 74) << log;
+  EXPECT_NE(log.find("No space left on device"), std::string::npos) << "the OS's reason is named: " << log;
+  EXPECT_NE(log.find("-restart d.chk.h5"), std::string::npos) << log;
+  const double strain = expect_consistent_after_output_fault(disk, "d");
+  ASSERT_EQ(std::remove((disk + "/filler").c_str()), 0);
+  const Result r = thicken_test::run_thicken(disk, thicken_exe(), "run " + kDiskArgs + " -restart d.chk.h5",
+                                             disk + "/restart.log");
+  ASSERT_EQ(r.status, 0) << r.output;
+  expect_identical(disk_reference(), read_run(disk + "/d.h5"));
+  EXPECT_EQ(umount2(disk.c_str(), MNT_DETACH), 0) << std::strerror(errno);
+  std::printf("[measured] tmpfs filled with %zu bytes after the first checkpoint: stopped with 74 (%s), restart "
+              "from strain %.4f%s\n", filled,
+              log.find("the checkpoint") != std::string::npos ? "a checkpoint write" : "a run-file write", strain,
+              r.output.find("rebuilt") != std::string::npos ? ", run file rebuilt" : "");
+}
+
+// 3d. A checkpoint that cannot be written while the run file can (the ENOSPC library fails
+// only <output>.chk.h5.tmp, from the second checkpoint on): status 74, the message names the
+// temporary file and the reason, nothing partial is left, the previous checkpoint is byte for
+// byte as it was, the run file holds the uninterrupted run's rows up to the failed checkpoint,
+// and the restart continues to the uninterrupted result.
+TEST_F(Faults, CheckpointThatCannotBeWrittenStopsTheRunAndThePreviousContinuesIt) {
+  std::string first;
+  const int status = fault_after_first_checkpoint(dir, "c", [&](pid_t) {
+    first = slurp(dir + "/c.chk.h5");
+    std::ofstream(dir + "/armed").put('1');
+  }, "env" + enospc_environment("*/c.chk.h5.tmp", dir + "/armed", ""));
+  const std::string log = slurp(dir + "/c.log");
+  ASSERT_EQ(status, 74) << log;
+  EXPECT_NE(log.find("cannot write the checkpoint 'c.chk.h5.tmp'"), std::string::npos) << log;
+  EXPECT_NE(log.find("No space left on device"), std::string::npos) << log;
+  EXPECT_NE(log.find("continue with -restart c.chk.h5"), std::string::npos) << log;
+  EXPECT_EQ(slurp(dir + "/c.chk.h5"), first) << "the previous checkpoint is kept as it was";
+  const double strain = expect_consistent_after_output_fault(dir, "c");
+  const std::size_t rows = read_run(dir + "/c.h5").series.at("step").size();
+  EXPECT_GT(rows, static_cast<std::size_t>(thicken::read_checkpoint_file(dir + "/c.chk.h5").run.timeseries_rows))
+      << "the run file was flushed before the failed checkpoint";
+  const Result r = run("run " + kDiskArgs + " -restart c.chk.h5");
+  ASSERT_EQ(r.status, 0) << r.output;
+  expect_identical(disk_reference(), read_run(dir + "/c.h5"));
+  std::printf("[measured] checkpoint write failed (ENOSPC) after %zu rows: stopped with 74, restart from strain %.4f\n",
+              rows, strain);
+}
+
+// 3e. The output fault on two ranks (the ENOSPC library on every rank fails the run file's
+// writes once the first checkpoint exists, collective snapshots included): every rank stops,
+// mpiexec's status is 74, nothing hangs (a timeout would give 124), and the restart on two
+// ranks continues to the uninterrupted two-rank run bit for bit (deterministic solver).
+TEST_F(Faults, OutputFaultOnTwoRanksStopsEveryRankWith74) {
+  if (std::system("command -v mpiexec > /dev/null 2>&1") != 0) GTEST_SKIP() << "no mpiexec on PATH";
+  const std::string args = "run -N 200 -phi 0.72 -stress 10 -mu_r 0.3 -progress_every 0.5 -strain 0.012 "
+                           "-checkpoint_every_strain 0.002 -snapshot_every 0.002 "
+                           "-pc_type bjacobi -sub_pc_type cholesky -mat_type aij";
+  const std::string mpiexec = "timeout -k 10 120 mpiexec --oversubscribe --allow-run-as-root -n 2";
+  ASSERT_EQ(thicken_test::run_thicken(dir, thicken_exe(), args + " -output u", dir + "/u.log", mpiexec).status, 0)
+      << slurp(dir + "/u.log");
+  const pid_t pid = thicken_test::start_thicken(dir, thicken_exe(), args + " -output m", "m.log",
+                                                mpiexec + enospc_environment("*/m.h5", dir + "/armed", "-x "));
+  ASSERT_TRUE(wait_until(pid, [&] { return exists(dir + "/m.chk.h5"); })) << slurp(dir + "/m.log");
+  std::ofstream(dir + "/armed").put('1');
+  const int status = wait_for(pid);
+  const std::string log = slurp(dir + "/m.log");
+  ASSERT_EQ(status, 74) << log;
+  EXPECT_NE(log.find("No space left on device"), std::string::npos) << log;
+  EXPECT_NE(log.find("continue with -restart m.chk.h5"), std::string::npos) << log;
+  EXPECT_FALSE(exists(dir + "/m.lock"));
+  const thicken::CheckpointRead c = thicken::read_checkpoint(dir + "/m.chk.h5");
+  EXPECT_TRUE(c.warning.empty()) << c.warning;
+  const Result r = thicken_test::run_thicken(dir, thicken_exe(), args + " -restart m.chk.h5", dir + "/r.log", mpiexec);
+  ASSERT_EQ(r.status, 0) << r.output;
+  expect_identical(read_run(dir + "/u.h5"), read_run(dir + "/m.h5"));
+  std::printf("[measured] 2 ranks: output fault after strain %.4f, mpiexec status 74, 2-rank restart bit for bit%s\n",
+              c.checkpoint.box.strain, r.output.find("rebuilt") != std::string::npos ? " (run file rebuilt)" : "");
 }
 
 }  // namespace
