@@ -6,6 +6,8 @@
 #   0   completed (or jammed): nothing more to do
 #   75  stopped by SIGTERM/SIGUSR1 after writing <name>.chk.h5: continue with -restart
 #   3   numerical fault (the last good checkpoint is kept); 1, 2: errors in the input
+#   74  the run file or a checkpoint could not be written (disk full): not resubmitted; make
+#       room, then submit again (it continues from the checkpoint)
 #
 # Variables read here (set them in the jobscript or with sbatch --export):
 #   THICKEN        the thicken executable
