@@ -449,7 +449,7 @@ void write_checkpoint(const std::string& output, const Checkpoint& c) {
   const std::string path = checkpoint_path(output), tmp = path + ".tmp",
                     prev = previous_checkpoint_path(output);
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  // The reason of a failed HDF5 call, with the operating system's where HDF5 has it.
+  // The error of a failed HDF5 call, with the operating system's reason where HDF5 recorded one.
   auto failure = [&](const std::string& what) {
     const std::string os = h5::os_error();
     return CheckpointError("cannot write the checkpoint '" + tmp + "': " + what + ": " +

@@ -2,8 +2,9 @@
 // (forced with a crippled Krylov solver), a runaway contact overlap (forced with a tiny
 // -overlap_max), an output directory that cannot be written, and output that cannot be
 // written during the run (a file-size limit, a full tmpfs, ENOSPC from a preloaded library on
-// the checkpoint only, or on the run file on two ranks). Each stops the run with a clear message and a documented status; what
-// the last good checkpoint holds continues the run to the same result as the uninterrupted one.
+// the checkpoint only, or on the run file on two ranks). Each stops the run with a clear
+// message and a documented status; what the last good checkpoint holds continues the run to
+// the same result as the uninterrupted one.
 // Runs: N = 50, φ = 0.74, σ̃ = 10, μ_r = 0.3 to strain 0.04 (≈ 200 steps, contacts from
 // strain ≈ 0.005, largest overlap ≈ 0.4 h_r).
 #include "thicken/checkpoint.hpp"
