@@ -321,7 +321,8 @@ int command_run() {
                      : "no checkpoint was written yet");
     std::fflush(stdout);
     std::fflush(stderr);
-    lock.reset();
+    if (lock) lock.reset();
+    else RunLock::release(p.output);  // rank 0, the holder, is ended by MPI_Abort below
     if (size == 1) std::_Exit(kExitOutput);
     MPI_Abort(PETSC_COMM_WORLD, kExitOutput);
   };

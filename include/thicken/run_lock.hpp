@@ -23,6 +23,9 @@ class RunLock {
   void refresh() const;
   // Whether another process holds the lock of `output` now (a stale lock does not count).
   static bool held(const std::string& output);
+  // Removes the lock of `output` from a process other than its holder: a rank that ends the
+  // whole job (MPI_Abort) on behalf of rank 0, which holds the lock.
+  static void release(const std::string& output);
   static constexpr double kStaleSeconds = 600;
 
  private:

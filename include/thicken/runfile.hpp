@@ -92,7 +92,10 @@ std::vector<ParameterDifference> differing_parameters(const Params& a, const Par
 
 // /snapshots/<k> of the run file at path, written collectively with parallel HDF5 (MPI-IO)
 // by every rank of comm: each its owned particles, at the rows of their global ids (ids must
-// be 0 … N−1), and the contacts it counts. Collective; a failure on any rank is raised on all.
+// be 0 … N−1), and the contacts it counts. Collective; a failed close on any rank is raised
+// on all. A failed write is raised at once on the rank that saw it, with no further
+// collective call: the caller must end the job (MPI_Abort), the other ranks being possibly
+// inside one of HDF5's collectives.
 void write_snapshot_collective(const std::string& path, int k, MPI_Comm comm, const State& s,
                                const Evaluation* e);
 

@@ -82,4 +82,6 @@ void RunLock::refresh() const { utime(path_.c_str(), nullptr); }
 
 RunLock::~RunLock() { unlink(path_.c_str()); }
 
+void RunLock::release(const std::string& output) { unlink((output + ".lock").c_str()); }
+
 }  // namespace thicken

@@ -18,6 +18,12 @@ namespace {
 
 void ensure(herr_t status, const std::string& what) { h5::ensure<RunFileError>(status, what); }
 hid_t ensure_id(hid_t id, const std::string& what) { return h5::ensure_id<RunFileError>(id, what); }
+// A failed write of the run file: what failed, and the OS's reason where HDF5 recorded one.
+RunFileError write_error(const std::string& path, const std::string& what = "") {
+  const std::string os = h5::os_error();
+  return RunFileError("cannot write '" + path + "'" + (what.empty() ? "" : ": " + what) + (os.empty() ? "" : ": " + os) +
+                      " (disk full, or over a file-size limit?)");
+}
 template <class T>
 void attr(hid_t obj, const char* name, const T& v) {
   h5::write_attr<RunFileError>(obj, name, v);
@@ -518,7 +524,7 @@ void RunFile::write_snapshot(const State& s, const Evaluation* e) {
 void RunFile::suspend() {
   for (auto& [name, d] : series_) H5Dclose(d);
   series_.clear();
-  if (H5Fclose(file_) < 0) throw RunFileError("cannot close '" + path_ + "' (disk full?)");
+  if (H5Fclose(file_) < 0) throw write_error(path_, "closing it failed");
   file_ = -1;
 }
 
@@ -550,18 +556,23 @@ void write_snapshot_collective(const std::string& path, int k, MPI_Comm comm, co
   H5Pclose(access);
   rows.transfer = H5Pcreate(H5P_DATASET_XFER);
   H5Pset_dxpl_mpio(rows.transfer, H5FD_MPIO_COLLECTIVE);
-  std::string error;
   try {
-    if (file < 0) throw RunFileError("cannot open '" + path + "' with MPI-IO");
+    if (file < 0) throw RunFileError("cannot open it with MPI-IO");
     write_snapshot_group(file, k, s, e, rows);
   } catch (const RunFileError& err) {
-    error = err.what();
+    // This rank has left the sequence of collective calls that the others may still be in:
+    // any further collective (closing the file, agreeing on the outcome) could pair with one
+    // of theirs and hang. The caller ends the job (MPI_Abort), the other ranks with it.
+    const RunFileError error = write_error(path, err.what());
+    H5Pclose(rows.transfer);
+    throw error;
   }
   H5Pclose(rows.transfer);
-  if (file >= 0 && H5Fclose(file) < 0 && error.empty()) error = "cannot close '" + path + "'";
+  std::string error;
+  if (H5Fclose(file) < 0) error = write_error(path, "closing it failed").what();
   int failed = error.empty() ? 0 : 1;
   MPI_Allreduce(MPI_IN_PLACE, &failed, 1, MPI_INT, MPI_MAX, comm);
-  if (failed) throw RunFileError(error.empty() ? "snapshot not written on another rank" : error);
+  if (failed) throw RunFileError(error.empty() ? "cannot write '" + path + "': not closed on another rank" : error);
 }
 
 void RunFile::record_snapshot(long particles, double strain) {
@@ -583,11 +594,7 @@ void RunFile::set_state(const std::string& state, const std::string& message) {
 }
 
 void RunFile::flush() {
-  if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0) {
-    const std::string os = h5::os_error();
-    throw RunFileError("cannot write '" + path_ + "'" + (os.empty() ? "" : ": " + os) +
-                       " (disk full, or over a file-size limit?)");
-  }
+  if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0) throw write_error(path_);
 }
 
 namespace {

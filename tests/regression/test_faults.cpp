@@ -207,15 +207,17 @@ double expect_consistent_after_output_fault(const std::string& dir, const std::s
 }
 
 // The environment that makes the ENOSPC library (tests/support/enospc_shim.c) fail the writes
-// to files matching `match` once `armed` exists, as shell words, each with `before` in front
-// ("-x " for mpiexec). An AddressSanitizer build of thicken would refuse a library preloaded
-// before its runtime without verify_asan_link_order=0.
-std::string enospc_environment(const std::string& match, const std::string& armed, const std::string& before) {
+// to files matching `match` once `armed` exists (on MPI rank `rank` only, if given), as shell
+// words, each with `before` in front ("-x " for mpiexec). An AddressSanitizer build of thicken
+// would refuse a library preloaded before its runtime without verify_asan_link_order=0.
+std::string enospc_environment(const std::string& match, const std::string& armed, const std::string& before,
+                               const std::string& rank = "") {
   std::string words;
   for (const std::string& w : {"LD_PRELOAD='" + std::string(THICKEN_ENOSPC_SHIM) + "'", "THICKEN_ENOSPC_MATCH='" + match + "'",
                                "THICKEN_ENOSPC_ARMED='" + armed + "'",
                                std::string("ASAN_OPTIONS=\"$ASAN_OPTIONS:verify_asan_link_order=0\"")})
     words += " " + before + w;
+  if (!rank.empty()) words += " " + before + "THICKEN_ENOSPC_RANK=" + rank;
   return words;
 }
 
@@ -322,10 +324,13 @@ TEST_F(Faults, CheckpointThatCannotBeWrittenStopsTheRunAndThePreviousContinuesIt
               rows, strain);
 }
 
-// 3e. The output fault on two ranks (the ENOSPC library on every rank fails the run file's
-// writes once the first checkpoint exists, collective snapshots included): every rank stops,
-// mpiexec's status is 74, nothing hangs (a timeout would give 124), and the restart on two
-// ranks continues to the uninterrupted two-rank run bit for bit (deterministic solver).
+// 3e. The output fault on two ranks, the ENOSPC library failing writes to the run file once
+// the first checkpoint exists: on every rank (rank 0's own writes fail first, or the collective
+// snapshots), and on rank 1 alone (only the collective snapshots, which rank 1 leaves in the
+// middle). Every rank stops, mpiexec's status is 74, nothing hangs (a timeout would give 124;
+// before, rank 1's failure left rank 0 in an HDF5 collective and rank 1 in another one), the
+// lock is removed, and the restart on two ranks continues to the uninterrupted two-rank run
+// bit for bit (deterministic solver).
 TEST_F(Faults, OutputFaultOnTwoRanksStopsEveryRankWith74) {
   if (std::system("command -v mpiexec > /dev/null 2>&1") != 0) GTEST_SKIP() << "no mpiexec on PATH";
   const std::string args = "run -N 200 -phi 0.72 -stress 10 -mu_r 0.3 -progress_every 0.5 -strain 0.012 "
@@ -334,23 +339,30 @@ TEST_F(Faults, OutputFaultOnTwoRanksStopsEveryRankWith74) {
   const std::string mpiexec = "timeout -k 10 120 mpiexec --oversubscribe --allow-run-as-root -n 2";
   ASSERT_EQ(thicken_test::run_thicken(dir, thicken_exe(), args + " -output u", dir + "/u.log", mpiexec).status, 0)
       << slurp(dir + "/u.log");
-  const pid_t pid = thicken_test::start_thicken(dir, thicken_exe(), args + " -output m", "m.log",
-                                                mpiexec + enospc_environment("*/m.h5", dir + "/armed", "-x "));
-  ASSERT_TRUE(wait_until(pid, [&] { return exists(dir + "/m.chk.h5"); })) << slurp(dir + "/m.log");
-  std::ofstream(dir + "/armed").put('1');
-  const int status = wait_for(pid);
-  const std::string log = slurp(dir + "/m.log");
-  ASSERT_EQ(status, 74) << log;
-  EXPECT_NE(log.find("No space left on device"), std::string::npos) << log;
-  EXPECT_NE(log.find("continue with -restart m.chk.h5"), std::string::npos) << log;
-  EXPECT_FALSE(exists(dir + "/m.lock"));
-  const thicken::CheckpointRead c = thicken::read_checkpoint(dir + "/m.chk.h5");
-  EXPECT_TRUE(c.warning.empty()) << c.warning;
-  const Result r = thicken_test::run_thicken(dir, thicken_exe(), args + " -restart m.chk.h5", dir + "/r.log", mpiexec);
-  ASSERT_EQ(r.status, 0) << r.output;
-  expect_identical(read_run(dir + "/u.h5"), read_run(dir + "/m.h5"));
-  std::printf("[measured] 2 ranks: output fault after strain %.4f, mpiexec status 74, 2-rank restart bit for bit%s\n",
-              c.checkpoint.box.strain, r.output.find("rebuilt") != std::string::npos ? " (run file rebuilt)" : "");
+  const RunData reference = read_run(dir + "/u.h5");
+  for (const std::string rank : {"", "1"}) {
+    SCOPED_TRACE(rank.empty() ? "ENOSPC on every rank" : "ENOSPC on rank 1 only");
+    const std::string name = "m" + rank, armed = dir + "/armed" + rank;
+    const pid_t pid = thicken_test::start_thicken(dir, thicken_exe(), args + " -output " + name, name + ".log",
+                                                  mpiexec + enospc_environment("*/" + name + ".h5", armed, "-x ", rank));
+    ASSERT_TRUE(wait_until(pid, [&] { return exists(dir + "/" + name + ".chk.h5"); })) << slurp(dir + "/" + name + ".log");
+    std::ofstream(armed).put('1');
+    const int status = wait_for(pid);
+    const std::string log = slurp(dir + "/" + name + ".log");
+    ASSERT_EQ(status, 74) << log;
+    EXPECT_NE(log.find("cannot write '" + name + ".h5'"), std::string::npos) << log;
+    EXPECT_NE(log.find("continue with -restart " + name + ".chk.h5"), std::string::npos) << log;
+    EXPECT_FALSE(exists(dir + "/" + name + ".lock")) << "the lock is removed";
+    const thicken::CheckpointRead c = thicken::read_checkpoint(dir + "/" + name + ".chk.h5");
+    EXPECT_TRUE(c.warning.empty()) << c.warning;
+    const Result r = thicken_test::run_thicken(dir, thicken_exe(), args + " -restart " + name + ".chk.h5",
+                                               dir + "/r.log", mpiexec);
+    ASSERT_EQ(r.status, 0) << r.output;
+    expect_identical(reference, read_run(dir + "/" + name + ".h5"));
+    std::printf("[measured] 2 ranks, %s: output fault after strain %.4f, mpiexec status 74, 2-rank restart bit for "
+                "bit%s\n", rank.empty() ? "every rank" : "rank 1 only", c.checkpoint.box.strain,
+                r.output.find("rebuilt") != std::string::npos ? " (run file rebuilt)" : "");
+  }
 }
 
 }  // namespace

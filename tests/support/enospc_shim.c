@@ -1,14 +1,17 @@
 // LD_PRELOAD library for the full-disk tests (tests/regression/test_faults.cpp): the write
 // calls of the C library on a file whose path matches the fnmatch pattern THICKEN_ENOSPC_MATCH
 // fail with ENOSPC ("No space left on device"), as on a full file system, while the file
-// THICKEN_ENOSPC_ARMED exists (always when that variable is unset). Other files, and writes
-// through stdio (which calls the C library's write internally), are not affected.
+// THICKEN_ENOSPC_ARMED exists (always when that variable is unset), and, when
+// THICKEN_ENOSPC_RANK is set, only in the MPI process of that rank (OMPI_COMM_WORLD_RANK).
+// Other files, and writes through stdio (which calls the C library's write internally), are
+// not affected.
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <errno.h>
 #include <fnmatch.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <sys/stat.h>
 #include <sys/types.h>
 #include <sys/uio.h>
@@ -17,8 +20,10 @@
 static int full(int fd) {
   const char* match = getenv("THICKEN_ENOSPC_MATCH");
   const char* armed = getenv("THICKEN_ENOSPC_ARMED");
+  const char* only = getenv("THICKEN_ENOSPC_RANK");
+  const char* rank = getenv("OMPI_COMM_WORLD_RANK");
   struct stat st;
-  if (!match || (armed && stat(armed, &st) != 0)) return 0;
+  if (!match || (armed && stat(armed, &st) != 0) || (only && (!rank || strcmp(only, rank) != 0))) return 0;
   char link[64], path[4096];
   snprintf(link, sizeof link, "/proc/self/fd/%d", fd);
   const ssize_t n = readlink(link, path, sizeof path - 1);
