@@ -18,6 +18,7 @@ namespace thicken {
 struct SolverLag {
   long since_factor = 0;
   long lag_iterations = 0, assembly_iterations = 0, assembly_solves = 0;  // adaptive lag
+  long first_lag_extra = 0, cycles_unlagged = 0;
   std::int64_t first_row = 0;  // global (scalar) row of row_start[0]
   std::vector<std::int64_t> row_start, columns;  // empty: the next assembly refactorises
   std::vector<double> values;
@@ -26,8 +27,9 @@ struct SolverLag {
 class PetscResistanceSolver : public ResistanceSolver {
  public:
   // pc_lag: refactorise every pc_lag assemblies, or 0 for the adaptive lag, which counts a
-  // factorisation as factor_cost CG iterations (-pc_lag_factor_cost).
-  PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost = 10);
+  // factorisation as factor_cost CG iterations (-pc_lag_factor_cost; 0: 14 for PETSc's
+  // factorisation, 5 for MUMPS).
+  PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost = 0);
   ~PetscResistanceSolver() override;
   PetscResistanceSolver(const PetscResistanceSolver&) = delete;
   PetscResistanceSolver& operator=(const PetscResistanceSolver&) = delete;
@@ -58,6 +60,9 @@ class PetscResistanceSolver : public ResistanceSolver {
   long factorisations_ = 0;
   long lag_iterations_ = 0;  // extra CG iterations of the lagged assemblies since then
   long assembly_iterations_ = 0, assembly_solves_ = 0;  // of the solves since the last assembly
+  long first_lag_extra_ = 0;  // extra iterations of the last cycle's first lagged assembly
+  long cycles_unlagged_ = 0;  // factorisations since a lagged assembly was last tried
+  static constexpr long kProbeCycles = 8;
   bool lagged_ = false;      // the current preconditioner is an older factor
   bool unfactored_ = true;   // no factor of the current pattern yet
   MatType default_type_;

@@ -225,6 +225,8 @@ void visit(Io& io, C& c) {
   io.optional_integer("lag_iterations", c.solver.lag_iterations);
   io.optional_integer("assembly_iterations", c.solver.assembly_iterations);
   io.optional_integer("assembly_solves", c.solver.assembly_solves);
+  io.optional_integer("first_lag_extra", c.solver.first_lag_extra);
+  io.optional_integer("cycles_unlagged", c.solver.cycles_unlagged);
   io.array("factor_row_start", c.solver.row_start);
   io.array("factor_columns", c.solver.columns);
   io.array("factor_values", c.solver.values);
@@ -332,6 +334,8 @@ SolverLag gather_lag(const SolverLag& mine, MPI_Comm comm) {
   all.lag_iterations = mine.lag_iterations;
   all.assembly_iterations = mine.assembly_iterations;
   all.assembly_solves = mine.assembly_solves;
+  all.first_lag_extra = mine.first_lag_extra;
+  all.cycles_unlagged = mine.cycles_unlagged;
   int saved = mine.row_start.empty() ? 0 : 1;
   MPI_Allreduce(MPI_IN_PLACE, &saved, 1, MPI_INT, MPI_MIN, comm);
   if (!saved) return all;

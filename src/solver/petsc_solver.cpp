@@ -96,6 +96,16 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   check(KSPSetTolerances(ksp_, 1e-7, 1e-30, 1e300, 500), "KSPSetTolerances");
   check(KSPSetFromOptions(ksp_), "KSPSetFromOptions");
   check(KSPGetTolerances(ksp_, &rtol_, nullptr, nullptr, nullptr), "KSPGetTolerances");
+  PetscBool factor_pc = PETSC_FALSE;
+  check(PetscObjectTypeCompareAny((PetscObject)pc, &factor_pc, PCCHOLESKY, PCLU, ""), "PetscObjectTypeCompareAny");
+  MatSolverType solver_type = nullptr;
+  if (factor_pc) check(PCFactorGetMatSolverType(pc, &solver_type), "PCFactorGetMatSolverType");
+  const bool mumps = solver_type && std::strcmp(solver_type, MATSOLVERMUMPS) == 0;
+  if (factor_cost_ <= 0) {
+    // A factorisation against one CG iteration (triangular solves + product), measured
+    // (docs/performance.md): 9–15 for PETSc's on one rank (14 at N = 10³ and 4·10⁴), 6–8 for MUMPS.
+    factor_cost_ = mumps ? 5 : 14;
+  }
   KSPType type;
   check(KSPGetType(ksp_, &type), "KSPGetType");
   const bool direct = std::strcmp(type, KSPPREONLY) == 0;
@@ -240,6 +250,10 @@ bool PetscResistanceSolver::reuse_factor_next() const {
   // factor_cost CG iterations) plus the extra iterations of its lagged solves, which grow as
   // the configuration drifts from the factored one. The mean cost per assembly falls as long as
   // the last assembly's extra iterations stay below it: reuse while extra·L < cycle cost.
+  // Right after a factorisation, the first lagged assembly of the last cycle that tried one
+  // predicts whether lagging pays at all (with MUMPS across ranks it often does not); it is
+  // tried again every kProbeCycles cycles.
+  if (since_factor_ == 1) return first_lag_extra_ < factor_cost_ || cycles_unlagged_ >= kProbeCycles;
   const long extra = std::max(0L, assembly_iterations_ - assembly_solves_);
   return extra * since_factor_ < factor_cost_ + lag_iterations_ + extra;
 }
@@ -256,6 +270,8 @@ SolverLag PetscResistanceSolver::lag_state() const {
   lag.lag_iterations = lag_iterations_;
   lag.assembly_iterations = assembly_iterations_;
   lag.assembly_solves = assembly_solves_;
+  lag.first_lag_extra = first_lag_extra_;
+  lag.cycles_unlagged = cycles_unlagged_;
   if (!reuse_factor_next() || !factored_) return lag;
   PetscInt first, last;
   check(MatGetOwnershipRange(factored_, &first, &last), "MatGetOwnershipRange");
@@ -281,6 +297,8 @@ void PetscResistanceSolver::apply_lag(const SolverLag& lag) {
   since_factor_ = lag.since_factor;
   lag_iterations_ = lag.lag_iterations;
   assembly_iterations_ = lag.assembly_iterations;
+  first_lag_extra_ = lag.first_lag_extra;
+  cycles_unlagged_ = lag.cycles_unlagged;
   assembly_solves_ = lag.assembly_solves;
   if (lag.row_start.empty()) return;
   PetscInt first, last;
@@ -357,8 +375,11 @@ void PetscResistanceSolver::end_assembly() {
   check(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
   // Lagged preconditioner: reuse the factor (fixed -pc_lag, or adaptive); CG corrects the
   // difference.
+  const long extra = std::max(0L, assembly_iterations_ - assembly_solves_);
+  if (since_factor_ == 2) first_lag_extra_ = extra;  // the last assembly was a cycle's first lagged one
   lagged_ = reuse_factor_next();
-  lag_iterations_ = lagged_ ? lag_iterations_ + std::max(0L, assembly_iterations_ - assembly_solves_) : 0;
+  if (since_factor_ == 1) cycles_unlagged_ = lagged_ ? 0 : cycles_unlagged_ + 1;
+  lag_iterations_ = lagged_ ? lag_iterations_ + extra : 0;
   if (!lagged_) {
     since_factor_ = 0;
     ++factorisations_;

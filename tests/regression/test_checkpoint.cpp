@@ -434,16 +434,19 @@ class ParallelRuns : public ::testing::Test {
   }
 };
 
-// The run on 2 and 4 ranks equals the run on 1 to round-off, row by row (~60 steps with
-// pair-list rebuilds), with the same contact counts; the final snapshot is in id order.
+// Solved to 10⁻¹², the run on 2 and 4 ranks equals the run on 1 to round-off, row by row (~60
+// steps with pair-list rebuilds), with the same contact counts; the final snapshot is in id
+// order. (With the default 10⁻⁷ the factorisations differ, PETSc's on one rank and MUMPS on
+// several, and so do the lagged solves within that tolerance: DefaultSolverDiffersByItsTolerance.)
 TEST_F(ParallelRuns, TwoAndFourRanksReproduceOneRank) {
-  ASSERT_EQ(run_ranks(dir, 1, "run " + kParallelArgs + " -strain 0.012 -output p1").status, 0);
+  const std::string tight = " -ksp_rtol 1e-12";
+  ASSERT_EQ(run_ranks(dir, 1, "run " + kParallelArgs + tight + " -strain 0.012 -output p1").status, 0);
   const RunData one = read_run(dir + "/p1.h5");
   ASSERT_GT(one.series.at("step").size(), 40u);
   const std::pair<int, std::string> cases[] = {{2, "slabs"}, {4, "slabs"}, {4, "metis"}};
   for (const auto& [ranks, partition] : cases) {
     const std::string name = "p" + std::to_string(ranks) + partition;
-    const Result r = run_ranks(dir, ranks, "run " + kParallelArgs + " -strain 0.012 -partition " + partition +
+    const Result r = run_ranks(dir, ranks, "run " + kParallelArgs + tight + " -strain 0.012 -partition " + partition +
                                                " -output " + name);
     ASSERT_EQ(r.status, 0) << r.output;
     EXPECT_NE(r.output.find(std::to_string(ranks) + " ranks: " + (partition == "slabs" ? "slabs along y" : "METIS")),
@@ -480,6 +483,19 @@ TEST_F(ParallelRuns, TwoAndFourRanksReproduceOneRank) {
   }
 }
 
+// With the default solver (CG to 10⁻⁷ around lagged factors) one and two ranks differ by the
+// solver's tolerance, not by round-off: bounded here at 10⁻⁵ of each column's scale.
+TEST_F(ParallelRuns, DefaultSolverDiffersByItsTolerance) {
+  ASSERT_EQ(run_ranks(dir, 1, "run " + kParallelArgs + " -strain 0.012 -output d1").status, 0);
+  ASSERT_EQ(run_ranks(dir, 2, "run " + kParallelArgs + " -strain 0.012 -output d2").status, 0);
+  const RunData one = read_run(dir + "/d1.h5"), two = read_run(dir + "/d2.h5");
+  ASSERT_EQ(two.series.at("step").size(), one.series.at("step").size());
+  std::string where;
+  const double worst = worst_relative(one, two, &where);
+  EXPECT_LT(worst, 1e-5) << "at " << where;
+  std::printf("[measured] default solver, 2 ranks vs 1: largest relative difference %.2g (%s)\n", worst, where.c_str());
+}
+
 // Restart on the rank count of the checkpoint: bit for bit with a deterministic parallel
 // solver (block Jacobi + Cholesky; MUMPS itself differs from run to run at the 1e-13 level).
 TEST_F(ParallelRuns, RestartOnTwoRanksIsBitForBitWithADeterministicSolver) {
@@ -494,14 +510,15 @@ TEST_F(ParallelRuns, RestartOnTwoRanksIsBitForBitWithADeterministicSolver) {
 // A checkpoint written on 2 ranks continues on 1 and on 4 (redistributed, refactorised),
 // matching the uninterrupted 2-rank run to round-off; no row is lost or repeated.
 TEST_F(ParallelRuns, RestartOnAnotherRankCountMatchesToRoundOff) {
-  ASSERT_EQ(run_ranks(dir, 2, "run " + kParallelArgs + " -strain 0.012 -output u").status, 0);
-  ASSERT_EQ(run_ranks(dir, 2, "run " + kParallelArgs + " -strain 0.006 -output h").status, 0);
+  const std::string tight = " -ksp_rtol 1e-12";  // round-off, not the solver tolerance (above)
+  ASSERT_EQ(run_ranks(dir, 2, "run " + kParallelArgs + tight + " -strain 0.012 -output u").status, 0);
+  ASSERT_EQ(run_ranks(dir, 2, "run " + kParallelArgs + tight + " -strain 0.006 -output h").status, 0);
   const RunData ref = read_run(dir + "/u.h5");
   for (int ranks : {1, 4}) {
     const std::string name = "h" + std::to_string(ranks);
     for (const char* suffix : {".h5", ".chk.h5"})
       ASSERT_EQ(std::system(("cp '" + dir + "/h" + suffix + "' '" + dir + "/" + name + suffix + "'").c_str()), 0);
-    const Result r = run_ranks(dir, ranks, "run -restart " + name + ".chk.h5 -strain 0.012");
+    const Result r = run_ranks(dir, ranks, "run -restart " + name + ".chk.h5 -strain 0.012" + tight);
     ASSERT_EQ(r.status, 0) << r.output;
     const RunData got = read_run(dir + "/" + name + ".h5");
     const std::vector<double>& step = got.series.at("step");

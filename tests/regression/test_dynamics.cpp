@@ -890,8 +890,9 @@ TEST(Solvers, PetscEqualsDense) {
 // such problem.
 // The adaptive lag (-pc_lag 0) on a chain whose gaps close a little at every assembly: a
 // factorisation counted as `cost` CG iterations, the rule keeps a factor while its lagged solves
-// cost less than refactorising. Cost 0 refactorises every assembly, a huge cost never; cost 10
-// lies between and is cheaper, by the same count, than both.
+// cost less than refactorising. A negligible cost refactorises at every assembly but the probes
+// (one lagged assembly every 8 cycles), a huge one never; cost 10 lies between and is cheaper,
+// counted in those units, than both.
 TEST(Solvers, AdaptiveLagRefactorisesWhenItPays) {
   const int n = 40, assemblies = 60;
   std::vector<PairIndex> pattern;
@@ -918,11 +919,13 @@ TEST(Solvers, AdaptiveLagRefactorisesWhenItPays) {
     }
     return Outcome{solver.factorisations(), extra, 10.0 * solver.factorisations() + extra};
   };
-  const Outcome always = run(0), never = run(1e9), adaptive = run(10);
-  std::printf("[measured] factorisations / extra CG iterations: cost 0 %ld/%ld, cost 1e9 %ld/%ld, cost 10 %ld/%ld\n",
+  const Outcome always = run(1e-9), never = run(1e9), adaptive = run(10);
+  std::printf("[measured] factorisations / extra CG iterations: cost 1e-9 %ld/%ld, cost 1e9 %ld/%ld, cost 10 %ld/%ld\n",
               always.factorisations, always.extra_iterations, never.factorisations, never.extra_iterations,
               adaptive.factorisations, adaptive.extra_iterations);
-  EXPECT_EQ(always.factorisations, assemblies);
+  // 1 probe in 9 assemblies (the first lagged one, then 8 factorised cycles), the first included.
+  EXPECT_GE(always.factorisations, assemblies - assemblies / 9 - 1);
+  EXPECT_LT(always.factorisations, assemblies);
   EXPECT_EQ(never.factorisations, 1);
   EXPECT_GT(adaptive.factorisations, 1);
   EXPECT_LT(adaptive.factorisations, assemblies / 2);
