@@ -7,6 +7,7 @@
 #pragma once
 #include "thicken/resistance_solver.hpp"
 #include <petscksp.h>
+#include <algorithm>
 #include <cstdint>
 #include <optional>
 
@@ -65,7 +66,6 @@ class PetscResistanceSolver : public ResistanceSolver {
   static constexpr long kProbeCycles = 8;
   bool lagged_ = false;      // the current preconditioner is an older factor
   bool unfactored_ = true;   // no factor of the current pattern yet
-  MatType default_type_;
   double rtol_ = 1e-10;              // the configured relative tolerance (-ksp_rtol)
   int n_ = -1;                       // owned particles (block rows of this rank)
   std::vector<PetscInt> rows_;       // global block row per local particle
@@ -87,6 +87,8 @@ class PetscResistanceSolver : public ResistanceSolver {
   bool mine(int local) const { return local < n_; }
   void keep_factored_matrix();
   bool reuse_factor_next() const;  // whether the next assembly keeps the current factor
+  // CG iterations of the solves since the last assembly beyond one per solve.
+  long extra_iterations() const { return std::max(0L, assembly_iterations_ - assembly_solves_); }
   void apply_lag(const SolverLag& lag);
   void initial_guess(const std::vector<double>& x);  // into x_, for the rhs in b_
   void to_vec(const std::vector<double>& in, Vec v) const;

@@ -75,7 +75,6 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   // Cholesky of SBAIJ storage in nested-dissection order (at N = 10³ 2.8× faster than on AIJ
   // with AMD, at 10⁴–4·10⁴ as fast as MUMPS or faster, with less memory); across ranks MUMPS.
   const bool petsc_factor = size == 1;
-  default_type_ = MATSBAIJ;
   reorder_ = petsc_factor;
   check(KSPCreate(comm_, &ksp_), "KSPCreate");
   check(KSPSetType(ksp_, KSPCG), "KSPSetType");
@@ -155,7 +154,7 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   }
   check(MatCreate(comm_, &A_), "MatCreate");
   check(MatSetSizes(A_, 3 * n, 3 * n, PETSC_DETERMINE, PETSC_DETERMINE), "MatSetSizes");
-  check(MatSetType(A_, default_type_), "MatSetType");
+  check(MatSetType(A_, MATSBAIJ), "MatSetType");
   check(MatSetBlockSize(A_, 3), "MatSetBlockSize");
   check(MatSetFromOptions(A_), "MatSetFromOptions");  // -mat_type aij|baij for CHOLMOD, GAMG, ...
   PetscBool sym = PETSC_FALSE;
@@ -254,7 +253,7 @@ bool PetscResistanceSolver::reuse_factor_next() const {
   // predicts whether lagging pays at all (with MUMPS across ranks it often does not); it is
   // tried again every kProbeCycles cycles.
   if (since_factor_ == 1) return first_lag_extra_ < factor_cost_ || cycles_unlagged_ >= kProbeCycles;
-  const long extra = std::max(0L, assembly_iterations_ - assembly_solves_);
+  const long extra = extra_iterations();
   return extra * since_factor_ < factor_cost_ + lag_iterations_ + extra;
 }
 
@@ -375,7 +374,7 @@ void PetscResistanceSolver::end_assembly() {
   check(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
   // Lagged preconditioner: reuse the factor (fixed -pc_lag, or adaptive); CG corrects the
   // difference.
-  const long extra = std::max(0L, assembly_iterations_ - assembly_solves_);
+  const long extra = extra_iterations();
   if (since_factor_ == 2) first_lag_extra_ = extra;  // the last assembly was a cycle's first lagged one
   lagged_ = reuse_factor_next();
   if (since_factor_ == 1) cycles_unlagged_ = lagged_ ? 0 : cycles_unlagged_ + 1;
