@@ -135,6 +135,27 @@ TEST_F(Checkpoints, RestartThroughALaggedFactorIsBitForBit) {
               c.solver.since_factor, c.solver.values.size());
 }
 
+// The same with the adaptive lag (the default): a checkpoint taken in the middle of a reuse
+// cycle carries the rule's counts and the factored matrix, and the restart makes the same
+// refactorisation decisions, bit for bit. The first split that lands inside a cycle is used.
+TEST_F(Checkpoints, RestartThroughTheAdaptiveLagIsBitForBit) {
+  ASSERT_EQ(run("run " + kArgs + " -strain 0.1 -output refa").status, 0);
+  const RunData ref = read_run(dir + "/refa.h5");
+  for (const char* split : {"0.05", "0.052", "0.054", "0.056", "0.058", "0.06", "0.062", "0.064"}) {
+    ASSERT_EQ(run("run " + kArgs + " -strain " + split + " -output ba -force").status, 0);
+    const Checkpoint c = thicken::read_checkpoint_file(dir + "/ba.chk.h5");
+    if (c.solver.values.empty() || c.solver.since_factor < 2) continue;
+    const Result r = run("run " + kArgs + " -strain 0.1 -restart ba.chk.h5");
+    ASSERT_EQ(r.status, 0) << r.output;
+    expect_identical(ref, read_run(dir + "/ba.h5"));
+    std::printf("[measured] adaptive lag: restart at strain %s, %ld assemblies into the cycle, %ld extra CG "
+                "iterations so far, %zu saved matrix entries\n",
+                split, c.solver.since_factor, c.solver.lag_iterations, c.solver.values.size());
+    return;
+  }
+  FAIL() << "no split landed inside a reuse cycle";
+}
+
 // (b) SIGTERM: the step finishes, a checkpoint is written, status 75; the restart completes
 // the run exactly as if it had not been interrupted.
 TEST_F(Checkpoints, SigtermCheckpointsExits75AndRestartsExactly) {
