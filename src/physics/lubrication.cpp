@@ -182,16 +182,14 @@ PairResistance lubrication_pair(const LubricationFunctions& f, const Vec2& n, Lu
     const int ra = 3 * a;
     for (int b = 0; b < 2; ++b) {
       const int cb = 3 * b;
-      {
-        // F_α ← Ũ_β: X^A nn + Y^A (I − nn).
-        r.R_FU.block<2, 2>(ra, cb) = f.XA[a][b] * nn + f.YA[a][b] * tt;
-        // F_α ← W̃_β: F = −Y^B_βα (n × W) = +Y^B_βα W t, so R = −Y^B_βα t.
-        r.R_FU.block<2, 1>(ra, cb + 2) = -f.YB[b][a] * t;
-        // T_α ← Ũ_β: T = −Y^B_αβ (Ũ × n)_z = +Y^B_αβ t·Ũ, so R = −Y^B_αβ tᵀ.
-        r.R_FU.block<1, 2>(ra + 2, cb) = -f.YB[a][b] * t.transpose();
-        // T_α ← W̃_β: (I − nn)·W ẑ = W ẑ.
-        r.R_FU(ra + 2, cb + 2) = f.YC[a][b];
-      }
+      // F_α ← Ũ_β: X^A nn + Y^A (I − nn).
+      r.R_FU.block<2, 2>(ra, cb) = f.XA[a][b] * nn + f.YA[a][b] * tt;
+      // F_α ← W̃_β: F = −Y^B_βα (n × W) = +Y^B_βα W t, so R = −Y^B_βα t.
+      r.R_FU.block<2, 1>(ra, cb + 2) = -f.YB[b][a] * t;
+      // T_α ← Ũ_β: T = −Y^B_αβ (Ũ × n)_z = +Y^B_αβ t·Ũ, so R = −Y^B_αβ tᵀ.
+      r.R_FU.block<1, 2>(ra + 2, cb) = -f.YB[a][b] * t.transpose();
+      // T_α ← W̃_β: (I − nn)·W ẑ = W ẑ.
+      r.R_FU(ra + 2, cb + 2) = f.YC[a][b];
       if (stresslet) {
         // S_α ← Ũ_β (S = −R_SU Ũ): X^G (nn − I/3)(n·Ũ) + Y^G (nŨ + Ũn − 2nn(n·Ũ)).
         for (int k = 0; k < 2; ++k)
