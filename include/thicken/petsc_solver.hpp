@@ -66,7 +66,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   static constexpr long kProbeCycles = 8;
   bool lagged_ = false;      // the current preconditioner is an older factor
   bool unfactored_ = true;   // no factor of the current pattern yet
-  double rtol_ = 1e-10;              // the configured relative tolerance (-ksp_rtol)
+  double rtol_ = 1e-7;               // the configured relative tolerance (-ksp_rtol)
   int n_ = -1;                       // owned particles (block rows of this rank)
   std::vector<PetscInt> rows_;       // global block row per local particle
   bool reorder_ = false;             // one rank, PETSc's factorisation: rows by nested dissection
