@@ -16,10 +16,15 @@ namespace thicken {
 // The preconditioner's lag, for checkpoints: assemblies since the last factorisation and,
 // when the next assembly is to reuse that factor, the matrix it was computed from (CSR of
 // the rows of this rank; only meaningful for a restart on the same rank count and pattern).
+struct LagCounts {
+  long since_factor = 0;    // assemblies since the last factorisation
+  long lag_iterations = 0;  // extra CG iterations of the lagged assemblies since then
+  long assembly_iterations = 0, assembly_solves = 0;  // of the solves since the last assembly
+  long first_lag_extra = 0;  // extra iterations of the last cycle's first lagged assembly
+  long cycles_unlagged = 0;  // factorisations since a lagged assembly was last tried
+};
 struct SolverLag {
-  long since_factor = 0;
-  long lag_iterations = 0, assembly_iterations = 0, assembly_solves = 0;  // adaptive lag
-  long first_lag_extra = 0, cycles_unlagged = 0;
+  LagCounts counts;  // what the (adaptive) lag decides from
   std::int64_t first_row = 0;  // global (scalar) row of row_start[0]
   std::vector<std::int64_t> row_start, columns;  // empty: the next assembly refactorises
   std::vector<double> values;
@@ -57,12 +62,8 @@ class PetscResistanceSolver : public ResistanceSolver {
   MPI_Comm comm_;
   int pc_lag_;               // 0: adaptive
   double factor_cost_;       // a factorisation in CG iterations, for the adaptive lag
-  long since_factor_ = 0;    // assemblies since the last factorisation
+  LagCounts lag_;
   long factorisations_ = 0;
-  long lag_iterations_ = 0;  // extra CG iterations of the lagged assemblies since then
-  long assembly_iterations_ = 0, assembly_solves_ = 0;  // of the solves since the last assembly
-  long first_lag_extra_ = 0;  // extra iterations of the last cycle's first lagged assembly
-  long cycles_unlagged_ = 0;  // factorisations since a lagged assembly was last tried
   static constexpr long kProbeCycles = 8;
   bool lagged_ = false;      // the current preconditioner is an older factor
   bool unfactored_ = true;   // no factor of the current pattern yet
@@ -88,7 +89,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   void keep_factored_matrix();
   bool reuse_factor_next() const;  // whether the next assembly keeps the current factor
   // CG iterations of the solves since the last assembly beyond one per solve.
-  long extra_iterations() const { return std::max(0L, assembly_iterations_ - assembly_solves_); }
+  long extra_iterations() const { return std::max(0L, lag_.assembly_iterations - lag_.assembly_solves); }
   void apply_lag(const SolverLag& lag);
   void initial_guess(const std::vector<double>& x);  // into x_, for the rhs in b_
   void to_vec(const std::vector<double>& in, Vec v) const;

@@ -221,12 +221,12 @@ void visit(Io& io, C& c) {
   io.array("predictor_V", c.dynamics.predictor_V, 3);
 
   io.group("solver");
-  io.integer("since_factor", c.solver.since_factor);
-  io.optional_integer("lag_iterations", c.solver.lag_iterations);
-  io.optional_integer("assembly_iterations", c.solver.assembly_iterations);
-  io.optional_integer("assembly_solves", c.solver.assembly_solves);
-  io.optional_integer("first_lag_extra", c.solver.first_lag_extra);
-  io.optional_integer("cycles_unlagged", c.solver.cycles_unlagged);
+  io.integer("since_factor", c.solver.counts.since_factor);
+  io.optional_integer("lag_iterations", c.solver.counts.lag_iterations);
+  io.optional_integer("assembly_iterations", c.solver.counts.assembly_iterations);
+  io.optional_integer("assembly_solves", c.solver.counts.assembly_solves);
+  io.optional_integer("first_lag_extra", c.solver.counts.first_lag_extra);
+  io.optional_integer("cycles_unlagged", c.solver.counts.cycles_unlagged);
   io.array("factor_row_start", c.solver.row_start);
   io.array("factor_columns", c.solver.columns);
   io.array("factor_values", c.solver.values);
@@ -330,12 +330,7 @@ SolverLag gather_lag(const SolverLag& mine, MPI_Comm comm) {
   int rank = 0;
   MPI_Comm_rank(comm, &rank);
   SolverLag all;
-  all.since_factor = mine.since_factor;
-  all.lag_iterations = mine.lag_iterations;
-  all.assembly_iterations = mine.assembly_iterations;
-  all.assembly_solves = mine.assembly_solves;
-  all.first_lag_extra = mine.first_lag_extra;
-  all.cycles_unlagged = mine.cycles_unlagged;
+  all.counts = mine.counts;
   int saved = mine.row_start.empty() ? 0 : 1;
   MPI_Allreduce(MPI_IN_PLACE, &saved, 1, MPI_INT, MPI_MIN, comm);
   if (!saved) return all;

@@ -244,7 +244,7 @@ void PetscResistanceSolver::find_block_slots(const std::vector<PairIndex>& patte
 
 bool PetscResistanceSolver::reuse_factor_next() const {
   if (unfactored_) return false;
-  if (pc_lag_ > 0) return since_factor_ % pc_lag_ != 0;
+  if (pc_lag_ > 0) return lag_.since_factor % pc_lag_ != 0;
   // Adaptive: the cost of a cycle of L assemblies on one factor is the factorisation (worth
   // factor_cost CG iterations) plus the extra iterations of its lagged solves, which grow as
   // the configuration drifts from the factored one. The mean cost per assembly falls as long as
@@ -252,9 +252,9 @@ bool PetscResistanceSolver::reuse_factor_next() const {
   // Right after a factorisation, the first lagged assembly of the last cycle that tried one
   // predicts whether lagging pays at all (with MUMPS across ranks it often does not); it is
   // tried again every kProbeCycles cycles.
-  if (since_factor_ == 1) return first_lag_extra_ < factor_cost_ || cycles_unlagged_ >= kProbeCycles;
+  if (lag_.since_factor == 1) return lag_.first_lag_extra < factor_cost_ || lag_.cycles_unlagged >= kProbeCycles;
   const long extra = extra_iterations();
-  return extra * since_factor_ < factor_cost_ + lag_iterations_ + extra;
+  return extra * lag_.since_factor < factor_cost_ + lag_.lag_iterations + extra;
 }
 
 void PetscResistanceSolver::keep_factored_matrix() {
@@ -265,12 +265,7 @@ void PetscResistanceSolver::keep_factored_matrix() {
 
 SolverLag PetscResistanceSolver::lag_state() const {
   SolverLag lag;
-  lag.since_factor = since_factor_;
-  lag.lag_iterations = lag_iterations_;
-  lag.assembly_iterations = assembly_iterations_;
-  lag.assembly_solves = assembly_solves_;
-  lag.first_lag_extra = first_lag_extra_;
-  lag.cycles_unlagged = cycles_unlagged_;
+  lag.counts = lag_;
   if (!reuse_factor_next() || !factored_) return lag;
   PetscInt first, last;
   check(MatGetOwnershipRange(factored_, &first, &last), "MatGetOwnershipRange");
@@ -293,12 +288,7 @@ SolverLag PetscResistanceSolver::lag_state() const {
 }
 
 void PetscResistanceSolver::apply_lag(const SolverLag& lag) {
-  since_factor_ = lag.since_factor;
-  lag_iterations_ = lag.lag_iterations;
-  assembly_iterations_ = lag.assembly_iterations;
-  first_lag_extra_ = lag.first_lag_extra;
-  cycles_unlagged_ = lag.cycles_unlagged;
-  assembly_solves_ = lag.assembly_solves;
+  lag_ = lag.counts;
   if (lag.row_start.empty()) return;
   PetscInt first, last;
   check(MatGetOwnershipRange(A_, &first, &last), "MatGetOwnershipRange");
@@ -375,20 +365,20 @@ void PetscResistanceSolver::end_assembly() {
   // Lagged preconditioner: reuse the factor (fixed -pc_lag, or adaptive); CG corrects the
   // difference.
   const long extra = extra_iterations();
-  if (since_factor_ == 2) first_lag_extra_ = extra;  // the last assembly was a cycle's first lagged one
+  if (lag_.since_factor == 2) lag_.first_lag_extra = extra;  // the last assembly was a cycle's first lagged one
   lagged_ = reuse_factor_next();
-  if (since_factor_ == 1) cycles_unlagged_ = lagged_ ? 0 : cycles_unlagged_ + 1;
-  lag_iterations_ = lagged_ ? lag_iterations_ + extra : 0;
+  if (lag_.since_factor == 1) lag_.cycles_unlagged = lagged_ ? 0 : lag_.cycles_unlagged + 1;
+  lag_.lag_iterations = lagged_ ? lag_.lag_iterations + extra : 0;
   if (!lagged_) {
-    since_factor_ = 0;
+    lag_.since_factor = 0;
     ++factorisations_;
   }
-  assembly_iterations_ = assembly_solves_ = 0;
+  lag_.assembly_iterations = lag_.assembly_solves = 0;
   unfactored_ = false;
   check(KSPSetReusePreconditioner(ksp_, lagged_ ? PETSC_TRUE : PETSC_FALSE), "KSPSetReusePreconditioner");
   check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
   if (!lagged_) keep_factored_matrix();  // the next solve factorises these values
-  ++since_factor_;
+  ++lag_.since_factor;
 }
 
 void PetscResistanceSolver::initial_guess(const std::vector<double>& x) {
@@ -417,8 +407,8 @@ SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vec
   if (reason < 0 && lagged_) {
     // The lagged factor was not good enough: refactorise now and solve again.
     lagged_ = false;
-    since_factor_ = 1;
-    lag_iterations_ = 0;
+    lag_.since_factor = 1;
+    lag_.lag_iterations = 0;
     ++factorisations_;
     check(KSPSetReusePreconditioner(ksp_, PETSC_FALSE), "KSPSetReusePreconditioner");
     check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
@@ -431,8 +421,8 @@ SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vec
   PetscInt its;
   check(KSPGetIterationNumber(ksp_, &its), "KSPGetIterationNumber");
   st.iterations = static_cast<int>(its);
-  assembly_iterations_ += its;
-  ++assembly_solves_;
+  lag_.assembly_iterations += its;
+  ++lag_.assembly_solves;
   check(KSPGetResidualNorm(ksp_, &st.residual), "KSPGetResidualNorm");
   if (reason < 0)
     throw SolveError(std::string("the ") + what + " solve failed: KSP reason " +

@@ -124,7 +124,7 @@ TEST_F(Checkpoints, RestartThroughALaggedFactorIsBitForBit) {
   ASSERT_EQ(run(args + " -strain 0.1 -output ref3").status, 0);
   ASSERT_EQ(run(args + " -strain 0.05 -output b3").status, 0);
   const Checkpoint c = thicken::read_checkpoint_file(dir + "/b3.chk.h5");
-  EXPECT_NE(c.solver.since_factor % 3, 0) << "this split no longer lands on a lagged factor: the test "
+  EXPECT_NE(c.solver.counts.since_factor % 3, 0) << "this split no longer lands on a lagged factor: the test "
                                              "needs another -strain for the first part";
   EXPECT_FALSE(c.solver.values.empty());
   const Result r = run(args + " -strain 0.1 -restart b3.chk.h5");
@@ -132,7 +132,7 @@ TEST_F(Checkpoints, RestartThroughALaggedFactorIsBitForBit) {
   const RunData ref = read_run(dir + "/ref3.h5");
   expect_identical(ref, read_run(dir + "/b3.h5"));
   std::printf("[measured] pc_lag 3: restart %ld assemblies after the factorisation, %zu saved matrix entries\n",
-              c.solver.since_factor, c.solver.values.size());
+              c.solver.counts.since_factor, c.solver.values.size());
 }
 
 // The same with the adaptive lag (the default): a checkpoint taken in the middle of a reuse
@@ -144,13 +144,13 @@ TEST_F(Checkpoints, RestartThroughTheAdaptiveLagIsBitForBit) {
   for (const char* split : {"0.05", "0.052", "0.054", "0.056", "0.058", "0.06", "0.062", "0.064"}) {
     ASSERT_EQ(run("run " + kArgs + " -strain " + split + " -output ba -force").status, 0);
     const Checkpoint c = thicken::read_checkpoint_file(dir + "/ba.chk.h5");
-    if (c.solver.values.empty() || c.solver.since_factor < 2) continue;
+    if (c.solver.values.empty() || c.solver.counts.since_factor < 2) continue;
     const Result r = run("run " + kArgs + " -strain 0.1 -restart ba.chk.h5");
     ASSERT_EQ(r.status, 0) << r.output;
     expect_identical(ref, read_run(dir + "/ba.h5"));
     std::printf("[measured] adaptive lag: restart at strain %s, %ld assemblies into the cycle, %ld extra CG "
                 "iterations so far, %zu saved matrix entries\n",
-                split, c.solver.since_factor, c.solver.lag_iterations, c.solver.values.size());
+                split, c.solver.counts.since_factor, c.solver.counts.lag_iterations, c.solver.values.size());
     return;
   }
   FAIL() << "no split landed inside a reuse cycle";
