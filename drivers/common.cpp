@@ -59,18 +59,7 @@ int command_info() {
 
 Configuration initial_configuration(const Params& p) {
   if (!p.init.empty()) return read_configuration(p.init);
-  PackingRequest req;
-  req.N = p.N;
-  req.phi = p.phi;
-  req.a_small = p.a_small;
-  req.a_large = p.a_large;
-  req.large_fraction = p.large_fraction;
-  req.mixture = p.mixture == "area" ? Mixture::area : Mixture::number;
-  req.aspect = p.aspect;
-  req.min_gap = p.h_r;
-  req.seed = p.seed;
-  req.interaction_range = p.h_cut;
-  const Packing pk = make_packing(req);
+  const Packing pk = make_packing(packing_request(p));
   Configuration c;
   c.box = pk.box;
   c.particles = packed_particles(pk);

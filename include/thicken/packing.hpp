@@ -2,6 +2,7 @@
 // (model.md §1). Pure geometry (Eigen + std), no MPI/PETSc/HDF5.
 #pragma once
 #include "thicken/box.hpp"
+#include "thicken/params.hpp"
 #include "thicken/particles.hpp"
 #include <vector>
 
@@ -47,6 +48,10 @@ Packing make_packing(const PackingRequest& req);
 
 // The particles of a packing at rest: ids 0 … N−1 in packing order, positions, radii.
 Particles packed_particles(const Packing& pk);
+
+// The packing a run's parameters ask for (-N, -phi, -seed, the mixture and box shape, gaps of
+// at least h_r, interactions up to h_cut).
+PackingRequest packing_request(const Params& p);
 
 // Σ π a² / (L_x L_y).
 double area_fraction(const Box& box, const std::vector<double>& radius);

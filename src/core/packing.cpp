@@ -272,6 +272,21 @@ int large_count(int N, double a_small, double a_large, double f, Mixture mixture
   return best;
 }
 
+PackingRequest packing_request(const Params& p) {
+  PackingRequest req;
+  req.N = p.N;
+  req.phi = p.phi;
+  req.a_small = p.a_small;
+  req.a_large = p.a_large;
+  req.large_fraction = p.large_fraction;
+  req.mixture = p.mixture == "area" ? Mixture::area : Mixture::number;
+  req.aspect = p.aspect;
+  req.min_gap = p.h_r;
+  req.seed = p.seed;
+  req.interaction_range = p.h_cut;
+  return req;
+}
+
 Particles packed_particles(const Packing& pk) {
   Particles p;
   const int n = static_cast<int>(pk.pos.size());

@@ -30,13 +30,11 @@ bool root() {
 }
 
 State packed(const Params& prm, int N, double phi, unsigned seed, double strain) {
-  PackingRequest req;
-  req.N = N;
-  req.phi = phi;
-  req.seed = seed;
-  req.min_gap = prm.h_r;
-  req.interaction_range = prm.h_cut;
-  const Packing pk = make_packing(req);
+  Params q = prm;
+  q.N = N;
+  q.phi = phi;
+  q.seed = seed;
+  const Packing pk = make_packing(packing_request(q));
   State s(prm);
   s.box = pk.box;
   s.box.strain = strain;

@@ -73,13 +73,11 @@ Params rate_params(double rate, double mu_s, double mu_r) {
 }
 
 State packed_state(const Params& prm, int N, double phi, unsigned seed) {
-  PackingRequest req;
-  req.N = N;
-  req.phi = phi;
-  req.seed = seed;
-  req.min_gap = prm.h_r;
-  req.interaction_range = prm.h_cut;
-  const Packing pk = make_packing(req);
+  Params q = prm;
+  q.N = N;
+  q.phi = phi;
+  q.seed = seed;
+  const Packing pk = make_packing(packing_request(q));
   State s(prm);
   s.box = pk.box;
   s.particles = packed_particles(pk);
