@@ -46,6 +46,11 @@ class PetscResistanceSolver : public ResistanceSolver {
   void add_pair(int pair, int i, int j, const Mat6& block) override;
   void end_assembly() override;
   SolveStats solve(const std::vector<double>& rhs, std::vector<double>& x, const char* what) override;
+  // With a fresh factor both systems in one application of it (MUMPS solves the two columns in
+  // one pass); with a lagged one two CG solves.
+  std::pair<SolveStats, SolveStats> solve_two(const std::vector<double>& rhs1, std::vector<double>& x1,
+                                              const char* what1, const std::vector<double>& rhs2,
+                                              std::vector<double>& x2, const char* what2) override;
   void multiply(const std::vector<double>& x, std::vector<double>& y) override;
   void set_relative_tolerance(double rtol) override;
 
@@ -68,13 +73,18 @@ class PetscResistanceSolver : public ResistanceSolver {
   bool lagged_ = false;      // the current preconditioner is an older factor
   bool unfactored_ = true;   // no factor of the current pattern yet
   double rtol_ = 1e-7;               // the configured relative tolerance (-ksp_rtol)
+  double tolerance_ = 1e-7;          // the current one: rtol_, or looser for a predictor
+  bool direct_ = false;              // -ksp_type preonly: no warm start
+  bool correction_ = false;          // a warm start is solved for as a correction (below)
+  bool factor_pc_ = false;           // the preconditioner is a factorisation (Cholesky, LU)
   int n_ = -1;                       // owned particles (block rows of this rank)
   std::vector<PetscInt> rows_;       // global block row per local particle
   bool reorder_ = false;             // one rank, PETSc's factorisation: rows by nested dissection
   std::vector<PetscInt> position_;   // block of particle i in this rank's vectors (empty: i)
   bool upper_only_ = true;  // SBAIJ (default) or a full-storage type from -mat_type
   Mat A_ = nullptr;
-  Vec b_ = nullptr, x_ = nullptr, r_ = nullptr;
+  Vec b_ = nullptr, x_ = nullptr, r_ = nullptr, d_ = nullptr;  // rhs, solution, residual, correction
+  Mat rhs_two_ = nullptr, x_two_ = nullptr;  // two right-hand sides and solutions (dense columns)
   KSP ksp_ = nullptr;
   Mat factored_ = nullptr;  // copy of the matrix of the current factor (pc_lag > 1)
   std::optional<SolverLag> pending_lag_;
@@ -91,7 +101,9 @@ class PetscResistanceSolver : public ResistanceSolver {
   // CG iterations of the solves since the last assembly beyond one per solve.
   long extra_iterations() const { return std::max(0L, lag_.assembly_iterations - lag_.assembly_solves); }
   void apply_lag(const SolverLag& lag);
-  void initial_guess(const std::vector<double>& x);  // into x_, for the rhs in b_
+  // KSPSolve of R x_ = b_ from the warm start x (or from zero); the iterations and the final
+  // residual norm into `its` and `residual`.
+  KSPConvergedReason krylov_solve(const std::vector<double>& x, PetscInt& its, PetscReal& residual);
   void to_vec(const std::vector<double>& in, Vec v) const;
   void from_vec(Vec v, std::vector<double>& out) const;
 };

@@ -7,6 +7,7 @@
 #include "thicken/types.hpp"
 #include <cstdint>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 namespace thicken {
@@ -41,6 +42,14 @@ class ResistanceSolver {
   // initial guess on entry; entries beyond 3n are left alone). `what` names the system.
   virtual SolveStats solve(const std::vector<double>& rhs, std::vector<double>& x,
                            const char* what) = 0;
+  // Solves R x1 = rhs1 and R x2 = rhs2, the same matrix (the two systems of a stress-controlled
+  // evaluation); by default one after the other.
+  virtual std::pair<SolveStats, SolveStats> solve_two(const std::vector<double>& rhs1, std::vector<double>& x1,
+                                                      const char* what1, const std::vector<double>& rhs2,
+                                                      std::vector<double>& x2, const char* what2) {
+    SolveStats first = solve(rhs1, x1, what1);
+    return {first, solve(rhs2, x2, what2)};
+  }
   // Relative tolerance of the following solves (iterative solvers; ≤ 0: the configured one).
   virtual void set_relative_tolerance(double) {}
   // y = R x on this rank's rows (first 3n entries; y is resized to at least 3n).

@@ -2,6 +2,7 @@
 #include "thicken/stages.hpp"
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 namespace thicken {
 
@@ -55,8 +56,8 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
   const Stress3 moments = e.forces.contact_moment + e.forces.repulsion_moment;
   if (prm_.control == Control::stress) {
     // γ̇ = (σ − σ^P)/η^E with σ_xy = γ̇ η^E + σ^P (model.md §7): two solves, one matrix.
-    e.solve_E = solver_.solve(e.rhs_E, e.VE, "strain-driven (R_FU V^E = R_FE:E)");
-    e.solve_P = solver_.solve(e.forces.FP, e.VP, "force-driven (R_FU V^P = F^P)");
+    std::tie(e.solve_E, e.solve_P) = solver_.solve_two(e.rhs_E, e.VE, "strain-driven (R_FU V^E = R_FE:E)",
+                                                       e.forces.FP, e.VP, "force-driven (R_FU V^P = F^P)");
     domain_.refresh_field(e.VE);
     domain_.refresh_field(e.VP);
     const Stress3 SE = global_sum(domain_, hydrodynamic_stresslet(e.stresslets, e.VE, 1.0));

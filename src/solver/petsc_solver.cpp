@@ -2,6 +2,7 @@
 #include "thicken/stages.hpp"
 #include <metis.h>
 #include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <string>
 
@@ -97,6 +98,7 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   check(KSPGetTolerances(ksp_, &rtol_, nullptr, nullptr, nullptr), "KSPGetTolerances");
   PetscBool factor_pc = PETSC_FALSE;
   check(PetscObjectTypeCompareAny((PetscObject)pc, &factor_pc, PCCHOLESKY, PCLU, ""), "PetscObjectTypeCompareAny");
+  factor_pc_ = factor_pc;
   MatSolverType solver_type = nullptr;
   if (factor_pc) check(PCFactorGetMatSolverType(pc, &solver_type), "PCFactorGetMatSolverType");
   const bool mumps = solver_type && std::strcmp(solver_type, MATSOLVERMUMPS) == 0;
@@ -105,16 +107,23 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
     // (docs/performance.md): 9–15 for PETSc's on one rank (14 at N = 10³ and 4·10⁴), 6–8 for MUMPS.
     factor_cost_ = mumps ? 5 : 14;
   }
+  tolerance_ = rtol_;
   KSPType type;
   check(KSPGetType(ksp_, &type), "KSPGetType");
-  const bool direct = std::strcmp(type, KSPPREONLY) == 0;
-  // Warm start from the previous solution, except for a pure direct solve.
-  check(KSPSetInitialGuessNonzero(ksp_, direct ? PETSC_FALSE : PETSC_TRUE), "KSPSetInitialGuessNonzero");
-  if (direct) pc_lag_ = 1;  // no Krylov correction: a lagged factor would be wrong
+  direct_ = std::strcmp(type, KSPPREONLY) == 0;
+  if (direct_) pc_lag_ = 1;  // no Krylov correction: a lagged factor would be wrong
   PetscBool norm_given = PETSC_FALSE;
   check(PetscOptionsHasName(nullptr, nullptr, "-ksp_norm_type", &norm_given), "PetscOptionsHasName");
   if (std::strcmp(type, KSPCG) == 0 && !norm_given)
     check(KSPSetNormType(ksp_, KSP_NORM_UNPRECONDITIONED), "KSPSetNormType");
+  KSPNormType norm;
+  check(KSPGetNormType(ksp_, &norm), "KSPGetNormType");
+  // Warm start from the previous solution, except for a pure direct solve. With the true
+  // residual as the stopping norm it is solved for as a correction from zero (krylov_solve);
+  // otherwise KSP starts from it.
+  correction_ = !direct_ && norm == KSP_NORM_UNPRECONDITIONED;
+  check(KSPSetInitialGuessNonzero(ksp_, direct_ || correction_ ? PETSC_FALSE : PETSC_TRUE),
+        "KSPSetInitialGuessNonzero");
   install_petsc_stage_hook();
 }
 
@@ -125,6 +134,9 @@ PetscResistanceSolver::~PetscResistanceSolver() {
   VecDestroy(&b_);
   VecDestroy(&x_);
   VecDestroy(&r_);
+  VecDestroy(&d_);
+  MatDestroy(&rhs_two_);
+  MatDestroy(&x_two_);
 }
 
 void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& pattern) {
@@ -139,6 +151,9 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   VecDestroy(&b_);
   VecDestroy(&x_);
   VecDestroy(&r_);
+  VecDestroy(&d_);
+  MatDestroy(&rhs_two_);
+  MatDestroy(&x_two_);
   n_ = n;
   // Block nonzeros per block row of this rank, in the diagonal (owned columns) and off-diagonal
   // parts: upper triangle only for SBAIJ, both triangles otherwise.
@@ -193,6 +208,9 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   find_block_slots(pattern);
   check(MatCreateVecs(A_, &x_, &b_), "MatCreateVecs");
   check(VecDuplicate(b_, &r_), "VecDuplicate");
+  check(VecDuplicate(b_, &d_), "VecDuplicate");
+  check(MatCreateDense(comm_, 3 * n, PETSC_DECIDE, PETSC_DETERMINE, 2, nullptr, &rhs_two_), "MatCreateDense");
+  check(MatDuplicate(rhs_two_, MAT_DO_NOT_COPY_VALUES, &x_two_), "MatDuplicate");
   unfactored_ = true;  // a new pattern is always factorised afresh
 }
 
@@ -381,29 +399,51 @@ void PetscResistanceSolver::end_assembly() {
   ++lag_.since_factor;
 }
 
-void PetscResistanceSolver::initial_guess(const std::vector<double>& x) {
+KSPConvergedReason PetscResistanceSolver::krylov_solve(const std::vector<double>& x, PetscInt& its,
+                                                      PetscReal& residual) {
   PetscReal bnorm = 0, rnorm = 0;
   check(VecNorm(b_, NORM_2, &bnorm), "VecNorm");
-  if (x.size() < static_cast<std::size_t>(3 * n_) || bnorm == 0) {
-    check(VecSet(x_, 0.0), "VecSet");
-    return;
+  bool warm = !direct_ && x.size() >= static_cast<std::size_t>(3 * n_) && bnorm > 0;
+  if (warm) {
+    to_vec(x, x_);
+    check(MatMult(A_, x_, r_), "MatMult");
+    check(VecAYPX(r_, -1.0, b_), "VecAYPX");
+    check(VecNorm(r_, NORM_2, &rnorm), "VecNorm");
+    // Not from a start worse than none (|b − R x| > |b|, e.g. a right-hand side much smaller
+    // than the last one), which would cost relative accuracy.
+    warm = rnorm <= bnorm;
   }
-  // Warm start from the previous solution unless it is worse than none (|b − R x| > |b|, e.g.
-  // a right-hand side much smaller than the last one), which would cost relative accuracy.
-  to_vec(x, x_);
-  check(MatMult(A_, x_, r_), "MatMult");
-  check(VecAYPX(r_, -1.0, b_), "VecAYPX");
-  check(VecNorm(r_, NORM_2, &rnorm), "VecNorm");
-  if (rnorm > bnorm) check(VecSet(x_, 0.0), "VecSet");
+  KSPConvergedReason reason;
+  if (warm && correction_) {
+    // CG from x is CG for the correction R d = r = b − R x from zero, with the same iterates,
+    // and KSPSolve does not recompute R x; |r − R d| ≤ t |r| with t = tolerance·|b|/|r| is
+    // |b − R (x + d)| ≤ tolerance·|b|.
+    if (rnorm <= tolerance_ * bnorm) {  // the start already meets the tolerance
+      its = 0;
+      residual = rnorm;
+      return KSP_CONVERGED_RTOL;
+    }
+    check(KSPSetTolerances(ksp_, tolerance_ * bnorm / rnorm, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT),
+          "KSPSetTolerances");
+    check(KSPSolve(ksp_, r_, d_), "KSPSolve");
+    check(VecAXPY(x_, 1.0, d_), "VecAXPY");
+  } else {
+    if (!warm) check(VecSet(x_, 0.0), "VecSet");
+    check(KSPSetTolerances(ksp_, tolerance_, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT), "KSPSetTolerances");
+    check(KSPSolve(ksp_, b_, x_), "KSPSolve");
+  }
+  check(KSPGetConvergedReason(ksp_, &reason), "KSPGetConvergedReason");
+  check(KSPGetIterationNumber(ksp_, &its), "KSPGetIterationNumber");
+  check(KSPGetResidualNorm(ksp_, &residual), "KSPGetResidualNorm");
+  return reason;
 }
 
 SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vector<double>& x,
                                         const char* what) {
   to_vec(rhs, b_);
-  initial_guess(x);
-  check(KSPSolve(ksp_, b_, x_), "KSPSolve");
-  KSPConvergedReason reason;
-  check(KSPGetConvergedReason(ksp_, &reason), "KSPGetConvergedReason");
+  PetscInt its;
+  SolveStats st;
+  KSPConvergedReason reason = krylov_solve(x, its, st.residual);
   if (reason < 0 && lagged_) {
     // The lagged factor was not good enough: refactorise now and solve again.
     lagged_ = false;
@@ -413,17 +453,11 @@ SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vec
     check(KSPSetReusePreconditioner(ksp_, PETSC_FALSE), "KSPSetReusePreconditioner");
     check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
     keep_factored_matrix();
-    initial_guess(x);
-    check(KSPSolve(ksp_, b_, x_), "KSPSolve");
-    check(KSPGetConvergedReason(ksp_, &reason), "KSPGetConvergedReason");
+    reason = krylov_solve(x, its, st.residual);
   }
-  SolveStats st;
-  PetscInt its;
-  check(KSPGetIterationNumber(ksp_, &its), "KSPGetIterationNumber");
   st.iterations = static_cast<int>(its);
   lag_.assembly_iterations += its;
   ++lag_.assembly_solves;
-  check(KSPGetResidualNorm(ksp_, &st.residual), "KSPGetResidualNorm");
   if (reason < 0)
     throw SolveError(std::string("the ") + what + " solve failed: KSP reason " +
                      KSPConvergedReasons[reason] + " after " + std::to_string(its) +
@@ -432,9 +466,54 @@ SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vec
   return st;
 }
 
+std::pair<SolveStats, SolveStats> PetscResistanceSolver::solve_two(const std::vector<double>& rhs1,
+                                                                   std::vector<double>& x1, const char* what1,
+                                                                   const std::vector<double>& rhs2,
+                                                                   std::vector<double>& x2, const char* what2) {
+  if (lagged_ || !factor_pc_) return ResistanceSolver::solve_two(rhs1, x1, what1, rhs2, x2, what2);
+  // A fresh factor solves exactly (CG would stop after its first iteration): both systems in
+  // one application of it, no warm start needed. KSPSetUp factorises.
+  const std::vector<double>* rhs[2] = {&rhs1, &rhs2};
+  std::vector<double>* x[2] = {&x1, &x2};
+  const char* what[2] = {what1, what2};
+  Vec column;
+  for (PetscInt k = 0; k < 2; ++k) {
+    check(MatDenseGetColumnVecWrite(rhs_two_, k, &column), "MatDenseGetColumnVecWrite");
+    to_vec(*rhs[k], column);
+    check(MatDenseRestoreColumnVecWrite(rhs_two_, k, &column), "MatDenseRestoreColumnVecWrite");
+  }
+  check(KSPSetUp(ksp_), "KSPSetUp");
+  PC pc;
+  check(KSPGetPC(ksp_, &pc), "KSPGetPC");
+  PCFailedReason failed;
+  check(PCGetFailedReason(pc, &failed), "PCGetFailedReason");
+  if (failed != PC_NOERROR)
+    throw SolveError(std::string("the factorisation for the ") + what1 + " and " + what2 +
+                     " solves failed: " + PCFailedReasons[failed]);
+  check(PCMatApply(pc, rhs_two_, x_two_), "PCMatApply");
+  SolveStats st[2];
+  Vec rhs_column;
+  for (PetscInt k = 0; k < 2; ++k) {
+    // The true residual, as the Krylov solves report it.
+    check(MatDenseGetColumnVecRead(x_two_, k, &column), "MatDenseGetColumnVecRead");
+    check(MatDenseGetColumnVecRead(rhs_two_, k, &rhs_column), "MatDenseGetColumnVecRead");
+    check(MatMult(A_, column, r_), "MatMult");
+    check(VecAYPX(r_, -1.0, rhs_column), "VecAYPX");
+    check(VecNorm(r_, NORM_2, &st[k].residual), "VecNorm");
+    from_vec(column, *x[k]);
+    check(MatDenseRestoreColumnVecRead(rhs_two_, k, &rhs_column), "MatDenseRestoreColumnVecRead");
+    check(MatDenseRestoreColumnVecRead(x_two_, k, &column), "MatDenseRestoreColumnVecRead");
+    if (!std::isfinite(st[k].residual))
+      throw SolveError(std::string("the ") + what[k] + " solve failed: residual " + std::to_string(st[k].residual));
+    st[k].iterations = 1;  // one application of the factor
+    lag_.assembly_iterations += 1;
+    ++lag_.assembly_solves;
+  }
+  return {st[0], st[1]};
+}
+
 void PetscResistanceSolver::set_relative_tolerance(double rtol) {
-  check(KSPSetTolerances(ksp_, rtol > 0 ? std::max(rtol, rtol_) : rtol_, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT),
-        "KSPSetTolerances");
+  tolerance_ = rtol > 0 ? std::max(rtol, rtol_) : rtol_;
 }
 
 void PetscResistanceSolver::multiply(const std::vector<double>& x, std::vector<double>& y) {

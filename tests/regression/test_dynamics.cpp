@@ -878,14 +878,38 @@ TEST(Solvers, PetscEqualsDense) {
               ed.rate, max_abs_diff(ep.V, ed.V) / max_abs(ed.V));
 }
 
-// KNOWN FAILURE (bug in src/solver/petsc_solver.cpp, PetscResistanceSolver constructor):
-// every solve is warm-started (KSPSetInitialGuessNonzero, and Dynamics reuses the previous
-// VE/VP), while the divergence tolerance keeps PETSc's default dtol = 1e5 relative to |b|.
-// A right-hand side much smaller than the previous one (here 1e-9 of it; in a run: the
-// strain forcing R_FE:Ê of a symmetric crystal, which cancels to round-off) makes the
-// initial residual exceed 1e5 |b| and KSP stops with DIVERGED_DTOL after 0 iterations, so
-// the run aborts with a "solve failed" fault. The dense solver (and the physics) have no
-// such problem.
+namespace {
+
+// A chain of n particles whose gaps close by the factor exp(−0.02 a (1 + i mod 3)) at assembly a.
+void assemble_chain(ResistanceSolver& solver, int n, int a) {
+  std::vector<PairIndex> pattern;
+  for (int i = 0; i + 1 < n; ++i) pattern.emplace_back(i, i + 1);
+  solver.begin_assembly(n, {}, pattern, a == 0);
+  for (int i = 0; i < n; ++i) solver.add_self(i, drag_translation(1.0), drag_rotation(1.0));
+  for (int i = 0; i + 1 < n; ++i) {
+    const double h = 0.05 * (1.0 + 0.5 * std::sin(0.3 * i)) * std::exp(-0.02 * a * (1 + i % 3));
+    const Vec2 nrm(std::cos(0.4 * i), std::sin(0.4 * i));
+    solver.add_pair(i, i, i + 1, lubrication_pair(1.0, 1.0, nrm, h, LubricationParams{}).R_FU);
+  }
+  solver.end_assembly();
+}
+
+double norm2(const std::vector<double>& v, std::size_t n) {
+  double s = 0;
+  for (std::size_t k = 0; k < n; ++k) s += v[k] * v[k];
+  return std::sqrt(s);
+}
+
+// The true residual |b − R x| of the first 3n entries.
+double residual(ResistanceSolver& solver, const std::vector<double>& b, const std::vector<double>& x, int n) {
+  std::vector<double> Rx;
+  solver.multiply(x, Rx);
+  for (int k = 0; k < 3 * n; ++k) Rx[k] -= b[k];
+  return norm2(Rx, 3 * n);
+}
+
+}  // namespace
+
 // The adaptive lag (-pc_lag 0) on a chain whose gaps close a little at every assembly: a
 // factorisation counted as `cost` CG iterations, the rule keeps a factor while its lagged solves
 // cost less than refactorising. A negligible cost refactorises at every assembly but the probes
@@ -893,8 +917,6 @@ TEST(Solvers, PetscEqualsDense) {
 // counted in those units, than both.
 TEST(Solvers, AdaptiveLagRefactorisesWhenItPays) {
   const int n = 40, assemblies = 60;
-  std::vector<PairIndex> pattern;
-  for (int i = 0; i + 1 < n; ++i) pattern.emplace_back(i, i + 1);
   struct Outcome {
     long factorisations, extra_iterations;
     double cost;  // factorisations × 10 + extra iterations
@@ -905,14 +927,7 @@ TEST(Solvers, AdaptiveLagRefactorisesWhenItPays) {
     for (int k = 0; k < 3 * n; ++k) b[k] = std::sin(0.7 * k);
     long extra = 0;
     for (int a = 0; a < assemblies; ++a) {
-      solver.begin_assembly(n, {}, pattern, a == 0);
-      for (int i = 0; i < n; ++i) solver.add_self(i, drag_translation(1.0), drag_rotation(1.0));
-      for (int i = 0; i + 1 < n; ++i) {
-        const double h = 0.05 * (1.0 + 0.5 * std::sin(0.3 * i)) * std::exp(-0.02 * a * (1 + i % 3));
-        const Vec2 nrm(std::cos(0.4 * i), std::sin(0.4 * i));
-        solver.add_pair(i, i, i + 1, lubrication_pair(1.0, 1.0, nrm, h, LubricationParams{}).R_FU);
-      }
-      solver.end_assembly();
+      assemble_chain(solver, n, a);
       for (int rhs = 0; rhs < 2; ++rhs) extra += std::max(0, solver.solve(b, x, "chain").iterations - 1);
     }
     return Outcome{solver.factorisations(), extra, 10.0 * solver.factorisations() + extra};
@@ -931,6 +946,52 @@ TEST(Solvers, AdaptiveLagRefactorisesWhenItPays) {
   EXPECT_LT(adaptive.cost, never.cost);
 }
 
+// With a fresh factor both systems of an evaluation are solved in one application of it; with a
+// lagged one each is CG from its warm start, solved as a correction, which must stop at
+// |b − R x| ≤ 10⁻⁷ |b| (the true residual) and not iterate from a start that already meets it.
+TEST(Solvers, TwoRightHandSidesAndWarmStartsMeetTheTolerance) {
+  const int n = 40;
+  PetscResistanceSolver petsc(PETSC_COMM_WORLD, 1000);  // factorise the first assembly only
+  petsc.set_relative_tolerance(1e-7);  // the default (the test binaries' own is 1e-12)
+  DenseResistanceSolver dense;
+  std::vector<double> b1(3 * n), b2(3 * n), x1, x2, r1, r2;
+  for (int k = 0; k < 3 * n; ++k) b1[k] = std::sin(0.7 * k), b2[k] = std::cos(1.3 * k) + 0.2;
+  for (int a : {0, 6}) {
+    assemble_chain(petsc, n, a);
+    assemble_chain(dense, n, a);
+    dense.solve(b1, r1, "reference 1");
+    dense.solve(b2, r2, "reference 2");
+    const auto [s1, s2] = petsc.solve_two(b1, x1, "first", b2, x2, "second");
+    if (a == 0) {  // the fresh factor: exact to round-off
+      EXPECT_EQ(s1.iterations, 1);
+      EXPECT_EQ(s2.iterations, 1);
+      EXPECT_LT(max_abs_diff(x1, r1), 1e-12 * max_abs(r1));
+      EXPECT_LT(max_abs_diff(x2, r2), 1e-12 * max_abs(r2));
+      EXPECT_LT(s1.residual, 1e-13 * norm2(b1, 3 * n));
+      EXPECT_NEAR(s1.residual, residual(petsc, b1, x1, n), 1e-14 * norm2(b1, 3 * n));
+      continue;
+    }
+    // Six assemblies on, the first factor needs CG iterations from the warm starts.
+    EXPECT_GE(s1.iterations, 2);
+    EXPECT_GE(s2.iterations, 2);
+    const double res1 = residual(petsc, b1, x1, n), res2 = residual(petsc, b2, x2, n);
+    EXPECT_LE(res1, 1e-7 * norm2(b1, 3 * n) * (1 + 1e-6));
+    EXPECT_LE(res2, 1e-7 * norm2(b2, 3 * n) * (1 + 1e-6));
+    EXPECT_NEAR(s1.residual, res1, 1e-3 * res1);  // the reported residual is the true one
+    EXPECT_GT(res1, 1e-7 / 30 * norm2(b1, 3 * n));  // and CG stopped at it (≈ 10× per iteration)
+    std::printf("[measured] lagged solves: %d and %d iterations, |b - R x|/|b| = %.2e, %.2e\n", s1.iterations,
+                s2.iterations, res1 / norm2(b1, 3 * n), res2 / norm2(b2, 3 * n));
+    // From its own solution the start meets the tolerance: no iteration, nothing changed.
+    const std::vector<double> before = x1;
+    EXPECT_EQ(petsc.solve(b1, x1, "again").iterations, 0);
+    EXPECT_EQ(x1, before);
+  }
+  EXPECT_EQ(petsc.factorisations(), 1);
+}
+
+// A right-hand side much smaller than the previous one (in a run: the strain forcing R_FE:Ê of a
+// symmetric crystal, which cancels to round-off) once made the warm-started KSP stop with
+// DIVERGED_DTOL after 0 iterations: the warm start is dropped when it is worse than none.
 TEST(Solvers, PetscWarmStartWithSmallRightHandSide) {
   const int n = 3;
   const std::vector<PairIndex> pattern = {{0, 1}, {1, 2}};
