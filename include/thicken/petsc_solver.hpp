@@ -22,6 +22,7 @@ struct LagCounts {
   long assembly_iterations = 0, assembly_solves = 0;  // of the solves since the last assembly
   long first_lag_extra = 0;  // extra iterations of the last cycle's first lagged assembly
   long cycles_unlagged = 0;  // factorisations since a lagged assembly was last tried
+  long probe_interval = 8;   // factorisations between such tries: doubled after each that did not pay
 };
 struct SolverLag {
   LagCounts counts;  // what the (adaptive) lag decides from
@@ -69,7 +70,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   double factor_cost_;       // a factorisation in CG iterations, for the adaptive lag
   LagCounts lag_;
   long factorisations_ = 0;
-  static constexpr long kProbeCycles = 8;
+  static constexpr long kProbeCycles = 8, kMaxProbeCycles = 128;
   bool lagged_ = false;      // the current preconditioner is an older factor
   bool unfactored_ = true;   // no factor of the current pattern yet
   double rtol_ = 1e-7;               // the configured relative tolerance (-ksp_rtol)

@@ -227,6 +227,7 @@ void visit(Io& io, C& c) {
   io.optional_integer("assembly_solves", c.solver.counts.assembly_solves);
   io.optional_integer("first_lag_extra", c.solver.counts.first_lag_extra);
   io.optional_integer("cycles_unlagged", c.solver.counts.cycles_unlagged);
+  io.optional_integer("probe_interval", c.solver.counts.probe_interval);
   io.array("factor_row_start", c.solver.row_start);
   io.array("factor_columns", c.solver.columns);
   io.array("factor_values", c.solver.values);

@@ -269,8 +269,9 @@ bool PetscResistanceSolver::reuse_factor_next() const {
   // the last assembly's extra iterations stay below it: reuse while extra·L < cycle cost.
   // Right after a factorisation, the first lagged assembly of the last cycle that tried one
   // predicts whether lagging pays at all (with MUMPS across ranks it often does not); it is
-  // tried again every kProbeCycles cycles.
-  if (lag_.since_factor == 1) return lag_.first_lag_extra < factor_cost_ || lag_.cycles_unlagged >= kProbeCycles;
+  // tried again after probe_interval cycles (8, doubled after each try that did not pay).
+  if (lag_.since_factor == 1)
+    return lag_.first_lag_extra < factor_cost_ || lag_.cycles_unlagged >= lag_.probe_interval;
   const long extra = extra_iterations();
   return extra * lag_.since_factor < factor_cost_ + lag_.lag_iterations + extra;
 }
@@ -383,7 +384,12 @@ void PetscResistanceSolver::end_assembly() {
   // Lagged preconditioner: reuse the factor (fixed -pc_lag, or adaptive); CG corrects the
   // difference.
   const long extra = extra_iterations();
-  if (lag_.since_factor == 2) lag_.first_lag_extra = extra;  // the last assembly was a cycle's first lagged one
+  if (lag_.since_factor == 2) {  // the last assembly was a cycle's first lagged one
+    lag_.first_lag_extra = extra;
+    // A try that did not pay waits twice as long for the next (with MUMPS across ranks each
+    // costs several slow triangular solves); one that paid resets the wait.
+    lag_.probe_interval = extra < factor_cost_ ? kProbeCycles : std::min(2 * lag_.probe_interval, kMaxProbeCycles);
+  }
   lagged_ = reuse_factor_next();
   if (lag_.since_factor == 1) lag_.cycles_unlagged = lagged_ ? 0 : lag_.cycles_unlagged + 1;
   lag_.lag_iterations = lagged_ ? lag_.lag_iterations + extra : 0;

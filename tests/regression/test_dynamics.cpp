@@ -913,7 +913,7 @@ double residual(ResistanceSolver& solver, const std::vector<double>& b, const st
 // The adaptive lag (-pc_lag 0) on a chain whose gaps close a little at every assembly: a
 // factorisation counted as `cost` CG iterations, the rule keeps a factor while its lagged solves
 // cost less than refactorising. A negligible cost refactorises at every assembly but the probes
-// (one lagged assembly every 8 cycles), a huge one never; cost 10 lies between and is cheaper,
+// (lagged tries, rarer each time one does not pay), a huge one never; cost 10 lies between and is cheaper,
 // counted in those units, than both.
 TEST(Solvers, AdaptiveLagRefactorisesWhenItPays) {
   const int n = 40, assemblies = 60;
@@ -936,9 +936,9 @@ TEST(Solvers, AdaptiveLagRefactorisesWhenItPays) {
   std::printf("[measured] factorisations / extra CG iterations: cost 1e-9 %ld/%ld, cost 1e9 %ld/%ld, cost 10 %ld/%ld\n",
               always.factorisations, always.extra_iterations, never.factorisations, never.extra_iterations,
               adaptive.factorisations, adaptive.extra_iterations);
-  // 1 probe in 9 assemblies (the first lagged one, then 8 factorised cycles), the first included.
-  EXPECT_GE(always.factorisations, assemblies - assemblies / 9 - 1);
-  EXPECT_LT(always.factorisations, assemblies);
+  // Lagged tries that do not pay back off: the second assembly, then after 16 and 32 factorised
+  // cycles (a fixed 8 would try 7 times in 60 assemblies).
+  EXPECT_EQ(always.factorisations, assemblies - 3);
   EXPECT_EQ(never.factorisations, 1);
   EXPECT_GT(adaptive.factorisations, 1);
   EXPECT_LT(adaptive.factorisations, assemblies / 2);
