@@ -101,6 +101,10 @@ class PetscResistanceSolver : public ResistanceSolver {
   bool reuse_factor_next() const;  // whether the next assembly keeps the current factor
   // CG iterations of the solves since the last assembly beyond one per solve.
   long extra_iterations() const { return std::max(0L, lag_.assembly_iterations - lag_.assembly_solves); }
+  void count_solve(long iterations) {
+    lag_.assembly_iterations += iterations;
+    ++lag_.assembly_solves;
+  }
   void apply_lag(const SolverLag& lag);
   // KSPSolve of R x_ = b_ from the warm start x (or from zero); the iterations and the final
   // residual norm into `its` and `residual`.

@@ -462,8 +462,7 @@ SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vec
     reason = krylov_solve(x, its, st.residual);
   }
   st.iterations = static_cast<int>(its);
-  lag_.assembly_iterations += its;
-  ++lag_.assembly_solves;
+  count_solve(its);
   if (reason < 0)
     throw SolveError(std::string("the ") + what + " solve failed: KSP reason " +
                      KSPConvergedReasons[reason] + " after " + std::to_string(its) +
@@ -512,8 +511,7 @@ std::pair<SolveStats, SolveStats> PetscResistanceSolver::solve_two(const std::ve
     if (!std::isfinite(st[k].residual))
       throw SolveError(std::string("the ") + what[k] + " solve failed: residual " + std::to_string(st[k].residual));
     st[k].iterations = 1;  // one application of the factor
-    lag_.assembly_iterations += 1;
-    ++lag_.assembly_solves;
+    count_solve(1);
   }
   return {st[0], st[1]};
 }

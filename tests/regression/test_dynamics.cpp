@@ -859,7 +859,7 @@ TEST(Solvers, PetscEqualsDense) {
   Dynamics dyn_d(prm, dense);
   const Evaluation& ed = dyn_d.begin_step(copy);
   ASSERT_GT(ed.forces.contacts.size(), 0u);
-  // Both are direct to round-off (PETSc: CG with exact Cholesky, rtol 1e-10); 1e-9 relative
+  // Both are direct to round-off (PETSc: its fresh Cholesky factor applied to both systems); 1e-9 relative
   // is the brief's tolerance and far below any assembly error.
   EXPECT_NEAR(ep.rate, ed.rate, 1e-9 * std::abs(ed.rate));
   EXPECT_LT(max_abs_diff(ep.V, ed.V), 1e-9 * max_abs(ed.V));
