@@ -500,16 +500,25 @@ std::pair<SolveStats, SolveStats> PetscResistanceSolver::solve_two(const std::ve
   Vec rhs_column;
   for (PetscInt k = 0; k < 2; ++k) {
     // The true residual, as the Krylov solves report it.
+    PetscReal bnorm;
     check(MatDenseGetColumnVecRead(x_two_, k, &column), "MatDenseGetColumnVecRead");
     check(MatDenseGetColumnVecRead(rhs_two_, k, &rhs_column), "MatDenseGetColumnVecRead");
     check(MatMult(A_, column, r_), "MatMult");
     check(VecAYPX(r_, -1.0, rhs_column), "VecAYPX");
     check(VecNorm(r_, NORM_2, &st[k].residual), "VecNorm");
+    check(VecNorm(rhs_column, NORM_2, &bnorm), "VecNorm");
     from_vec(column, *x[k]);
     check(MatDenseRestoreColumnVecRead(rhs_two_, k, &rhs_column), "MatDenseRestoreColumnVecRead");
     check(MatDenseRestoreColumnVecRead(x_two_, k, &column), "MatDenseRestoreColumnVecRead");
     if (!std::isfinite(st[k].residual))
       throw SolveError(std::string("the ") + what[k] + " solve failed: residual " + std::to_string(st[k].residual));
+    if (st[k].residual > tolerance_ * bnorm) {
+      // An approximate factor (MUMPS's block low-rank compression, a shifted pivot): CG from
+      // its solution, as from any warm start.
+      const SolveStats more = solve(*rhs[k], *x[k], what[k]);
+      st[k] = {more.iterations + 1, more.residual};
+      continue;
+    }
     st[k].iterations = 1;  // one application of the factor
     count_solve(1);
   }
