@@ -106,6 +106,7 @@ class PetscResistanceSolver : public ResistanceSolver {
     ++lag_.assembly_solves;
   }
   void apply_lag(const SolverLag& lag);
+  PetscReal residual_norm(Vec x, Vec b);  // |b − R x|, the residual left in r_
   // KSPSolve of R x_ = b_ from the warm start x (or from zero); the iterations and the final
   // residual norm into `its` and `residual`.
   KSPConvergedReason krylov_solve(const std::vector<double>& x, PetscInt& its, PetscReal& residual);

@@ -405,6 +405,14 @@ void PetscResistanceSolver::end_assembly() {
   ++lag_.since_factor;
 }
 
+PetscReal PetscResistanceSolver::residual_norm(Vec x, Vec b) {
+  PetscReal norm;
+  check(MatMult(A_, x, r_), "MatMult");
+  check(VecAYPX(r_, -1.0, b), "VecAYPX");
+  check(VecNorm(r_, NORM_2, &norm), "VecNorm");
+  return norm;
+}
+
 KSPConvergedReason PetscResistanceSolver::krylov_solve(const std::vector<double>& x, PetscInt& its,
                                                       PetscReal& residual) {
   PetscReal bnorm = 0, rnorm = 0;
@@ -412,9 +420,7 @@ KSPConvergedReason PetscResistanceSolver::krylov_solve(const std::vector<double>
   bool warm = !direct_ && x.size() >= static_cast<std::size_t>(3 * n_) && bnorm > 0;
   if (warm) {
     to_vec(x, x_);
-    check(MatMult(A_, x_, r_), "MatMult");
-    check(VecAYPX(r_, -1.0, b_), "VecAYPX");
-    check(VecNorm(r_, NORM_2, &rnorm), "VecNorm");
+    rnorm = residual_norm(x_, b_);
     // Not from a start worse than none (|b − R x| > |b|, e.g. a right-hand side much smaller
     // than the last one), which would cost relative accuracy.
     warm = rnorm <= bnorm;
@@ -503,9 +509,7 @@ std::pair<SolveStats, SolveStats> PetscResistanceSolver::solve_two(const std::ve
     PetscReal bnorm;
     check(MatDenseGetColumnVecRead(x_two_, k, &column), "MatDenseGetColumnVecRead");
     check(MatDenseGetColumnVecRead(rhs_two_, k, &rhs_column), "MatDenseGetColumnVecRead");
-    check(MatMult(A_, column, r_), "MatMult");
-    check(VecAYPX(r_, -1.0, rhs_column), "VecAYPX");
-    check(VecNorm(r_, NORM_2, &st[k].residual), "VecNorm");
+    st[k].residual = residual_norm(column, rhs_column);
     check(VecNorm(rhs_column, NORM_2, &bnorm), "VecNorm");
     from_vec(column, *x[k]);
     check(MatDenseRestoreColumnVecRead(rhs_two_, k, &rhs_column), "MatDenseRestoreColumnVecRead");
