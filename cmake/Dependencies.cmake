@@ -66,3 +66,20 @@ if(THICKEN_TESTS)
     thicken_missing("GoogleTest" "libgtest-dev")
   endif()
 endif()
+
+# MUMPS's own C interface, to factorise across ranks in thicken's ordering (src/solver/
+# mumps_cholesky.cpp). Optional: without it MUMPS is reached through PETSc's interface only.
+# Debian: libmumps-dev (petsc-dev depends on it); cluster: the MUMPS that PETSc was built with
+# (PETSC_DIR/PETSC_ARCH, on CMAKE_PREFIX_PATH above).
+find_path(MUMPS_INCLUDE_DIR dmumps_c.h)
+find_library(DMUMPS_LIBRARY dmumps)
+find_library(MUMPS_COMMON_LIBRARY mumps_common)
+add_library(thicken::mumps INTERFACE IMPORTED)
+if(MUMPS_INCLUDE_DIR AND DMUMPS_LIBRARY AND MUMPS_COMMON_LIBRARY)
+  target_include_directories(thicken::mumps INTERFACE ${MUMPS_INCLUDE_DIR})
+  target_link_libraries(thicken::mumps INTERFACE ${DMUMPS_LIBRARY} ${MUMPS_COMMON_LIBRARY})
+  target_compile_definitions(thicken::mumps INTERFACE THICKEN_HAVE_MUMPS)
+else()
+  message(STATUS "thicken: MUMPS's C interface (dmumps_c.h, libdmumps) not found: across ranks "
+    "MUMPS is used through PETSc, in its own ordering (apt-get install libmumps-dev)")
+endif()

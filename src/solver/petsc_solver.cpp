@@ -1,50 +1,14 @@
 #include "thicken/petsc_solver.hpp"
+#include "petsc_check.hpp"
+#include "thicken/mumps_cholesky.hpp"
+#include "thicken/ordering.hpp"
 #include "thicken/stages.hpp"
-#include <metis.h>
 #include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <string>
 
 namespace thicken {
-
-namespace {
-
-// PETSc errors inside the solver become exceptions carrying PETSc's code.
-void check(PetscErrorCode ierr, const char* where) {
-  if (ierr) throw SolveError(std::string("PETSc error ") + std::to_string(ierr) + " in " + where);
-}
-
-// A fill-reducing order of the particles (the new position of each), for a factorisation
-// that takes the matrix's own order (PETSc's Cholesky of SBAIJ): METIS nested dissection of
-// the pair graph, deterministic for a given pattern (so a restart orders alike).
-std::vector<PetscInt> nested_dissection(int n, const std::vector<PairIndex>& pattern) {
-  std::vector<PetscInt> position(n);
-  for (int i = 0; i < n; ++i) position[i] = i;
-  if (n < 3 || pattern.empty()) return position;
-  std::vector<std::vector<idx_t>> adjacent(n);
-  for (const auto& [i, j] : pattern) {
-    adjacent[i].push_back(j);
-    adjacent[j].push_back(i);
-  }
-  std::vector<idx_t> xadj(1, 0), adjncy;
-  for (auto& a : adjacent) {
-    std::sort(a.begin(), a.end());
-    adjncy.insert(adjncy.end(), a.begin(), std::unique(a.begin(), a.end()));
-    xadj.push_back(static_cast<idx_t>(adjncy.size()));
-  }
-  idx_t vertices = n;
-  idx_t options[METIS_NOPTIONS];
-  METIS_SetDefaultOptions(options);
-  options[METIS_OPTION_SEED] = 1;
-  std::vector<idx_t> perm(n), iperm(n);
-  if (METIS_NodeND(&vertices, xadj.data(), adjncy.data(), nullptr, options, perm.data(), iperm.data()) != METIS_OK)
-    throw SolveError("METIS could not order the resistance matrix");
-  for (int i = 0; i < n; ++i) position[i] = static_cast<PetscInt>(iperm[i]);
-  return position;
-}
-
-}  // namespace
 
 // The first 3n entries of `in` (this rank's particles; ghost entries follow them), block i at
 // local row position_[i].
@@ -96,12 +60,24 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   check(KSPSetTolerances(ksp_, 1e-7, 1e-30, 1e300, 500), "KSPSetTolerances");
   check(KSPSetFromOptions(ksp_), "KSPSetFromOptions");
   check(KSPGetTolerances(ksp_, &rtol_, nullptr, nullptr, nullptr), "KSPGetTolerances");
-  PetscBool factor_pc = PETSC_FALSE;
-  check(PetscObjectTypeCompareAny((PetscObject)pc, &factor_pc, PCCHOLESKY, PCLU, ""), "PetscObjectTypeCompareAny");
+  // Across ranks MUMPS is called directly, to factorise in our nested-dissection order (its
+  // own, AMF, costs ~30 % more flops), unless the options name a preconditioner or a
+  // factorisation package: -pc_factor_mat_solver_type mumps is PETSc's interface, where the
+  // -mat_mumps_* options apply.
+  PetscBool pc_given = PETSC_FALSE, package_given = PETSC_FALSE;
+  check(PetscOptionsHasName(nullptr, nullptr, "-pc_type", &pc_given), "PetscOptionsHasName");
+  check(PetscOptionsHasName(nullptr, nullptr, "-pc_factor_mat_solver_type", &package_given), "PetscOptionsHasName");
+  if (!petsc_factor && !pc_given && !package_given && mumps_cholesky_available()) {
+    mumps_ = std::make_unique<MumpsCholesky>(comm_);
+    use_mumps_cholesky(pc, mumps_.get());
+  }
+  PetscBool factor_pc = mumps_ ? PETSC_TRUE : PETSC_FALSE;
+  if (!mumps_)
+    check(PetscObjectTypeCompareAny((PetscObject)pc, &factor_pc, PCCHOLESKY, PCLU, ""), "PetscObjectTypeCompareAny");
   factor_pc_ = factor_pc;
   MatSolverType solver_type = nullptr;
-  if (factor_pc) check(PCFactorGetMatSolverType(pc, &solver_type), "PCFactorGetMatSolverType");
-  const bool mumps = solver_type && std::strcmp(solver_type, MATSOLVERMUMPS) == 0;
+  if (factor_pc && !mumps_) check(PCFactorGetMatSolverType(pc, &solver_type), "PCFactorGetMatSolverType");
+  const bool mumps = mumps_ || (solver_type && std::strcmp(solver_type, MATSOLVERMUMPS) == 0);
   if (factor_cost_ <= 0) {
     // A factorisation against one CG iteration (triangular solves + product), measured
     // (docs/performance.md): 9–15 for PETSc's on one rank (14 at N = 10³ and 4·10⁴), 6–8 for MUMPS.
@@ -155,6 +131,7 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   MatDestroy(&rhs_two_);
   MatDestroy(&x_two_);
   n_ = n;
+  if (mumps_) mumps_->forget_pattern();
   // Block nonzeros per block row of this rank, in the diagonal (owned columns) and off-diagonal
   // parts: upper triangle only for SBAIJ, both triangles otherwise.
   std::vector<PetscInt> d_upper(n, 1), o_upper(n, 0), d_full(n, 1), o_full(n, 0);
@@ -218,7 +195,8 @@ void PetscResistanceSolver::begin_assembly(int n, const std::vector<std::int64_t
                                            const std::vector<PairIndex>& pattern, bool pattern_changed) {
   if (pattern_changed || n != n_ || !A_) {
     if (reorder_) {  // one rank: rows in a fill-reducing order
-      position_ = nested_dissection(n, pattern);
+      const std::vector<int> order = nested_dissection(n, pattern);
+      position_.assign(order.begin(), order.end());
       rows_ = position_;
     } else {
       position_.clear();
@@ -472,7 +450,8 @@ SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vec
   if (reason < 0)
     throw SolveError(std::string("the ") + what + " solve failed: KSP reason " +
                      KSPConvergedReasons[reason] + " after " + std::to_string(its) +
-                     " iterations, residual " + std::to_string(st.residual));
+                     " iterations, residual " + std::to_string(st.residual) +
+                     (mumps_ && !mumps_->failure().empty() ? ": " + mumps_->failure() : ""));
   from_vec(x_, x);
   return st;
 }
@@ -500,7 +479,8 @@ std::pair<SolveStats, SolveStats> PetscResistanceSolver::solve_two(const std::ve
   check(PCGetFailedReason(pc, &failed), "PCGetFailedReason");
   if (failed != PC_NOERROR)
     throw SolveError(std::string("the factorisation for the ") + what1 + " and " + what2 +
-                     " solves failed: " + PCFailedReasons[failed]);
+                     " solves failed: " + PCFailedReasons[failed] +
+                     (mumps_ && !mumps_->failure().empty() ? ": " + mumps_->failure() : ""));
   check(PCMatApply(pc, rhs_two_, x_two_), "PCMatApply");
   SolveStats st[2];
   Vec rhs_column;

@@ -1,0 +1,361 @@
+#include "thicken/mumps_cholesky.hpp"
+#include "petsc_check.hpp"
+#include "thicken/ordering.hpp"
+#include <algorithm>
+#include <exception>
+#include <utility>
+#include <vector>
+#ifdef THICKEN_HAVE_MUMPS
+#include <dmumps_c.h>
+#endif
+
+namespace thicken {
+
+#ifdef THICKEN_HAVE_MUMPS
+
+namespace {
+
+// MUMPS's control and information arrays are documented 1-based.
+constexpr int kInit = -1, kEnd = -2, kAnalyse = 1, kFactorise = 2, kSolve = 3;
+int& icntl(DMUMPS_STRUC_C& id, int k) { return id.icntl[k - 1]; }
+int infog(const DMUMPS_STRUC_C& id, int k) { return id.infog[k - 1]; }
+
+// INFOG(1) codes of a workspace estimate that was too small (MUMPS users' guide, section
+// "Error diagnostics"): the factorisation is retried with a larger ICNTL(14).
+bool workspace_error(int code) { return code == -8 || code == -9 || code == -14 || code == -15 || code == -17 || code == -20; }
+
+std::string mumps_error(const char* phase, const DMUMPS_STRUC_C& id) {
+  const int code = infog(id, 1);
+  std::string what = std::string("MUMPS ") + phase + " failed with INFOG(1) = " + std::to_string(code) +
+                     ", INFOG(2) = " + std::to_string(infog(id, 2));
+  if (code == -10) what += " (the resistance matrix is not positive definite: a NaN or a negative drag)";
+  else if (workspace_error(code) || code == -13) what += " (out of memory)";
+  return what;
+}
+
+}  // namespace
+
+struct MumpsCholesky::State {
+  MPI_Comm comm = MPI_COMM_NULL;
+  int rank = 0;
+  DMUMPS_STRUC_C id{};
+  bool analysed = false, factored = false;
+  std::string failure;
+  // This rank's entries on and above the diagonal, 1-based global indices (MUMPS's ICNTL(18) = 3).
+  std::vector<MUMPS_INT> irn, jcn, perm;  // perm: the host's PERM_IN
+  std::vector<double> a;
+  VecScatter scatter = nullptr;  // this rank's part of a vector to the host's whole copy
+  Vec host = nullptr;
+  std::vector<double> columns;  // the host's right-hand sides, then solutions, column by column
+
+  void call(int job) {
+    id.job = job;
+    dmumps_c(&id);
+  }
+  // Reads A's rows into irn/jcn (with_pattern) and a; false if A has another pattern.
+  bool read_entries(Mat A, bool with_pattern);
+  std::string analyse(Mat A);
+  std::string factorise();
+  void to_host(Vec v, double* column);
+  void from_host(const double* column, Vec v);
+  void solve_columns(int count);
+};
+
+bool MumpsCholesky::State::read_entries(Mat A, bool with_pattern) {
+  PetscInt first, last;
+  check(MatGetOwnershipRange(A, &first, &last), "MatGetOwnershipRange");
+  if (with_pattern) {
+    irn.clear();
+    jcn.clear();
+    a.clear();
+  }
+  std::size_t k = 0;
+  check(MatGetRowUpperTriangular(A), "MatGetRowUpperTriangular");  // SBAIJ hands out its rows
+  for (PetscInt r = first; r < last; ++r) {
+    PetscInt nc;
+    const PetscInt* cols;
+    const PetscScalar* vals;
+    check(MatGetRow(A, r, &nc, &cols, &vals), "MatGetRow");
+    for (PetscInt e = 0; e < nc; ++e) {
+      if (cols[e] < r) continue;  // symmetric: MUMPS takes one triangle (and would sum both)
+      if (with_pattern) {
+        irn.push_back(static_cast<MUMPS_INT>(r + 1));
+        jcn.push_back(static_cast<MUMPS_INT>(cols[e] + 1));
+        a.push_back(vals[e]);
+      } else if (k < irn.size() && jcn[k] == cols[e] + 1 && irn[k] == r + 1) {
+        a[k++] = vals[e];
+      } else {
+        k = irn.size() + 1;  // another pattern
+      }
+    }
+    check(MatRestoreRow(A, r, &nc, &cols, &vals), "MatRestoreRow");
+  }
+  check(MatRestoreRowUpperTriangular(A), "MatRestoreRowUpperTriangular");
+  int same = with_pattern || k == irn.size() ? 1 : 0;
+  MPI_Allreduce(MPI_IN_PLACE, &same, 1, MPI_INT, MPI_MIN, comm);
+  return same == 1;
+}
+
+std::string MumpsCholesky::State::analyse(Mat A) {
+  read_entries(A, true);
+  PetscInt rows, cols;
+  check(MatGetSize(A, &rows, &cols), "MatGetSize");
+  // The block graph (particles and their pairs; unknowns 3p, 3p+1, 3p+2 are particle p), to the
+  // host, which orders it and expands the order to the unknowns. Row 3p holds all of particle
+  // p's blocks above the diagonal, each as three consecutive entries.
+  std::vector<int> edges;
+  for (std::size_t k = 0; k < irn.size(); ++k) {
+    if ((irn[k] - 1) % 3 != 0) continue;
+    const int p = (irn[k] - 1) / 3, q = (jcn[k] - 1) / 3;
+    if (p != q && (edges.empty() || edges[edges.size() - 2] != p || edges.back() != q)) {
+      edges.push_back(p);
+      edges.push_back(q);
+    }
+  }
+  int size = 1, count = static_cast<int>(edges.size());
+  MPI_Comm_size(comm, &size);
+  std::vector<int> counts(rank == 0 ? size : 0), offsets;
+  MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm);
+  std::vector<int> all;
+  if (rank == 0) {
+    offsets.assign(size, 0);
+    for (int r = 1; r < size; ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
+    all.resize(offsets.back() + counts.back());
+  }
+  MPI_Gatherv(edges.data(), count, MPI_INT, all.data(), counts.data(), offsets.data(), MPI_INT, 0, comm);
+  std::string failed;
+  if (rank == 0) {
+    try {
+      std::vector<PairIndex> pattern;
+      pattern.reserve(all.size() / 2);
+      for (std::size_t k = 0; k + 1 < all.size(); k += 2) pattern.emplace_back(all[k], all[k + 1]);
+      const std::vector<int> position = nested_dissection(static_cast<int>(rows / 3), pattern);
+      perm.resize(rows);  // PERM_IN(i): the (1-based) step at which unknown i is eliminated
+      for (PetscInt i = 0; i < rows; ++i) perm[i] = 3 * position[i / 3] + i % 3 + 1;
+    } catch (const std::exception& e) {
+      failed = e.what();
+    }
+  }
+  int ok = failed.empty() ? 1 : 0;
+  MPI_Bcast(&ok, 1, MPI_INT, 0, comm);
+  if (!ok) return failed.empty() ? "the nested-dissection ordering failed on the host rank" : failed;
+
+  id.n = static_cast<MUMPS_INT>(rows);
+  icntl(id, 18) = 3;  // distributed assembled matrix
+  icntl(id, 7) = 1;   // the ordering in PERM_IN
+  icntl(id, 28) = 1;  // sequential analysis (on the host)
+  id.nnz_loc = static_cast<MUMPS_INT8>(irn.size());
+  id.irn_loc = irn.data();
+  id.jcn_loc = jcn.data();
+  id.a_loc = a.data();
+  id.perm_in = rank == 0 ? perm.data() : nullptr;
+  call(kAnalyse);
+  if (infog(id, 1) < 0) return mumps_error("analysis", id);
+
+  VecScatterDestroy(&scatter);
+  VecDestroy(&host);
+  Vec v;
+  check(MatCreateVecs(A, nullptr, &v), "MatCreateVecs");
+  check(VecScatterCreateToZero(v, &scatter, &host), "VecScatterCreateToZero");
+  VecDestroy(&v);
+  analysed = true;
+  return "";
+}
+
+std::string MumpsCholesky::State::factorise() {
+  id.a_loc = a.data();
+  const int workspace = icntl(id, 14);
+  for (int attempt = 0;; ++attempt) {
+    call(kFactorise);
+    if (infog(id, 1) >= 0 || !workspace_error(infog(id, 1)) || attempt == 4) break;
+    icntl(id, 14) = 2 * std::max(icntl(id, 14), 20);  // MUMPS underestimated its workspace
+  }
+  icntl(id, 14) = workspace;
+  if (infog(id, 1) < 0) return mumps_error("factorisation", id);
+  // SYM = 1 does not pivot and factorises an indefinite matrix without complaint: its negative
+  // pivots (INFOG(12), counted at the root too with ICNTL(13) = 1) say it is not R_FU.
+  if (infog(id, 12) > 0)
+    return "the resistance matrix is not positive definite (" + std::to_string(infog(id, 12)) +
+           " negative pivots in MUMPS's factorisation: a NaN or a negative drag)";
+  return "";
+}
+
+void MumpsCholesky::State::to_host(Vec v, double* column) {
+  check(VecScatterBegin(scatter, v, host, INSERT_VALUES, SCATTER_FORWARD), "VecScatterBegin");
+  check(VecScatterEnd(scatter, v, host, INSERT_VALUES, SCATTER_FORWARD), "VecScatterEnd");
+  if (rank != 0) return;
+  const PetscScalar* h;
+  check(VecGetArrayRead(host, &h), "VecGetArrayRead");
+  std::copy(h, h + id.n, column);
+  check(VecRestoreArrayRead(host, &h), "VecRestoreArrayRead");
+}
+
+void MumpsCholesky::State::from_host(const double* column, Vec v) {
+  if (rank == 0) {
+    PetscScalar* h;
+    check(VecGetArray(host, &h), "VecGetArray");
+    std::copy(column, column + id.n, h);
+    check(VecRestoreArray(host, &h), "VecRestoreArray");
+  }
+  check(VecScatterBegin(scatter, host, v, INSERT_VALUES, SCATTER_REVERSE), "VecScatterBegin");
+  check(VecScatterEnd(scatter, host, v, INSERT_VALUES, SCATTER_REVERSE), "VecScatterEnd");
+}
+
+void MumpsCholesky::State::solve_columns(int count) {
+  id.nrhs = count;
+  id.lrhs = id.n;
+  id.rhs = rank == 0 ? columns.data() : nullptr;
+  icntl(id, 20) = 0;  // dense right-hand sides on the host
+  icntl(id, 21) = 0;  // solutions on the host, in place of the right-hand sides
+  call(kSolve);
+  if (infog(id, 1) < 0) throw SolveError(mumps_error("solve", id));
+}
+
+MumpsCholesky::MumpsCholesky(MPI_Comm comm) : s_(std::make_unique<State>()) {
+  MPI_Comm_dup(comm, &s_->comm);
+  MPI_Comm_rank(s_->comm, &s_->rank);
+  s_->id.comm_fortran = static_cast<MUMPS_INT>(MPI_Comm_c2f(s_->comm));
+  s_->id.sym = 1;  // symmetric positive definite: no pivoting
+  s_->id.par = 1;  // the host works too
+  s_->call(kInit);
+  if (infog(s_->id, 1) < 0) throw SolveError(mumps_error("initialisation", s_->id));
+  for (int k : {1, 2, 3}) icntl(s_->id, k) = -1;  // no output: failures are reported by thicken
+  icntl(s_->id, 4) = 0;
+  icntl(s_->id, 13) = 1;  // the root node on one rank, not ScaLAPACK: its pivots are counted too
+}
+
+MumpsCholesky::~MumpsCholesky() {
+  s_->call(kEnd);
+  VecScatterDestroy(&s_->scatter);
+  VecDestroy(&s_->host);
+  MPI_Comm_free(&s_->comm);
+}
+
+void MumpsCholesky::forget_pattern() { s_->analysed = s_->factored = false; }
+
+std::string MumpsCholesky::factor(Mat A) {
+  State& s = *s_;
+  s.factored = false;
+  s.failure.clear();
+  if (!s.analysed || !s.read_entries(A, false)) s.failure = s.analyse(A);
+  if (s.failure.empty()) s.failure = s.factorise();
+  s.factored = s.failure.empty();
+  return s.failure;
+}
+
+void MumpsCholesky::solve(Vec b, Vec x) {
+  State& s = *s_;
+  if (!s.factored) {
+    check(VecSetInf(x), "VecSetInf");
+    return;
+  }
+  s.columns.resize(s.rank == 0 ? s.id.n : 0);
+  s.to_host(b, s.columns.data());
+  s.solve_columns(1);
+  s.from_host(s.columns.data(), x);
+}
+
+void MumpsCholesky::solve(Mat B, Mat X) {
+  State& s = *s_;
+  PetscInt count;
+  check(MatGetSize(B, nullptr, &count), "MatGetSize");
+  Vec v;
+  if (!s.factored) {
+    for (PetscInt k = 0; k < count; ++k) {
+      check(MatDenseGetColumnVecWrite(X, k, &v), "MatDenseGetColumnVecWrite");
+      check(VecSetInf(v), "VecSetInf");
+      check(MatDenseRestoreColumnVecWrite(X, k, &v), "MatDenseRestoreColumnVecWrite");
+    }
+    return;
+  }
+  const std::size_t n = s.id.n;
+  s.columns.resize(s.rank == 0 ? n * count : 0);
+  for (PetscInt k = 0; k < count; ++k) {
+    check(MatDenseGetColumnVecRead(B, k, &v), "MatDenseGetColumnVecRead");
+    s.to_host(v, s.columns.data() + (s.rank == 0 ? k * n : 0));
+    check(MatDenseRestoreColumnVecRead(B, k, &v), "MatDenseRestoreColumnVecRead");
+  }
+  s.solve_columns(static_cast<int>(count));
+  for (PetscInt k = 0; k < count; ++k) {
+    check(MatDenseGetColumnVecWrite(X, k, &v), "MatDenseGetColumnVecWrite");
+    s.from_host(s.columns.data() + (s.rank == 0 ? k * n : 0), v);
+    check(MatDenseRestoreColumnVecWrite(X, k, &v), "MatDenseRestoreColumnVecWrite");
+  }
+}
+
+const std::string& MumpsCholesky::failure() const { return s_->failure; }
+int MumpsCholesky::ordering_used() const { return infog(s_->id, 7); }
+double MumpsCholesky::factor_flops() const { return s_->id.rinfog[2]; }
+
+bool mumps_cholesky_available() { return true; }
+
+#else  // built without dmumps_c.h: the MUMPS that PETSc links is reached through PETSc only
+
+struct MumpsCholesky::State {
+  std::string failure;
+};
+namespace {
+[[noreturn]] void unavailable() { throw SolveError("this thicken was built without MUMPS's headers (dmumps_c.h)"); }
+}  // namespace
+MumpsCholesky::MumpsCholesky(MPI_Comm) { unavailable(); }
+MumpsCholesky::~MumpsCholesky() = default;
+void MumpsCholesky::forget_pattern() {}
+std::string MumpsCholesky::factor(Mat) { unavailable(); }
+void MumpsCholesky::solve(Vec, Vec) { unavailable(); }
+void MumpsCholesky::solve(Mat, Mat) { unavailable(); }
+const std::string& MumpsCholesky::failure() const { return s_->failure; }
+int MumpsCholesky::ordering_used() const { return 0; }
+double MumpsCholesky::factor_flops() const { return 0; }
+bool mumps_cholesky_available() { return false; }
+
+#endif
+
+namespace {
+
+// PETSc calls these from C: an exception becomes a PETSc error carrying its message.
+template <class F>
+PetscErrorCode guarded(F&& f) {
+  try {
+    f();
+    return 0;
+  } catch (const std::exception& e) {
+    return PetscError(PETSC_COMM_SELF, __LINE__, "MumpsCholesky", __FILE__, PETSC_ERR_LIB, PETSC_ERROR_INITIAL,
+                      "%s", e.what());
+  }
+}
+
+MumpsCholesky* context(PC pc) {
+  MumpsCholesky* f = nullptr;
+  check(PCShellGetContext(pc, &f), "PCShellGetContext");
+  return f;
+}
+
+PetscErrorCode set_up(PC pc) {
+  return guarded([&] {
+    Mat A, P;
+    check(PCGetOperators(pc, &A, &P), "PCGetOperators");
+    const bool ok = context(pc)->factor(P).empty();
+    check(PCSetFailedReason(pc, ok ? PC_NOERROR : PC_FACTOR_NUMERIC_ZEROPIVOT), "PCSetFailedReason");
+  });
+}
+
+PetscErrorCode apply(PC pc, Vec b, Vec x) {
+  return guarded([&] { context(pc)->solve(b, x); });
+}
+
+PetscErrorCode apply_columns(PC pc, Mat B, Mat X) {
+  return guarded([&] { context(pc)->solve(B, X); });
+}
+
+}  // namespace
+
+void use_mumps_cholesky(PC pc, MumpsCholesky* f) {
+  check(PCSetType(pc, PCSHELL), "PCSetType");
+  check(PCShellSetContext(pc, f), "PCShellSetContext");
+  check(PCShellSetName(pc, "MUMPS Cholesky in thicken's nested-dissection order"), "PCShellSetName");
+  check(PCShellSetSetUp(pc, set_up), "PCShellSetSetUp");
+  check(PCShellSetApply(pc, apply), "PCShellSetApply");
+  check(PCShellSetMatApply(pc, apply_columns), "PCShellSetMatApply");
+}
+
+}  // namespace thicken

@@ -1,0 +1,267 @@
+// MUMPS called directly in thicken's nested-dissection order (solver/mumps_cholesky.cpp), under
+// mpiexec -n 1, 2 and 4: the factor solves an SPD block matrix to round-off in the ordering we
+// pass, two columns in one pass equal two solves, a changed pattern is analysed afresh, an
+// indefinite matrix fails with its reason, and across ranks the resistance solver uses it by
+// default and reports its failures.
+#include "thicken/drag.hpp"
+#include "thicken/lubrication.hpp"
+#include "thicken/mumps_cholesky.hpp"
+#include "thicken/petsc_solver.hpp"
+#include <gtest/gtest.h>
+#include <cmath>
+#include <string>
+
+using namespace thicken;
+
+namespace {
+
+int world_size() {
+  int n = 1;
+  MPI_Comm_size(PETSC_COMM_WORLD, &n);
+  return n;
+}
+
+int world_rank() {
+  int r = 0;
+  MPI_Comm_rank(PETSC_COMM_WORLD, &r);
+  return r;
+}
+
+// An m × m lattice of particles (3 unknowns each, numbered row by row and split into
+// contiguous ranges over the ranks): every lattice bond (and with `diagonals` every diagonal
+// bond) couples its two particles by [K −K; −K K] with K symmetric positive definite and
+// varying, and each particle has its own positive drag `drag` · diag(1, 2, 0.5).
+Mat lattice(int m, bool diagonals, double drag = 1.0) {
+  const int particles = m * m, size = world_size(), rank = world_rank();
+  const int first = particles * rank / size, last = particles * (rank + 1) / size;
+  Mat A;
+  MatCreateSBAIJ(PETSC_COMM_WORLD, 3, 3 * (last - first), 3 * (last - first), PETSC_DETERMINE, PETSC_DETERMINE, 9,
+                 nullptr, 9, nullptr, &A);
+  MatSetOption(A, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE);
+  auto add_block = [&](PetscInt p, PetscInt q, const double* k, double sign) {
+    double v[9];
+    for (int e = 0; e < 9; ++e) v[e] = sign * k[e];
+    MatSetValuesBlocked(A, 1, &p, 1, &q, v, ADD_VALUES);
+  };
+  for (PetscInt p = first; p < last; ++p) {
+    const double d[9] = {drag, 0, 0, 0, 2 * drag, 0, 0, 0, 0.5 * drag};
+    add_block(p, p, d, 1);
+    const int x = p % m, y = p / m;
+    std::vector<PetscInt> neighbours;
+    if (x + 1 < m) neighbours.push_back(p + 1);
+    if (y + 1 < m) neighbours.push_back(p + m);
+    if (diagonals && x + 1 < m && y + 1 < m) neighbours.push_back(p + m + 1);
+    for (PetscInt q : neighbours) {
+      const double s = 1.0 + 0.5 * std::sin(0.7 * p + 0.3 * q), c = 0.2 * std::cos(0.1 * p);
+      const double k[9] = {10 * s, c, 0, c, 3 * s, 0.1, 0, 0.1, s};
+      add_block(p, p, k, 1);
+      add_block(p, q, k, -1);  // upper triangle (p < q); q's diagonal below, by its owner
+    }
+    // Bonds from lower-numbered particles add to p's diagonal block too.
+    std::vector<PetscInt> lower;
+    if (x > 0) lower.push_back(p - 1);
+    if (y > 0) lower.push_back(p - m);
+    if (diagonals && x > 0 && y > 0) lower.push_back(p - m - 1);
+    for (PetscInt q : lower) {
+      const double s = 1.0 + 0.5 * std::sin(0.7 * q + 0.3 * p), c = 0.2 * std::cos(0.1 * q);
+      const double k[9] = {10 * s, c, 0, c, 3 * s, 0.1, 0, 0.1, s};
+      add_block(p, p, k, 1);
+    }
+  }
+  MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY);
+  MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY);
+  return A;
+}
+
+void fill(Vec b, double phase) {
+  PetscInt first, last;
+  VecGetOwnershipRange(b, &first, &last);
+  for (PetscInt i = first; i < last; ++i) VecSetValue(b, i, std::sin(phase + 0.37 * i) + 0.1, INSERT_VALUES);
+  VecAssemblyBegin(b);
+  VecAssemblyEnd(b);
+}
+
+// |b − A x| / |b|.
+double relative_residual(Mat A, Vec b, Vec x) {
+  Vec r;
+  VecDuplicate(b, &r);
+  MatMult(A, x, r);
+  VecAYPX(r, -1.0, b);
+  PetscReal rn, bn;
+  VecNorm(r, NORM_2, &rn);
+  VecNorm(b, NORM_2, &bn);
+  VecDestroy(&r);
+  return rn / bn;
+}
+
+}  // namespace
+
+TEST(MumpsCholesky, SolvesToRoundOffInTheOrderingPassed) {
+  if (!mumps_cholesky_available()) GTEST_SKIP() << "built without MUMPS's C interface";
+  Mat A = lattice(20, false);
+  MumpsCholesky f(PETSC_COMM_WORLD);
+  ASSERT_EQ(f.factor(A), "");
+  EXPECT_EQ(f.ordering_used(), 1);  // PERM_IN, not one of MUMPS's own
+  EXPECT_GT(f.factor_flops(), 0);
+  Vec b, x;
+  MatCreateVecs(A, &x, &b);
+  fill(b, 0.0);
+  f.solve(b, x);
+  EXPECT_LT(relative_residual(A, b, x), 1e-13);
+  VecDestroy(&b);
+  VecDestroy(&x);
+  MatDestroy(&A);
+}
+
+TEST(MumpsCholesky, TwoColumnsInOnePassEqualTwoSolves) {
+  if (!mumps_cholesky_available()) GTEST_SKIP() << "built without MUMPS's C interface";
+  Mat A = lattice(12, true);
+  MumpsCholesky f(PETSC_COMM_WORLD);
+  ASSERT_EQ(f.factor(A), "");
+  PetscInt local;
+  MatGetLocalSize(A, &local, nullptr);
+  Mat B, X;
+  MatCreateDense(PETSC_COMM_WORLD, local, PETSC_DECIDE, PETSC_DETERMINE, 2, nullptr, &B);
+  MatDuplicate(B, MAT_DO_NOT_COPY_VALUES, &X);
+  for (PetscInt k = 0; k < 2; ++k) {
+    Vec column;
+    MatDenseGetColumnVecWrite(B, k, &column);
+    fill(column, 1.0 + k);
+    MatDenseRestoreColumnVecWrite(B, k, &column);
+  }
+  f.solve(B, X);
+  Vec b, x, single;
+  MatCreateVecs(A, &x, &b);
+  VecDuplicate(x, &single);
+  for (PetscInt k = 0; k < 2; ++k) {
+    fill(b, 1.0 + k);
+    f.solve(b, single);
+    Vec column;
+    MatDenseGetColumnVecRead(X, k, &column);
+    VecCopy(column, x);
+    MatDenseRestoreColumnVecRead(X, k, &column);
+    EXPECT_LT(relative_residual(A, b, x), 1e-13) << "column " << k;
+    VecAXPY(x, -1.0, single);
+    PetscReal difference, scale;
+    VecNorm(x, NORM_2, &difference);
+    VecNorm(single, NORM_2, &scale);
+    EXPECT_LT(difference, 1e-14 * scale) << "column " << k;
+  }
+  VecDestroy(&b);
+  VecDestroy(&x);
+  VecDestroy(&single);
+  MatDestroy(&B);
+  MatDestroy(&X);
+  MatDestroy(&A);
+}
+
+TEST(MumpsCholesky, AChangedPatternIsAnalysedAfresh) {
+  if (!mumps_cholesky_available()) GTEST_SKIP() << "built without MUMPS's C interface";
+  MumpsCholesky f(PETSC_COMM_WORLD);
+  Mat A = lattice(10, false);
+  ASSERT_EQ(f.factor(A), "");
+  // Same pattern, new values: the old analysis serves.
+  Mat scaled = lattice(10, false, 3.0);
+  ASSERT_EQ(f.factor(scaled), "");
+  // Diagonal bonds: more entries, which the next factor() must notice without being told.
+  Mat denser = lattice(10, true);
+  ASSERT_EQ(f.factor(denser), "");
+  Vec b, x;
+  MatCreateVecs(A, &x, &b);
+  fill(b, 2.0);
+  f.solve(b, x);
+  EXPECT_LT(relative_residual(denser, b, x), 1e-13);
+  EXPECT_GT(relative_residual(A, b, x), 1e-3);  // it is not the first matrix's solution
+  VecDestroy(&b);
+  VecDestroy(&x);
+  MatDestroy(&A);
+  MatDestroy(&scaled);
+  MatDestroy(&denser);
+}
+
+TEST(MumpsCholesky, AMatrixThatIsNotPositiveDefiniteFailsWithItsReason) {
+  if (!mumps_cholesky_available()) GTEST_SKIP() << "built without MUMPS's C interface";
+  Mat A = lattice(8, false, -50.0);  // a negative drag larger than the bonds
+  MumpsCholesky f(PETSC_COMM_WORLD);
+  const std::string failure = f.factor(A);
+  EXPECT_NE(failure.find("not positive definite"), std::string::npos) << failure;
+  EXPECT_EQ(f.failure(), failure);
+  Vec b, x;
+  MatCreateVecs(A, &x, &b);
+  fill(b, 0.0);
+  f.solve(b, x);  // no factor: Inf, which stops any Krylov solve
+  PetscReal norm;
+  VecNorm(x, NORM_2, &norm);
+  EXPECT_FALSE(std::isfinite(norm));
+  VecDestroy(&b);
+  VecDestroy(&x);
+  MatDestroy(&A);
+}
+
+namespace {
+
+// A chain of 4 particles per rank along the ranks, lubricated pairs between neighbours
+// (local indices: own particles 0–3, then the left and right ghosts), with drag `drag`.
+void assemble_chain(PetscResistanceSolver& solver, double drag) {
+  const int size = world_size(), rank = world_rank(), n = 4;
+  std::vector<std::int64_t> rows;
+  for (int k = 0; k < n; ++k) rows.push_back(n * rank + k);
+  std::vector<PairIndex> pattern;
+  std::vector<std::pair<std::int64_t, std::int64_t>> global;  // each pair's global particles
+  for (int k = 0; k + 1 < n; ++k) pattern.emplace_back(k, k + 1);
+  if (rank > 0) {
+    rows.push_back(n * rank - 1);
+    pattern.emplace_back(0, static_cast<int>(rows.size()) - 1);
+  }
+  if (rank + 1 < size) {
+    rows.push_back(n * rank + n);
+    pattern.emplace_back(n - 1, static_cast<int>(rows.size()) - 1);
+  }
+  solver.begin_assembly(n, rows, pattern, true);
+  for (int k = 0; k < n; ++k) solver.add_self(k, drag * drag_translation(1.0), drag * drag_rotation(1.0));
+  for (std::size_t p = 0; p < pattern.size(); ++p) {
+    auto [i, j] = pattern[p];
+    // The lower global particle first, so that both ranks holding a pair add the same block.
+    if (rows[i] > rows[j]) std::swap(i, j);
+    const double g = static_cast<double>(rows[i]);
+    const double h = 0.02 * (1.0 + 0.5 * std::sin(0.9 * g));
+    const Vec2 nrm(std::cos(0.4 * g), std::sin(0.4 * g));
+    solver.add_pair(static_cast<int>(p), i, j, lubrication_pair(1.0, 1.0, nrm, h, LubricationParams{}).R_FU);
+  }
+  solver.end_assembly();
+}
+
+}  // namespace
+
+TEST(MumpsCholesky, TheResistanceSolverUsesItAcrossRanksAndReportsItsFailures) {
+  PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
+  PC pc;
+  KSPGetPC(solver.ksp(), &pc);
+  PetscBool shell = PETSC_FALSE;
+  PetscObjectTypeCompare((PetscObject)pc, PCSHELL, &shell);
+  EXPECT_EQ(shell == PETSC_TRUE, world_size() > 1 && mumps_cholesky_available());
+
+  assemble_chain(solver, 1.0);
+  std::vector<double> b(12), x, Rx;
+  for (int k = 0; k < 12; ++k) b[k] = std::cos(0.5 * k + world_rank());
+  const SolveStats st = solver.solve(b, x, "chain");
+  EXPECT_LE(st.iterations, 2);  // a fresh exact factor (a second for round-off at 10⁻¹²)
+  solver.multiply(x, Rx);
+  double r = 0, bn = 0;
+  for (int k = 0; k < 12; ++k) {
+    r += (Rx[k] - b[k]) * (Rx[k] - b[k]);
+    bn += b[k] * b[k];
+  }
+  MPI_Allreduce(MPI_IN_PLACE, &r, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+  MPI_Allreduce(MPI_IN_PLACE, &bn, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+  EXPECT_LT(std::sqrt(r / bn), 1e-12);
+
+  if (!shell) return;
+  assemble_chain(solver, -100.0);  // a negative drag: not positive definite
+  try {
+    solver.solve(b, x, "chain");
+    ADD_FAILURE() << "the solve of an indefinite matrix did not fail";
+  } catch (const SolveError& e) {
+    EXPECT_NE(std::string(e.what()).find("not positive definite"), std::string::npos) << e.what();
+  }
+}
