@@ -38,8 +38,10 @@ class PetscResistanceSolver : public ResistanceSolver {
  public:
   // pc_lag: refactorise every pc_lag assemblies, or 0 for the adaptive lag, which counts a
   // factorisation as factor_cost CG iterations (-pc_lag_factor_cost; 0: 14 for PETSc's
-  // factorisation, 5 for MUMPS).
-  PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost = 0);
+  // factorisation, 5 for MUMPS). particles: the system's size, which picks the default
+  // factorisation on one rank (PETSc's below kMumpsFromParticles, MUMPS from there on).
+  PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost = 0, long particles = 0);
+  static constexpr long kMumpsFromParticles = 20000;  // measured crossover: between 10⁴ and 4·10⁴
   ~PetscResistanceSolver() override;
   PetscResistanceSolver(const PetscResistanceSolver&) = delete;
   PetscResistanceSolver& operator=(const PetscResistanceSolver&) = delete;

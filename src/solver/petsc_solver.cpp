@@ -32,15 +32,16 @@ void PetscResistanceSolver::from_vec(Vec v, std::vector<double>& out) const {
   check(VecRestoreArrayRead(v, &a), "VecRestoreArrayRead");
 }
 
-PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost)
+PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost, long particles)
     : comm_(comm), pc_lag_(pc_lag < 0 ? 0 : pc_lag), factor_cost_(factor_cost) {
   int size = 1;
   MPI_Comm_size(comm_, &size);
-  // Defaults measured with `thicken bench` (docs/performance.md): on one rank PETSc's own
-  // Cholesky of SBAIJ storage in nested-dissection order (at N = 10³ 2.8× faster than on AIJ
-  // with AMD, at 10⁴–4·10⁴ as fast as MUMPS or faster, with less memory); across ranks MUMPS.
-  const bool petsc_factor = size == 1;
-  reorder_ = petsc_factor;
+  // Defaults measured with `thicken bench` (docs/performance.md): on one rank below
+  // kMumpsFromParticles PETSc's own Cholesky of SBAIJ storage in nested-dissection order (at
+  // N = 10³ 2.8× faster than on AIJ with AMD, at 3·10³ 2.4× and at 10⁴ 1.1× faster than MUMPS);
+  // above it and across ranks MUMPS in the same order (at 4·10⁴ 1.1×, at 10⁵ 1.2× faster than
+  // PETSc's on one rank).
+  const bool petsc_factor = size == 1 && (particles < kMumpsFromParticles || !mumps_cholesky_available());
   check(KSPCreate(comm_, &ksp_), "KSPCreate");
   check(KSPSetType(ksp_, KSPCG), "KSPSetType");
   PC pc;
@@ -71,6 +72,7 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
     mumps_ = std::make_unique<MumpsCholesky>(comm_);
     use_mumps_cholesky(pc, mumps_.get());
   }
+  reorder_ = size == 1 && !mumps_;  // MUMPS takes the order as PERM_IN
   PetscBool factor_pc = mumps_ ? PETSC_TRUE : PETSC_FALSE;
   if (!mumps_)
     check(PetscObjectTypeCompareAny((PetscObject)pc, &factor_pc, PCCHOLESKY, PCLU, ""), "PetscObjectTypeCompareAny");

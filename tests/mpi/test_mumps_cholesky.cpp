@@ -265,3 +265,22 @@ TEST(MumpsCholesky, TheResistanceSolverUsesItAcrossRanksAndReportsItsFailures) {
     EXPECT_NE(std::string(e.what()).find("not positive definite"), std::string::npos) << e.what();
   }
 }
+
+// On one rank the system's size picks the factorisation: PETSc's below kMumpsFromParticles,
+// MUMPS in our order from there on (measured crossover, docs/performance.md); naming a package
+// keeps PETSc's interface to it.
+TEST(MumpsCholesky, OneRankTakesItForLargeSystemsOnly) {
+  auto pc_type = [](long particles) {
+    PetscResistanceSolver solver(PETSC_COMM_SELF, 0, 0, particles);
+    PC pc;
+    KSPGetPC(solver.ksp(), &pc);
+    PCType type;
+    PCGetType(pc, &type);
+    return std::string(type);
+  };
+  EXPECT_EQ(pc_type(PetscResistanceSolver::kMumpsFromParticles - 1), PCCHOLESKY);
+  EXPECT_EQ(pc_type(PetscResistanceSolver::kMumpsFromParticles), mumps_cholesky_available() ? PCSHELL : PCCHOLESKY);
+  PetscOptionsSetValue(nullptr, "-pc_factor_mat_solver_type", "petsc");
+  EXPECT_EQ(pc_type(PetscResistanceSolver::kMumpsFromParticles), PCCHOLESKY);
+  PetscOptionsClearValue(nullptr, "-pc_factor_mat_solver_type");
+}
