@@ -2,7 +2,8 @@
 // eliminates in thicken's order: METIS nested dissection of the particles' pair graph (the
 // 3×3 block graph), each particle's three unknowns kept together. PETSc's MUMPS interface
 // passes no ordering for a Cholesky factorisation, and MUMPS built without METIS or Scotch (as
-// Debian's is) orders with AMF, whose factors cost ~30 % more flops (docs/performance.md).
+// Debian's is) orders with PORD or AMF, whose factors cost 19–22 % more flops at N = 10⁴
+// (docs/performance.md).
 // MUMPS takes the matrix distributed as this rank's rows; the analysis (ordering and symbolic
 // factorisation) runs once per nonzero pattern; right-hand sides and solutions pass through the
 // host rank.

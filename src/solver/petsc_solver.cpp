@@ -61,8 +61,8 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   check(KSPSetTolerances(ksp_, 1e-7, 1e-30, 1e300, 500), "KSPSetTolerances");
   check(KSPSetFromOptions(ksp_), "KSPSetFromOptions");
   check(KSPGetTolerances(ksp_, &rtol_, nullptr, nullptr, nullptr), "KSPGetTolerances");
-  // Across ranks MUMPS is called directly, to factorise in our nested-dissection order (its
-  // own, AMF, costs ~30 % more flops), unless the options name a preconditioner or a
+  // MUMPS is called directly, to factorise in our nested-dissection order (its own, PORD or
+  // AMF without METIS, cost 19–22 % more flops), unless the options name a preconditioner or a
   // factorisation package: -pc_factor_mat_solver_type mumps is PETSc's interface, where the
   // -mat_mumps_* options apply.
   PetscBool pc_given = PETSC_FALSE, package_given = PETSC_FALSE;
