@@ -6,6 +6,7 @@
 #include "thicken/packing.hpp"
 #include "thicken/petsc_solver.hpp"
 #include "thicken/spatial_domain.hpp"
+#include "mpi_world.hpp"
 #include <gtest/gtest.h>
 #include <petscsys.h>
 #include <cmath>
@@ -15,19 +16,10 @@
 
 using namespace thicken;
 
+using thicken_test::root;
+using thicken_test::world_size;
+
 namespace {
-
-int world_size() {
-  int n = 1;
-  MPI_Comm_size(PETSC_COMM_WORLD, &n);
-  return n;
-}
-
-bool root() {
-  int r = 0;
-  MPI_Comm_rank(PETSC_COMM_WORLD, &r);
-  return r == 0;
-}
 
 State packed(const Params& prm, int N, double phi, unsigned seed, double strain) {
   Params q = prm;

@@ -7,25 +7,17 @@
 #include "thicken/lubrication.hpp"
 #include "thicken/mumps_cholesky.hpp"
 #include "thicken/petsc_solver.hpp"
+#include "mpi_world.hpp"
 #include <gtest/gtest.h>
 #include <cmath>
 #include <string>
 
 using namespace thicken;
 
+using thicken_test::world_rank;
+using thicken_test::world_size;
+
 namespace {
-
-int world_size() {
-  int n = 1;
-  MPI_Comm_size(PETSC_COMM_WORLD, &n);
-  return n;
-}
-
-int world_rank() {
-  int r = 0;
-  MPI_Comm_rank(PETSC_COMM_WORLD, &r);
-  return r;
-}
 
 // An m × m lattice of particles (3 unknowns each, numbered row by row and split into
 // contiguous ranges over the ranks): every lattice bond (and with `diagonals` every diagonal
