@@ -1,12 +1,11 @@
 // The resistance problem on PETSc: R_FU as a sparse symmetric matrix with block size 3 (SBAIJ),
 // solved with KSP. Defaults: CG preconditioned by a sparse Cholesky factorisation (PETSc's
-// own on one rank, the particles numbered by nested dissection; MUMPS across ranks, called
-// directly in the same order), reused
+// own on one rank, the particles numbered by nested dissection; MUMPS across ranks and for
+// large systems, called directly in the same order), reused
 // while that pays (adaptive -pc_lag 0) or every -pc_lag assemblies (a failed lagged solve is
 // refactorised and retried). Every -ksp_*, -pc_* and -mat_type option overrides them. The nonzero pattern (and so the symbolic
 // factorisation) is kept while the pair list is unchanged.
 #pragma once
-#include "thicken/mumps_cholesky.hpp"
 #include "thicken/resistance_solver.hpp"
 #include <petscksp.h>
 #include <algorithm>
@@ -15,6 +14,8 @@
 #include <optional>
 
 namespace thicken {
+
+class MumpsCholesky;
 
 // The preconditioner's lag, for checkpoints: assemblies since the last factorisation and,
 // when the next assembly is to reuse that factor, the matrix it was computed from (CSR of
@@ -92,7 +93,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   Vec b_ = nullptr, x_ = nullptr, r_ = nullptr, d_ = nullptr;  // rhs, solution, residual, correction
   Mat rhs_two_ = nullptr, x_two_ = nullptr;  // two right-hand sides and solutions (dense columns)
   KSP ksp_ = nullptr;
-  std::unique_ptr<MumpsCholesky> mumps_;  // across ranks by default: the preconditioner's factor
+  std::unique_ptr<MumpsCholesky> mumps_;  // the preconditioner's factor, when MUMPS is called directly
   Mat factored_ = nullptr;  // copy of the matrix of the current factor (pc_lag > 1)
   std::optional<SolverLag> pending_lag_;
   // One rank (SBAIJ): blocks are added straight into PETSc's value array, at slots found once
