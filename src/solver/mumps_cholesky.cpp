@@ -1,5 +1,6 @@
 #include "thicken/mumps_cholesky.hpp"
 #include "petsc_check.hpp"
+#include "thicken/options.hpp"
 #include "thicken/ordering.hpp"
 #include <algorithm>
 #include <exception>
@@ -47,6 +48,7 @@ struct MumpsCholesky::State {
   VecScatter scatter = nullptr;  // this rank's part of a vector to the host's whole copy
   Vec host = nullptr;
   std::vector<double> columns;  // the host's right-hand sides, then solutions, column by column
+  int mumps_ordering = 0;       // ICNTL(7) from -mat_mumps_icntl_7; 0: ours, as PERM_IN
 
   void call(int job) {
     id.job = job;
@@ -54,6 +56,8 @@ struct MumpsCholesky::State {
   }
   // Reads A's rows into irn/jcn (with_pattern) and a; false if A has another pattern.
   bool read_entries(Mat A, bool with_pattern);
+  void apply_options();
+  std::string order_on_host(PetscInt rows);
   std::string analyse(Mat A);
   std::string factorise();
   void to_host(Vec v, double* column);
@@ -96,10 +100,8 @@ bool MumpsCholesky::State::read_entries(Mat A, bool with_pattern) {
   return same == 1;
 }
 
-std::string MumpsCholesky::State::analyse(Mat A) {
-  read_entries(A, true);
-  PetscInt rows, cols;
-  check(MatGetSize(A, &rows, &cols), "MatGetSize");
+// PERM_IN on the host from irn/jcn of every rank.
+std::string MumpsCholesky::State::order_on_host(PetscInt rows) {
   // The block graph (particles and their pairs; unknowns 3p, 3p+1, 3p+2 are particle p), to the
   // host, which orders it and expands the order to the unknowns. Row 3p holds all of particle
   // p's blocks above the diagonal, each as three consecutive entries.
@@ -139,16 +141,26 @@ std::string MumpsCholesky::State::analyse(Mat A) {
   int ok = failed.empty() ? 1 : 0;
   MPI_Bcast(&ok, 1, MPI_INT, 0, comm);
   if (!ok) return failed.empty() ? "the nested-dissection ordering failed on the host rank" : failed;
+  return "";
+}
 
+std::string MumpsCholesky::State::analyse(Mat A) {
+  read_entries(A, true);
+  PetscInt rows, cols;
+  check(MatGetSize(A, &rows, &cols), "MatGetSize");
+  if (mumps_ordering == 0) {
+    const std::string failed = order_on_host(rows);
+    if (!failed.empty()) return failed;
+  }
   id.n = static_cast<MUMPS_INT>(rows);
   icntl(id, 18) = 3;  // distributed assembled matrix
-  icntl(id, 7) = 1;   // the ordering in PERM_IN
+  icntl(id, 7) = mumps_ordering == 0 ? 1 : mumps_ordering;  // 1: the ordering in PERM_IN
   icntl(id, 28) = 1;  // sequential analysis (on the host)
   id.nnz_loc = static_cast<MUMPS_INT8>(irn.size());
   id.irn_loc = irn.data();
   id.jcn_loc = jcn.data();
   id.a_loc = a.data();
-  id.perm_in = rank == 0 ? perm.data() : nullptr;
+  id.perm_in = rank == 0 && mumps_ordering == 0 ? perm.data() : nullptr;
   call(kAnalyse);
   if (infog(id, 1) < 0) return mumps_error("analysis", id);
 
@@ -222,6 +234,41 @@ MumpsCholesky::MumpsCholesky(MPI_Comm comm) : s_(std::make_unique<State>()) {
   for (int k : {1, 2, 3}) icntl(s_->id, k) = -1;  // no output: failures are reported by thicken
   icntl(s_->id, 4) = 0;
   icntl(s_->id, 13) = 1;  // the root node on one rank, not ScaLAPACK: its pivots are counted too
+  try {
+    s_->apply_options();
+  } catch (...) {  // no destructor runs for a constructor that throws
+    s_->call(kEnd);
+    MPI_Comm_free(&s_->comm);
+    throw;
+  }
+}
+
+// The -mat_mumps_icntl_<k> and -mat_mumps_cntl_<k> options of PETSc's interface apply here too,
+// except those that fix how this interface hands MUMPS the matrix, the right-hand sides and the
+// solutions. -mat_mumps_icntl_7 picks one of MUMPS's orderings instead of ours.
+void MumpsCholesky::State::apply_options() {
+  for (int k = 1; k <= 60; ++k) {
+    const std::string name = "-mat_mumps_icntl_" + std::to_string(k);
+    PetscInt value;
+    PetscBool given = PETSC_FALSE;
+    check(PetscOptionsGetInt(nullptr, nullptr, name.c_str(), &value, &given), "PetscOptionsGetInt");
+    if (!given) continue;
+    if (k == 18 || k == 20 || k == 21 || k == 28)
+      throw OptionError("option " + name + " is fixed by thicken's direct MUMPS interface (distributed matrix, "
+                        "right-hand sides and solutions on the host, sequential analysis); give "
+                        "-pc_factor_mat_solver_type mumps to use PETSc's interface, where it applies");
+    if (k == 7) mumps_ordering = value == 1 ? 0 : static_cast<int>(value);  // 1: PERM_IN, ours
+    else icntl(id, k) = static_cast<int>(value);
+  }
+  for (int k = 1; k <= 15; ++k) {
+    const std::string name = "-mat_mumps_cntl_" + std::to_string(k);
+    PetscReal value;
+    PetscBool given = PETSC_FALSE;
+    check(PetscOptionsGetReal(nullptr, nullptr, name.c_str(), &value, &given), "PetscOptionsGetReal");
+    if (given) id.cntl[k - 1] = value;
+  }
+  if (icntl(id, 4) > 0)
+    for (int k : {1, 2, 3}) icntl(id, k) = 6;  // MUMPS's diagnostics to standard output, as PETSc does
 }
 
 MumpsCholesky::~MumpsCholesky() {

@@ -63,8 +63,8 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   check(KSPGetTolerances(ksp_, &rtol_, nullptr, nullptr, nullptr), "KSPGetTolerances");
   // MUMPS is called directly, to factorise in our nested-dissection order (its own, PORD or
   // AMF without METIS, cost 19–22 % more flops), unless the options name a preconditioner or a
-  // factorisation package: -pc_factor_mat_solver_type mumps is PETSc's interface, where the
-  // -mat_mumps_* options apply.
+  // factorisation package (-pc_factor_mat_solver_type mumps is PETSc's interface). The
+  // -mat_mumps_* options apply to both.
   PetscBool pc_given = PETSC_FALSE, package_given = PETSC_FALSE;
   check(PetscOptionsHasName(nullptr, nullptr, "-pc_type", &pc_given), "PetscOptionsHasName");
   check(PetscOptionsHasName(nullptr, nullptr, "-pc_factor_mat_solver_type", &package_given), "PetscOptionsHasName");

@@ -1,10 +1,12 @@
 // MUMPS called directly in thicken's nested-dissection order (solver/mumps_cholesky.cpp), under
 // mpiexec -n 1, 2 and 4: the factor solves an SPD block matrix to round-off in the ordering we
 // pass, two columns in one pass equal two solves, a changed pattern is analysed afresh, an
-// indefinite matrix fails with its reason, and across ranks the resistance solver uses it by
-// default and reports its failures.
+// indefinite matrix fails with its reason, PETSc's -mat_mumps_* options apply (those the
+// interface fixes are refused), and the resistance solver uses it by default across ranks and
+// for large systems on one, and reports its failures.
 #include "thicken/drag.hpp"
 #include "thicken/lubrication.hpp"
+#include "thicken/options.hpp"
 #include "thicken/mumps_cholesky.hpp"
 #include "thicken/petsc_solver.hpp"
 #include "mpi_world.hpp"
@@ -86,6 +88,18 @@ double relative_residual(Mat A, Vec b, Vec x) {
   return rn / bn;
 }
 
+// Solves A x = b (b filled with `phase`) with f's factor; |b − A x| / |b|.
+double solve_residual(MumpsCholesky& f, Mat A, double phase) {
+  Vec b, x;
+  MatCreateVecs(A, &x, &b);
+  fill(b, phase);
+  f.solve(b, x);
+  const double r = relative_residual(A, b, x);
+  VecDestroy(&b);
+  VecDestroy(&x);
+  return r;
+}
+
 }  // namespace
 
 TEST(MumpsCholesky, SolvesToRoundOffInTheOrderingPassed) {
@@ -95,13 +109,7 @@ TEST(MumpsCholesky, SolvesToRoundOffInTheOrderingPassed) {
   ASSERT_EQ(f.factor(A), "");
   EXPECT_EQ(f.ordering_used(), 1);  // PERM_IN, not one of MUMPS's own
   EXPECT_GT(f.factor_flops(), 0);
-  Vec b, x;
-  MatCreateVecs(A, &x, &b);
-  fill(b, 0.0);
-  f.solve(b, x);
-  EXPECT_LT(relative_residual(A, b, x), 1e-13);
-  VecDestroy(&b);
-  VecDestroy(&x);
+  EXPECT_LT(solve_residual(f, A, 0.0), 1e-13);
   MatDestroy(&A);
 }
 
@@ -275,4 +283,31 @@ TEST(MumpsCholesky, OneRankTakesItForLargeSystemsOnly) {
   PetscOptionsSetValue(nullptr, "-pc_factor_mat_solver_type", "petsc");
   EXPECT_EQ(pc_type(PetscResistanceSolver::kMumpsFromParticles), PCCHOLESKY);
   PetscOptionsClearValue(nullptr, "-pc_factor_mat_solver_type");
+}
+
+// PETSc's -mat_mumps_* options apply to the direct interface too: -mat_mumps_icntl_7 picks one of
+// MUMPS's own orderings; those that fix how the interface hands MUMPS its data are refused.
+TEST(MumpsCholesky, MumpsOptionsApplyAndThoseItFixesAreRefused) {
+  if (!mumps_cholesky_available()) GTEST_SKIP() << "built without MUMPS's C interface";
+  Mat A = lattice(10, false);
+  PetscOptionsSetValue(nullptr, "-mat_mumps_icntl_7", "2");  // AMF
+  PetscOptionsSetValue(nullptr, "-mat_mumps_icntl_14", "40");
+  {
+    MumpsCholesky f(PETSC_COMM_WORLD);
+    ASSERT_EQ(f.factor(A), "");
+    EXPECT_EQ(f.ordering_used(), 2);
+    EXPECT_LT(solve_residual(f, A, 0.5), 1e-13);
+  }
+  PetscOptionsClearValue(nullptr, "-mat_mumps_icntl_7");
+  PetscOptionsClearValue(nullptr, "-mat_mumps_icntl_14");
+  PetscOptionsSetValue(nullptr, "-mat_mumps_icntl_20", "10");
+  try {
+    MumpsCholesky f(PETSC_COMM_WORLD);
+    ADD_FAILURE() << "-mat_mumps_icntl_20 was accepted";
+  } catch (const OptionError& e) {
+    EXPECT_NE(std::string(e.what()).find("-mat_mumps_icntl_20"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("-pc_factor_mat_solver_type mumps"), std::string::npos) << e.what();
+  }
+  PetscOptionsClearValue(nullptr, "-mat_mumps_icntl_20");
+  MatDestroy(&A);
 }
