@@ -24,6 +24,10 @@ std::vector<int> nested_dissection(int n, const std::vector<PairIndex>& pattern)
   idx_t options[METIS_NOPTIONS];
   METIS_SetDefaultOptions(options);
   options[METIS_OPTION_SEED] = 1;
+  // The best of 4 separators at each level: at N = 4·10⁴ 14 % fewer factor flops than METIS's
+  // default single one (2.11·10⁹ against 2.44·10⁹), for 0.4 s instead of 0.16 s per new pattern
+  // (a few per thousand steps); no change at N = 10³ (docs/performance.md).
+  options[METIS_OPTION_NSEPS] = 4;
   std::vector<idx_t> perm(n), iperm(n);
   if (METIS_NodeND(&vertices, xadj.data(), adjncy.data(), nullptr, options, perm.data(), iperm.data()) != METIS_OK)
     throw SolveError("METIS could not order the resistance matrix");

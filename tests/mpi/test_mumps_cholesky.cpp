@@ -7,6 +7,7 @@
 #include "thicken/drag.hpp"
 #include "thicken/lubrication.hpp"
 #include "thicken/options.hpp"
+#include "thicken/ordering.hpp"
 #include "thicken/mumps_cholesky.hpp"
 #include "thicken/petsc_solver.hpp"
 #include "mpi_world.hpp"
@@ -310,4 +311,36 @@ TEST(MumpsCholesky, MumpsOptionsApplyAndThoseItFixesAreRefused) {
   }
   PetscOptionsClearValue(nullptr, "-mat_mumps_icntl_20");
   MatDestroy(&A);
+}
+
+// The order we pass is a permutation of the particles and repeats for the same pattern, so that
+// a restart factorises alike. (Whether it beats MUMPS's own is a benchmark, not a test: on the
+// disordered pair graphs of a packing it costs 19–22 % fewer flops at N = 10⁴, on a regular
+// 60 × 60 lattice with diagonal bonds AMF's costs 20 % fewer; docs/performance.md.)
+TEST(MumpsCholesky, OurOrderIsAPermutationAndDeterministic) {
+  const int m = 60;
+  std::vector<PairIndex> bonds;
+  for (int p = 0; p < m * m; ++p) {
+    if (p % m + 1 < m) bonds.emplace_back(p, p + 1);
+    if (p + m < m * m) bonds.emplace_back(p, p + m);
+  }
+  const std::vector<int> order = nested_dissection(m * m, bonds);
+  std::vector<int> sorted = order;
+  std::sort(sorted.begin(), sorted.end());
+  for (int p = 0; p < m * m; ++p) ASSERT_EQ(sorted[p], p);
+  EXPECT_EQ(nested_dissection(m * m, bonds), order);
+  // Nested dissection numbers the top separator last: the last m particles of the m × m
+  // square lattice lie on a thin line across its middle (an identity or random order would not).
+  std::vector<int> at(m * m);
+  for (int p = 0; p < m * m; ++p) at[order[p]] = p;
+  bool separator = false;
+  for (int across : {0, 1}) {  // the line's direction: 0 along columns (x fixed), 1 along rows
+    int lo = m, hi = -1, along_lo = m, along_hi = -1;
+    for (int k = m * m - m; k < m * m; ++k) {
+      const int c = across == 0 ? at[k] % m : at[k] / m, d = across == 0 ? at[k] / m : at[k] % m;
+      lo = std::min(lo, c), hi = std::max(hi, c), along_lo = std::min(along_lo, d), along_hi = std::max(along_hi, d);
+    }
+    separator = separator || (hi - lo <= m / 4 && lo >= m / 4 && hi <= 3 * m / 4 && along_hi - along_lo >= m / 2);
+  }
+  EXPECT_TRUE(separator) << "the last-numbered particles are not a separator across the lattice";
 }
