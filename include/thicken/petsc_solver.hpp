@@ -42,7 +42,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   // factorisation, 5 for MUMPS). particles: the system's size, which picks the default
   // factorisation on one rank (PETSc's below kMumpsFromParticles, MUMPS from there on).
   PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost = 0, long particles = 0);
-  static constexpr long kMumpsFromParticles = 20000;  // measured crossover: between 10⁴ and 4·10⁴
+  static constexpr long kMumpsFromParticles = 30000;  // measured crossover (docs/performance.md)
   ~PetscResistanceSolver() override;
   PetscResistanceSolver(const PetscResistanceSolver&) = delete;
   PetscResistanceSolver& operator=(const PetscResistanceSolver&) = delete;

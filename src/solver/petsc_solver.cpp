@@ -38,9 +38,9 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   MPI_Comm_size(comm_, &size);
   // Defaults measured with `thicken bench` (docs/performance.md): on one rank below
   // kMumpsFromParticles PETSc's own Cholesky of SBAIJ storage in nested-dissection order (at
-  // N = 10³ 2.8× faster than on AIJ with AMD, at 3·10³ 2.4× and at 10⁴ 1.1× faster than MUMPS);
-  // above it and across ranks MUMPS in the same order (at 4·10⁴ 1.1×, at 10⁵ 1.2× faster than
-  // PETSc's on one rank).
+  // N = 10³ 2.8× faster than on AIJ with AMD, at 3·10³ 2.4×, at 10⁴ 1.1×, at 2·10⁴ 1.07× faster
+  // than MUMPS, with less memory; equal at 3·10⁴); from there on and across ranks MUMPS in the
+  // same order (at 4·10⁴ 1.03×, at 10⁵ 1.23× faster than PETSc's on one rank).
   const bool petsc_factor = size == 1 && (particles < kMumpsFromParticles || !mumps_cholesky_available());
   check(KSPCreate(comm_, &ksp_), "KSPCreate");
   check(KSPSetType(ksp_, KSPCG), "KSPSetType");
