@@ -176,13 +176,12 @@ std::string MumpsCholesky::State::analyse(Mat A) {
 
 std::string MumpsCholesky::State::factorise() {
   id.a_loc = a.data();
-  const int workspace = icntl(id, 14);
   for (int attempt = 0;; ++attempt) {
     call(kFactorise);
     if (infog(id, 1) >= 0 || !workspace_error(infog(id, 1)) || attempt == 4) break;
-    icntl(id, 14) = 2 * std::max(icntl(id, 14), 20);  // MUMPS underestimated its workspace
+    // MUMPS underestimated its workspace: more relaxation, kept for the factorisations after.
+    icntl(id, 14) = 2 * std::max(icntl(id, 14), 20);
   }
-  icntl(id, 14) = workspace;
   if (infog(id, 1) < 0) return mumps_error("factorisation", id);
   // SYM = 1 does not pivot and factorises an indefinite matrix without complaint: its negative
   // pivots (INFOG(12), counted at the root too with ICNTL(13) = 1) say it is not R_FU.
