@@ -50,6 +50,7 @@ struct BenchResult {
   double per_step = 0, cpu_per_step = 0, steps_per_strain = 0, its_per_solve = 0, kb_per_particle = 0;
   double stage[kStageCount] = {0};  // seconds per step
   std::size_t pairs = 0, contacts = 0;
+  std::string solver;  // PetscResistanceSolver::description()
 };
 
 // Times b.steps steps of the state of p on the ranks of comm (after the warm-up strain).
@@ -92,6 +93,7 @@ BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bo
   getrusage(RUSAGE_SELF, &ru);
   r.kb_per_particle = domain.sum(double(ru.ru_maxrss)) / r.N;  // all ranks' peak memory per particle
   r.pairs = static_cast<std::size_t>(domain.sum(double(s.pairs.pairs().size())));
+  r.solver = solver.description();
   r.contacts = static_cast<std::size_t>(domain.sum(double(dyn.begin_step(s).forces.contacts.size())));
   return r;
 }
@@ -100,6 +102,7 @@ void print_result(const Params& p, const BenchOptions& b, const BenchResult& r) 
   std::printf("bench: N = %d, phi = %.4f, stress = %g, mu_r = %g, ranks = %d, steps = %d, "
               "pairs held = %zu, contacts held = %zu (pairs across slabs counted on both sides)\n",
               r.N, p.phi, p.stress, p.mu_r, r.ranks, static_cast<int>(b.steps), r.pairs, r.contacts);
+  std::printf("  solver             %s\n", r.solver.c_str());
   std::printf("  time per step      %10.4f ms (CPU %.4f ms)\n", 1e3 * r.per_step, 1e3 * r.cpu_per_step);
   std::printf("  steps per strain   %10.0f\n", r.steps_per_strain);
   std::printf("  time per strain    %10.2f s\n", r.per_step * r.steps_per_strain);

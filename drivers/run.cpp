@@ -254,6 +254,7 @@ int command_run() {
                     ? ("sin4 texture, " + std::string(to_string(p.friction_rule)) + " rule").c_str()
                     : format_number(p.mu_r).c_str(),
                 p.strain, p.output.c_str());
+  if (root) std::printf("  solver: %s\n", solver.description().c_str());
   const double imbalance = domain.imbalance(s.particles);  // collective
   if (root && size > 1)
     std::printf("  %d ranks: %s, %.0f%% above the mean particle count at most, %d ghosts on rank 0\n", size,

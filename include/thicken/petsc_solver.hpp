@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <string>
 
 namespace thicken {
 
@@ -62,6 +63,9 @@ class PetscResistanceSolver : public ResistanceSolver {
   void set_relative_tolerance(double rtol) override;
 
   KSP ksp() const { return ksp_; }
+  // The Krylov method and factorisation in use, e.g. "cg + MUMPS Cholesky in thicken's
+  // nested-dissection order, adaptive lag" (for benchmark and run reports).
+  std::string description() const;
   long factorisations() const { return factorisations_; }  // numeric factorisations so far
 
   SolverLag lag_state() const;

@@ -511,6 +511,29 @@ std::pair<SolveStats, SolveStats> PetscResistanceSolver::solve_two(const std::ve
   return {st[0], st[1]};
 }
 
+std::string PetscResistanceSolver::description() const {
+  KSPType ksp_type;
+  check(KSPGetType(ksp_, &ksp_type), "KSPGetType");
+  PC pc;
+  check(KSPGetPC(ksp_, &pc), "KSPGetPC");
+  std::string pc_name;
+  if (mumps_) {
+    pc_name = "MUMPS Cholesky in thicken's nested-dissection order";
+  } else {
+    PCType pc_type;
+    check(PCGetType(pc, &pc_type), "PCGetType");
+    pc_name = pc_type;
+    MatSolverType package = nullptr;
+    if (factor_pc_) check(PCFactorGetMatSolverType(pc, &package), "PCFactorGetMatSolverType");
+    // PETSc's own factorisation keeps the matrix's (nested-dissection) order; the packages reorder.
+    if (package)
+      pc_name += std::string(" (") + package +
+                 (std::strcmp(package, MATSOLVERPETSC) == 0 && reorder_ ? ", nested-dissection order)" : ")");
+  }
+  const std::string lag = direct_ ? "" : pc_lag_ == 0 ? ", adaptive lag" : ", lag " + std::to_string(pc_lag_);
+  return std::string(ksp_type) + " + " + pc_name + lag;
+}
+
 void PetscResistanceSolver::set_relative_tolerance(double rtol) {
   tolerance_ = rtol > 0 ? std::max(rtol, rtol_) : rtol_;
 }

@@ -269,7 +269,7 @@ TEST(MumpsCholesky, TheResistanceSolverUsesItAcrossRanksAndReportsItsFailures) {
 
 // On one rank the system's size picks the factorisation: PETSc's below kMumpsFromParticles,
 // MUMPS in our order from there on (measured crossover, docs/performance.md); naming a package
-// keeps PETSc's interface to it.
+// keeps PETSc's interface to it. description() says which (bench and run print it).
 TEST(MumpsCholesky, OneRankTakesItForLargeSystemsOnly) {
   auto pc_type = [](long particles) {
     PetscResistanceSolver solver(PETSC_COMM_SELF, 0, 0, particles);
@@ -277,12 +277,17 @@ TEST(MumpsCholesky, OneRankTakesItForLargeSystemsOnly) {
     KSPGetPC(solver.ksp(), &pc);
     PCType type;
     PCGetType(pc, &type);
-    return std::string(type);
+    return std::string(type) + ": " + solver.description();
   };
-  EXPECT_EQ(pc_type(PetscResistanceSolver::kMumpsFromParticles - 1), PCCHOLESKY);
-  EXPECT_EQ(pc_type(PetscResistanceSolver::kMumpsFromParticles), mumps_cholesky_available() ? PCSHELL : PCCHOLESKY);
+  const long from = PetscResistanceSolver::kMumpsFromParticles;
+  EXPECT_EQ(pc_type(from - 1), "cholesky: cg + cholesky (petsc, nested-dissection order), adaptive lag");
+  if (mumps_cholesky_available()) {
+    EXPECT_EQ(pc_type(from), "shell: cg + MUMPS Cholesky in thicken's nested-dissection order, adaptive lag");
+  }
   PetscOptionsSetValue(nullptr, "-pc_factor_mat_solver_type", "petsc");
-  EXPECT_EQ(pc_type(PetscResistanceSolver::kMumpsFromParticles), PCCHOLESKY);
+  EXPECT_EQ(pc_type(from), "cholesky: cg + cholesky (petsc, nested-dissection order), adaptive lag");
+  PetscOptionsSetValue(nullptr, "-pc_factor_mat_solver_type", "mumps");
+  EXPECT_EQ(pc_type(from), "cholesky: cg + cholesky (mumps), adaptive lag");  // PETSc's interface
   PetscOptionsClearValue(nullptr, "-pc_factor_mat_solver_type");
 }
 
