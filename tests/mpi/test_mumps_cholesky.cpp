@@ -12,6 +12,8 @@
 #include "thicken/petsc_solver.hpp"
 #include "mpi_world.hpp"
 #include <gtest/gtest.h>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <string>
 
@@ -38,29 +40,21 @@ Mat lattice(int m, bool diagonals, double drag = 1.0) {
     for (int e = 0; e < 9; ++e) v[e] = sign * k[e];
     MatSetValuesBlocked(A, 1, &p, 1, &q, v, ADD_VALUES);
   };
+  // The coupling K of the bond between particles lo < hi.
+  auto bond = [](PetscInt lo, PetscInt hi) {
+    const double s = 1.0 + 0.5 * std::sin(0.7 * lo + 0.3 * hi), c = 0.2 * std::cos(0.1 * lo);
+    return std::array<double, 9>{10 * s, c, 0, c, 3 * s, 0.1, 0, 0.1, s};
+  };
   for (PetscInt p = first; p < last; ++p) {
     const double d[9] = {drag, 0, 0, 0, 2 * drag, 0, 0, 0, 0.5 * drag};
     add_block(p, p, d, 1);
     const int x = p % m, y = p / m;
-    std::vector<PetscInt> neighbours;
-    if (x + 1 < m) neighbours.push_back(p + 1);
-    if (y + 1 < m) neighbours.push_back(p + m);
-    if (diagonals && x + 1 < m && y + 1 < m) neighbours.push_back(p + m + 1);
-    for (PetscInt q : neighbours) {
-      const double s = 1.0 + 0.5 * std::sin(0.7 * p + 0.3 * q), c = 0.2 * std::cos(0.1 * p);
-      const double k[9] = {10 * s, c, 0, c, 3 * s, 0.1, 0, 0.1, s};
-      add_block(p, p, k, 1);
-      add_block(p, q, k, -1);  // upper triangle (p < q); q's diagonal below, by its owner
-    }
-    // Bonds from lower-numbered particles add to p's diagonal block too.
-    std::vector<PetscInt> lower;
-    if (x > 0) lower.push_back(p - 1);
-    if (y > 0) lower.push_back(p - m);
-    if (diagonals && x > 0 && y > 0) lower.push_back(p - m - 1);
-    for (PetscInt q : lower) {
-      const double s = 1.0 + 0.5 * std::sin(0.7 * q + 0.3 * p), c = 0.2 * std::cos(0.1 * q);
-      const double k[9] = {10 * s, c, 0, c, 3 * s, 0.1, 0, 0.1, s};
-      add_block(p, p, k, 1);
+    for (const auto& [dx, dy] : {std::pair{1, 0}, {0, 1}, {1, 1}, {-1, 0}, {0, -1}, {-1, -1}}) {
+      if ((dx != 0 && dy != 0 && !diagonals) || x + dx < 0 || x + dx >= m || y + dy < 0 || y + dy >= m) continue;
+      const PetscInt q = p + dx + m * dy;
+      const auto k = bond(std::min(p, q), std::max(p, q));
+      add_block(p, p, k.data(), 1);                // each particle adds its own diagonal block;
+      if (q > p) add_block(p, q, k.data(), -1);  // the upper triangle holds the coupling
     }
   }
   MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY);
