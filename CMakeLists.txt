@@ -5,14 +5,28 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 if(NOT CMAKE_BUILD_TYPE)
-  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
 option(THICKEN_TESTS "Build the GoogleTest suites" ON)
 option(THICKEN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(THICKEN_FUZZ "Build the libFuzzer targets fuzz/fuzz_*.cpp (clang; see scripts/fuzz)" OFF)
+# -O3 -march=native makes the assembly a third faster than -O2 for x86-64 (docs/performance.md);
+# such a binary may stop with "illegal instruction" on an older CPU than the build machine's.
+option(THICKEN_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+set(THICKEN_BUILD "${CMAKE_BUILD_TYPE}")
+if(THICKEN_NATIVE)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native THICKEN_HAVE_MARCH_NATIVE)
+  if(THICKEN_HAVE_MARCH_NATIVE)
+    add_compile_options(-march=native)
+    string(APPEND THICKEN_BUILD ", -march=native")
+  else()
+    message(STATUS "thicken: ${CMAKE_CXX_COMPILER_ID} does not take -march=native; building for its default target")
+  endif()
+endif()
 if(THICKEN_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
@@ -45,7 +59,7 @@ list(FILTER THICKEN_SOURCES EXCLUDE REGEX "src/domain/pair[^/]*\\.cpp$")
 add_library(thicken_lib STATIC ${THICKEN_SOURCES})
 target_link_libraries(thicken_lib PUBLIC thicken_physics MPI::MPI_CXX PkgConfig::PETSc
                       thicken::hdf5 thicken::metis thicken::mumps PkgConfig::YAML)
-target_compile_definitions(thicken_lib PUBLIC THICKEN_VERSION="${PROJECT_VERSION}"
+target_compile_definitions(thicken_lib PUBLIC THICKEN_VERSION="${PROJECT_VERSION}" THICKEN_BUILD="${THICKEN_BUILD}"
                            THICKEN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 file(GLOB THICKEN_DRIVER_SOURCES CONFIGURE_DEPENDS drivers/*.cpp)

@@ -8,6 +8,7 @@
 namespace thicken {
 
 std::string code_version() { return THICKEN_VERSION; }
+std::string code_build() { return THICKEN_BUILD; }
 
 std::string build_info() {
   std::ostringstream out;
@@ -22,7 +23,7 @@ std::string build_info() {
   PetscGetVersion(petsc, sizeof petsc);
   unsigned maj, min, rel;
   H5get_libversion(&maj, &min, &rel);
-  out << "thicken " << code_version() << "\n"
+  out << "thicken " << code_version() << " (" << code_build() << " build)\n"
       << "MPI ranks: " << size << " (" << mpi << ")\n"
       << "PETSc: " << petsc << "\n"
       << "HDF5: " << maj << "." << min << "." << rel

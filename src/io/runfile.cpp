@@ -202,6 +202,7 @@ void write_parameter_attributes(hid_t g, const Params& prm, int ranks) {
   attr(g, "eta0", kEta0);
   attr(g, "l_z", 1.0);
   attr(g, "code_version", code_version());
+  attr(g, "code_build", code_build());
 }
 
 Params read_parameter_attributes(hid_t g) {

@@ -70,6 +70,12 @@ TEST_F(Cli, UnknownOptionIsNamed) {
   EXPECT_NE(r.output.find("-nosuchoption"), std::string::npos) << r.output;
 }
 
+TEST_F(Cli, InfoNamesTheBuild) {
+  const Result r = run("info");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find(std::string("(") + THICKEN_BUILD + " build)"), std::string::npos) << r.output;
+}
+
 TEST_F(Cli, OutOfRangePhiIsNamedWithItsRangeAndWritesNothing) {
   const Result r = run("run -phi 0.9");
   EXPECT_NE(r.status, 0) << r.output;
@@ -94,6 +100,7 @@ TEST_F(Cli, PackThenRunWritesTheDocumentedLayout) {
     EXPECT_TRUE(h5_has(f, std::string("/timeseries/") + c)) << c;
   for (const char* c : {"id", "position", "radius", "orientation", "velocity", "omega", "contacts/i"})
     EXPECT_TRUE(h5_has(f, std::string("/snapshots/0/") + c)) << c;
+  EXPECT_EQ(thicken_test::h5_text(f, "/parameters", "code_build"), THICKEN_BUILD) << "how the binary was compiled";
   const std::vector<double> strain = h5_read(f, "/timeseries/strain");
   const std::vector<double> stress = h5_read(f, "/timeseries/stress_xy");
   const std::vector<double> rate = h5_read(f, "/timeseries/shear_rate");
