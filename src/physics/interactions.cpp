@@ -57,6 +57,10 @@ void add_isolated_stresslets(const Particles& p, StressletOperator& S) {
 
 void contact_friction(const Params& prm, const Particles& p, int i, int j, const Vec2& n,
                       double* mu_s, double* mu_r) {
+  *mu_s = prm.mu_s;
+  *mu_r = prm.mu_r;
+  // Plain surfaces (most runs): no contact angles (two atan2 per contact, 2 % of a step at N = 10³).
+  if (prm.mu_s_texture == Texture::none && prm.mu_r_texture == Texture::none) return;
   const double ti = contact_angle_i(n, p.psi[i]), tj = contact_angle_j(n, p.psi[j]);
   auto coefficient = [&](Texture t, double mu) {
     if (t == Texture::none) return mu;
