@@ -23,6 +23,11 @@ if(THICKEN_NATIVE)
   if(THICKEN_HAVE_MARCH_NATIVE)
     add_compile_options(-march=native)
     string(APPEND THICKEN_BUILD ", -march=native")
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+      # GCC 12 gives false maybe-uninitialized warnings inside its own avx512fintrin.h when it
+      # compiles Eigen for AVX-512 (hundreds per build, none in thicken's code).
+      add_compile_options(-Wno-maybe-uninitialized)
+    endif()
   else()
     message(STATUS "thicken: ${CMAKE_CXX_COMPILER_ID} does not take -march=native; building for its default target")
   endif()
