@@ -41,7 +41,7 @@ struct Params {
   double strain = 12.0;
   double disp_max = 1e-3;          // max non-affine displacement / gap change per step (a_s)
   double dstrain_max = 1e-3;       // max strain increment per step
-  double pair_skin = 0.1;          // pair list range beyond h_cut (docs/performance.md: 0.1 was fastest at N = 10³–4·10⁴)
+  double pair_skin = 0.1;          // pair list range beyond h_cut (fastest measured, docs/performance.md)
   double dt_max = 1.0;             // upper bound on dt (t0), for nearly arrested states
   double jam_rate = 1e-5;          // |γ̇̃| below this ...
   int jam_steps = 200;             // ... for this many consecutive steps: shear jammed
