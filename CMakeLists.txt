@@ -12,7 +12,8 @@ option(THICKEN_TESTS "Build the GoogleTest suites" ON)
 option(THICKEN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(THICKEN_FUZZ "Build the libFuzzer targets fuzz/fuzz_*.cpp (clang; see scripts/fuzz)" OFF)
 # -O3 -march=native makes the assembly a third faster than -O2 for x86-64 (docs/performance.md);
-# such a binary may stop with "illegal instruction" on an older CPU than the build machine's.
+# such a binary cannot run on an older CPU than the build machine's (drivers/cpu_check.cpp
+# then stops it at start-up, naming what is missing).
 option(THICKEN_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
@@ -69,6 +70,10 @@ target_compile_definitions(thicken_lib PUBLIC THICKEN_VERSION="${PROJECT_VERSION
 
 file(GLOB THICKEN_DRIVER_SOURCES CONFIGURE_DEPENDS drivers/*.cpp)
 add_executable(thicken ${THICKEN_DRIVER_SOURCES})
+if(THICKEN_HAVE_MARCH_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
+  # The start-up check must not itself use what it checks for (the later -march wins).
+  set_source_files_properties(drivers/cpu_check.cpp PROPERTIES COMPILE_OPTIONS "-march=x86-64;-mtune=generic")
+endif()
 target_link_libraries(thicken PRIVATE thicken_lib)
 
 if(THICKEN_TESTS)

@@ -10,6 +10,64 @@ namespace thicken {
 std::string code_version() { return THICKEN_VERSION; }
 std::string code_build() { return THICKEN_BUILD; }
 
+// Constant-initialised (no code runs): the predefined macros of this file's compilation.
+const InstructionSets kBuildInstructionSets = {
+    {"sse4.2", "avx", "avx2", "fma", "bmi2", "avx512f", "avx512dq", "avx512bw", "avx512vl"},
+    {
+#ifdef __SSE4_2__
+        true,
+#else
+        false,
+#endif
+#ifdef __AVX__
+        true,
+#else
+        false,
+#endif
+#ifdef __AVX2__
+        true,
+#else
+        false,
+#endif
+#ifdef __FMA__
+        true,
+#else
+        false,
+#endif
+#ifdef __BMI2__
+        true,
+#else
+        false,
+#endif
+#ifdef __AVX512F__
+        true,
+#else
+        false,
+#endif
+#ifdef __AVX512DQ__
+        true,
+#else
+        false,
+#endif
+#ifdef __AVX512BW__
+        true,
+#else
+        false,
+#endif
+#ifdef __AVX512VL__
+        true,
+#else
+        false,
+#endif
+    }};
+
+std::string used_instruction_sets() {
+  std::string out;
+  for (int k = 0; k < InstructionSets::kCount; ++k)
+    if (kBuildInstructionSets.used[k]) out += (out.empty() ? "" : " ") + std::string(kBuildInstructionSets.names[k]);
+  return out;
+}
+
 std::string build_info() {
   std::ostringstream out;
   int size = 1;
@@ -23,7 +81,9 @@ std::string build_info() {
   PetscGetVersion(petsc, sizeof petsc);
   unsigned maj, min, rel;
   H5get_libversion(&maj, &min, &rel);
+  const std::string sets = used_instruction_sets();
   out << "thicken " << code_version() << " (" << code_build() << " build)\n"
+      << "Instruction sets: " << (sets.empty() ? "generic x86-64" : sets) << "\n"
       << "MPI ranks: " << size << " (" << mpi << ")\n"
       << "PETSc: " << petsc << "\n"
       << "HDF5: " << maj << "." << min << "." << rel

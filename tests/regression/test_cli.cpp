@@ -76,6 +76,29 @@ TEST_F(Cli, InfoNamesTheBuild) {
   EXPECT_NE(r.output.find(std::string("(") + THICKEN_BUILD + " build)"), std::string::npos) << r.output;
 }
 
+// A binary built with -march=native run on a CPU without one of its instruction sets stops at
+// start-up with a message naming it (exit 1) instead of dying of SIGILL. The CPU's lack is
+// pretended (THICKEN_TEST_CPU_LACKS), for the first set the build uses.
+TEST_F(Cli, ABinaryBuiltForAnotherCpuStopsWithAClearMessage) {
+  const Result info = run("info");
+  ASSERT_EQ(info.status, 0) << info.output;
+  const std::string key = "Instruction sets: ";
+  const std::size_t at = info.output.find(key);
+  ASSERT_NE(at, std::string::npos) << info.output;
+  std::istringstream sets(info.output.substr(at + key.size()));
+  std::string first;
+  sets >> first;
+  if (first == "generic") GTEST_SKIP() << "a build for generic x86-64 has nothing to check";
+  const Result r = thicken_test::run_thicken(dir, exe, "run -N 20 -strain 0.01 -output X", dir + "/cpu.txt",
+                                             "env THICKEN_TEST_CPU_LACKS=" + first);
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("built for a CPU with " + first + ","), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("-DTHICKEN_NATIVE=OFF"), std::string::npos) << r.output;
+  EXPECT_TRUE(h5_files().empty()) << "nothing is written";
+  // The real CPU has what the build uses (the suite runs where it was built).
+  EXPECT_EQ(run("info").status, 0);
+}
+
 TEST_F(Cli, OutOfRangePhiIsNamedWithItsRangeAndWritesNothing) {
   const Result r = run("run -phi 0.9");
   EXPECT_NE(r.status, 0) << r.output;
