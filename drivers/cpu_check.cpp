@@ -13,18 +13,21 @@
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 namespace {
 
-bool cpu_has(int k) {
-  switch (k) {  // __builtin_cpu_supports takes only string literals
-    case 0: return __builtin_cpu_supports("sse4.2");
-    case 1: return __builtin_cpu_supports("avx");
-    case 2: return __builtin_cpu_supports("avx2");
-    case 3: return __builtin_cpu_supports("fma");
-    case 4: return __builtin_cpu_supports("bmi2");
-    case 5: return __builtin_cpu_supports("avx512f");
-    case 6: return __builtin_cpu_supports("avx512dq");
-    case 7: return __builtin_cpu_supports("avx512bw");
-    case 8: return __builtin_cpu_supports("avx512vl");
-  }
+// By name, because __builtin_cpu_supports takes only string literals. A name of
+// kBuildInstructionSets missing here counts as lacking, which the tests would show at once.
+bool cpu_has(const char* name) {
+#define THICKEN_CPU_HAS(set) \
+  if (std::strcmp(name, set) == 0) return __builtin_cpu_supports(set);
+  THICKEN_CPU_HAS("sse4.2")
+  THICKEN_CPU_HAS("avx")
+  THICKEN_CPU_HAS("avx2")
+  THICKEN_CPU_HAS("fma")
+  THICKEN_CPU_HAS("bmi2")
+  THICKEN_CPU_HAS("avx512f")
+  THICKEN_CPU_HAS("avx512dq")
+  THICKEN_CPU_HAS("avx512bw")
+  THICKEN_CPU_HAS("avx512vl")
+#undef THICKEN_CPU_HAS
   return false;
 }
 
@@ -34,7 +37,7 @@ __attribute__((constructor(101))) void check_instruction_sets() {
   const char* pretend = std::getenv("THICKEN_TEST_CPU_LACKS");
   char missing[128] = "";
   for (int k = 0; k < thicken::InstructionSets::kCount; ++k) {
-    const bool lacks = !cpu_has(k) || (pretend && std::strcmp(pretend, b.names[k]) == 0);
+    const bool lacks = !cpu_has(b.names[k]) || (pretend && std::strcmp(pretend, b.names[k]) == 0);
     if (b.used[k] && lacks) {
       std::strncat(missing, " ", sizeof missing - std::strlen(missing) - 1);
       std::strncat(missing, b.names[k], sizeof missing - std::strlen(missing) - 1);
