@@ -263,8 +263,10 @@ TEST_F(CampaignCli, ALargerStrainContinuesTheRunWithRestartAndNoRowTwice) {
 }
 
 TEST_F(CampaignCli, SigtermStopsTheRunsWithCheckpointsAndTheNextRunResumesThem) {
+  // Strain 1.2: each run must still be going when the other has started (at 0.12 the first
+  // run took 0.1 s with the native build and was done before the second printed a line).
   write("s.yaml",
-        "dir: s\nsurfaces: {a: {mu_r: 0}, b: {mu_r: 0.5}}\nphi: [0.70]\nstress: [10]\nN: 64\nstrain: 0.12\n"
+        "dir: s\nsurfaces: {a: {mu_r: 0}, b: {mu_r: 0.5}}\nphi: [0.70]\nstress: [10]\nN: 64\nstrain: 1.2\n"
         "checkpoint_every_strain: 0.01\nprogress_every: 0.02\n");
   const std::string runs[] = {"s/a/phi0.700_s10_seed1", "s/b/phi0.700_s10_seed1"};
   const pid_t pid = thicken_test::start_thicken(dir, exe, "campaign s.yaml run -campaign_jobs 2", "bg.txt");
