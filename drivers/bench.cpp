@@ -3,6 +3,7 @@
 // split, KSP iterations and memory. docs/performance.md says how the tables are made.
 #include "commands.hpp"
 #include "thicken/dynamics.hpp"
+#include "thicken/info.hpp"
 #include "thicken/options.hpp"
 #include "thicken/petsc_solver.hpp"
 #include "thicken/spatial_domain.hpp"
@@ -103,6 +104,7 @@ void print_result(const Params& p, const BenchOptions& b, const BenchResult& r) 
               "pairs held = %zu, contacts held = %zu (pairs across slabs counted on both sides)\n",
               r.N, p.phi, p.stress, p.mu_r, r.ranks, static_cast<int>(b.steps), r.pairs, r.contacts);
   std::printf("  solver             %s\n", r.solver.c_str());
+  std::printf("  build              %s (%s)\n", code_build().c_str(), used_instruction_sets().c_str());
   std::printf("  time per step      %10.4f ms (CPU %.4f ms)\n", 1e3 * r.per_step, 1e3 * r.cpu_per_step);
   std::printf("  steps per strain   %10.0f\n", r.steps_per_strain);
   std::printf("  time per strain    %10.2f s\n", r.per_step * r.steps_per_strain);

@@ -18,7 +18,7 @@ struct InstructionSets {
   bool used[kCount];
 };
 extern const InstructionSets kBuildInstructionSets;
-// Those used, separated by spaces ("" for a generic build).
+// Those used, separated by spaces, or "generic x86-64" when none is.
 std::string used_instruction_sets();
 // Multi-line report: version, MPI size and library, PETSc and HDF5 versions, and the
 // solver packages this PETSc build offers.

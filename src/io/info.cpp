@@ -65,7 +65,7 @@ std::string used_instruction_sets() {
   std::string out;
   for (int k = 0; k < InstructionSets::kCount; ++k)
     if (kBuildInstructionSets.used[k]) out += (out.empty() ? "" : " ") + std::string(kBuildInstructionSets.names[k]);
-  return out;
+  return out.empty() ? "generic x86-64" : out;
 }
 
 std::string build_info() {
@@ -81,9 +81,8 @@ std::string build_info() {
   PetscGetVersion(petsc, sizeof petsc);
   unsigned maj, min, rel;
   H5get_libversion(&maj, &min, &rel);
-  const std::string sets = used_instruction_sets();
   out << "thicken " << code_version() << " (" << code_build() << " build)\n"
-      << "Instruction sets: " << (sets.empty() ? "generic x86-64" : sets) << "\n"
+      << "Instruction sets: " << used_instruction_sets() << "\n"
       << "MPI ranks: " << size << " (" << mpi << ")\n"
       << "PETSc: " << petsc << "\n"
       << "HDF5: " << maj << "." << min << "." << rel

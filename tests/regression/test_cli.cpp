@@ -99,6 +99,15 @@ TEST_F(Cli, ABinaryBuiltForAnotherCpuStopsWithAClearMessage) {
   EXPECT_EQ(run("info").status, 0);
 }
 
+// Benchmark results name what produced them: the solver and how the binary was built.
+TEST_F(Cli, BenchReportsTheSolverTheBuildAndItsBenchLine) {
+  const Result r = run("bench -N 30 -bench_steps 2 -bench_warmup_strain 0");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("  solver             cg + cholesky"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(std::string("  build              ") + THICKEN_BUILD + " ("), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("BENCH N=30 ranks=1 ms_per_step="), std::string::npos) << r.output;
+}
+
 TEST_F(Cli, OutOfRangePhiIsNamedWithItsRangeAndWritesNothing) {
   const Result r = run("run -phi 0.9");
   EXPECT_NE(r.status, 0) << r.output;
