@@ -398,7 +398,7 @@ PetscErrorCode apply_columns(PC pc, Mat B, Mat X) {
 void use_mumps_cholesky(PC pc, MumpsCholesky* f) {
   check(PCSetType(pc, PCSHELL), "PCSetType");
   check(PCShellSetContext(pc, f), "PCShellSetContext");
-  check(PCShellSetName(pc, "MUMPS Cholesky in thicken's nested-dissection order"), "PCShellSetName");
+  check(PCShellSetName(pc, kMumpsCholeskyName), "PCShellSetName");
   check(PCShellSetSetUp(pc, set_up), "PCShellSetSetUp");
   check(PCShellSetApply(pc, apply), "PCShellSetApply");
   check(PCShellSetMatApply(pc, apply_columns), "PCShellSetMatApply");

@@ -518,7 +518,7 @@ std::string PetscResistanceSolver::description() const {
   check(KSPGetPC(ksp_, &pc), "KSPGetPC");
   std::string pc_name;
   if (mumps_) {
-    pc_name = "MUMPS Cholesky in thicken's nested-dissection order";
+    pc_name = kMumpsCholeskyName;
   } else {
     PCType pc_type;
     check(PCGetType(pc, &pc_type), "PCGetType");
