@@ -56,7 +56,7 @@ struct BenchResult {
 
 // Times b.steps steps of the state of p on the ranks of comm (after the warm-up strain).
 BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bool check_options) {
-  PetscResistanceSolver solver(comm, p.pc_lag, p.pc_lag_factor_cost, p.N);
+  PetscResistanceSolver solver(comm, p.pc_lag, p.pc_lag_factor_cost);
   SpatialDomain domain(comm, p);
   const Configuration c = initial_configuration(p);
   State whole(p), s(p);

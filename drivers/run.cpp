@@ -150,7 +150,7 @@ int command_run() {
       std::fprintf(stderr, "thicken: warning: %s\n", resumed->warning.c_str());
   }
   const Params p = resumed ? restart_params(resumed->checkpoint, restart) : read_params();
-  PetscResistanceSolver solver(PETSC_COMM_WORLD, p.pc_lag, p.pc_lag_factor_cost, p.N);  // reads -ksp_*/-pc_*
+  PetscResistanceSolver solver(PETSC_COMM_WORLD, p.pc_lag, p.pc_lag_factor_cost);  // reads -ksp_*/-pc_*
   if (help_requested()) return 0;
   const int size = world_rank_count();
   const std::string run_path = p.output + ".h5";

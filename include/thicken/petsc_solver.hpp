@@ -1,10 +1,10 @@
 // The resistance problem on PETSc: R_FU as a sparse symmetric matrix with block size 3 (SBAIJ),
-// solved with KSP. Defaults: CG preconditioned by a sparse Cholesky factorisation (PETSc's
-// own on one rank, the particles numbered by nested dissection; MUMPS across ranks and for
-// large systems, called directly in the same order), reused
-// while that pays (adaptive -pc_lag 0) or every -pc_lag assemblies (a failed lagged solve is
-// refactorised and retried). Every -ksp_*, -pc_* and -mat_type option overrides them. The nonzero pattern (and so the symbolic
-// factorisation) is kept while the pair list is unchanged.
+// solved with KSP. Defaults: CG preconditioned by a sparse Cholesky factorisation (thicken's
+// block Cholesky on one rank, MUMPS across ranks, called directly; both in a nested-dissection
+// order of the particles), reused while that pays (adaptive -pc_lag 0) or every -pc_lag
+// assemblies (a failed lagged solve is refactorised and retried). Every -ksp_*, -pc_* and
+// -mat_type option overrides them. The nonzero pattern (and so the symbolic factorisation) is
+// kept while the pair list is unchanged.
 #pragma once
 #include "thicken/resistance_solver.hpp"
 #include <petscksp.h>
@@ -16,6 +16,7 @@
 
 namespace thicken {
 
+class BlockCholesky;
 class MumpsCholesky;
 
 // The preconditioner's lag, for checkpoints: assemblies since the last factorisation and,
@@ -39,11 +40,8 @@ struct SolverLag {
 class PetscResistanceSolver : public ResistanceSolver {
  public:
   // pc_lag: refactorise every pc_lag assemblies, or 0 for the adaptive lag, which counts a
-  // factorisation as factor_cost CG iterations (-pc_lag_factor_cost; 0: 14 for PETSc's
-  // factorisation, 5 for MUMPS). particles: the system's size, which picks the default
-  // factorisation on one rank (PETSc's below kMumpsFromParticles, MUMPS from there on).
-  PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost = 0, long particles = 0);
-  static constexpr long kMumpsFromParticles = 30000;  // measured crossover (docs/performance.md)
+  // factorisation as factor_cost CG iterations (-pc_lag_factor_cost; 0: 14, or 5 for MUMPS).
+  PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost = 0);
   ~PetscResistanceSolver() override;
   PetscResistanceSolver(const PetscResistanceSolver&) = delete;
   PetscResistanceSolver& operator=(const PetscResistanceSolver&) = delete;
@@ -54,8 +52,8 @@ class PetscResistanceSolver : public ResistanceSolver {
   void add_pair(int pair, int i, int j, const Mat6& block) override;
   void end_assembly() override;
   SolveStats solve(const std::vector<double>& rhs, std::vector<double>& x, const char* what) override;
-  // With a fresh factor both systems in one application of it (MUMPS solves the two columns in
-  // one pass); with a lagged one two CG solves.
+  // With a fresh factor both systems in one application of it (the block Cholesky and MUMPS
+  // solve the two columns in one pass); with a lagged one two CG solves.
   std::pair<SolveStats, SolveStats> solve_two(const std::vector<double>& rhs1, std::vector<double>& x1,
                                               const char* what1, const std::vector<double>& rhs2,
                                               std::vector<double>& x2, const char* what2) override;
@@ -90,7 +88,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   bool factor_pc_ = false;           // the preconditioner is a factorisation (Cholesky, LU)
   int n_ = -1;                       // owned particles (block rows of this rank)
   std::vector<PetscInt> rows_;       // global block row per local particle
-  bool reorder_ = false;             // one rank, PETSc's factorisation: rows by nested dissection
+  bool reorder_ = false;             // one rank, no MUMPS: rows by nested dissection
   std::vector<PetscInt> position_;   // block of particle i in this rank's vectors (empty: i)
   bool upper_only_ = true;  // SBAIJ (default) or a full-storage type from -mat_type
   Mat A_ = nullptr;
@@ -98,6 +96,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   Mat rhs_two_ = nullptr, x_two_ = nullptr;  // two right-hand sides and solutions (dense columns)
   KSP ksp_ = nullptr;
   std::unique_ptr<MumpsCholesky> mumps_;  // the preconditioner's factor, when MUMPS is called directly
+  std::unique_ptr<BlockCholesky> block_;  // or thicken's own (one rank)
   Mat factored_ = nullptr;  // copy of the matrix of the current factor (pc_lag > 1)
   std::optional<SolverLag> pending_lag_;
   // One rank (SBAIJ): blocks are added straight into PETSc's value array, at slots found once
@@ -117,6 +116,7 @@ class PetscResistanceSolver : public ResistanceSolver {
     ++lag_.assembly_solves;
   }
   void apply_lag(const SolverLag& lag);
+  std::string factor_failure() const;  // the shell factorisation's diagnosis of its last failure
   PetscReal residual_norm(Vec x, Vec b);  // |b − R x|, the residual left in r_
   // KSPSolve of R x_ = b_ from the warm start x (or from zero); the iterations and the final
   // residual norm into `its` and `residual`.

@@ -358,18 +358,6 @@ bool mumps_cholesky_available() { return false; }
 
 namespace {
 
-// PETSc calls these from C: an exception becomes a PETSc error carrying its message.
-template <class F>
-PetscErrorCode guarded(F&& f) {
-  try {
-    f();
-    return 0;
-  } catch (const std::exception& e) {
-    return PetscError(PETSC_COMM_SELF, __LINE__, "MumpsCholesky", __FILE__, PETSC_ERR_LIB, PETSC_ERROR_INITIAL,
-                      "%s", e.what());
-  }
-}
-
 MumpsCholesky* context(PC pc) {
   MumpsCholesky* f = nullptr;
   check(PCShellGetContext(pc, &f), "PCShellGetContext");
@@ -377,7 +365,7 @@ MumpsCholesky* context(PC pc) {
 }
 
 PetscErrorCode set_up(PC pc) {
-  return guarded([&] {
+  return guarded("MumpsCholesky", [&] {
     Mat A, P;
     check(PCGetOperators(pc, &A, &P), "PCGetOperators");
     const bool ok = context(pc)->factor(P).empty();
@@ -386,11 +374,11 @@ PetscErrorCode set_up(PC pc) {
 }
 
 PetscErrorCode apply(PC pc, Vec b, Vec x) {
-  return guarded([&] { context(pc)->solve(b, x); });
+  return guarded("MumpsCholesky", [&] { context(pc)->solve(b, x); });
 }
 
 PetscErrorCode apply_columns(PC pc, Mat B, Mat X) {
-  return guarded([&] { context(pc)->solve(B, X); });
+  return guarded("MumpsCholesky", [&] { context(pc)->solve(B, X); });
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "thicken/petsc_solver.hpp"
 #include "petsc_check.hpp"
+#include "thicken/block_cholesky.hpp"
 #include "thicken/mumps_cholesky.hpp"
 #include "thicken/ordering.hpp"
 #include "thicken/stages.hpp"
@@ -32,24 +33,19 @@ void PetscResistanceSolver::from_vec(Vec v, std::vector<double>& out) const {
   check(VecRestoreArrayRead(v, &a), "VecRestoreArrayRead");
 }
 
-PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost, long particles)
+PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost)
     : comm_(comm), pc_lag_(pc_lag < 0 ? 0 : pc_lag), factor_cost_(factor_cost) {
   int size = 1;
   MPI_Comm_size(comm_, &size);
-  // Defaults measured with `thicken bench` (docs/performance.md): on one rank below
-  // kMumpsFromParticles PETSc's own Cholesky of SBAIJ storage in nested-dissection order (at
-  // N = 10³ 2.8× faster than on AIJ with AMD, at 3·10³ 2.4×, at 10⁴ 1.1×, at 2·10⁴ 1.07× faster
-  // than MUMPS, with less memory; equal at 3·10⁴); from there on and across ranks MUMPS in the
-  // same order (at 4·10⁴ 1.03×, at 10⁵ 1.23× faster than PETSc's on one rank).
-  const bool petsc_factor = size == 1 && (particles < kMumpsFromParticles || !mumps_cholesky_available());
   check(KSPCreate(comm_, &ksp_), "KSPCreate");
   check(KSPSetType(ksp_, KSPCG), "KSPSetType");
   PC pc;
   check(KSPGetPC(ksp_, &pc), "KSPGetPC");
   check(PCSetType(pc, PCCHOLESKY), "PCSetType");
-  if (petsc_factor) {
+  if (size == 1) {
+    // For -pc_factor_mat_solver_type petsc: SBAIJ is factorised in its own order, and the
+    // particles are numbered by nested dissection.
     check(PCFactorSetMatSolverType(pc, MATSOLVERPETSC), "PCFactorSetMatSolverType");
-    // SBAIJ is factorised in its own order: the particles are numbered by nested dissection.
     check(PCFactorSetMatOrderingType(pc, MATORDERINGNATURAL), "PCFactorSetMatOrderingType");
   } else {
     check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
@@ -61,24 +57,32 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   check(KSPSetTolerances(ksp_, 1e-7, 1e-30, 1e300, 500), "KSPSetTolerances");
   check(KSPSetFromOptions(ksp_), "KSPSetFromOptions");
   check(KSPGetTolerances(ksp_, &rtol_, nullptr, nullptr, nullptr), "KSPGetTolerances");
-  // MUMPS is called directly, to factorise in our nested-dissection order (its own, PORD or
-  // AMF without METIS, cost 19–22 % more flops), unless the options name a preconditioner or a
-  // factorisation package (-pc_factor_mat_solver_type mumps is PETSc's interface). The
-  // -mat_mumps_* options apply to both.
+  // Unless the options name a preconditioner or a factorisation package: on one rank
+  // thicken's block Cholesky (at N = 10³ its factorisation is 1.7× and its triangular solve
+  // 1.3× faster than PETSc's on the same matrix, at 10⁴ 1.4× and 3.4×; at 4·10⁴ and 10⁵ the
+  // whole step is 1.44× and 1.10× faster than with MUMPS; docs/performance.md); across ranks
+  // MUMPS, called directly to factorise in our nested-dissection order (its own, PORD or AMF
+  // without METIS, cost 19–22 % more flops; -pc_factor_mat_solver_type mumps is PETSc's
+  // interface). The -mat_mumps_* options apply to both MUMPS routes.
   PetscBool pc_given = PETSC_FALSE, package_given = PETSC_FALSE;
   check(PetscOptionsHasName(nullptr, nullptr, "-pc_type", &pc_given), "PetscOptionsHasName");
   check(PetscOptionsHasName(nullptr, nullptr, "-pc_factor_mat_solver_type", &package_given), "PetscOptionsHasName");
-  if (!petsc_factor && !pc_given && !package_given && mumps_cholesky_available()) {
-    mumps_ = std::make_unique<MumpsCholesky>(comm_);
-    use_mumps_cholesky(pc, mumps_.get());
+  if (!pc_given && !package_given) {
+    if (size == 1) {
+      block_ = std::make_unique<BlockCholesky>();
+      use_block_cholesky(pc, block_.get());
+    } else if (mumps_cholesky_available()) {
+      mumps_ = std::make_unique<MumpsCholesky>(comm_);
+      use_mumps_cholesky(pc, mumps_.get());
+    }
   }
   reorder_ = size == 1 && !mumps_;  // MUMPS takes the order as PERM_IN
-  PetscBool factor_pc = mumps_ ? PETSC_TRUE : PETSC_FALSE;
-  if (!mumps_)
+  PetscBool factor_pc = mumps_ || block_ ? PETSC_TRUE : PETSC_FALSE;
+  if (!factor_pc)
     check(PetscObjectTypeCompareAny((PetscObject)pc, &factor_pc, PCCHOLESKY, PCLU, ""), "PetscObjectTypeCompareAny");
   factor_pc_ = factor_pc;
   MatSolverType solver_type = nullptr;
-  if (factor_pc && !mumps_) check(PCFactorGetMatSolverType(pc, &solver_type), "PCFactorGetMatSolverType");
+  if (factor_pc && !mumps_ && !block_) check(PCFactorGetMatSolverType(pc, &solver_type), "PCFactorGetMatSolverType");
   const bool mumps = mumps_ || (solver_type && std::strcmp(solver_type, MATSOLVERMUMPS) == 0);
   if (factor_cost_ <= 0) {
     // A factorisation against one CG iteration (triangular solves + product), measured
@@ -134,6 +138,7 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   MatDestroy(&x_two_);
   n_ = n;
   if (mumps_) mumps_->forget_pattern();
+  if (block_) block_->forget_pattern();
   // Block nonzeros per block row of this rank, in the diagonal (owned columns) and off-diagonal
   // parts: upper triangle only for SBAIJ, both triangles otherwise.
   std::vector<PetscInt> d_upper(n, 1), o_upper(n, 0), d_full(n, 1), o_full(n, 0);
@@ -453,7 +458,7 @@ SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vec
     throw SolveError(std::string("the ") + what + " solve failed: KSP reason " +
                      KSPConvergedReasons[reason] + " after " + std::to_string(its) +
                      " iterations, residual " + std::to_string(st.residual) +
-                     (mumps_ && !mumps_->failure().empty() ? ": " + mumps_->failure() : ""));
+                     (factor_failure().empty() ? "" : ": " + factor_failure()));
   from_vec(x_, x);
   return st;
 }
@@ -482,7 +487,7 @@ std::pair<SolveStats, SolveStats> PetscResistanceSolver::solve_two(const std::ve
   if (failed != PC_NOERROR)
     throw SolveError(std::string("the factorisation for the ") + what1 + " and " + what2 +
                      " solves failed: " + PCFailedReasons[failed] +
-                     (mumps_ && !mumps_->failure().empty() ? ": " + mumps_->failure() : ""));
+                     (factor_failure().empty() ? "" : ": " + factor_failure()));
   check(PCMatApply(pc, rhs_two_, x_two_), "PCMatApply");
   SolveStats st[2];
   Vec rhs_column;
@@ -511,14 +516,18 @@ std::pair<SolveStats, SolveStats> PetscResistanceSolver::solve_two(const std::ve
   return {st[0], st[1]};
 }
 
+std::string PetscResistanceSolver::factor_failure() const {
+  return mumps_ ? mumps_->failure() : block_ ? block_->failure() : std::string();
+}
+
 std::string PetscResistanceSolver::description() const {
   KSPType ksp_type;
   check(KSPGetType(ksp_, &ksp_type), "KSPGetType");
   PC pc;
   check(KSPGetPC(ksp_, &pc), "KSPGetPC");
   std::string pc_name;
-  if (mumps_) {
-    pc_name = kMumpsCholeskyName;
+  if (mumps_ || block_) {
+    pc_name = mumps_ ? kMumpsCholeskyName : kBlockCholeskyName;
   } else {
     PCType pc_type;
     check(PCGetType(pc, &pc_type), "PCGetType");

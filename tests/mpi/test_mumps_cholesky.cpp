@@ -3,11 +3,12 @@
 // pass, two columns in one pass equal two solves, a changed pattern is analysed afresh, an
 // indefinite matrix fails with its reason, PETSc's -mat_mumps_* options apply (those the
 // interface fixes are refused), and the resistance solver uses it by default across ranks and
-// for large systems on one, and reports its failures.
+// reports its failures.
 #include "thicken/drag.hpp"
 #include "thicken/lubrication.hpp"
 #include "thicken/options.hpp"
 #include "thicken/ordering.hpp"
+#include "thicken/block_cholesky.hpp"
 #include "thicken/mumps_cholesky.hpp"
 #include "thicken/petsc_solver.hpp"
 #include "mpi_world.hpp"
@@ -234,7 +235,8 @@ TEST(MumpsCholesky, TheResistanceSolverUsesItAcrossRanksAndReportsItsFailures) {
   KSPGetPC(solver.ksp(), &pc);
   PetscBool shell = PETSC_FALSE;
   PetscObjectTypeCompare((PetscObject)pc, PCSHELL, &shell);
-  EXPECT_EQ(shell == PETSC_TRUE, world_size() > 1 && mumps_cholesky_available());
+  // MUMPS across ranks, thicken's block Cholesky on one: both shells that diagnose a failure.
+  EXPECT_EQ(shell == PETSC_TRUE, world_size() == 1 || mumps_cholesky_available());
 
   assemble_chain(solver, 1.0);
   std::vector<double> b(12), x, Rx;
@@ -261,27 +263,25 @@ TEST(MumpsCholesky, TheResistanceSolverUsesItAcrossRanksAndReportsItsFailures) {
   }
 }
 
-// On one rank the system's size picks the factorisation: PETSc's below kMumpsFromParticles,
-// MUMPS in our order from there on (measured crossover, docs/performance.md); naming a package
-// keeps PETSc's interface to it. description() says which (bench and run print it).
-TEST(MumpsCholesky, OneRankTakesItForLargeSystemsOnly) {
-  auto pc_type = [](long particles) {
-    PetscResistanceSolver solver(PETSC_COMM_SELF, 0, 0, particles);
+// Across ranks MUMPS in our order is the default factorisation (on one rank thicken's block
+// Cholesky, test_block_cholesky); naming a package keeps PETSc's interface to it.
+// description() says which (bench and run print it).
+TEST(MumpsCholesky, IsTheFactorisationAcrossRanks) {
+  auto pc_type = [] {
+    PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
     PC pc;
     KSPGetPC(solver.ksp(), &pc);
     PCType type;
     PCGetType(pc, &type);
     return std::string(type) + ": " + solver.description();
   };
-  const long from = PetscResistanceSolver::kMumpsFromParticles;
-  EXPECT_EQ(pc_type(from - 1), "cholesky: cg + cholesky (petsc, nested-dissection order), adaptive lag");
-  if (mumps_cholesky_available()) {
-    EXPECT_EQ(pc_type(from), "shell: cg + MUMPS Cholesky in thicken's nested-dissection order, adaptive lag");
+  if (world_size() == 1) {
+    EXPECT_EQ(pc_type(), std::string("shell: cg + ") + kBlockCholeskyName + ", adaptive lag");
+  } else if (mumps_cholesky_available()) {
+    EXPECT_EQ(pc_type(), "shell: cg + MUMPS Cholesky in thicken's nested-dissection order, adaptive lag");
   }
-  PetscOptionsSetValue(nullptr, "-pc_factor_mat_solver_type", "petsc");
-  EXPECT_EQ(pc_type(from), "cholesky: cg + cholesky (petsc, nested-dissection order), adaptive lag");
   PetscOptionsSetValue(nullptr, "-pc_factor_mat_solver_type", "mumps");
-  EXPECT_EQ(pc_type(from), "cholesky: cg + cholesky (mumps), adaptive lag");  // PETSc's interface
+  EXPECT_EQ(pc_type(), "cholesky: cg + cholesky (mumps), adaptive lag");  // PETSc's interface
   PetscOptionsClearValue(nullptr, "-pc_factor_mat_solver_type");
 }
 

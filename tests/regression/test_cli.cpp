@@ -2,6 +2,7 @@
 // pack → run chain and the layout of the run file, and validation of text configurations.
 // The binary is found next to the tests directory: <build>/tests/test_cli → <build>/thicken.
 // Every test works in a fresh temporary directory.
+#include "thicken/block_cholesky.hpp"
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
@@ -103,7 +104,9 @@ TEST_F(Cli, ABinaryBuiltForAnotherCpuStopsWithAClearMessage) {
 TEST_F(Cli, BenchReportsTheSolverTheBuildAndItsBenchLine) {
   const Result r = run("bench -N 30 -bench_steps 2 -bench_warmup_strain 0");
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_NE(r.output.find("  solver             cg + cholesky"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(std::string("  solver             cg + ") + thicken::kBlockCholeskyName + ", adaptive lag"),
+            std::string::npos)
+      << r.output;
   EXPECT_NE(r.output.find(std::string("  build              ") + THICKEN_BUILD + " ("), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("BENCH N=30 ranks=1 ms_per_step="), std::string::npos) << r.output;
 }

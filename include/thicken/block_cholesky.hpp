@@ -1,0 +1,64 @@
+// Sparse Cholesky factorisation A = L Lᵀ of a symmetric positive definite matrix of 3×3 blocks
+// (R_FU on one rank: a particle's two velocities and its angular velocity), in the matrix's
+// own order, which thicken makes a nested dissection of the pair graph. The numeric
+// factorisation is up-looking, one block row of L at a time (T. A. Davis, Direct Methods for
+// Sparse Linear Systems, SIAM 2006, §4.7, on blocks); the symbolic one (elimination tree, the
+// pattern of every row of L) runs once per nonzero pattern. Its triangular solves take several
+// right-hand sides in one pass, so that each block of L is read once for all of them: on one
+// rank the triangular solves are most of a step, and they are limited by reading the factor.
+#pragma once
+#include <petscksp.h>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace thicken {
+
+class BlockCholesky {
+ public:
+  // The pattern of the upper triangle in block CSR: block row r holds the block columns
+  // ja[ia[r]], …, ja[ia[r+1] − 1], all ≥ r, ascending (the diagonal block is required).
+  void analyse(int n, const PetscInt* ia, const PetscInt* ja);
+  bool analysed() const { return n_ >= 0; }
+  void forget_pattern() { n_ = -1; }
+  // Numeric factorisation from the stored blocks' values, 9 per block in the order of ja, each
+  // block column by column (PETSc's BAIJ/SBAIJ storage). Returns −1 on success, otherwise the
+  // block row whose pivot block is not positive definite (the factor is then unusable).
+  int factorise(const double* values);
+  const std::string& failure() const { return failure_; }  // why the last factorisation failed ("" if it did not)
+  // x ← A⁻¹ x for `columns` right-hand sides stored block by block: unknown a of block i in
+  // column c at x[3 (columns·i + c) + a] (one column: the natural layout).
+  void solve(double* x, int columns) const;
+
+  int blocks() const { return n_; }
+  long factor_blocks() const { return static_cast<long>(row_.size()); }  // strictly lower blocks of L
+  double solve_flops() const { return 36.0 * (factor_blocks() + n_); }  // per column, both sweeps
+
+ private:
+  int n_ = -1;
+  // Upper triangle of A by columns: for block column k the rows r < k at upper_rows_ and the
+  // value slots at upper_slots_ (from upper_start_[k]); diagonal_slot_[k] is the slot of A_kk.
+  std::vector<int> upper_start_, upper_rows_, upper_slots_, diagonal_slot_;
+  // L's strictly lower blocks by columns: column i holds rows row_[q] for q in
+  // [column_start_[i], column_start_[i+1]), ascending, block L_{row_[q], i} at 9q (row-major).
+  std::vector<int> column_start_, row_;
+  std::vector<double> lower_;
+  // Row k of L, entries t from row_start_[k], columns ascending: column column_of_[t], block
+  // at position row_position_[t] of the column storage.
+  std::vector<int> row_start_, row_position_, column_of_;
+  std::vector<double> diagonal_inverse_;  // L_kk⁻¹ (lower triangular), row-major, 9 per block row
+  std::vector<double> work_;              // the numeric factorisation's scattered row
+  std::string failure_;
+  template <int M>
+  void solve_columns(double* __restrict x) const;
+};
+
+// Makes pc a shell whose set-up factorises its operator (sequential SBAIJ, block size 3) with f,
+// analysing first when f has no pattern (BlockCholesky::forget_pattern after the pattern
+// changed), and whose application solves with it, one column or several in one pass. A
+// factorisation that fails sets PC_FACTOR_NUMERIC_ZEROPIVOT, so KSP stops with
+// DIVERGED_PC_FAILED.
+void use_block_cholesky(PC pc, BlockCholesky* f);
+inline constexpr const char* kBlockCholeskyName = "thicken block Cholesky (nested-dissection order)";
+
+}  // namespace thicken

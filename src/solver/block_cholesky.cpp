@@ -1,0 +1,285 @@
+#include "thicken/block_cholesky.hpp"
+#include "petsc_check.hpp"
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+
+namespace thicken {
+
+void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja) {
+  n_ = -1;
+  // The upper triangle by columns (rows ascending within each).
+  upper_start_.assign(n + 1, 0);
+  diagonal_slot_.assign(n, -1);
+  for (int r = 0; r < n; ++r)
+    for (PetscInt s = ia[r]; s < ia[r + 1]; ++s) {
+      const PetscInt c = ja[s];
+      if (c < r || c >= n) throw SolveError("block Cholesky: a block outside the upper triangle");
+      if (c == r) diagonal_slot_[r] = static_cast<int>(s);
+      else ++upper_start_[c + 1];
+    }
+  for (int k = 0; k < n; ++k) {
+    if (diagonal_slot_[k] < 0) throw SolveError("block Cholesky: a diagonal block is missing");
+    upper_start_[k + 1] += upper_start_[k];
+  }
+  upper_rows_.resize(upper_start_[n]);
+  upper_slots_.resize(upper_start_[n]);
+  std::vector<int> next(upper_start_.begin(), upper_start_.end() - 1);
+  for (int r = 0; r < n; ++r)
+    for (PetscInt s = ia[r]; s < ia[r + 1]; ++s)
+      if (ja[s] != r) {
+        const int at = next[ja[s]]++;
+        upper_rows_[at] = r;
+        upper_slots_[at] = static_cast<int>(s);
+      }
+  // Elimination tree (Liu's algorithm with path compression, Davis §4.1).
+  std::vector<int> parent(n, -1), ancestor(n, -1);
+  for (int k = 0; k < n; ++k)
+    for (int t = upper_start_[k]; t < upper_start_[k + 1]; ++t)
+      for (int i = upper_rows_[t]; i != -1 && i < k;) {
+        const int up = ancestor[i];
+        ancestor[i] = k;
+        if (up == -1) parent[i] = k;
+        i = up;
+      }
+  // Row k of L is the set of tree nodes reached from the rows of A's column k (Davis §4.2),
+  // taken in ascending order, which is a topological order of the row's dependencies.
+  std::vector<int> mark(n, -1), row_column;
+  row_start_.assign(n + 1, 0);
+  for (int k = 0; k < n; ++k) {
+    mark[k] = k;
+    const std::size_t begin = row_column.size();
+    for (int t = upper_start_[k]; t < upper_start_[k + 1]; ++t)
+      for (int i = upper_rows_[t]; mark[i] != k; i = parent[i]) {
+        row_column.push_back(i);
+        mark[i] = k;
+      }
+    std::sort(row_column.begin() + begin, row_column.end());
+    row_start_[k + 1] = static_cast<int>(row_column.size());
+  }
+  // Column storage of L; the rows of a column are ascending because rows are filled in order.
+  column_start_.assign(n + 1, 0);
+  for (int i : row_column) ++column_start_[i + 1];
+  for (int i = 0; i < n; ++i) column_start_[i + 1] += column_start_[i];
+  row_.resize(row_column.size());
+  row_position_.resize(row_column.size());
+  next.assign(column_start_.begin(), column_start_.end() - 1);
+  for (int k = 0; k < n; ++k)
+    for (int t = row_start_[k]; t < row_start_[k + 1]; ++t) {
+      const int q = next[row_column[t]]++;
+      row_[q] = k;
+      row_position_[t] = q;
+    }
+  column_of_ = std::move(row_column);
+  lower_.assign(9 * row_.size(), 0.0);
+  diagonal_inverse_.assign(9 * static_cast<std::size_t>(n), 0.0);
+  work_.assign(9 * static_cast<std::size_t>(n), 0.0);
+  n_ = n;
+}
+
+int BlockCholesky::factorise(const double* values) {
+  if (n_ < 0) throw SolveError("block Cholesky: factorise before analyse");
+  failure_.clear();
+  double* X = work_.data();  // X_r = A_rk − Σ_{m<r} L_rm L_kmᵀ = L_rr L_krᵀ for r in row k (row-major)
+  for (int k = 0; k < n_; ++k) {
+    for (int t = upper_start_[k]; t < upper_start_[k + 1]; ++t) {
+      const double* a = values + 9 * static_cast<std::size_t>(upper_slots_[t]);  // column-major A_rk
+      double* x = X + 9 * upper_rows_[t];
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) x[3 * r + c] = a[r + 3 * c];
+    }
+    double D[9];  // A_kk − Σ_i L_ki L_kiᵀ
+    const double* akk = values + 9 * static_cast<std::size_t>(diagonal_slot_[k]);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) D[3 * r + c] = akk[r + 3 * c];
+    for (int t = row_start_[k]; t < row_start_[k + 1]; ++t) {
+      const int i = column_of_[t], p = row_position_[t];
+      double* xi = X + 9 * i;
+      const double* m = diagonal_inverse_.data() + 9 * i;
+      double W[9];  // L_kiᵀ = L_ii⁻¹ X_i (L_ii⁻¹ lower triangular)
+      for (int c = 0; c < 3; ++c) {
+        W[c] = m[0] * xi[c];
+        W[3 + c] = m[3] * xi[c] + m[4] * xi[3 + c];
+        W[6 + c] = m[6] * xi[c] + m[7] * xi[3 + c] + m[8] * xi[6 + c];
+      }
+      double* lki = lower_.data() + 9 * static_cast<std::size_t>(p);
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) {
+          lki[3 * r + c] = W[3 * c + r];
+          D[3 * r + c] -= W[r] * W[c] + W[3 + r] * W[3 + c] + W[6 + r] * W[6 + c];
+        }
+      // The rows r (i < r < k) of column i computed so far: X_r −= L_ri L_kiᵀ.
+      for (int q = column_start_[i]; q < p; ++q) {
+        const double* l = lower_.data() + 9 * static_cast<std::size_t>(q);
+        double* xr = X + 9 * row_[q];
+        for (int r = 0; r < 3; ++r)
+          for (int c = 0; c < 3; ++c) xr[3 * r + c] -= l[3 * r] * W[c] + l[3 * r + 1] * W[3 + c] + l[3 * r + 2] * W[6 + c];
+      }
+      std::fill(xi, xi + 9, 0.0);
+    }
+    // L_kk = chol(D), stored as its inverse.
+    const double l00 = std::sqrt(D[0]);
+    const double l10 = D[3] / l00, l20 = D[6] / l00;
+    const double l11 = std::sqrt(D[4] - l10 * l10);
+    const double l21 = (D[7] - l20 * l10) / l11;
+    const double l22 = std::sqrt(D[8] - l20 * l20 - l21 * l21);
+    if (!(l00 > 0 && l11 > 0 && l22 > 0) || !std::isfinite(l00 * l11 * l22)) {
+      std::fill(work_.begin(), work_.end(), 0.0);  // ready for the next factorisation
+      failure_ = "the pivot block of block row " + std::to_string(k) + " of " + std::to_string(n_) +
+                 " is not positive definite (a NaN or a negative drag)";
+      return k;
+    }
+    double* m = diagonal_inverse_.data() + 9 * k;
+    m[0] = 1 / l00, m[4] = 1 / l11, m[8] = 1 / l22;
+    m[1] = m[2] = m[5] = 0;
+    m[3] = -l10 * m[0] * m[4];
+    m[7] = -l21 * m[4] * m[8];
+    m[6] = -(m[7] * l10 + m[8] * l20) * m[0];
+  }
+  return -1;
+}
+
+template <int M>
+void BlockCholesky::solve_columns(double* __restrict x) const {
+  const double* __restrict m = diagonal_inverse_.data();
+  const double* __restrict L = lower_.data();
+  const int* __restrict row = row_.data();
+  const int* __restrict start = column_start_.data();
+  // Forward, L y = b, by columns: y_i = L_ii⁻¹ b_i, then b_r −= L_ri y_i.
+  for (int i = 0; i < n_; ++i) {
+    double* xi = x + 3 * M * i;
+    const double* d = m + 9 * i;
+    double y0[M], y1[M], y2[M];
+    for (int c = 0; c < M; ++c) {
+      const double b0 = xi[3 * c], b1 = xi[3 * c + 1], b2 = xi[3 * c + 2];
+      y0[c] = d[0] * b0;
+      y1[c] = d[3] * b0 + d[4] * b1;
+      y2[c] = d[6] * b0 + d[7] * b1 + d[8] * b2;
+      xi[3 * c] = y0[c], xi[3 * c + 1] = y1[c], xi[3 * c + 2] = y2[c];
+    }
+    for (int q = start[i]; q < start[i + 1]; ++q) {
+      const double* l = L + 9 * static_cast<std::size_t>(q);
+      double* xr = x + 3 * M * row[q];
+      for (int c = 0; c < M; ++c) {
+        xr[3 * c] -= l[0] * y0[c] + l[1] * y1[c] + l[2] * y2[c];
+        xr[3 * c + 1] -= l[3] * y0[c] + l[4] * y1[c] + l[5] * y2[c];
+        xr[3 * c + 2] -= l[6] * y0[c] + l[7] * y1[c] + l[8] * y2[c];
+      }
+    }
+  }
+  // Backward, Lᵀ x = y: x_i = L_ii⁻ᵀ (y_i − Σ_r L_riᵀ x_r).
+  for (int i = n_ - 1; i >= 0; --i) {
+    double* xi = x + 3 * M * i;
+    double s0[M], s1[M], s2[M];
+    for (int c = 0; c < M; ++c) s0[c] = xi[3 * c], s1[c] = xi[3 * c + 1], s2[c] = xi[3 * c + 2];
+    for (int q = start[i]; q < start[i + 1]; ++q) {
+      const double* l = L + 9 * static_cast<std::size_t>(q);
+      const double* xr = x + 3 * M * row[q];
+      for (int c = 0; c < M; ++c) {
+        const double r0 = xr[3 * c], r1 = xr[3 * c + 1], r2 = xr[3 * c + 2];
+        s0[c] -= l[0] * r0 + l[3] * r1 + l[6] * r2;
+        s1[c] -= l[1] * r0 + l[4] * r1 + l[7] * r2;
+        s2[c] -= l[2] * r0 + l[5] * r1 + l[8] * r2;
+      }
+    }
+    const double* d = m + 9 * i;
+    for (int c = 0; c < M; ++c) {
+      xi[3 * c + 2] = d[8] * s2[c];
+      xi[3 * c + 1] = d[4] * s1[c] + d[7] * s2[c];
+      xi[3 * c] = d[0] * s0[c] + d[3] * s1[c] + d[6] * s2[c];
+    }
+  }
+}
+
+void BlockCholesky::solve(double* x, int columns) const {
+  if (n_ < 0) throw SolveError("block Cholesky: solve before factorise");
+  switch (columns) {
+    case 1: return solve_columns<1>(x);
+    case 2: return solve_columns<2>(x);
+    case 3: return solve_columns<3>(x);
+    case 4: return solve_columns<4>(x);
+    default: throw SolveError("block Cholesky: at most 4 right-hand sides at once");
+  }
+}
+
+namespace {
+
+BlockCholesky* context(PC pc) {
+  BlockCholesky* f = nullptr;
+  check(PCShellGetContext(pc, &f), "PCShellGetContext");
+  return f;
+}
+
+PetscErrorCode set_up(PC pc) {
+  return guarded("BlockCholesky", [&] {
+    Mat A, P;
+    check(PCGetOperators(pc, &A, &P), "PCGetOperators");
+    PetscBool sbaij = PETSC_FALSE;
+    check(PetscObjectTypeCompare((PetscObject)P, MATSEQSBAIJ, &sbaij), "PetscObjectTypeCompare");
+    PetscInt bs;
+    check(MatGetBlockSize(P, &bs), "MatGetBlockSize");
+    if (!sbaij || bs != 3) throw SolveError("block Cholesky: the matrix must be sequential SBAIJ with 3×3 blocks");
+    BlockCholesky* f = context(pc);
+    if (!f->analysed()) {
+      PetscInt rows;
+      const PetscInt *ia, *ja;
+      PetscBool done;
+      check(MatGetRowIJ(P, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
+      if (!done) throw SolveError("block Cholesky: MatGetRowIJ gave no block pattern");
+      f->analyse(static_cast<int>(rows), ia, ja);
+      check(MatRestoreRowIJ(P, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
+    }
+    PetscScalar* values;
+    check(MatSeqSBAIJGetArray(P, &values), "MatSeqSBAIJGetArray");
+    const int failed_row = f->factorise(values);
+    check(MatSeqSBAIJRestoreArray(P, &values), "MatSeqSBAIJRestoreArray");
+    check(PCSetFailedReason(pc, failed_row < 0 ? PC_NOERROR : PC_FACTOR_NUMERIC_ZEROPIVOT), "PCSetFailedReason");
+  });
+}
+
+PetscErrorCode apply(PC pc, Vec b, Vec x) {
+  return guarded("BlockCholesky", [&] {
+    check(VecCopy(b, x), "VecCopy");
+    PetscScalar* a;
+    check(VecGetArray(x, &a), "VecGetArray");
+    context(pc)->solve(a, 1);
+    check(VecRestoreArray(x, &a), "VecRestoreArray");
+  });
+}
+
+// The columns of the dense B interleaved block by block, solved in one pass, into X.
+PetscErrorCode apply_columns(PC pc, Mat B, Mat X) {
+  return guarded("BlockCholesky", [&] {
+    PetscInt rows, columns, ldb, ldx;
+    check(MatGetSize(B, &rows, &columns), "MatGetSize");
+    check(MatDenseGetLDA(B, &ldb), "MatDenseGetLDA");
+    check(MatDenseGetLDA(X, &ldx), "MatDenseGetLDA");
+    BlockCholesky* f = context(pc);
+    if (rows != 3 * f->blocks()) throw SolveError("block Cholesky: right-hand sides of another size");
+    std::vector<double> w(static_cast<std::size_t>(rows) * columns);
+    const PetscScalar* b;
+    check(MatDenseGetArrayRead(B, &b), "MatDenseGetArrayRead");
+    for (PetscInt c = 0; c < columns; ++c)
+      for (PetscInt r = 0; r < rows; ++r) w[3 * (columns * (r / 3) + c) + r % 3] = b[r + ldb * c];
+    check(MatDenseRestoreArrayRead(B, &b), "MatDenseRestoreArrayRead");
+    f->solve(w.data(), static_cast<int>(columns));
+    PetscScalar* x;
+    check(MatDenseGetArrayWrite(X, &x), "MatDenseGetArrayWrite");
+    for (PetscInt c = 0; c < columns; ++c)
+      for (PetscInt r = 0; r < rows; ++r) x[r + ldx * c] = w[3 * (columns * (r / 3) + c) + r % 3];
+    check(MatDenseRestoreArrayWrite(X, &x), "MatDenseRestoreArrayWrite");
+  });
+}
+
+}  // namespace
+
+void use_block_cholesky(PC pc, BlockCholesky* f) {
+  check(PCSetType(pc, PCSHELL), "PCSetType");
+  check(PCShellSetContext(pc, f), "PCShellSetContext");
+  check(PCShellSetName(pc, kBlockCholeskyName), "PCShellSetName");
+  check(PCShellSetSetUp(pc, set_up), "PCShellSetSetUp");
+  check(PCShellSetApply(pc, apply), "PCShellSetApply");
+  check(PCShellSetMatApply(pc, apply_columns), "PCShellSetMatApply");
+}
+
+}  // namespace thicken

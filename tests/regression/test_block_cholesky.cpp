@@ -1,0 +1,241 @@
+// thicken's block Cholesky (solver/block_cholesky.cpp), the default factorisation on one rank:
+// its symbolic factorisation predicts exactly the fill of a dense elimination, its solve equals
+// a dense Cholesky solve to round-off, several columns in one pass equal single solves, a
+// matrix that is not positive definite names its pivot row, and as a PETSc preconditioner it
+// solves an SBAIJ matrix, refactorises a changed pattern when told, and fails KSP cleanly.
+#include "thicken/block_cholesky.hpp"
+#include "thicken/petsc_solver.hpp"
+#include <Eigen/Dense>
+#include <gtest/gtest.h>
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <set>
+#include <vector>
+
+using namespace thicken;
+
+namespace {
+
+// A random SPD matrix of n 3×3 blocks: random pairs (i, j) coupled by [K −K; −K K] with K SPD,
+// plus a positive diagonal; as upper-triangle block CSR (diagonal first) with column-major
+// block values, and dense.
+struct BlockMatrix {
+  int n;
+  std::vector<PetscInt> ia, ja;
+  std::vector<double> values;
+  Eigen::MatrixXd dense;
+};
+
+BlockMatrix random_matrix(int n, int pairs, unsigned seed, double drag = 0.5) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  BlockMatrix m{n, {}, {}, {}, Eigen::MatrixXd::Zero(3 * n, 3 * n)};
+  for (int i = 0; i < n; ++i) m.dense.block<3, 3>(3 * i, 3 * i) += drag * Eigen::Vector3d(1, 2, 0.5).asDiagonal();
+  std::set<std::pair<int, int>> bonds;
+  while (static_cast<int>(bonds.size()) < pairs) {
+    const int i = rng() % n, j = rng() % n;
+    if (i != j) bonds.insert({std::min(i, j), std::max(i, j)});
+  }
+  for (const auto& [i, j] : bonds) {
+    Eigen::Matrix3d g;
+    for (int e = 0; e < 9; ++e) g(e / 3, e % 3) = u(rng);
+    const Eigen::Matrix3d k = g * g.transpose() + 0.1 * Eigen::Matrix3d::Identity();
+    m.dense.block<3, 3>(3 * i, 3 * i) += k;
+    m.dense.block<3, 3>(3 * j, 3 * j) += k;
+    m.dense.block<3, 3>(3 * i, 3 * j) -= k;
+    m.dense.block<3, 3>(3 * j, 3 * i) -= k;
+  }
+  m.ia.push_back(0);
+  for (int r = 0; r < n; ++r) {
+    for (int c = r; c < n; ++c) {
+      if (c != r && !bonds.count({r, c})) continue;
+      m.ja.push_back(c);
+      for (int b = 0; b < 3; ++b)
+        for (int a = 0; a < 3; ++a) m.values.push_back(m.dense(3 * r + a, 3 * c + b));
+    }
+    m.ia.push_back(static_cast<PetscInt>(m.ja.size()));
+  }
+  return m;
+}
+
+// Strictly lower blocks of L by symbolic elimination of the dense block graph.
+long dense_fill(const BlockMatrix& m) {
+  std::vector<std::vector<bool>> nz(m.n, std::vector<bool>(m.n, false));
+  for (int r = 0; r < m.n; ++r)
+    for (PetscInt s = m.ia[r]; s < m.ia[r + 1]; ++s) nz[m.ja[s]][r] = nz[r][m.ja[s]] = true;
+  long count = 0;
+  for (int k = 0; k < m.n; ++k)
+    for (int i = k + 1; i < m.n; ++i) {
+      if (!nz[i][k]) continue;
+      ++count;
+      for (int j = k + 1; j < i; ++j)
+        if (nz[j][k]) nz[i][j] = nz[j][i] = true;
+    }
+  return count;
+}
+
+Eigen::VectorXd right_hand_side(int size, double phase) {
+  Eigen::VectorXd b(size);
+  for (int i = 0; i < size; ++i) b[i] = std::sin(phase + 0.37 * i) + 0.1;
+  return b;
+}
+
+Mat sbaij(const BlockMatrix& m) {
+  Mat A;
+  std::vector<PetscInt> per_row(m.n);
+  for (int r = 0; r < m.n; ++r) per_row[r] = m.ia[r + 1] - m.ia[r];
+  MatCreateSeqSBAIJ(PETSC_COMM_SELF, 3, 3 * m.n, 3 * m.n, 0, per_row.data(), &A);
+  for (int r = 0; r < m.n; ++r)
+    for (PetscInt s = m.ia[r]; s < m.ia[r + 1]; ++s) {
+      const PetscInt c = m.ja[s];
+      double v[9];  // row-major for MatSetValuesBlocked
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) v[3 * a + b] = m.dense(3 * r + a, 3 * c + b);
+      MatSetValuesBlocked(A, 1, &r, 1, &c, v, INSERT_VALUES);
+    }
+  MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY);
+  MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY);
+  return A;
+}
+
+}  // namespace
+
+TEST(BlockCholesky, FillIsThatOfADenseEliminationAndTheSolveThatOfADenseCholesky) {
+  for (unsigned seed : {1u, 2u, 3u}) {
+    const BlockMatrix m = random_matrix(40, 70, seed);
+    BlockCholesky f;
+    f.analyse(m.n, m.ia.data(), m.ja.data());
+    EXPECT_EQ(f.factor_blocks(), dense_fill(m)) << "seed " << seed;
+    ASSERT_EQ(f.factorise(m.values.data()), -1);
+    const Eigen::VectorXd b = right_hand_side(3 * m.n, seed);
+    Eigen::VectorXd x = b;
+    f.solve(x.data(), 1);
+    const Eigen::VectorXd exact = m.dense.llt().solve(b);
+    EXPECT_LT((x - exact).norm(), 1e-12 * exact.norm()) << "seed " << seed;
+    EXPECT_LT((m.dense * x - b).norm(), 1e-13 * b.norm()) << "seed " << seed;
+  }
+}
+
+TEST(BlockCholesky, SeveralColumnsInOnePassEqualSingleSolves) {
+  const BlockMatrix m = random_matrix(60, 120, 7);
+  BlockCholesky f;
+  f.analyse(m.n, m.ia.data(), m.ja.data());
+  ASSERT_EQ(f.factorise(m.values.data()), -1);
+  for (int columns = 2; columns <= 4; ++columns) {
+    std::vector<Eigen::VectorXd> single;
+    std::vector<double> together(3 * m.n * columns);
+    for (int c = 0; c < columns; ++c) {
+      single.push_back(right_hand_side(3 * m.n, c));
+      for (int i = 0; i < 3 * m.n; ++i) together[3 * (columns * (i / 3) + c) + i % 3] = single[c][i];
+      f.solve(single[c].data(), 1);
+    }
+    f.solve(together.data(), columns);
+    for (int c = 0; c < columns; ++c)
+      for (int i = 0; i < 3 * m.n; ++i)
+        EXPECT_NEAR(together[3 * (columns * (i / 3) + c) + i % 3], single[c][i], 1e-14 * single[c].norm())
+            << columns << " columns, column " << c << ", unknown " << i;
+  }
+  std::vector<double> five(3 * m.n * 5);
+  EXPECT_THROW(f.solve(five.data(), 5), SolveError);
+}
+
+TEST(BlockCholesky, AMatrixThatIsNotPositiveDefiniteNamesItsPivotRow) {
+  BlockMatrix m = random_matrix(30, 50, 11);
+  BlockCholesky f;
+  f.analyse(m.n, m.ia.data(), m.ja.data());
+  ASSERT_EQ(f.factorise(m.values.data()), -1);
+  // Block row 17's rotation loses its drag and much more: the first pivot block that is not
+  // positive definite is that row's.
+  m.values[9 * m.ia[17] + 8] -= 100;
+  EXPECT_EQ(f.factorise(m.values.data()), 17);
+  EXPECT_NE(f.failure().find("block row 17 of 30 is not positive definite"), std::string::npos) << f.failure();
+  // A NaN fails too, and a good matrix after it factorises again.
+  m.values[9 * m.ia[17] + 8] += 100;
+  const double good = m.values[9 * m.ia[3]];
+  m.values[9 * m.ia[3]] = std::nan("");
+  EXPECT_EQ(f.factorise(m.values.data()), 3);
+  m.values[9 * m.ia[3]] = good;
+  ASSERT_EQ(f.factorise(m.values.data()), -1);
+  EXPECT_EQ(f.failure(), "");
+  Eigen::VectorXd x = right_hand_side(3 * m.n, 0.3);
+  const Eigen::VectorXd b = x;
+  f.solve(x.data(), 1);
+  EXPECT_LT((m.dense * x - b).norm(), 1e-13 * b.norm());
+}
+
+TEST(BlockCholesky, AsAPreconditionerItSolvesSbaijAndFailsKspCleanly) {
+  const BlockMatrix m = random_matrix(50, 90, 5);
+  Mat A = sbaij(m);
+  BlockCholesky f;
+  KSP ksp;
+  KSPCreate(PETSC_COMM_SELF, &ksp);
+  KSPSetType(ksp, KSPPREONLY);
+  PC pc;
+  KSPGetPC(ksp, &pc);
+  use_block_cholesky(pc, &f);
+  KSPSetOperators(ksp, A, A);
+  Vec b, x;
+  MatCreateVecs(A, &x, &b);
+  const Eigen::VectorXd rhs = right_hand_side(3 * m.n, 0.9);
+  for (int i = 0; i < 3 * m.n; ++i) VecSetValue(b, i, rhs[i], INSERT_VALUES);
+  VecAssemblyBegin(b);
+  VecAssemblyEnd(b);
+  ASSERT_EQ(KSPSolve(ksp, b, x), 0);
+  const Eigen::VectorXd exact = m.dense.llt().solve(rhs);
+  const PetscScalar* xa;
+  VecGetArrayRead(x, &xa);
+  EXPECT_LT((Eigen::Map<const Eigen::VectorXd>(xa, 3 * m.n) - exact).norm(), 1e-12 * exact.norm());
+  VecRestoreArrayRead(x, &xa);
+  // Two columns through PCMatApply: each equals the single solve.
+  Mat B, X;
+  MatCreateSeqDense(PETSC_COMM_SELF, 3 * m.n, 2, nullptr, &B);
+  MatDuplicate(B, MAT_DO_NOT_COPY_VALUES, &X);
+  for (int c = 0; c < 2; ++c)
+    for (int i = 0; i < 3 * m.n; ++i) MatSetValue(B, i, c, c == 0 ? rhs[i] : 2 * rhs[i] - 1, INSERT_VALUES);
+  MatAssemblyBegin(B, MAT_FINAL_ASSEMBLY);
+  MatAssemblyEnd(B, MAT_FINAL_ASSEMBLY);
+  ASSERT_EQ(PCMatApply(pc, B, X), 0);
+  const PetscScalar* xs;
+  MatDenseGetArrayRead(X, &xs);
+  const Eigen::VectorXd second = m.dense.llt().solve(2 * rhs - Eigen::VectorXd::Ones(3 * m.n));
+  EXPECT_LT((Eigen::Map<const Eigen::VectorXd>(xs, 3 * m.n) - exact).norm(), 1e-12 * exact.norm());
+  EXPECT_LT((Eigen::Map<const Eigen::VectorXd>(xs + 3 * m.n, 3 * m.n) - second).norm(), 1e-12 * second.norm());
+  MatDenseRestoreArrayRead(X, &xs);
+  // Another pattern: after forget_pattern the next set-up analyses it.
+  const BlockMatrix other = random_matrix(50, 140, 6);
+  Mat A2 = sbaij(other);
+  f.forget_pattern();
+  KSPSetOperators(ksp, A2, A2);
+  ASSERT_EQ(KSPSolve(ksp, b, x), 0);
+  const Eigen::VectorXd exact2 = other.dense.llt().solve(rhs);
+  VecGetArrayRead(x, &xa);
+  EXPECT_LT((Eigen::Map<const Eigen::VectorXd>(xa, 3 * m.n) - exact2).norm(), 1e-12 * exact2.norm());
+  VecRestoreArrayRead(x, &xa);
+  // Not positive definite: KSP stops with DIVERGED_PC_FAILED, not with a wrong answer.
+  MatShift(A2, -1e3);
+  KSPSetOperators(ksp, A2, A2);
+  KSPSolve(ksp, b, x);
+  KSPConvergedReason reason;
+  KSPGetConvergedReason(ksp, &reason);
+  EXPECT_EQ(reason, KSP_DIVERGED_PC_FAILED);
+  for (Mat* mat : {&A, &A2, &B, &X}) MatDestroy(mat);
+  VecDestroy(&b);
+  VecDestroy(&x);
+  KSPDestroy(&ksp);
+}
+
+// One rank factorises with it unless the options name a package or a preconditioner.
+TEST(BlockCholesky, IsTheResistanceSolversFactorisationOnOneRank) {
+  auto description = [] {
+    PetscResistanceSolver solver(PETSC_COMM_SELF, 0);
+    return solver.description();
+  };
+  EXPECT_EQ(description(), std::string("cg + ") + kBlockCholeskyName + ", adaptive lag");
+  PetscOptionsSetValue(nullptr, "-pc_factor_mat_solver_type", "petsc");
+  EXPECT_EQ(description(), "cg + cholesky (petsc, nested-dissection order), adaptive lag");
+  PetscOptionsClearValue(nullptr, "-pc_factor_mat_solver_type");
+  PetscOptionsSetValue(nullptr, "-pc_type", "icc");
+  EXPECT_EQ(description(), "cg + icc, adaptive lag");
+  PetscOptionsClearValue(nullptr, "-pc_type");
+}
