@@ -29,6 +29,8 @@ class BlockCholesky {
   // x ← A⁻¹ x for `columns` right-hand sides stored block by block: unknown a of block i in
   // column c at x[3 (columns·i + c) + a] (one column: the natural layout).
   void solve(double* x, int columns) const;
+  // x[c] = A⁻¹ b[c] for c < columns (at most 4), each a plain vector, in one pass over L.
+  void solve(const double* const* b, double* const* x, int columns) const;
 
   int blocks() const { return n_; }
   long factor_blocks() const { return static_cast<long>(row_.size()); }  // strictly lower blocks of L
@@ -48,7 +50,9 @@ class BlockCholesky {
   std::vector<int> row_start_, row_position_, column_of_;
   std::vector<double> diagonal_inverse_;  // L_kk⁻¹ (lower triangular), row-major, 9 per block row
   std::vector<double> work_;              // the numeric factorisation's scattered row
+  mutable std::vector<double> columns_;   // right-hand sides interleaved block by block
   std::string failure_;
+  int factorise_rows(const double* values);
   template <int M>
   void solve_columns(double* __restrict x) const;
 };

@@ -53,7 +53,8 @@ class PetscResistanceSolver : public ResistanceSolver {
   void end_assembly() override;
   SolveStats solve(const std::vector<double>& rhs, std::vector<double>& x, const char* what) override;
   // With a fresh factor both systems in one application of it (the block Cholesky and MUMPS
-  // solve the two columns in one pass); with a lagged one two CG solves.
+  // solve the two columns in one pass); with a lagged one CG for both in lockstep, each
+  // application of the factor one pass for both columns.
   std::pair<SolveStats, SolveStats> solve_two(const std::vector<double>& rhs1, std::vector<double>& x1,
                                               const char* what1, const std::vector<double>& rhs2,
                                               std::vector<double>& x2, const char* what2) override;
@@ -94,6 +95,15 @@ class PetscResistanceSolver : public ResistanceSolver {
   Mat A_ = nullptr;
   Vec b_ = nullptr, x_ = nullptr, r_ = nullptr, d_ = nullptr;  // rhs, solution, residual, correction
   Mat rhs_two_ = nullptr, x_two_ = nullptr;  // two right-hand sides and solutions (dense columns)
+  // Per column of the lockstep CG: right-hand side, iterate, residual, preconditioned
+  // residual, search direction, R times it.
+  enum { kB, kX, kR, kZ, kP, kW, kLockVectors };
+  Vec lock_[2][kLockVectors] = {};
+  void destroy_lockstep_vectors();
+  // Both systems by CG with the lagged factor, in lockstep (see the definition); false if either
+  // broke down or did not converge, for the caller to solve them one by one.
+  bool lockstep_cg(const std::vector<double>& rhs1, std::vector<double>& x1, const std::vector<double>& rhs2,
+                   std::vector<double>& x2, std::pair<SolveStats, SolveStats>& st);
   KSP ksp_ = nullptr;
   std::unique_ptr<MumpsCholesky> mumps_;  // the preconditioner's factor, when MUMPS is called directly
   std::unique_ptr<BlockCholesky> block_;  // or thicken's own (one rank)

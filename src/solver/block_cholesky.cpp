@@ -6,6 +6,24 @@
 
 namespace thicken {
 
+namespace {
+
+// -log_view events: the numeric factorisation, and the triangular solves (one event per pass
+// over L, whatever the number of columns).
+struct Events {
+  PetscLogEvent factor = 0, solve = 0;
+  Events() {
+    PetscLogEventRegister("BlockCholFactor", PC_CLASSID, &factor);
+    PetscLogEventRegister("BlockCholSolve", PC_CLASSID, &solve);
+  }
+};
+const Events& events() {
+  static const Events e;
+  return e;
+}
+
+}  // namespace
+
 void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja) {
   n_ = -1;
   // The upper triangle by columns (rows ascending within each).
@@ -79,6 +97,13 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja) {
 
 int BlockCholesky::factorise(const double* values) {
   if (n_ < 0) throw SolveError("block Cholesky: factorise before analyse");
+  PetscLogEventBegin(events().factor, 0, 0, 0, 0);
+  const int failed = factorise_rows(values);
+  PetscLogEventEnd(events().factor, 0, 0, 0, 0);
+  return failed;
+}
+
+int BlockCholesky::factorise_rows(const double* values) {
   failure_.clear();
   double* X = work_.data();  // X_r = A_rk − Σ_{m<r} L_rm L_kmᵀ = L_rr L_krᵀ for r in row k (row-major)
   for (int k = 0; k < n_; ++k) {
@@ -193,13 +218,29 @@ void BlockCholesky::solve_columns(double* __restrict x) const {
 
 void BlockCholesky::solve(double* x, int columns) const {
   if (n_ < 0) throw SolveError("block Cholesky: solve before factorise");
+  if (columns < 1 || columns > 4) throw SolveError("block Cholesky: at most 4 right-hand sides at once");
+  PetscLogEventBegin(events().solve, 0, 0, 0, 0);
   switch (columns) {
-    case 1: return solve_columns<1>(x);
-    case 2: return solve_columns<2>(x);
-    case 3: return solve_columns<3>(x);
-    case 4: return solve_columns<4>(x);
-    default: throw SolveError("block Cholesky: at most 4 right-hand sides at once");
+    case 1: solve_columns<1>(x); break;
+    case 2: solve_columns<2>(x); break;
+    case 3: solve_columns<3>(x); break;
+    default: solve_columns<4>(x);
   }
+  PetscLogEventEnd(events().solve, 0, 0, 0, 0);
+}
+
+void BlockCholesky::solve(const double* const* b, double* const* x, int columns) const {
+  if (columns == 1) {
+    if (x[0] != b[0]) std::memcpy(x[0], b[0], 3 * static_cast<std::size_t>(n_) * sizeof(double));
+    return solve(x[0], 1);
+  }
+  columns_.resize(3 * static_cast<std::size_t>(n_) * columns);
+  double* w = columns_.data();
+  for (int i = 0; i < n_; ++i)
+    for (int c = 0; c < columns; ++c) std::memcpy(w + 3 * (columns * i + c), b[c] + 3 * i, 3 * sizeof(double));
+  solve(w, columns);
+  for (int i = 0; i < n_; ++i)
+    for (int c = 0; c < columns; ++c) std::memcpy(x[c] + 3 * i, w + 3 * (columns * i + c), 3 * sizeof(double));
 }
 
 namespace {
@@ -247,7 +288,7 @@ PetscErrorCode apply(PC pc, Vec b, Vec x) {
   });
 }
 
-// The columns of the dense B interleaved block by block, solved in one pass, into X.
+// The columns of the dense B in one pass, into X.
 PetscErrorCode apply_columns(PC pc, Mat B, Mat X) {
   return guarded("BlockCholesky", [&] {
     PetscInt rows, columns, ldb, ldx;
@@ -256,18 +297,17 @@ PetscErrorCode apply_columns(PC pc, Mat B, Mat X) {
     check(MatDenseGetLDA(X, &ldx), "MatDenseGetLDA");
     BlockCholesky* f = context(pc);
     if (rows != 3 * f->blocks()) throw SolveError("block Cholesky: right-hand sides of another size");
-    std::vector<double> w(static_cast<std::size_t>(rows) * columns);
+    if (columns > 4) throw SolveError("block Cholesky: at most 4 right-hand sides at once");
     const PetscScalar* b;
-    check(MatDenseGetArrayRead(B, &b), "MatDenseGetArrayRead");
-    for (PetscInt c = 0; c < columns; ++c)
-      for (PetscInt r = 0; r < rows; ++r) w[3 * (columns * (r / 3) + c) + r % 3] = b[r + ldb * c];
-    check(MatDenseRestoreArrayRead(B, &b), "MatDenseRestoreArrayRead");
-    f->solve(w.data(), static_cast<int>(columns));
     PetscScalar* x;
+    check(MatDenseGetArrayRead(B, &b), "MatDenseGetArrayRead");
     check(MatDenseGetArrayWrite(X, &x), "MatDenseGetArrayWrite");
-    for (PetscInt c = 0; c < columns; ++c)
-      for (PetscInt r = 0; r < rows; ++r) x[r + ldx * c] = w[3 * (columns * (r / 3) + c) + r % 3];
+    const double* bc[4];
+    double* xc[4];
+    for (PetscInt c = 0; c < columns; ++c) bc[c] = b + ldb * c, xc[c] = x + ldx * c;
+    f->solve(bc, xc, static_cast<int>(columns));
     check(MatDenseRestoreArrayWrite(X, &x), "MatDenseRestoreArrayWrite");
+    check(MatDenseRestoreArrayRead(B, &b), "MatDenseRestoreArrayRead");
   });
 }
 

@@ -119,6 +119,12 @@ PetscResistanceSolver::~PetscResistanceSolver() {
   VecDestroy(&d_);
   MatDestroy(&rhs_two_);
   MatDestroy(&x_two_);
+  destroy_lockstep_vectors();
+}
+
+void PetscResistanceSolver::destroy_lockstep_vectors() {
+  for (auto& column : lock_)
+    for (Vec& v : column) VecDestroy(&v);
 }
 
 void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& pattern) {
@@ -136,6 +142,7 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   VecDestroy(&d_);
   MatDestroy(&rhs_two_);
   MatDestroy(&x_two_);
+  destroy_lockstep_vectors();
   n_ = n;
   if (mumps_) mumps_->forget_pattern();
   if (block_) block_->forget_pattern();
@@ -467,7 +474,14 @@ std::pair<SolveStats, SolveStats> PetscResistanceSolver::solve_two(const std::ve
                                                                    std::vector<double>& x1, const char* what1,
                                                                    const std::vector<double>& rhs2,
                                                                    std::vector<double>& x2, const char* what2) {
-  if (lagged_ || !factor_pc_) return ResistanceSolver::solve_two(rhs1, x1, what1, rhs2, x2, what2);
+  if (!factor_pc_) return ResistanceSolver::solve_two(rhs1, x1, what1, rhs2, x2, what2);
+  if (lagged_) {
+    if (correction_) {
+      std::pair<SolveStats, SolveStats> st;
+      if (lockstep_cg(rhs1, x1, rhs2, x2, st)) return st;
+    }
+    return ResistanceSolver::solve_two(rhs1, x1, what1, rhs2, x2, what2);  // refactorises if need be
+  }
   // A fresh factor solves exactly (CG would stop after its first iteration): both systems in
   // one application of it, no warm start needed. KSPSetUp factorises.
   const std::vector<double>* rhs[2] = {&rhs1, &rhs2};
@@ -514,6 +528,111 @@ std::pair<SolveStats, SolveStats> PetscResistanceSolver::solve_two(const std::ve
     count_solve(1);
   }
   return {st[0], st[1]};
+}
+
+bool PetscResistanceSolver::lockstep_cg(const std::vector<double>& rhs1, std::vector<double>& x1,
+                                        const std::vector<double>& rhs2, std::vector<double>& x2,
+                                        std::pair<SolveStats, SolveStats>& st) {
+  // Preconditioned CG for each column, the iterates those of KSPCG with the unpreconditioned
+  // norm (|b − R x| ≤ tolerance·|b| on the recursive residual), from the warm start x unless it
+  // is worse than none; the two columns advance together, so that while both iterate each
+  // application of the factor is one two-column pass (PCMatApply).
+  if (!lock_[0][0])
+    for (auto& column : lock_)
+      for (Vec& v : column) check(VecDuplicate(b_, &v), "VecDuplicate");
+  const std::vector<double>* rhs[2] = {&rhs1, &rhs2};
+  std::vector<double>* x[2] = {&x1, &x2};
+  PetscReal target[2], rnorm[2];
+  PetscScalar rho[2] = {0, 0};
+  bool active[2];
+  int its[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    Vec b = lock_[k][kB], xk = lock_[k][kX], r = lock_[k][kR];
+    to_vec(*rhs[k], b);
+    PetscReal bnorm;
+    check(VecNorm(b, NORM_2, &bnorm), "VecNorm");
+    const bool warm = x[k]->size() >= static_cast<std::size_t>(3 * n_) && bnorm > 0;
+    rnorm[k] = bnorm;
+    if (warm) {
+      to_vec(*x[k], xk);
+      check(MatMult(A_, xk, r), "MatMult");
+      check(VecAYPX(r, -1.0, b), "VecAYPX");
+      check(VecNorm(r, NORM_2, &rnorm[k]), "VecNorm");
+    }
+    if (!warm || rnorm[k] > bnorm) {  // not from a start worse than none
+      check(VecSet(xk, 0.0), "VecSet");
+      check(VecCopy(b, r), "VecCopy");
+      rnorm[k] = bnorm;
+    }
+    target[k] = tolerance_ * bnorm;
+    active[k] = rnorm[k] > target[k];
+  }
+  PC pc;
+  check(KSPGetPC(ksp_, &pc), "KSPGetPC");
+  // z_k = M⁻¹ r_k for the active columns.
+  auto precondition = [&] {
+    if (active[0] && active[1] && block_) {
+      const PetscScalar* r[2];
+      PetscScalar* z[2];
+      for (int k = 0; k < 2; ++k) {
+        check(VecGetArrayRead(lock_[k][kR], &r[k]), "VecGetArrayRead");
+        check(VecGetArrayWrite(lock_[k][kZ], &z[k]), "VecGetArrayWrite");
+      }
+      block_->solve(r, z, 2);
+      for (int k = 0; k < 2; ++k) {
+        check(VecRestoreArrayRead(lock_[k][kR], &r[k]), "VecRestoreArrayRead");
+        check(VecRestoreArrayWrite(lock_[k][kZ], &z[k]), "VecRestoreArrayWrite");
+      }
+    } else if (active[0] && active[1]) {
+      Vec column;
+      for (PetscInt k = 0; k < 2; ++k) {
+        check(MatDenseGetColumnVecWrite(rhs_two_, k, &column), "MatDenseGetColumnVecWrite");
+        check(VecCopy(lock_[k][kR], column), "VecCopy");
+        check(MatDenseRestoreColumnVecWrite(rhs_two_, k, &column), "MatDenseRestoreColumnVecWrite");
+      }
+      check(PCMatApply(pc, rhs_two_, x_two_), "PCMatApply");
+      for (PetscInt k = 0; k < 2; ++k) {
+        check(MatDenseGetColumnVecRead(x_two_, k, &column), "MatDenseGetColumnVecRead");
+        check(VecCopy(column, lock_[k][kZ]), "VecCopy");
+        check(MatDenseRestoreColumnVecRead(x_two_, k, &column), "MatDenseRestoreColumnVecRead");
+      }
+    } else {
+      for (int k = 0; k < 2; ++k)
+        if (active[k]) check(PCApply(pc, lock_[k][kR], lock_[k][kZ]), "PCApply");
+    }
+  };
+  PetscInt max_its;
+  check(KSPGetTolerances(ksp_, nullptr, nullptr, nullptr, &max_its), "KSPGetTolerances");
+  for (int it = 1; (active[0] || active[1]) && it <= max_its; ++it) {
+    precondition();
+    for (int k = 0; k < 2; ++k) {
+      if (!active[k]) continue;
+      Vec xk = lock_[k][kX], r = lock_[k][kR], z = lock_[k][kZ], p = lock_[k][kP], w = lock_[k][kW];
+      PetscScalar rz, pw;
+      check(VecDot(r, z, &rz), "VecDot");
+      if (its[k] == 0) check(VecCopy(z, p), "VecCopy");
+      else check(VecAYPX(p, rz / rho[k], z), "VecAYPX");  // p = z + β p
+      rho[k] = rz;
+      check(MatMult(A_, p, w), "MatMult");
+      check(VecDot(p, w, &pw), "VecDot");
+      if (!(pw > 0) || !std::isfinite(rz)) return false;  // breakdown: not SPD, or a NaN
+      const PetscScalar alpha = rz / pw;
+      check(VecAXPY(xk, alpha, p), "VecAXPY");
+      check(VecAXPY(r, -alpha, w), "VecAXPY");
+      check(VecNorm(r, NORM_2, &rnorm[k]), "VecNorm");
+      its[k] = it;
+      if (rnorm[k] <= target[k]) active[k] = false;
+    }
+  }
+  if (active[0] || active[1]) return false;
+  SolveStats out[2];
+  for (int k = 0; k < 2; ++k) {
+    from_vec(lock_[k][kX], *x[k]);
+    out[k] = {its[k], rnorm[k]};
+    count_solve(its[k]);
+  }
+  st = {out[0], out[1]};
+  return true;
 }
 
 std::string PetscResistanceSolver::factor_failure() const {

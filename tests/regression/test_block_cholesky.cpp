@@ -2,8 +2,12 @@
 // its symbolic factorisation predicts exactly the fill of a dense elimination, its solve equals
 // a dense Cholesky solve to round-off, several columns in one pass equal single solves, a
 // matrix that is not positive definite names its pivot row, and as a PETSc preconditioner it
-// solves an SBAIJ matrix, refactorises a changed pattern when told, and fails KSP cleanly.
+// solves an SBAIJ matrix, refactorises a changed pattern when told, and fails KSP cleanly; with
+// a lagged factor the resistance solver's lockstep CG for two systems gives the iterates of two
+// separate CG solves.
 #include "thicken/block_cholesky.hpp"
+#include "thicken/drag.hpp"
+#include "thicken/lubrication.hpp"
 #include "thicken/petsc_solver.hpp"
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
@@ -238,4 +242,72 @@ TEST(BlockCholesky, IsTheResistanceSolversFactorisationOnOneRank) {
   PetscOptionsSetValue(nullptr, "-pc_type", "icc");
   EXPECT_EQ(description(), "cg + icc, adaptive lag");
   PetscOptionsClearValue(nullptr, "-pc_type");
+}
+
+namespace {
+
+// m × m particles on a periodic lattice, each lubricated with its right and upper neighbours
+// and the upper-right diagonal, gaps varying with `drift` (so that a second assembly differs
+// from the factored one as a later time step does).
+void assemble_lattice(ResistanceSolver& solver, int m, double drift) {
+  const int n = m * m;
+  std::vector<PairIndex> pattern;
+  for (int p = 0; p < n; ++p) {
+    const int x = p % m, y = p / m;
+    for (const auto& [dx, dy] : {std::pair{1, 0}, {0, 1}, {1, 1}}) {
+      const int q = (x + dx) % m + m * ((y + dy) % m);
+      pattern.emplace_back(std::min(p, q), std::max(p, q));
+    }
+  }
+  solver.begin_assembly(n, {}, pattern, false);
+  for (int k = 0; k < n; ++k) solver.add_self(k, drag_translation(1.0), drag_rotation(1.0));
+  for (std::size_t p = 0; p < pattern.size(); ++p) {
+    const auto [i, j] = pattern[p];
+    const double h = 0.01 * (1.0 + 0.8 * std::sin(0.7 * i + 0.3 * j + drift));
+    const Vec2 nrm(std::cos(0.4 * i + 0.1 * j), std::sin(0.4 * i + 0.1 * j));
+    solver.add_pair(static_cast<int>(p), i, j, lubrication_pair(1.0, 1.0, nrm, h, LubricationParams{}).R_FU);
+  }
+  solver.end_assembly();
+}
+
+}  // namespace
+
+TEST(BlockCholesky, TwoLaggedSolvesInLockstepAreThoseOfTwoSeparateSolves) {
+  const int m = 12, n = m * m;
+  // Refactorise every 1000 assemblies: the second assembly below reuses the first's factor.
+  PetscResistanceSolver lockstep(PETSC_COMM_SELF, 1000), separate(PETSC_COMM_SELF, 1000);
+  std::vector<double> b1(3 * n), b2(3 * n);
+  for (int k = 0; k < 3 * n; ++k) b1[k] = std::cos(0.3 * k), b2[k] = std::sin(0.7 * k) + 0.2;
+  std::vector<double> x1, x2, y1, y2;
+  for (ResistanceSolver* s : {static_cast<ResistanceSolver*>(&lockstep), static_cast<ResistanceSolver*>(&separate)})
+    assemble_lattice(*s, m, 0.0);
+  lockstep.solve_two(b1, x1, "first", b2, x2, "second");  // fresh factors: one pass
+  separate.solve_two(b1, y1, "first", b2, y2, "second");
+  y1 = x1, y2 = x2;  // the same warm starts for both
+  for (ResistanceSolver* s : {static_cast<ResistanceSolver*>(&lockstep), static_cast<ResistanceSolver*>(&separate)})
+    assemble_lattice(*s, m, 0.05);
+  for (int k = 0; k < 3 * n; ++k) b1[k] += 3 * std::cos(1.1 * k);  // the first starts further off
+  const auto [s1, s2] = lockstep.solve_two(b1, x1, "first", b2, x2, "second");
+  const SolveStats t1 = separate.solve(b1, y1, "first"), t2 = separate.solve(b2, y2, "second");
+  EXPECT_EQ(lockstep.factorisations(), 1);
+  EXPECT_EQ(separate.factorisations(), 1);
+  EXPECT_GE(std::min(s1.iterations, s2.iterations), 2);  // both iterate with the lagged factor
+  EXPECT_NE(s1.iterations, s2.iterations);  // and one finishes first
+  EXPECT_EQ(s1.iterations, t1.iterations);
+  EXPECT_EQ(s2.iterations, t2.iterations);
+  double d1 = 0, d2 = 0, n1 = 0, n2 = 0;
+  for (int k = 0; k < 3 * n; ++k) {
+    d1 += (x1[k] - y1[k]) * (x1[k] - y1[k]), n1 += y1[k] * y1[k];
+    d2 += (x2[k] - y2[k]) * (x2[k] - y2[k]), n2 += y2[k] * y2[k];
+  }
+  EXPECT_LT(std::sqrt(d1 / n1), 1e-12);
+  EXPECT_LT(std::sqrt(d2 / n2), 1e-12);
+  // Both meet the tolerance on the true residual.
+  std::vector<double> r;
+  for (const auto& [x, b] : {std::pair{&x1, &b1}, {&x2, &b2}}) {
+    lockstep.multiply(*x, r);
+    double rr = 0, bb = 0;
+    for (int k = 0; k < 3 * n; ++k) rr += (r[k] - (*b)[k]) * (r[k] - (*b)[k]), bb += (*b)[k] * (*b)[k];
+    EXPECT_LT(std::sqrt(rr / bb), 2e-7);
+  }
 }
