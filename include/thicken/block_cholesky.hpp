@@ -26,8 +26,8 @@ class BlockCholesky {
   // block row whose pivot block is not positive definite (the factor is then unusable).
   int factorise(const double* values);
   const std::string& failure() const { return failure_; }  // why the last factorisation failed ("" if it did not)
-  // x ← A⁻¹ x for `columns` right-hand sides stored block by block: unknown a of block i in
-  // column c at x[3 (columns·i + c) + a] (one column: the natural layout).
+  // x ← A⁻¹ x for `columns` (1, 2 or 4) right-hand sides stored unknown by unknown: unknown u
+  // of column c at x[columns·u + c] (one column: the natural layout).
   void solve(double* x, int columns) const;
   // x[c] = A⁻¹ b[c] for c < columns (at most 4), each a plain vector, in one pass over L.
   void solve(const double* const* b, double* const* x, int columns) const;
@@ -53,6 +53,7 @@ class BlockCholesky {
   mutable std::vector<double> columns_;   // right-hand sides interleaved block by block
   std::string failure_;
   int factorise_rows(const double* values);
+  void solve_column(double* __restrict x) const;
   template <int M>
   void solve_columns(double* __restrict x) const;
 };

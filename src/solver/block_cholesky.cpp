@@ -164,83 +164,118 @@ int BlockCholesky::factorise_rows(const double* values) {
   return -1;
 }
 
-template <int M>
-void BlockCholesky::solve_columns(double* __restrict x) const {
+// Unknown u of every column together (x[M u + c]), so that the operations on the M columns
+// are vector operations (GCC/Clang vector extensions) and a block of L is loaded once for all.
+// One column, scalar.
+void BlockCholesky::solve_column(double* __restrict x) const {
   const double* __restrict m = diagonal_inverse_.data();
   const double* __restrict L = lower_.data();
   const int* __restrict row = row_.data();
   const int* __restrict start = column_start_.data();
-  // Forward, L y = b, by columns: y_i = L_ii⁻¹ b_i, then b_r −= L_ri y_i.
-  for (int i = 0; i < n_; ++i) {
-    double* xi = x + 3 * M * i;
+  for (int i = 0; i < n_; ++i) {  // forward, as below
+    double* xi = x + 3 * i;
     const double* d = m + 9 * i;
-    double y0[M], y1[M], y2[M];
-    for (int c = 0; c < M; ++c) {
-      const double b0 = xi[3 * c], b1 = xi[3 * c + 1], b2 = xi[3 * c + 2];
-      y0[c] = d[0] * b0;
-      y1[c] = d[3] * b0 + d[4] * b1;
-      y2[c] = d[6] * b0 + d[7] * b1 + d[8] * b2;
-      xi[3 * c] = y0[c], xi[3 * c + 1] = y1[c], xi[3 * c + 2] = y2[c];
-    }
+    const double y0 = d[0] * xi[0], y1 = d[3] * xi[0] + d[4] * xi[1], y2 = d[6] * xi[0] + d[7] * xi[1] + d[8] * xi[2];
+    xi[0] = y0, xi[1] = y1, xi[2] = y2;
     for (int q = start[i]; q < start[i + 1]; ++q) {
       const double* l = L + 9 * static_cast<std::size_t>(q);
-      double* xr = x + 3 * M * row[q];
-      for (int c = 0; c < M; ++c) {
-        xr[3 * c] -= l[0] * y0[c] + l[1] * y1[c] + l[2] * y2[c];
-        xr[3 * c + 1] -= l[3] * y0[c] + l[4] * y1[c] + l[5] * y2[c];
-        xr[3 * c + 2] -= l[6] * y0[c] + l[7] * y1[c] + l[8] * y2[c];
-      }
+      double* xr = x + 3 * row[q];
+      xr[0] -= l[0] * y0 + l[1] * y1 + l[2] * y2;
+      xr[1] -= l[3] * y0 + l[4] * y1 + l[5] * y2;
+      xr[2] -= l[6] * y0 + l[7] * y1 + l[8] * y2;
+    }
+  }
+  for (int i = n_ - 1; i >= 0; --i) {  // backward
+    double* xi = x + 3 * i;
+    double s0 = xi[0], s1 = xi[1], s2 = xi[2];
+    for (int q = start[i]; q < start[i + 1]; ++q) {
+      const double* l = L + 9 * static_cast<std::size_t>(q);
+      const double* xr = x + 3 * row[q];
+      s0 -= l[0] * xr[0] + l[3] * xr[1] + l[6] * xr[2];
+      s1 -= l[1] * xr[0] + l[4] * xr[1] + l[7] * xr[2];
+      s2 -= l[2] * xr[0] + l[5] * xr[1] + l[8] * xr[2];
+    }
+    const double* d = m + 9 * i;
+    xi[2] = d[8] * s2;
+    xi[1] = d[4] * s1 + d[7] * s2;
+    xi[0] = d[0] * s0 + d[3] * s1 + d[6] * s2;
+  }
+}
+
+// M columns (2 or 4), unknown u of all of them together (x[M u + c]): GCC/Clang vector
+// extensions make each operation on the M columns one vector operation.
+template <int M>
+void BlockCholesky::solve_columns(double* __restrict x) const {
+  typedef double V __attribute__((vector_size(8 * M)));
+  const double* __restrict m = diagonal_inverse_.data();
+  const double* __restrict L = lower_.data();
+  const int* __restrict row = row_.data();
+  const int* __restrict start = column_start_.data();
+  // Unknown a of block b in all columns (memcpy: unaligned vector loads and stores).
+  auto load = [x](int b, int a) {
+    V v;
+    std::memcpy(&v, x + M * (3 * b + a), sizeof v);
+    return v;
+  };
+  auto store = [x](int b, int a, const V& v) { std::memcpy(x + M * (3 * b + a), &v, sizeof v); };
+  // Forward, L y = b, by columns: y_i = L_ii⁻¹ b_i, then b_r −= L_ri y_i.
+  for (int i = 0; i < n_; ++i) {
+    const double* d = m + 9 * i;
+    const V b0 = load(i, 0), b1 = load(i, 1), b2 = load(i, 2);
+    const V y0 = d[0] * b0, y1 = d[3] * b0 + d[4] * b1, y2 = d[6] * b0 + d[7] * b1 + d[8] * b2;
+    store(i, 0, y0), store(i, 1, y1), store(i, 2, y2);
+    for (int q = start[i]; q < start[i + 1]; ++q) {
+      const double* l = L + 9 * static_cast<std::size_t>(q);
+      const int r = row[q];
+      store(r, 0, load(r, 0) - (l[0] * y0 + l[1] * y1 + l[2] * y2));
+      store(r, 1, load(r, 1) - (l[3] * y0 + l[4] * y1 + l[5] * y2));
+      store(r, 2, load(r, 2) - (l[6] * y0 + l[7] * y1 + l[8] * y2));
     }
   }
   // Backward, Lᵀ x = y: x_i = L_ii⁻ᵀ (y_i − Σ_r L_riᵀ x_r).
   for (int i = n_ - 1; i >= 0; --i) {
-    double* xi = x + 3 * M * i;
-    double s0[M], s1[M], s2[M];
-    for (int c = 0; c < M; ++c) s0[c] = xi[3 * c], s1[c] = xi[3 * c + 1], s2[c] = xi[3 * c + 2];
+    V s0 = load(i, 0), s1 = load(i, 1), s2 = load(i, 2);
     for (int q = start[i]; q < start[i + 1]; ++q) {
       const double* l = L + 9 * static_cast<std::size_t>(q);
-      const double* xr = x + 3 * M * row[q];
-      for (int c = 0; c < M; ++c) {
-        const double r0 = xr[3 * c], r1 = xr[3 * c + 1], r2 = xr[3 * c + 2];
-        s0[c] -= l[0] * r0 + l[3] * r1 + l[6] * r2;
-        s1[c] -= l[1] * r0 + l[4] * r1 + l[7] * r2;
-        s2[c] -= l[2] * r0 + l[5] * r1 + l[8] * r2;
-      }
+      const int r = row[q];
+      const V r0 = load(r, 0), r1 = load(r, 1), r2 = load(r, 2);
+      s0 -= l[0] * r0 + l[3] * r1 + l[6] * r2;
+      s1 -= l[1] * r0 + l[4] * r1 + l[7] * r2;
+      s2 -= l[2] * r0 + l[5] * r1 + l[8] * r2;
     }
     const double* d = m + 9 * i;
-    for (int c = 0; c < M; ++c) {
-      xi[3 * c + 2] = d[8] * s2[c];
-      xi[3 * c + 1] = d[4] * s1[c] + d[7] * s2[c];
-      xi[3 * c] = d[0] * s0[c] + d[3] * s1[c] + d[6] * s2[c];
-    }
+    store(i, 2, d[8] * s2);
+    store(i, 1, d[4] * s1 + d[7] * s2);
+    store(i, 0, d[0] * s0 + d[3] * s1 + d[6] * s2);
   }
 }
 
 void BlockCholesky::solve(double* x, int columns) const {
   if (n_ < 0) throw SolveError("block Cholesky: solve before factorise");
-  if (columns < 1 || columns > 4) throw SolveError("block Cholesky: at most 4 right-hand sides at once");
+  if (columns != 1 && columns != 2 && columns != 4)
+    throw SolveError("block Cholesky: 1, 2 or 4 interleaved right-hand sides");
   PetscLogEventBegin(events().solve, 0, 0, 0, 0);
-  switch (columns) {
-    case 1: solve_columns<1>(x); break;
-    case 2: solve_columns<2>(x); break;
-    case 3: solve_columns<3>(x); break;
-    default: solve_columns<4>(x);
-  }
+  if (columns == 1) solve_column(x);
+  else if (columns == 2) solve_columns<2>(x);
+  else solve_columns<4>(x);
   PetscLogEventEnd(events().solve, 0, 0, 0, 0);
 }
 
 void BlockCholesky::solve(const double* const* b, double* const* x, int columns) const {
+  if (columns < 1 || columns > 4) throw SolveError("block Cholesky: at most 4 right-hand sides at once");
   if (columns == 1) {
     if (x[0] != b[0]) std::memcpy(x[0], b[0], 3 * static_cast<std::size_t>(n_) * sizeof(double));
     return solve(x[0], 1);
   }
-  columns_.resize(3 * static_cast<std::size_t>(n_) * columns);
+  const int width = columns == 2 ? 2 : 4;  // three columns are solved as four, one of them zero
+  const int unknowns = 3 * n_;
+  columns_.assign(static_cast<std::size_t>(unknowns) * width, 0.0);
   double* w = columns_.data();
-  for (int i = 0; i < n_; ++i)
-    for (int c = 0; c < columns; ++c) std::memcpy(w + 3 * (columns * i + c), b[c] + 3 * i, 3 * sizeof(double));
-  solve(w, columns);
-  for (int i = 0; i < n_; ++i)
-    for (int c = 0; c < columns; ++c) std::memcpy(x[c] + 3 * i, w + 3 * (columns * i + c), 3 * sizeof(double));
+  for (int c = 0; c < columns; ++c)
+    for (int u = 0; u < unknowns; ++u) w[width * u + c] = b[c][u];
+  solve(w, width);
+  for (int c = 0; c < columns; ++c)
+    for (int u = 0; u < unknowns; ++u) x[c][u] = w[width * u + c];
 }
 
 namespace {

@@ -126,22 +126,37 @@ TEST(BlockCholesky, SeveralColumnsInOnePassEqualSingleSolves) {
   BlockCholesky f;
   f.analyse(m.n, m.ia.data(), m.ja.data());
   ASSERT_EQ(f.factorise(m.values.data()), -1);
+  const int unknowns = 3 * m.n;
   for (int columns = 2; columns <= 4; ++columns) {
-    std::vector<Eigen::VectorXd> single;
-    std::vector<double> together(3 * m.n * columns);
+    std::vector<Eigen::VectorXd> single, b;
     for (int c = 0; c < columns; ++c) {
-      single.push_back(right_hand_side(3 * m.n, c));
-      for (int i = 0; i < 3 * m.n; ++i) together[3 * (columns * (i / 3) + c) + i % 3] = single[c][i];
+      b.push_back(right_hand_side(unknowns, c));
+      single.push_back(b.back());
       f.solve(single[c].data(), 1);
     }
-    f.solve(together.data(), columns);
+    // Separate vectors (any count up to 4), and interleaved (1, 2 or 4).
+    std::vector<Eigen::VectorXd> x(columns, Eigen::VectorXd::Zero(unknowns));
+    const double* bc[4];
+    double* xc[4];
+    for (int c = 0; c < columns; ++c) bc[c] = b[c].data(), xc[c] = x[c].data();
+    f.solve(bc, xc, columns);
+    std::vector<double> together(unknowns * columns);
     for (int c = 0; c < columns; ++c)
-      for (int i = 0; i < 3 * m.n; ++i)
-        EXPECT_NEAR(together[3 * (columns * (i / 3) + c) + i % 3], single[c][i], 1e-14 * single[c].norm())
-            << columns << " columns, column " << c << ", unknown " << i;
+      for (int u = 0; u < unknowns; ++u) together[columns * u + c] = b[c][u];
+    if (columns != 3) f.solve(together.data(), columns);
+    else EXPECT_THROW(f.solve(together.data(), columns), SolveError);
+    for (int c = 0; c < columns; ++c)
+      for (int u = 0; u < unknowns; ++u) {
+        EXPECT_NEAR(x[c][u], single[c][u], 1e-14 * single[c].norm()) << columns << " columns, column " << c;
+        if (columns != 3) {
+          EXPECT_NEAR(together[columns * u + c], single[c][u], 1e-14 * single[c].norm())
+              << columns << " interleaved columns, column " << c;
+        }
+      }
   }
-  std::vector<double> five(3 * m.n * 5);
-  EXPECT_THROW(f.solve(five.data(), 5), SolveError);
+  const double* five[5] = {};
+  double* out[5] = {};
+  EXPECT_THROW(f.solve(five, out, 5), SolveError);
 }
 
 TEST(BlockCholesky, AMatrixThatIsNotPositiveDefiniteNamesItsPivotRow) {
