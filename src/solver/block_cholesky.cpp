@@ -91,7 +91,7 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja) {
   column_of_ = std::move(row_column);
   lower_.assign(9 * row_.size(), 0.0);
   diagonal_inverse_.assign(9 * static_cast<std::size_t>(n), 0.0);
-  work_.assign(9 * static_cast<std::size_t>(n), 0.0);
+  work_.assign(12 * static_cast<std::size_t>(n), 0.0);
   n_ = n;
 }
 
@@ -104,50 +104,56 @@ int BlockCholesky::factorise(const double* values) {
 }
 
 int BlockCholesky::factorise_rows(const double* values) {
+  // 3×3 blocks as three rows of a 4-wide vector (the fourth lane zero), so that a block's
+  // update is nine vector multiply-adds (GCC/Clang vector extensions).
+  typedef double V __attribute__((vector_size(32)));
+  auto load = [](const double* p) {
+    V v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+  };
+  auto store = [](double* p, const V& v) { std::memcpy(p, &v, sizeof v); };
   failure_.clear();
-  double* X = work_.data();  // X_r = A_rk − Σ_{m<r} L_rm L_kmᵀ = L_rr L_krᵀ for r in row k (row-major)
+  // X_r = A_rk − Σ_{m<r} L_rm L_kmᵀ = L_rr L_krᵀ for r in row k, row a of block r at 12 r + 4 a.
+  double* X = work_.data();
   for (int k = 0; k < n_; ++k) {
     for (int t = upper_start_[k]; t < upper_start_[k + 1]; ++t) {
       const double* a = values + 9 * static_cast<std::size_t>(upper_slots_[t]);  // column-major A_rk
-      double* x = X + 9 * upper_rows_[t];
+      double* x = X + 12 * upper_rows_[t];
       for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) x[3 * r + c] = a[r + 3 * c];
+        for (int c = 0; c < 3; ++c) x[4 * r + c] = a[r + 3 * c];
     }
-    double D[9];  // A_kk − Σ_i L_ki L_kiᵀ
     const double* akk = values + 9 * static_cast<std::size_t>(diagonal_slot_[k]);
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) D[3 * r + c] = akk[r + 3 * c];
+    V D[3];  // rows of A_kk − Σ_i L_ki L_kiᵀ
+    for (int r = 0; r < 3; ++r) D[r] = V{akk[r], akk[r + 3], akk[r + 6], 0};
     for (int t = row_start_[k]; t < row_start_[k + 1]; ++t) {
       const int i = column_of_[t], p = row_position_[t];
-      double* xi = X + 9 * i;
+      double* xi = X + 12 * i;
       const double* m = diagonal_inverse_.data() + 9 * i;
-      double W[9];  // L_kiᵀ = L_ii⁻¹ X_i (L_ii⁻¹ lower triangular)
-      for (int c = 0; c < 3; ++c) {
-        W[c] = m[0] * xi[c];
-        W[3 + c] = m[3] * xi[c] + m[4] * xi[3 + c];
-        W[6 + c] = m[6] * xi[c] + m[7] * xi[3 + c] + m[8] * xi[6 + c];
-      }
+      // Rows of L_kiᵀ = L_ii⁻¹ X_i (L_ii⁻¹ lower triangular).
+      const V x0 = load(xi), x1 = load(xi + 4), x2 = load(xi + 8);
+      const V w0 = m[0] * x0, w1 = m[3] * x0 + m[4] * x1, w2 = m[6] * x0 + m[7] * x1 + m[8] * x2;
       double* lki = lower_.data() + 9 * static_cast<std::size_t>(p);
-      for (int r = 0; r < 3; ++r)
-        for (int c = 0; c < 3; ++c) {
-          lki[3 * r + c] = W[3 * c + r];
-          D[3 * r + c] -= W[r] * W[c] + W[3 + r] * W[3 + c] + W[6 + r] * W[6 + c];
-        }
+      for (int r = 0; r < 3; ++r) {
+        lki[3 * r] = w0[r], lki[3 * r + 1] = w1[r], lki[3 * r + 2] = w2[r];
+        D[r] -= w0[r] * w0 + w1[r] * w1 + w2[r] * w2;
+      }
       // The rows r (i < r < k) of column i computed so far: X_r −= L_ri L_kiᵀ.
       for (int q = column_start_[i]; q < p; ++q) {
         const double* l = lower_.data() + 9 * static_cast<std::size_t>(q);
-        double* xr = X + 9 * row_[q];
-        for (int r = 0; r < 3; ++r)
-          for (int c = 0; c < 3; ++c) xr[3 * r + c] -= l[3 * r] * W[c] + l[3 * r + 1] * W[3 + c] + l[3 * r + 2] * W[6 + c];
+        double* xr = X + 12 * row_[q];
+        store(xr, load(xr) - (l[0] * w0 + l[1] * w1 + l[2] * w2));
+        store(xr + 4, load(xr + 4) - (l[3] * w0 + l[4] * w1 + l[5] * w2));
+        store(xr + 8, load(xr + 8) - (l[6] * w0 + l[7] * w1 + l[8] * w2));
       }
-      std::fill(xi, xi + 9, 0.0);
+      std::fill(xi, xi + 12, 0.0);
     }
     // L_kk = chol(D), stored as its inverse.
-    const double l00 = std::sqrt(D[0]);
-    const double l10 = D[3] / l00, l20 = D[6] / l00;
-    const double l11 = std::sqrt(D[4] - l10 * l10);
-    const double l21 = (D[7] - l20 * l10) / l11;
-    const double l22 = std::sqrt(D[8] - l20 * l20 - l21 * l21);
+    const double l00 = std::sqrt(D[0][0]);
+    const double l10 = D[1][0] / l00, l20 = D[2][0] / l00;
+    const double l11 = std::sqrt(D[1][1] - l10 * l10);
+    const double l21 = (D[2][1] - l20 * l10) / l11;
+    const double l22 = std::sqrt(D[2][2] - l20 * l20 - l21 * l21);
     if (!(l00 > 0 && l11 > 0 && l22 > 0) || !std::isfinite(l00 * l11 * l22)) {
       std::fill(work_.begin(), work_.end(), 0.0);  // ready for the next factorisation
       failure_ = "the pivot block of block row " + std::to_string(k) + " of " + std::to_string(n_) +
@@ -164,8 +170,6 @@ int BlockCholesky::factorise_rows(const double* values) {
   return -1;
 }
 
-// Unknown u of every column together (x[M u + c]), so that the operations on the M columns
-// are vector operations (GCC/Clang vector extensions) and a block of L is loaded once for all.
 // One column, scalar.
 void BlockCholesky::solve_column(double* __restrict x) const {
   const double* __restrict m = diagonal_inverse_.data();
