@@ -57,20 +57,28 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   check(KSPSetTolerances(ksp_, 1e-7, 1e-30, 1e300, 500), "KSPSetTolerances");
   check(KSPSetFromOptions(ksp_), "KSPSetFromOptions");
   check(KSPGetTolerances(ksp_, &rtol_, nullptr, nullptr, nullptr), "KSPGetTolerances");
-  // Unless the options name a preconditioner or a factorisation package: on one rank
+  // Unless the options name a preconditioner, a factorisation package or ordering, or a matrix
+  // type other than SBAIJ (which the block Cholesky reads): on one rank
   // thicken's block Cholesky (at N = 10³ its factorisation is 1.7× and its triangular solve
   // 1.3× faster than PETSc's on the same matrix, at 10⁴ 1.4× and 3.4×; at 4·10⁴ and 10⁵ the
   // whole step is 1.44× and 1.10× faster than with MUMPS; docs/performance.md); across ranks
   // MUMPS, called directly to factorise in our nested-dissection order (its own, PORD or AMF
   // without METIS, cost 19–22 % more flops; -pc_factor_mat_solver_type mumps is PETSc's
   // interface). The -mat_mumps_* options apply to both MUMPS routes.
-  PetscBool pc_given = PETSC_FALSE, package_given = PETSC_FALSE;
+  PetscBool pc_given = PETSC_FALSE, package_given = PETSC_FALSE, ordering_given = PETSC_FALSE, type_given = PETSC_FALSE;
   check(PetscOptionsHasName(nullptr, nullptr, "-pc_type", &pc_given), "PetscOptionsHasName");
   check(PetscOptionsHasName(nullptr, nullptr, "-pc_factor_mat_solver_type", &package_given), "PetscOptionsHasName");
+  check(PetscOptionsHasName(nullptr, nullptr, "-pc_factor_mat_ordering_type", &ordering_given), "PetscOptionsHasName");
+  char mat_type[64] = "";
+  check(PetscOptionsGetString(nullptr, nullptr, "-mat_type", mat_type, sizeof mat_type, &type_given),
+        "PetscOptionsGetString");
+  const bool sbaij = !type_given || std::strcmp(mat_type, MATSBAIJ) == 0 || std::strcmp(mat_type, MATSEQSBAIJ) == 0;
   if (!pc_given && !package_given) {
     if (size == 1) {
-      block_ = std::make_unique<BlockCholesky>();
-      use_block_cholesky(pc, block_.get());
+      if (sbaij && !ordering_given) {
+        block_ = std::make_unique<BlockCholesky>();
+        use_block_cholesky(pc, block_.get());
+      }
     } else if (mumps_cholesky_available()) {
       mumps_ = std::make_unique<MumpsCholesky>(comm_);
       use_mumps_cholesky(pc, mumps_.get());

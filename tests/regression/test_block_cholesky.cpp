@@ -244,7 +244,8 @@ TEST(BlockCholesky, AsAPreconditionerItSolvesSbaijAndFailsKspCleanly) {
   KSPDestroy(&ksp);
 }
 
-// One rank factorises with it unless the options name a package or a preconditioner.
+// One rank factorises with it unless the options name a package, a preconditioner or a
+// matrix type it cannot read.
 TEST(BlockCholesky, IsTheResistanceSolversFactorisationOnOneRank) {
   auto description = [] {
     PetscResistanceSolver solver(PETSC_COMM_SELF, 0);
@@ -254,6 +255,11 @@ TEST(BlockCholesky, IsTheResistanceSolversFactorisationOnOneRank) {
   PetscOptionsSetValue(nullptr, "-pc_factor_mat_solver_type", "petsc");
   EXPECT_EQ(description(), "cg + cholesky (petsc, nested-dissection order), adaptive lag");
   PetscOptionsClearValue(nullptr, "-pc_factor_mat_solver_type");
+  PetscOptionsSetValue(nullptr, "-mat_type", "aij");  // the block Cholesky reads SBAIJ only
+  EXPECT_EQ(description(), "cg + cholesky (petsc, nested-dissection order), adaptive lag");
+  PetscOptionsSetValue(nullptr, "-mat_type", "sbaij");
+  EXPECT_EQ(description(), std::string("cg + ") + kBlockCholeskyName + ", adaptive lag");
+  PetscOptionsClearValue(nullptr, "-mat_type");
   PetscOptionsSetValue(nullptr, "-pc_type", "icc");
   EXPECT_EQ(description(), "cg + icc, adaptive lag");
   PetscOptionsClearValue(nullptr, "-pc_type");
