@@ -284,11 +284,7 @@ void BlockCholesky::solve(const double* const* b, double* const* x, int columns)
 
 namespace {
 
-BlockCholesky* context(PC pc) {
-  BlockCholesky* f = nullptr;
-  check(PCShellGetContext(pc, &f), "PCShellGetContext");
-  return f;
-}
+BlockCholesky* context(PC pc) { return shell_context<BlockCholesky>(pc); }
 
 PetscErrorCode set_up(PC pc) {
   return guarded("BlockCholesky", [&] {
@@ -352,13 +348,6 @@ PetscErrorCode apply_columns(PC pc, Mat B, Mat X) {
 
 }  // namespace
 
-void use_block_cholesky(PC pc, BlockCholesky* f) {
-  check(PCSetType(pc, PCSHELL), "PCSetType");
-  check(PCShellSetContext(pc, f), "PCShellSetContext");
-  check(PCShellSetName(pc, kBlockCholeskyName), "PCShellSetName");
-  check(PCShellSetSetUp(pc, set_up), "PCShellSetSetUp");
-  check(PCShellSetApply(pc, apply), "PCShellSetApply");
-  check(PCShellSetMatApply(pc, apply_columns), "PCShellSetMatApply");
-}
+void use_block_cholesky(PC pc, BlockCholesky* f) { make_shell(pc, f, kBlockCholeskyName, set_up, apply, apply_columns); }
 
 }  // namespace thicken

@@ -358,11 +358,7 @@ bool mumps_cholesky_available() { return false; }
 
 namespace {
 
-MumpsCholesky* context(PC pc) {
-  MumpsCholesky* f = nullptr;
-  check(PCShellGetContext(pc, &f), "PCShellGetContext");
-  return f;
-}
+MumpsCholesky* context(PC pc) { return shell_context<MumpsCholesky>(pc); }
 
 PetscErrorCode set_up(PC pc) {
   return guarded("MumpsCholesky", [&] {
@@ -383,13 +379,6 @@ PetscErrorCode apply_columns(PC pc, Mat B, Mat X) {
 
 }  // namespace
 
-void use_mumps_cholesky(PC pc, MumpsCholesky* f) {
-  check(PCSetType(pc, PCSHELL), "PCSetType");
-  check(PCShellSetContext(pc, f), "PCShellSetContext");
-  check(PCShellSetName(pc, kMumpsCholeskyName), "PCShellSetName");
-  check(PCShellSetSetUp(pc, set_up), "PCShellSetSetUp");
-  check(PCShellSetApply(pc, apply), "PCShellSetApply");
-  check(PCShellSetMatApply(pc, apply_columns), "PCShellSetMatApply");
-}
+void use_mumps_cholesky(PC pc, MumpsCholesky* f) { make_shell(pc, f, kMumpsCholeskyName, set_up, apply, apply_columns); }
 
 }  // namespace thicken

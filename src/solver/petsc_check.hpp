@@ -1,6 +1,7 @@
 // PETSc errors inside the solver modules become exceptions carrying PETSc's code.
 #pragma once
 #include "thicken/resistance_solver.hpp"
+#include <petscpc.h>
 #include <petscsys.h>
 #include <exception>
 #include <string>
@@ -21,6 +22,26 @@ PetscErrorCode guarded(const char* who, F&& f) {
   } catch (const std::exception& e) {
     return PetscError(PETSC_COMM_SELF, __LINE__, who, __FILE__, PETSC_ERR_LIB, PETSC_ERROR_INITIAL, "%s", e.what());
   }
+}
+
+// The object a preconditioner shell works with (PCShellSetContext).
+template <class T>
+T* shell_context(PC pc) {
+  T* f = nullptr;
+  check(PCShellGetContext(pc, &f), "PCShellGetContext");
+  return f;
+}
+
+// Makes pc a shell around the object f: set-up, application to one vector and to the columns
+// of a dense matrix.
+inline void make_shell(PC pc, void* f, const char* name, PetscErrorCode (*set_up)(PC),
+                       PetscErrorCode (*apply)(PC, Vec, Vec), PetscErrorCode (*apply_columns)(PC, Mat, Mat)) {
+  check(PCSetType(pc, PCSHELL), "PCSetType");
+  check(PCShellSetContext(pc, f), "PCShellSetContext");
+  check(PCShellSetName(pc, name), "PCShellSetName");
+  check(PCShellSetSetUp(pc, set_up), "PCShellSetSetUp");
+  check(PCShellSetApply(pc, apply), "PCShellSetApply");
+  check(PCShellSetMatApply(pc, apply_columns), "PCShellSetMatApply");
 }
 
 }  // namespace thicken
