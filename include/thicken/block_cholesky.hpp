@@ -4,8 +4,8 @@
 // factorisation is up-looking, one block row of L at a time (T. A. Davis, Direct Methods for
 // Sparse Linear Systems, SIAM 2006, §4.7, on blocks); the symbolic one (elimination tree, the
 // pattern of every row of L) runs once per nonzero pattern. Its triangular solves take several
-// right-hand sides in one pass, so that each block of L is read once for all of them: on one
-// rank the triangular solves are most of a step, and they are limited by reading the factor.
+// right-hand sides in one pass, each block of L loaded once for all of them (two columns cost
+// about 1.1× one), which the lockstep CG of the resistance solver uses.
 #pragma once
 #include <petscksp.h>
 #include <cstdint>
@@ -34,7 +34,6 @@ class BlockCholesky {
 
   int blocks() const { return n_; }
   long factor_blocks() const { return static_cast<long>(row_.size()); }  // strictly lower blocks of L
-  double solve_flops() const { return 36.0 * (factor_blocks() + n_); }  // per column, both sweeps
 
  private:
   int n_ = -1;
@@ -49,8 +48,8 @@ class BlockCholesky {
   // at position row_position_[t] of the column storage.
   std::vector<int> row_start_, row_position_, column_of_;
   std::vector<double> diagonal_inverse_;  // L_kk⁻¹ (lower triangular), row-major, 9 per block row
-  std::vector<double> work_;              // the numeric factorisation's scattered row
-  mutable std::vector<double> columns_;   // right-hand sides interleaved block by block
+  std::vector<double> work_;              // the numeric factorisation's scattered row (12 per block)
+  mutable std::vector<double> columns_;   // right-hand sides interleaved unknown by unknown
   std::string failure_;
   int factorise_rows(const double* values);
   void solve_column(double* __restrict x) const;

@@ -58,10 +58,10 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   check(KSPSetFromOptions(ksp_), "KSPSetFromOptions");
   check(KSPGetTolerances(ksp_, &rtol_, nullptr, nullptr, nullptr), "KSPGetTolerances");
   // Unless the options name a preconditioner, a factorisation package or ordering, or a matrix
-  // type other than SBAIJ (which the block Cholesky reads): on one rank
-  // thicken's block Cholesky (at N = 10³ its factorisation is 1.7× and its triangular solve
-  // 1.3× faster than PETSc's on the same matrix, at 10⁴ 1.4× and 3.4×; at 4·10⁴ and 10⁵ the
-  // whole step is 1.44× and 1.10× faster than with MUMPS; docs/performance.md); across ranks
+  // type other than SBAIJ (which the block Cholesky reads): on one rank thicken's block
+  // Cholesky (docs/performance.md: at N = 10³ its factorisation is 2.8× and its triangular
+  // solve 1.3× faster than PETSc's on the same matrix, the step at 10⁴ 2.7×; at 4·10⁴ and 10⁵
+  // even its first, scalar version made the step 1.44× and 1.10× faster than MUMPS); across ranks
   // MUMPS, called directly to factorise in our nested-dissection order (its own, PORD or AMF
   // without METIS, cost 19–22 % more flops; -pc_factor_mat_solver_type mumps is PETSc's
   // interface). The -mat_mumps_* options apply to both MUMPS routes.
@@ -94,7 +94,8 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   const bool mumps = mumps_ || (solver_type && std::strcmp(solver_type, MATSOLVERMUMPS) == 0);
   if (factor_cost_ <= 0) {
     // A factorisation against one CG iteration (triangular solves + product), measured
-    // (docs/performance.md): 9–15 for PETSc's on one rank (14 at N = 10³ and 4·10⁴), 6–8 for MUMPS.
+    // (docs/performance.md): 9–15 for PETSc's on one rank, 6–8 for MUMPS. For the block Cholesky
+    // 9 and 14 were equal at N = 10³, and below 14 the rule stopped lagging at 10⁴ (1.4× slower).
     factor_cost_ = mumps ? 5 : 14;
   }
   tolerance_ = rtol_;
