@@ -57,6 +57,11 @@ class BlockCholesky {
   void solve_columns(double* __restrict x) const;
 };
 
+// y[c] = A x[c] for two columns in one pass over the stored blocks of the symmetric A (the
+// upper triangle in block CSR as for analyse, values as for factorise); work: scratch.
+void multiply_symmetric_blocks(int n, const PetscInt* ia, const PetscInt* ja, const double* values,
+                               const double* const x[2], double* const y[2], std::vector<double>& work);
+
 // Makes pc a shell whose set-up factorises its operator (sequential SBAIJ, block size 3) with f,
 // analysing first when f has no pattern (BlockCholesky::forget_pattern after the pattern
 // changed), and whose application solves with it, one column or several in one pass. A

@@ -99,6 +99,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   // residual, search direction, R times it.
   enum { kB, kX, kR, kZ, kP, kW, kLockVectors };
   Vec lock_[2][kLockVectors] = {};
+  std::vector<double> multiply_work_;  // the two-column product's scratch
   void destroy_lockstep_vectors();
   // Both systems by CG with the lagged factor, in lockstep (see the definition); false if either
   // broke down or did not converge, for the caller to solve them one by one.

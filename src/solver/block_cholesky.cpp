@@ -282,6 +282,46 @@ void BlockCholesky::solve(const double* const* b, double* const* x, int columns)
     for (int u = 0; u < unknowns; ++u) x[c][u] = w[width * u + c];
 }
 
+void multiply_symmetric_blocks(int n, const PetscInt* ia, const PetscInt* ja, const double* values,
+                               const double* const x[2], double* const y[2], std::vector<double>& work) {
+  typedef double V __attribute__((vector_size(16)));  // unknown u of both columns
+  auto in = [&](int b, int a) { return V{x[0][3 * b + a], x[1][3 * b + a]}; };
+  work.assign(6 * static_cast<std::size_t>(n), 0.0);  // y interleaved, unknown by unknown
+  double* w = work.data();
+  auto get = [w](int b, int a) {
+    V v;
+    std::memcpy(&v, w + 2 * (3 * b + a), sizeof v);
+    return v;
+  };
+  auto add = [w](int b, int a, const V& v) {
+    V sum;
+    std::memcpy(&sum, w + 2 * (3 * b + a), sizeof sum);
+    sum += v;
+    std::memcpy(w + 2 * (3 * b + a), &sum, sizeof sum);
+  };
+  for (int r = 0; r < n; ++r) {
+    const V xr0 = in(r, 0), xr1 = in(r, 1), xr2 = in(r, 2);
+    V yr0 = get(r, 0), yr1 = get(r, 1), yr2 = get(r, 2);
+    for (PetscInt s = ia[r]; s < ia[r + 1]; ++s) {
+      const int c = static_cast<int>(ja[s]);
+      const double* v = values + 9 * static_cast<std::size_t>(s);  // A(a, b) at v[a + 3 b]
+      const V xc0 = in(c, 0), xc1 = in(c, 1), xc2 = in(c, 2);
+      yr0 += v[0] * xc0 + v[3] * xc1 + v[6] * xc2;
+      yr1 += v[1] * xc0 + v[4] * xc1 + v[7] * xc2;
+      yr2 += v[2] * xc0 + v[5] * xc1 + v[8] * xc2;
+      if (c != r) {  // the lower triangle's block A_cr = A_rcᵀ
+        add(c, 0, v[0] * xr0 + v[1] * xr1 + v[2] * xr2);
+        add(c, 1, v[3] * xr0 + v[4] * xr1 + v[5] * xr2);
+        add(c, 2, v[6] * xr0 + v[7] * xr1 + v[8] * xr2);
+      }
+    }
+    std::memcpy(w + 6 * r, &yr0, sizeof yr0);
+    std::memcpy(w + 6 * r + 2, &yr1, sizeof yr1);
+    std::memcpy(w + 6 * r + 4, &yr2, sizeof yr2);
+  }
+  for (int u = 0; u < 3 * n; ++u) y[0][u] = work[2 * u], y[1][u] = work[2 * u + 1];
+}
+
 namespace {
 
 BlockCholesky* context(PC pc) { return shell_context<BlockCholesky>(pc); }

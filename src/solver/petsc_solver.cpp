@@ -612,20 +612,52 @@ bool PetscResistanceSolver::lockstep_cg(const std::vector<double>& rhs1, std::ve
   };
   PetscInt max_its;
   check(KSPGetTolerances(ksp_, nullptr, nullptr, nullptr, &max_its), "KSPGetTolerances");
+  // w_k = R p_k for the active columns: with both active on one rank, in one pass over R.
+  auto multiply = [&] {
+    if (active[0] && active[1] && block_) {
+      PetscInt rows;
+      const PetscInt *ia, *ja;
+      PetscBool done;
+      PetscScalar* values;
+      check(MatGetRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
+      check(MatSeqSBAIJGetArray(A_, &values), "MatSeqSBAIJGetArray");
+      const PetscScalar* p[2];
+      PetscScalar* w[2];
+      for (int k = 0; k < 2; ++k) {
+        check(VecGetArrayRead(lock_[k][kP], &p[k]), "VecGetArrayRead");
+        check(VecGetArrayWrite(lock_[k][kW], &w[k]), "VecGetArrayWrite");
+      }
+      multiply_symmetric_blocks(static_cast<int>(rows), ia, ja, values, p, w, multiply_work_);
+      for (int k = 0; k < 2; ++k) {
+        check(VecRestoreArrayRead(lock_[k][kP], &p[k]), "VecRestoreArrayRead");
+        check(VecRestoreArrayWrite(lock_[k][kW], &w[k]), "VecRestoreArrayWrite");
+      }
+      check(MatSeqSBAIJRestoreArray(A_, &values), "MatSeqSBAIJRestoreArray");
+      check(MatRestoreRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
+    } else {
+      for (int k = 0; k < 2; ++k)
+        if (active[k]) check(MatMult(A_, lock_[k][kP], lock_[k][kW]), "MatMult");
+    }
+  };
   for (int it = 1; (active[0] || active[1]) && it <= max_its; ++it) {
     precondition();
+    PetscScalar rz[2] = {0, 0};
     for (int k = 0; k < 2; ++k) {
       if (!active[k]) continue;
-      Vec xk = lock_[k][kX], r = lock_[k][kR], z = lock_[k][kZ], p = lock_[k][kP], w = lock_[k][kW];
-      PetscScalar rz, pw;
-      check(VecDot(r, z, &rz), "VecDot");
+      Vec r = lock_[k][kR], z = lock_[k][kZ], p = lock_[k][kP];
+      check(VecDot(r, z, &rz[k]), "VecDot");
       if (its[k] == 0) check(VecCopy(z, p), "VecCopy");
-      else check(VecAYPX(p, rz / rho[k], z), "VecAYPX");  // p = z + β p
-      rho[k] = rz;
-      check(MatMult(A_, p, w), "MatMult");
+      else check(VecAYPX(p, rz[k] / rho[k], z), "VecAYPX");  // p = z + β p
+      rho[k] = rz[k];
+    }
+    multiply();
+    for (int k = 0; k < 2; ++k) {
+      if (!active[k]) continue;
+      Vec xk = lock_[k][kX], r = lock_[k][kR], p = lock_[k][kP], w = lock_[k][kW];
+      PetscScalar pw;
       check(VecDot(p, w, &pw), "VecDot");
-      if (!(pw > 0) || !std::isfinite(rz)) return false;  // breakdown: not SPD, or a NaN
-      const PetscScalar alpha = rz / pw;
+      if (!(pw > 0) || !std::isfinite(rz[k])) return false;  // breakdown: not SPD, or a NaN
+      const PetscScalar alpha = rz[k] / pw;
       check(VecAXPY(xk, alpha, p), "VecAXPY");
       check(VecAXPY(r, -alpha, w), "VecAXPY");
       check(VecNorm(r, NORM_2, &rnorm[k]), "VecNorm");

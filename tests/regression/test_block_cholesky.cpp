@@ -1,7 +1,8 @@
 // thicken's block Cholesky (solver/block_cholesky.cpp), the default factorisation on one rank:
 // its symbolic factorisation predicts exactly the fill of a dense elimination, its solve equals
-// a dense Cholesky solve to round-off, several columns in one pass equal single solves, a
-// matrix that is not positive definite names its pivot row, and as a PETSc preconditioner it
+// a dense Cholesky solve to round-off, several columns in one pass equal single solves, the
+// two-column product equals the dense one, a matrix that is not positive definite names its
+// pivot row, and as a PETSc preconditioner it
 // solves an SBAIJ matrix, refactorises a changed pattern when told, and fails KSP cleanly; with
 // a lagged factor the resistance solver's lockstep CG for two systems gives the iterates of two
 // separate CG solves.
@@ -157,6 +158,19 @@ TEST(BlockCholesky, SeveralColumnsInOnePassEqualSingleSolves) {
   const double* five[5] = {};
   double* out[5] = {};
   EXPECT_THROW(f.solve(five, out, 5), SolveError);
+}
+
+TEST(BlockCholesky, TheTwoColumnProductIsThatOfTheDenseMatrix) {
+  const BlockMatrix m = random_matrix(45, 80, 13);
+  const Eigen::VectorXd x0 = right_hand_side(3 * m.n, 0.2), x1 = right_hand_side(3 * m.n, 1.7);
+  Eigen::VectorXd y0 = Eigen::VectorXd::Zero(3 * m.n), y1 = y0;
+  const double* x[2] = {x0.data(), x1.data()};
+  double* y[2] = {y0.data(), y1.data()};
+  std::vector<double> work;
+  multiply_symmetric_blocks(m.n, m.ia.data(), m.ja.data(), m.values.data(), x, y, work);
+  const Eigen::VectorXd exact0 = m.dense * x0, exact1 = m.dense * x1;
+  EXPECT_LT((y0 - exact0).norm(), 1e-14 * exact0.norm());
+  EXPECT_LT((y1 - exact1).norm(), 1e-14 * exact1.norm());
 }
 
 TEST(BlockCholesky, AMatrixThatIsNotPositiveDefiniteNamesItsPivotRow) {
