@@ -545,7 +545,8 @@ bool PetscResistanceSolver::lockstep_cg(const std::vector<double>& rhs1, std::ve
   // Preconditioned CG for each column, the iterates those of KSPCG with the unpreconditioned
   // norm (|b − R x| ≤ tolerance·|b| on the recursive residual), from the warm start x unless it
   // is worse than none; the two columns advance together, so that while both iterate each
-  // application of the factor is one two-column pass (PCMatApply).
+  // application of the factor is one two-column pass (PCMatApply, or the block Cholesky's
+  // directly), and on one rank so is each product with R.
   if (!lock_[0][0])
     for (auto& column : lock_)
       for (Vec& v : column) check(VecDuplicate(b_, &v), "VecDuplicate");
@@ -555,25 +556,55 @@ bool PetscResistanceSolver::lockstep_cg(const std::vector<double>& rhs1, std::ve
   PetscScalar rho[2] = {0, 0};
   bool active[2];
   int its[2] = {0, 0};
+  // out_k = R in_k for the columns k in use: with both on one rank, in one pass over R.
+  auto multiply = [&](int in, int out, const bool use[2]) {
+    if (use[0] && use[1] && block_) {
+      PetscInt rows;
+      const PetscInt *ia, *ja;
+      PetscBool done;
+      PetscScalar* values;
+      check(MatGetRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
+      check(MatSeqSBAIJGetArray(A_, &values), "MatSeqSBAIJGetArray");
+      const PetscScalar* p[2];
+      PetscScalar* w[2];
+      for (int k = 0; k < 2; ++k) {
+        check(VecGetArrayRead(lock_[k][in], &p[k]), "VecGetArrayRead");
+        check(VecGetArrayWrite(lock_[k][out], &w[k]), "VecGetArrayWrite");
+      }
+      multiply_symmetric_blocks(static_cast<int>(rows), ia, ja, values, p, w, multiply_work_);
+      for (int k = 0; k < 2; ++k) {
+        check(VecRestoreArrayRead(lock_[k][in], &p[k]), "VecRestoreArrayRead");
+        check(VecRestoreArrayWrite(lock_[k][out], &w[k]), "VecRestoreArrayWrite");
+      }
+      check(MatSeqSBAIJRestoreArray(A_, &values), "MatSeqSBAIJRestoreArray");
+      check(MatRestoreRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
+    } else {
+      for (int k = 0; k < 2; ++k)
+        if (use[k]) check(MatMult(A_, lock_[k][in], lock_[k][out]), "MatMult");
+    }
+  };
+  PetscReal bnorm[2];
+  bool warm[2];
+  for (int k = 0; k < 2; ++k) {
+    to_vec(*rhs[k], lock_[k][kB]);
+    check(VecNorm(lock_[k][kB], NORM_2, &bnorm[k]), "VecNorm");
+    warm[k] = x[k]->size() >= static_cast<std::size_t>(3 * n_) && bnorm[k] > 0;
+    if (warm[k]) to_vec(*x[k], lock_[k][kX]);
+  }
+  multiply(kX, kR, warm);
   for (int k = 0; k < 2; ++k) {
     Vec b = lock_[k][kB], xk = lock_[k][kX], r = lock_[k][kR];
-    to_vec(*rhs[k], b);
-    PetscReal bnorm;
-    check(VecNorm(b, NORM_2, &bnorm), "VecNorm");
-    const bool warm = x[k]->size() >= static_cast<std::size_t>(3 * n_) && bnorm > 0;
-    rnorm[k] = bnorm;
-    if (warm) {
-      to_vec(*x[k], xk);
-      check(MatMult(A_, xk, r), "MatMult");
+    rnorm[k] = bnorm[k];
+    if (warm[k]) {
       check(VecAYPX(r, -1.0, b), "VecAYPX");
       check(VecNorm(r, NORM_2, &rnorm[k]), "VecNorm");
     }
-    if (!warm || rnorm[k] > bnorm) {  // not from a start worse than none
+    if (!warm[k] || rnorm[k] > bnorm[k]) {  // not from a start worse than none
       check(VecSet(xk, 0.0), "VecSet");
       check(VecCopy(b, r), "VecCopy");
-      rnorm[k] = bnorm;
+      rnorm[k] = bnorm[k];
     }
-    target[k] = tolerance_ * bnorm;
+    target[k] = tolerance_ * bnorm[k];
     active[k] = rnorm[k] > target[k];
   }
   PC pc;
@@ -612,33 +643,6 @@ bool PetscResistanceSolver::lockstep_cg(const std::vector<double>& rhs1, std::ve
   };
   PetscInt max_its;
   check(KSPGetTolerances(ksp_, nullptr, nullptr, nullptr, &max_its), "KSPGetTolerances");
-  // w_k = R p_k for the active columns: with both active on one rank, in one pass over R.
-  auto multiply = [&] {
-    if (active[0] && active[1] && block_) {
-      PetscInt rows;
-      const PetscInt *ia, *ja;
-      PetscBool done;
-      PetscScalar* values;
-      check(MatGetRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
-      check(MatSeqSBAIJGetArray(A_, &values), "MatSeqSBAIJGetArray");
-      const PetscScalar* p[2];
-      PetscScalar* w[2];
-      for (int k = 0; k < 2; ++k) {
-        check(VecGetArrayRead(lock_[k][kP], &p[k]), "VecGetArrayRead");
-        check(VecGetArrayWrite(lock_[k][kW], &w[k]), "VecGetArrayWrite");
-      }
-      multiply_symmetric_blocks(static_cast<int>(rows), ia, ja, values, p, w, multiply_work_);
-      for (int k = 0; k < 2; ++k) {
-        check(VecRestoreArrayRead(lock_[k][kP], &p[k]), "VecRestoreArrayRead");
-        check(VecRestoreArrayWrite(lock_[k][kW], &w[k]), "VecRestoreArrayWrite");
-      }
-      check(MatSeqSBAIJRestoreArray(A_, &values), "MatSeqSBAIJRestoreArray");
-      check(MatRestoreRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
-    } else {
-      for (int k = 0; k < 2; ++k)
-        if (active[k]) check(MatMult(A_, lock_[k][kP], lock_[k][kW]), "MatMult");
-    }
-  };
   for (int it = 1; (active[0] || active[1]) && it <= max_its; ++it) {
     precondition();
     PetscScalar rz[2] = {0, 0};
@@ -650,7 +654,7 @@ bool PetscResistanceSolver::lockstep_cg(const std::vector<double>& rhs1, std::ve
       else check(VecAYPX(p, rz[k] / rho[k], z), "VecAYPX");  // p = z + β p
       rho[k] = rz[k];
     }
-    multiply();
+    multiply(kP, kW, active);
     for (int k = 0; k < 2; ++k) {
       if (!active[k]) continue;
       Vec xk = lock_[k][kX], r = lock_[k][kR], p = lock_[k][kP], w = lock_[k][kW];
