@@ -8,7 +8,6 @@
 // about 1.1× one), which the lockstep CG of the resistance solver uses.
 #pragma once
 #include <petscksp.h>
-#include <cstdint>
 #include <string>
 #include <vector>
 
