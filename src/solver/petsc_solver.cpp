@@ -556,6 +556,20 @@ bool PetscResistanceSolver::lockstep_cg(const std::vector<double>& rhs1, std::ve
   PetscScalar rho[2] = {0, 0};
   bool active[2];
   int its[2] = {0, 0};
+  // f(in arrays, out arrays) on the two columns' vectors lock_[k][in] and lock_[k][out].
+  auto with_arrays = [&](int in, int out, auto&& f) {
+    const PetscScalar* a[2];
+    PetscScalar* b[2];
+    for (int k = 0; k < 2; ++k) {
+      check(VecGetArrayRead(lock_[k][in], &a[k]), "VecGetArrayRead");
+      check(VecGetArrayWrite(lock_[k][out], &b[k]), "VecGetArrayWrite");
+    }
+    f(a, b);
+    for (int k = 0; k < 2; ++k) {
+      check(VecRestoreArrayRead(lock_[k][in], &a[k]), "VecRestoreArrayRead");
+      check(VecRestoreArrayWrite(lock_[k][out], &b[k]), "VecRestoreArrayWrite");
+    }
+  };
   // out_k = R in_k for the columns k in use: with both on one rank, in one pass over R.
   auto multiply = [&](int in, int out, const bool use[2]) {
     if (use[0] && use[1] && block_) {
@@ -565,17 +579,9 @@ bool PetscResistanceSolver::lockstep_cg(const std::vector<double>& rhs1, std::ve
       PetscScalar* values;
       check(MatGetRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
       check(MatSeqSBAIJGetArray(A_, &values), "MatSeqSBAIJGetArray");
-      const PetscScalar* p[2];
-      PetscScalar* w[2];
-      for (int k = 0; k < 2; ++k) {
-        check(VecGetArrayRead(lock_[k][in], &p[k]), "VecGetArrayRead");
-        check(VecGetArrayWrite(lock_[k][out], &w[k]), "VecGetArrayWrite");
-      }
-      multiply_symmetric_blocks(static_cast<int>(rows), ia, ja, values, p, w, multiply_work_);
-      for (int k = 0; k < 2; ++k) {
-        check(VecRestoreArrayRead(lock_[k][in], &p[k]), "VecRestoreArrayRead");
-        check(VecRestoreArrayWrite(lock_[k][out], &w[k]), "VecRestoreArrayWrite");
-      }
+      with_arrays(in, out, [&](const PetscScalar* const* p, PetscScalar* const* w) {
+        multiply_symmetric_blocks(static_cast<int>(rows), ia, ja, values, p, w, multiply_work_);
+      });
       check(MatSeqSBAIJRestoreArray(A_, &values), "MatSeqSBAIJRestoreArray");
       check(MatRestoreRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
     } else {
@@ -612,17 +618,7 @@ bool PetscResistanceSolver::lockstep_cg(const std::vector<double>& rhs1, std::ve
   // z_k = M⁻¹ r_k for the active columns.
   auto precondition = [&] {
     if (active[0] && active[1] && block_) {
-      const PetscScalar* r[2];
-      PetscScalar* z[2];
-      for (int k = 0; k < 2; ++k) {
-        check(VecGetArrayRead(lock_[k][kR], &r[k]), "VecGetArrayRead");
-        check(VecGetArrayWrite(lock_[k][kZ], &z[k]), "VecGetArrayWrite");
-      }
-      block_->solve(r, z, 2);
-      for (int k = 0; k < 2; ++k) {
-        check(VecRestoreArrayRead(lock_[k][kR], &r[k]), "VecRestoreArrayRead");
-        check(VecRestoreArrayWrite(lock_[k][kZ], &z[k]), "VecRestoreArrayWrite");
-      }
+      with_arrays(kR, kZ, [&](const PetscScalar* const* r, PetscScalar* const* z) { block_->solve(r, z, 2); });
     } else if (active[0] && active[1]) {
       Vec column;
       for (PetscInt k = 0; k < 2; ++k) {
