@@ -64,7 +64,8 @@ file(GLOB_RECURSE THICKEN_SOURCES CONFIGURE_DEPENDS
 list(FILTER THICKEN_SOURCES EXCLUDE REGEX "src/domain/pair[^/]*\\.cpp$")
 add_library(thicken_lib STATIC ${THICKEN_SOURCES})
 target_link_libraries(thicken_lib PUBLIC thicken_physics MPI::MPI_CXX PkgConfig::PETSc
-                      thicken::hdf5 thicken::metis thicken::mumps PkgConfig::YAML)
+                      thicken::hdf5 thicken::metis thicken::mumps PkgConfig::YAML
+                      LAPACK::LAPACK)
 target_compile_definitions(thicken_lib PUBLIC THICKEN_VERSION="${PROJECT_VERSION}" THICKEN_BUILD="${THICKEN_BUILD}"
                            THICKEN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 

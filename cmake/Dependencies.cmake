@@ -60,6 +60,14 @@ if(NOT Eigen3_FOUND)
   thicken_missing("Eigen3" "libeigen3-dev")
 endif()
 
+# LAPACK for the dense separator of the subdomain Cholesky (src/solver/subdomain_cholesky.cpp);
+# the one PETSc links (Debian: liblapack-dev, a petsc-dev dependency; the alternatives system
+# picks OpenBLAS's where installed).
+find_package(LAPACK)
+if(NOT LAPACK_FOUND)
+  thicken_missing("LAPACK" "liblapack-dev")
+endif()
+
 if(THICKEN_TESTS)
   find_package(GTest)
   if(NOT GTest_FOUND)

@@ -17,7 +17,11 @@ class BlockCholesky {
  public:
   // The pattern of the upper triangle in block CSR: block row r holds the block columns
   // ja[ia[r]], …, ja[ia[r+1] − 1], all ≥ r, ascending (the diagonal block is required).
-  void analyse(int n, const PetscInt* ia, const PetscInt* ja);
+  // With interior = m < n the block rows m, …, n − 1 are a separator: factorise eliminates
+  // rows 0, …, m − 1 only and leaves the Schur complement A_SS − A_SI A_II⁻¹ A_IS of the
+  // separator in separator_schur(), and a solve is forward(), the separator's own solve, then
+  // backward() (SubdomainCholesky, across ranks).
+  void analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior = -1);
   bool analysed() const { return n_ >= 0; }
   void forget_pattern() { n_ = -1; }
   // Numeric factorisation from the stored blocks' values, 9 per block in the order of ja, each
@@ -28,6 +32,15 @@ class BlockCholesky {
   // x ← A⁻¹ x for `columns` (1, 2 or 4) right-hand sides stored unknown by unknown: unknown u
   // of column c at x[columns·u + c] (one column: the natural layout).
   void solve(double* x, int columns) const;
+  // With a separator, the two halves of a solve, same layout. forward: the interior's
+  // x_I ← L_II⁻¹ x_I, and x_S ← x_S − L_SI x_I. backward (x_S the separator's solution):
+  // x_I ← L_IIᵀ⁻¹ (x_I − L_SIᵀ x_S).
+  void forward(double* x, int columns) const { sweep(x, columns, true, false); }
+  void backward(double* x, int columns) const { sweep(x, columns, false, true); }
+  // The separator's Schur complement after factorise: dense, column-major, 3(n − m) unknowns
+  // square, the upper triangle (rows ≤ columns) set.
+  const std::vector<double>& separator_schur() const { return schur_; }
+  int interior() const { return m_; }
   // x[c] = A⁻¹ b[c] for c < columns (at most 4), each a plain vector, in one pass over L.
   void solve(const double* const* b, double* const* x, int columns) const;
 
@@ -36,6 +49,7 @@ class BlockCholesky {
 
  private:
   int n_ = -1;
+  int m_ = -1;  // interior block rows: n_ unless there is a separator
   // Upper triangle of A by columns: for block column k the rows r < k at upper_rows_ and the
   // value slots at upper_slots_ (from upper_start_[k]); diagonal_slot_[k] is the slot of A_kk.
   std::vector<int> upper_start_, upper_rows_, upper_slots_, diagonal_slot_;
@@ -48,12 +62,14 @@ class BlockCholesky {
   std::vector<int> row_start_, row_position_, column_of_;
   std::vector<double> diagonal_inverse_;  // L_kk⁻¹ (lower triangular), row-major, 9 per block row
   std::vector<double> work_;              // the numeric factorisation's scattered row (12 per block)
+  std::vector<double> schur_;             // the separator's Schur complement (see separator_schur)
   mutable std::vector<double> columns_;   // right-hand sides interleaved unknown by unknown
   std::string failure_;
   int factorise_rows(const double* values);
-  void solve_column(double* __restrict x) const;
+  void sweep(double* x, int columns, bool forward, bool backward) const;
+  void solve_column(double* __restrict x, bool forward, bool backward) const;
   template <int M>
-  void solve_columns(double* __restrict x) const;
+  void solve_columns(double* __restrict x, bool forward, bool backward) const;
 };
 
 // y[c] = A x[c] for two columns in one pass over the stored blocks of the symmetric A (the

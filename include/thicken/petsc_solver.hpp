@@ -18,6 +18,7 @@ namespace thicken {
 
 class BlockCholesky;
 class MumpsCholesky;
+class SubdomainCholesky;
 
 // The preconditioner's lag, for checkpoints: assemblies since the last factorisation and,
 // when the next assembly is to reuse that factor, the matrix it was computed from (CSR of
@@ -108,6 +109,14 @@ class PetscResistanceSolver : public ResistanceSolver {
   KSP ksp_ = nullptr;
   std::unique_ptr<MumpsCholesky> mumps_;  // the preconditioner's factor, when MUMPS is called directly
   std::unique_ptr<BlockCholesky> block_;  // or thicken's own (one rank)
+  std::unique_ptr<SubdomainCholesky> subdomain_;  // or by subdomains (across ranks)
+  // Across ranks: the subdomain Cholesky while the separator has at most max_separator_
+  // unknowns, else MUMPS; chosen at each new pattern (unset before the first).
+  long max_separator_ = 6000;
+  std::optional<bool> distributed_is_mumps_;
+  bool factor_cost_given_ = false;
+  void choose_distributed_factor(const std::vector<PairIndex>& pattern);
+  bool uses_mumps() const;  // the preconditioner in use is the MUMPS shell
   Mat factored_ = nullptr;  // copy of the matrix of the current factor (pc_lag > 1)
   std::optional<SolverLag> pending_lag_;
   // One rank (SBAIJ): blocks are added straight into PETSc's value array, at slots found once

@@ -24,8 +24,9 @@ const Events& events() {
 
 }  // namespace
 
-void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja) {
+void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior) {
   n_ = -1;
+  const int m = interior < 0 || interior > n ? n : interior;
   // The upper triangle by columns (rows ascending within each).
   upper_start_.assign(n + 1, 0);
   diagonal_slot_.assign(n, -1);
@@ -61,14 +62,16 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja) {
         i = up;
       }
   // Row k of L is the set of tree nodes reached from the rows of A's column k (Davis §4.2),
-  // taken in ascending order, which is a topological order of the row's dependencies.
+  // taken in ascending order, which is a topological order of the row's dependencies. Of a
+  // separator row only the interior columns (below m) are computed: L_SI = A_SI L_IIᵀ⁻¹ is the
+  // solve with L_II alone, so its pattern is the reach within the interior's tree.
   std::vector<int> mark(n, -1), row_column;
   row_start_.assign(n + 1, 0);
   for (int k = 0; k < n; ++k) {
     mark[k] = k;
     const std::size_t begin = row_column.size();
     for (int t = upper_start_[k]; t < upper_start_[k + 1]; ++t)
-      for (int i = upper_rows_[t]; mark[i] != k; i = parent[i]) {
+      for (int i = upper_rows_[t]; i < m && mark[i] != k; i = parent[i]) {
         row_column.push_back(i);
         mark[i] = k;
       }
@@ -92,6 +95,9 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja) {
   lower_.assign(9 * row_.size(), 0.0);
   diagonal_inverse_.assign(9 * static_cast<std::size_t>(n), 0.0);
   work_.assign(12 * static_cast<std::size_t>(n), 0.0);
+  const std::size_t separator = 3 * static_cast<std::size_t>(n - m);
+  schur_.assign(separator * separator, 0.0);
+  m_ = m;
   n_ = n;
 }
 
@@ -148,6 +154,21 @@ int BlockCholesky::factorise_rows(const double* values) {
       }
       std::fill(xi, xi + 12, 0.0);
     }
+    if (k >= m_) {
+      // A separator row: X_r (m ≤ r < k) and D are now the blocks (r, k) and (k, k) of
+      // A_SS − L_SI L_SIᵀ, the Schur complement.
+      const std::size_t ld = 3 * static_cast<std::size_t>(n_ - m_), column = 3 * static_cast<std::size_t>(k - m_);
+      double* s = schur_.data() + ld * column;
+      for (int r = m_; r < k; ++r) {
+        double* xr = X + 12 * r;
+        for (int b = 0; b < 3; ++b)
+          for (int a = 0; a < 3; ++a) s[ld * b + 3 * (r - m_) + a] = xr[4 * a + b];
+        std::fill(xr, xr + 12, 0.0);
+      }
+      for (int b = 0; b < 3; ++b)
+        for (int a = 0; a < 3; ++a) s[ld * b + column + a] = D[a][b];
+      continue;
+    }
     // L_kk = chol(D), stored as its inverse.
     const double l00 = std::sqrt(D[0][0]);
     const double l10 = D[1][0] / l00, l20 = D[2][0] / l00;
@@ -171,12 +192,12 @@ int BlockCholesky::factorise_rows(const double* values) {
 }
 
 // One column, scalar.
-void BlockCholesky::solve_column(double* __restrict x) const {
+void BlockCholesky::solve_column(double* __restrict x, bool forward, bool backward) const {
   const double* __restrict m = diagonal_inverse_.data();
   const double* __restrict L = lower_.data();
   const int* __restrict row = row_.data();
   const int* __restrict start = column_start_.data();
-  for (int i = 0; i < n_; ++i) {  // forward, as below
+  for (int i = 0; forward && i < m_; ++i) {  // forward, as below
     double* xi = x + 3 * i;
     const double* d = m + 9 * i;
     const double y0 = d[0] * xi[0], y1 = d[3] * xi[0] + d[4] * xi[1], y2 = d[6] * xi[0] + d[7] * xi[1] + d[8] * xi[2];
@@ -189,7 +210,7 @@ void BlockCholesky::solve_column(double* __restrict x) const {
       xr[2] -= l[6] * y0 + l[7] * y1 + l[8] * y2;
     }
   }
-  for (int i = n_ - 1; i >= 0; --i) {  // backward
+  for (int i = m_ - 1; backward && i >= 0; --i) {  // backward
     double* xi = x + 3 * i;
     double s0 = xi[0], s1 = xi[1], s2 = xi[2];
     for (int q = start[i]; q < start[i + 1]; ++q) {
@@ -209,7 +230,7 @@ void BlockCholesky::solve_column(double* __restrict x) const {
 // M columns (2 or 4), unknown u of all of them together (x[M u + c]): GCC/Clang vector
 // extensions make each operation on the M columns one vector operation.
 template <int M>
-void BlockCholesky::solve_columns(double* __restrict x) const {
+void BlockCholesky::solve_columns(double* __restrict x, bool forward, bool backward) const {
   typedef double V __attribute__((vector_size(8 * M)));
   const double* __restrict m = diagonal_inverse_.data();
   const double* __restrict L = lower_.data();
@@ -222,8 +243,9 @@ void BlockCholesky::solve_columns(double* __restrict x) const {
     return v;
   };
   auto store = [x](int b, int a, const V& v) { std::memcpy(x + M * (3 * b + a), &v, sizeof v); };
-  // Forward, L y = b, by columns: y_i = L_ii⁻¹ b_i, then b_r −= L_ri y_i.
-  for (int i = 0; i < n_; ++i) {
+  // Forward, L y = b, by columns: y_i = L_ii⁻¹ b_i, then b_r −= L_ri y_i (the interior columns
+  // only: the separator's rows are left as b_S − L_SI y_I).
+  for (int i = 0; forward && i < m_; ++i) {
     const double* d = m + 9 * i;
     const V b0 = load(i, 0), b1 = load(i, 1), b2 = load(i, 2);
     const V y0 = d[0] * b0, y1 = d[3] * b0 + d[4] * b1, y2 = d[6] * b0 + d[7] * b1 + d[8] * b2;
@@ -237,7 +259,7 @@ void BlockCholesky::solve_columns(double* __restrict x) const {
     }
   }
   // Backward, Lᵀ x = y: x_i = L_ii⁻ᵀ (y_i − Σ_r L_riᵀ x_r).
-  for (int i = n_ - 1; i >= 0; --i) {
+  for (int i = m_ - 1; backward && i >= 0; --i) {
     V s0 = load(i, 0), s1 = load(i, 1), s2 = load(i, 2);
     for (int q = start[i]; q < start[i + 1]; ++q) {
       const double* l = L + 9 * static_cast<std::size_t>(q);
@@ -255,13 +277,18 @@ void BlockCholesky::solve_columns(double* __restrict x) const {
 }
 
 void BlockCholesky::solve(double* x, int columns) const {
+  if (m_ != n_) throw SolveError("block Cholesky: a factor with a separator is solved by forward and backward");
+  sweep(x, columns, true, true);
+}
+
+void BlockCholesky::sweep(double* x, int columns, bool forward, bool backward) const {
   if (n_ < 0) throw SolveError("block Cholesky: solve before factorise");
   if (columns != 1 && columns != 2 && columns != 4)
     throw SolveError("block Cholesky: 1, 2 or 4 interleaved right-hand sides");
   PetscLogEventBegin(events().solve, 0, 0, 0, 0);
-  if (columns == 1) solve_column(x);
-  else if (columns == 2) solve_columns<2>(x);
-  else solve_columns<4>(x);
+  if (columns == 1) solve_column(x, forward, backward);
+  else if (columns == 2) solve_columns<2>(x, forward, backward);
+  else solve_columns<4>(x, forward, backward);
   PetscLogEventEnd(events().solve, 0, 0, 0, 0);
 }
 

@@ -4,6 +4,7 @@
 #include "thicken/mumps_cholesky.hpp"
 #include "thicken/ordering.hpp"
 #include "thicken/stages.hpp"
+#include "thicken/subdomain_cholesky.hpp"
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -62,9 +63,11 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   // Cholesky (docs/performance.md: at N = 10³ its factorisation is 2.8× and its triangular
   // solve 1.3× faster than PETSc's on the same matrix, the step at 10⁴ 2.7×; at 4·10⁴ and 10⁵
   // even its first, scalar version made the step 1.44× and 1.10× faster than MUMPS); across ranks
-  // MUMPS, called directly to factorise in our nested-dissection order (its own, PORD or AMF
-  // without METIS, cost 19–22 % more flops; -pc_factor_mat_solver_type mumps is PETSc's
-  // interface). The -mat_mumps_* options apply to both MUMPS routes.
+  // the subdomain Cholesky (each rank's interior by the block Cholesky, the separator dense)
+  // while the separator has at most -pc_subdomain_max_separator unknowns, else MUMPS, called
+  // directly to factorise in our nested-dissection order (its own, PORD or AMF without METIS,
+  // cost 19–22 % more flops; -pc_factor_mat_solver_type mumps is PETSc's interface). The
+  // -mat_mumps_* options apply to both MUMPS routes.
   PetscBool pc_given = PETSC_FALSE, package_given = PETSC_FALSE, ordering_given = PETSC_FALSE, type_given = PETSC_FALSE;
   check(PetscOptionsHasName(nullptr, nullptr, "-pc_type", &pc_given), "PetscOptionsHasName");
   check(PetscOptionsHasName(nullptr, nullptr, "-pc_factor_mat_solver_type", &package_given), "PetscOptionsHasName");
@@ -79,19 +82,33 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
         block_ = std::make_unique<BlockCholesky>();
         use_block_cholesky(pc, block_.get());
       }
+    } else if (sbaij) {
+      PetscInt max_separator = max_separator_;
+      PetscBool given = PETSC_FALSE;
+      check(PetscOptionsGetInt(nullptr, nullptr, "-pc_subdomain_max_separator", &max_separator, &given),
+            "PetscOptionsGetInt");
+      if (max_separator < 0)
+        throw SolveError("option -pc_subdomain_max_separator: " + std::to_string(max_separator) +
+                         " is outside the allowed range [0, inf) (unknowns of the separator; 0: always MUMPS)");
+      max_separator_ = max_separator;
+      subdomain_ = std::make_unique<SubdomainCholesky>(comm_);
+      use_subdomain_cholesky(pc, subdomain_.get());
+      if (mumps_cholesky_available()) mumps_ = std::make_unique<MumpsCholesky>(comm_);
     } else if (mumps_cholesky_available()) {
       mumps_ = std::make_unique<MumpsCholesky>(comm_);
       use_mumps_cholesky(pc, mumps_.get());
     }
   }
-  reorder_ = size == 1 && !mumps_;  // MUMPS takes the order as PERM_IN
-  PetscBool factor_pc = mumps_ || block_ ? PETSC_TRUE : PETSC_FALSE;
+  reorder_ = size == 1 && !mumps_ && !subdomain_;  // MUMPS takes the order as PERM_IN
+  factor_cost_given_ = factor_cost_ > 0;
+  PetscBool factor_pc = mumps_ || block_ || subdomain_ ? PETSC_TRUE : PETSC_FALSE;
   if (!factor_pc)
     check(PetscObjectTypeCompareAny((PetscObject)pc, &factor_pc, PCCHOLESKY, PCLU, ""), "PetscObjectTypeCompareAny");
   factor_pc_ = factor_pc;
   MatSolverType solver_type = nullptr;
-  if (factor_pc && !mumps_ && !block_) check(PCFactorGetMatSolverType(pc, &solver_type), "PCFactorGetMatSolverType");
-  const bool mumps = mumps_ || (solver_type && std::strcmp(solver_type, MATSOLVERMUMPS) == 0);
+  if (factor_pc && !mumps_ && !block_ && !subdomain_)
+    check(PCFactorGetMatSolverType(pc, &solver_type), "PCFactorGetMatSolverType");
+  const bool mumps = (mumps_ && !subdomain_) || (solver_type && std::strcmp(solver_type, MATSOLVERMUMPS) == 0);
   if (factor_cost_ <= 0) {
     // A factorisation against one CG iteration (triangular solves + product), measured
     // (docs/performance.md): 9–15 for PETSc's on one rank, 6–8 for MUMPS. For the block Cholesky
@@ -155,6 +172,7 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   n_ = n;
   if (mumps_) mumps_->forget_pattern();
   if (block_) block_->forget_pattern();
+  if (subdomain_) subdomain_->forget_pattern(), choose_distributed_factor(pattern);
   // Block nonzeros per block row of this rank, in the diagonal (owned columns) and off-diagonal
   // parts: upper triangle only for SBAIJ, both triangles otherwise.
   std::vector<PetscInt> d_upper(n, 1), o_upper(n, 0), d_full(n, 1), o_full(n, 0);
@@ -676,8 +694,31 @@ bool PetscResistanceSolver::lockstep_cg(const std::vector<double>& rhs1, std::ve
   return true;
 }
 
+void PetscResistanceSolver::choose_distributed_factor(const std::vector<PairIndex>& pattern) {
+  // The separator (as SubdomainCholesky takes it): particles coupled to a lower rank's.
+  std::vector<char> in_separator(n_, 0);
+  for (const auto& [i, j] : pattern)
+    for (int k : {i, j}) {
+      const int other = k == i ? j : i;
+      if (mine(k) && !mine(other) && rows_[other] < rows_[k]) in_separator[k] = 1;
+    }
+  long unknowns = 3 * static_cast<long>(std::count(in_separator.begin(), in_separator.end(), 1));
+  MPI_Allreduce(MPI_IN_PLACE, &unknowns, 1, MPI_LONG, MPI_SUM, comm_);
+  const bool mumps = mumps_ && unknowns > max_separator_;
+  if (distributed_is_mumps_ && *distributed_is_mumps_ == mumps) return;
+  PC pc;
+  check(KSPGetPC(ksp_, &pc), "KSPGetPC");
+  if (mumps) use_mumps_cholesky(pc, mumps_.get());
+  else use_subdomain_cholesky(pc, subdomain_.get());
+  distributed_is_mumps_ = mumps;
+  // A factorisation against one CG iteration: as measured for each (see the constructor).
+  if (!factor_cost_given_) factor_cost_ = mumps ? 5 : 14;
+}
+
+bool PetscResistanceSolver::uses_mumps() const { return mumps_ && (!subdomain_ || distributed_is_mumps_.value_or(false)); }
+
 std::string PetscResistanceSolver::factor_failure() const {
-  return mumps_ ? mumps_->failure() : block_ ? block_->failure() : std::string();
+  return uses_mumps() ? mumps_->failure() : subdomain_ ? subdomain_->failure() : block_ ? block_->failure() : std::string();
 }
 
 std::string PetscResistanceSolver::description() const {
@@ -686,8 +727,8 @@ std::string PetscResistanceSolver::description() const {
   PC pc;
   check(KSPGetPC(ksp_, &pc), "KSPGetPC");
   std::string pc_name;
-  if (mumps_ || block_) {
-    pc_name = mumps_ ? kMumpsCholeskyName : kBlockCholeskyName;
+  if (mumps_ || block_ || subdomain_) {
+    pc_name = uses_mumps() ? kMumpsCholeskyName : subdomain_ ? kSubdomainCholeskyName : kBlockCholeskyName;
   } else {
     PCType pc_type;
     check(PCGetType(pc, &pc_type), "PCGetType");

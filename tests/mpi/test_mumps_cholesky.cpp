@@ -11,6 +11,7 @@
 #include "thicken/block_cholesky.hpp"
 #include "thicken/mumps_cholesky.hpp"
 #include "thicken/petsc_solver.hpp"
+#include "lattice.hpp"
 #include "mpi_world.hpp"
 #include <gtest/gtest.h>
 #include <algorithm>
@@ -20,69 +21,13 @@
 
 using namespace thicken;
 
+using thicken_test::fill;
+using thicken_test::lattice;
+using thicken_test::relative_residual;
 using thicken_test::world_rank;
 using thicken_test::world_size;
 
 namespace {
-
-// An m × m lattice of particles (3 unknowns each, numbered row by row and split into
-// contiguous ranges over the ranks): every lattice bond (and with `diagonals` every diagonal
-// bond) couples its two particles by [K −K; −K K] with K symmetric positive definite and
-// varying, and each particle has its own positive drag `drag` · diag(1, 2, 0.5).
-Mat lattice(int m, bool diagonals, double drag = 1.0) {
-  const int particles = m * m, size = world_size(), rank = world_rank();
-  const int first = particles * rank / size, last = particles * (rank + 1) / size;
-  Mat A;
-  MatCreateSBAIJ(PETSC_COMM_WORLD, 3, 3 * (last - first), 3 * (last - first), PETSC_DETERMINE, PETSC_DETERMINE, 9,
-                 nullptr, 9, nullptr, &A);
-  MatSetOption(A, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE);
-  auto add_block = [&](PetscInt p, PetscInt q, const double* k, double sign) {
-    double v[9];
-    for (int e = 0; e < 9; ++e) v[e] = sign * k[e];
-    MatSetValuesBlocked(A, 1, &p, 1, &q, v, ADD_VALUES);
-  };
-  // The coupling K of the bond between particles lo < hi.
-  auto bond = [](PetscInt lo, PetscInt hi) {
-    const double s = 1.0 + 0.5 * std::sin(0.7 * lo + 0.3 * hi), c = 0.2 * std::cos(0.1 * lo);
-    return std::array<double, 9>{10 * s, c, 0, c, 3 * s, 0.1, 0, 0.1, s};
-  };
-  for (PetscInt p = first; p < last; ++p) {
-    const double d[9] = {drag, 0, 0, 0, 2 * drag, 0, 0, 0, 0.5 * drag};
-    add_block(p, p, d, 1);
-    const int x = p % m, y = p / m;
-    for (const auto& [dx, dy] : {std::pair{1, 0}, {0, 1}, {1, 1}, {-1, 0}, {0, -1}, {-1, -1}}) {
-      if ((dx != 0 && dy != 0 && !diagonals) || x + dx < 0 || x + dx >= m || y + dy < 0 || y + dy >= m) continue;
-      const PetscInt q = p + dx + m * dy;
-      const auto k = bond(std::min(p, q), std::max(p, q));
-      add_block(p, p, k.data(), 1);                // each particle adds its own diagonal block;
-      if (q > p) add_block(p, q, k.data(), -1);  // the upper triangle holds the coupling
-    }
-  }
-  MatAssemblyBegin(A, MAT_FINAL_ASSEMBLY);
-  MatAssemblyEnd(A, MAT_FINAL_ASSEMBLY);
-  return A;
-}
-
-void fill(Vec b, double phase) {
-  PetscInt first, last;
-  VecGetOwnershipRange(b, &first, &last);
-  for (PetscInt i = first; i < last; ++i) VecSetValue(b, i, std::sin(phase + 0.37 * i) + 0.1, INSERT_VALUES);
-  VecAssemblyBegin(b);
-  VecAssemblyEnd(b);
-}
-
-// |b − A x| / |b|.
-double relative_residual(Mat A, Vec b, Vec x) {
-  Vec r;
-  VecDuplicate(b, &r);
-  MatMult(A, x, r);
-  VecAYPX(r, -1.0, b);
-  PetscReal rn, bn;
-  VecNorm(r, NORM_2, &rn);
-  VecNorm(b, NORM_2, &bn);
-  VecDestroy(&r);
-  return rn / bn;
-}
 
 // Solves A x = b (b filled with `phase`) with f's factor; |b − A x| / |b|.
 double solve_residual(MumpsCholesky& f, Mat A, double phase) {
@@ -263,8 +208,8 @@ TEST(MumpsCholesky, TheResistanceSolverUsesItAcrossRanksAndReportsItsFailures) {
   }
 }
 
-// Across ranks MUMPS in our order is the default factorisation (on one rank thicken's block
-// Cholesky, test_block_cholesky); naming a package keeps PETSc's interface to it.
+// Across ranks MUMPS in our order is the factorisation for a large separator (on one rank
+// thicken's block Cholesky, test_block_cholesky); naming a package keeps PETSc's interface to it.
 // description() says which (bench and run print it).
 TEST(MumpsCholesky, IsTheFactorisationAcrossRanks) {
   auto pc_type = [] {
@@ -278,7 +223,13 @@ TEST(MumpsCholesky, IsTheFactorisationAcrossRanks) {
   if (world_size() == 1) {
     EXPECT_EQ(pc_type(), std::string("shell: cg + ") + kBlockCholeskyName + ", adaptive lag");
   } else if (mumps_cholesky_available()) {
-    EXPECT_EQ(pc_type(), "shell: cg + MUMPS Cholesky in thicken's nested-dissection order, adaptive lag");
+    // The subdomain Cholesky, unless the separator is larger than -pc_subdomain_max_separator
+    // (test_subdomain_cholesky); with the limit at zero always MUMPS.
+    PetscOptionsSetValue(nullptr, "-pc_subdomain_max_separator", "0");
+    PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
+    assemble_chain(solver, 1.0);
+    EXPECT_EQ(solver.description(), "cg + MUMPS Cholesky in thicken's nested-dissection order, adaptive lag");
+    PetscOptionsClearValue(nullptr, "-pc_subdomain_max_separator");
   }
   PetscOptionsSetValue(nullptr, "-pc_factor_mat_solver_type", "mumps");
   EXPECT_EQ(pc_type(), "cholesky: cg + cholesky (mumps), adaptive lag");  // PETSc's interface

@@ -2,7 +2,8 @@
 // its symbolic factorisation predicts exactly the fill of a dense elimination, its solve equals
 // a dense Cholesky solve to round-off, several columns in one pass equal single solves, the
 // two-column product equals the dense one, a matrix that is not positive definite names its
-// pivot row, and as a PETSc preconditioner it
+// pivot row, with a separator it leaves the separator's Schur complement, and as a PETSc
+// preconditioner it
 // solves an SBAIJ matrix, refactorises a changed pattern when told, and fails KSP cleanly; with
 // a lagged factor the resistance solver's lockstep CG for two systems gives the iterates of two
 // separate CG solves.
@@ -105,6 +106,34 @@ Mat sbaij(const BlockMatrix& m) {
 }
 
 }  // namespace
+
+// With the last blocks a separator (the subdomain Cholesky's local factor), factorise leaves
+// their Schur complement A_SS − A_SI A_II⁻¹ A_IS, and forward, a dense solve with it and
+// backward solve A x = b.
+TEST(BlockCholesky, WithASeparatorLeavesItsSchurComplementAndSolvesInTwoHalves) {
+  for (unsigned seed : {4u, 5u}) {
+    const BlockMatrix m = random_matrix(40, 90, seed);
+    const int interior = 31, s = 3 * (m.n - interior), i = 3 * interior;
+    BlockCholesky f;
+    f.analyse(m.n, m.ia.data(), m.ja.data(), interior);
+    EXPECT_EQ(f.interior(), interior);
+    ASSERT_EQ(f.factorise(m.values.data()), -1);
+    const Eigen::MatrixXd A_II = m.dense.topLeftCorner(i, i), A_IS = m.dense.topRightCorner(i, s);
+    const Eigen::MatrixXd schur = m.dense.bottomRightCorner(s, s) - A_IS.transpose() * A_II.llt().solve(A_IS);
+    const Eigen::Map<const Eigen::MatrixXd> computed(f.separator_schur().data(), s, s);
+    const Eigen::MatrixXd upper = computed.triangularView<Eigen::Upper>();
+    const Eigen::MatrixXd expected = schur.triangularView<Eigen::Upper>();
+    EXPECT_LT((upper - expected).norm(), 1e-12 * expected.norm()) << "seed " << seed;
+    const Eigen::VectorXd b = right_hand_side(3 * m.n, seed);
+    Eigen::VectorXd x = b;
+    f.forward(x.data(), 1);
+    x.tail(s) = schur.llt().solve(Eigen::VectorXd(x.tail(s)));
+    f.backward(x.data(), 1);
+    const Eigen::VectorXd exact = m.dense.llt().solve(b);
+    EXPECT_LT((x - exact).norm(), 1e-12 * exact.norm()) << "seed " << seed;
+    EXPECT_THROW(f.solve(x.data(), 1), SolveError);  // a whole solve needs the separator's
+  }
+}
 
 TEST(BlockCholesky, FillIsThatOfADenseEliminationAndTheSolveThatOfADenseCholesky) {
   for (unsigned seed : {1u, 2u, 3u}) {

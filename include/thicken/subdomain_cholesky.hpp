@@ -1,0 +1,72 @@
+// Sparse Cholesky factorisation of R_FU across ranks by subdomains (a Schur-complement, or
+// one-level substructuring, method; e.g. Y. Saad, Iterative Methods for Sparse Linear Systems,
+// 2nd ed., SIAM 2003, §14.2). The separator S is every particle coupled to a particle of a
+// lower rank; the rest of a rank's particles, its interior I_p, couple only to its own and to
+// separator particles. Then
+//   R = [A_II A_IS; A_SI A_SS],  A_II = diag(A_{I_p I_p}),
+//   Ŝ = A_SS − Σ_p A_{S I_p} A_{I_p I_p}⁻¹ A_{I_p S},
+// and each rank eliminates its interior with the block Cholesky (nested-dissection order of
+// its interior) in parallel, leaving its part of Ŝ dense over the separator particles it
+// touches; rank 0 sums the parts and factorises Ŝ densely (LAPACK). A solve is the ranks'
+// forward sweeps, the separator's solve on rank 0, and the ranks' backward sweeps, with one
+// gather and one broadcast of separator vectors.
+//
+// The separator grows with the rank count (on slabs about one particle layer per slab
+// boundary), so the dense Ŝ pays for few ranks; beyond -pc_subdomain_max_separator unknowns the
+// resistance solver uses MUMPS instead (docs/performance.md).
+#pragma once
+#include "thicken/block_cholesky.hpp"
+#include <petscksp.h>
+#include <string>
+#include <vector>
+
+namespace thicken {
+
+class SubdomainCholesky {
+ public:
+  explicit SubdomainCholesky(MPI_Comm comm);
+
+  // The next factor() analyses afresh (the matrix was recreated with another pattern).
+  void forget_pattern() { analysed_ = false; }
+  // Numeric factorisation of the MPISBAIJ (block size 3) A, analysing first when its pattern is
+  // new. Collective. Returns "" on success, otherwise why it failed (the same on every rank).
+  std::string factor(Mat A);
+  // x[c] = A⁻¹ b[c] for c < columns (at most 4): this rank's unknowns, in A's local order.
+  // Collective.
+  void solve(const double* const* b, double* const* x, int columns);
+  const std::string& failure() const { return failure_; }
+  int separator_unknowns() const { return 3 * separator_; }  // of the whole separator, after factor()
+  int interior_blocks() const { return interior_; }          // this rank's interior particles
+
+ private:
+  MPI_Comm comm_;
+  int rank_ = 0, size_ = 1;
+  bool analysed_ = false;
+  BlockCholesky local_;  // this rank's interior, then its separator particles
+  int owned_ = 0, interior_ = 0, separator_ = 0;  // owned blocks; this rank's interior; |S|
+  std::vector<int> position_;          // of each owned block in local_'s order
+  std::vector<int> boundary_;          // S index of each of local_'s separator blocks
+  std::vector<int> diagonal_source_;   // local_ slot of each stored block of A's diagonal part,
+                                       // −1 − slot where it is the transpose
+  std::vector<int> coupled_rows_;      // owned block rows with blocks in higher ranks' columns
+  std::vector<int> coupled_start_, coupled_slots_;  // their local_ slots, in column order
+  std::vector<double> values_;         // local_'s matrix
+  // Rank 0: every rank's separator blocks (S indices), the dense Ŝ and its factor.
+  std::vector<int> gathered_counts_, gathered_offsets_, gathered_boundary_;
+  std::vector<double> schur_;
+  std::vector<double> packed_, gathered_;          // exchange buffers
+  std::vector<double> work_, separator_rhs_;       // a solve's interleaved columns; x_S
+  std::string failure_;
+  void analyse(Mat A);
+  std::string factorise(Mat A);
+  std::string agree(const std::string& local);  // the first failing rank's text, on every rank
+};
+
+// Makes pc a shell whose set-up factorises its operator with f and whose application solves
+// with it (one column, or up to four in one pass). A factorisation that fails sets
+// PC_FACTOR_NUMERIC_ZEROPIVOT, so KSP stops with DIVERGED_PC_FAILED; the text is in f->failure().
+void use_subdomain_cholesky(PC pc, SubdomainCholesky* f);
+inline constexpr const char* kSubdomainCholeskyName =
+    "thicken block Cholesky of each rank's interior, dense separator";
+
+}  // namespace thicken

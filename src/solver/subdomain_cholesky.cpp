@@ -1,0 +1,376 @@
+#include "thicken/subdomain_cholesky.hpp"
+#include "petsc_check.hpp"
+#include "thicken/ordering.hpp"
+#include <petscblaslapack.h>
+#include <algorithm>
+#include <cstring>
+#include <tuple>
+
+namespace thicken {
+
+namespace {
+
+// -log_view events: the separator's dense factorisation and solves on rank 0.
+struct Events {
+  PetscLogEvent factor = 0, solve = 0;
+  Events() {
+    PetscLogEventRegister("SeparatorFactor", PC_CLASSID, &factor);
+    PetscLogEventRegister("SeparatorSolve", PC_CLASSID, &solve);
+  }
+};
+const Events& events() {
+  static const Events e;
+  return e;
+}
+
+std::vector<int> offsets_of(const std::vector<int>& counts) {
+  std::vector<int> offsets(counts.size() + 1, 0);
+  for (std::size_t q = 0; q < counts.size(); ++q) offsets[q + 1] = offsets[q] + counts[q];
+  return offsets;
+}
+
+}  // namespace
+
+SubdomainCholesky::SubdomainCholesky(MPI_Comm comm) : comm_(comm) {
+  MPI_Comm_rank(comm_, &rank_);
+  MPI_Comm_size(comm_, &size_);
+}
+
+std::string SubdomainCholesky::agree(const std::string& local) {
+  int first = local.empty() ? size_ : rank_;
+  MPI_Allreduce(MPI_IN_PLACE, &first, 1, MPI_INT, MPI_MIN, comm_);
+  if (first == size_) return "";
+  std::string text = local;
+  int length = static_cast<int>(text.size());
+  MPI_Bcast(&length, 1, MPI_INT, first, comm_);
+  text.resize(length);
+  MPI_Bcast(text.data(), length, MPI_CHAR, first, comm_);
+  return text;
+}
+
+void SubdomainCholesky::analyse(Mat A) {
+  analysed_ = false;
+  PetscInt first, last;
+  check(MatGetOwnershipRange(A, &first, &last), "MatGetOwnershipRange");
+  first /= 3, last /= 3;  // block rows
+  Mat Ad;
+  check(MatGetDiagonalBlock(A, &Ad), "MatGetDiagonalBlock");
+  PetscInt rows;
+  const PetscInt *ia, *ja;
+  PetscBool done;
+  check(MatGetRowIJ(Ad, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
+  if (!done) throw SolveError("subdomain Cholesky: MatGetRowIJ gave no block pattern");
+  owned_ = static_cast<int>(rows);
+  // The blocks of this rank's rows in higher ranks' columns (SBAIJ stores the upper triangle,
+  // so a rank's rows reach higher ranks only); every such column is a separator particle.
+  coupled_rows_.clear();
+  coupled_start_.assign(1, 0);
+  std::vector<int> ghost_columns;  // global block columns, per coupled row in order
+  check(MatGetRowUpperTriangular(A), "MatGetRowUpperTriangular");
+  for (int r = 0; r < owned_; ++r) {
+    PetscInt nc;
+    const PetscInt* cols;
+    check(MatGetRow(A, 3 * (first + r), &nc, &cols, nullptr), "MatGetRow");
+    const std::size_t before = ghost_columns.size();
+    for (PetscInt e = 0; e < nc; ++e)
+      if (cols[e] >= 3 * last && cols[e] % 3 == 0) ghost_columns.push_back(static_cast<int>(cols[e] / 3));
+    check(MatRestoreRow(A, 3 * (first + r), &nc, &cols, nullptr), "MatRestoreRow");
+    if (ghost_columns.size() > before) {
+      coupled_rows_.push_back(r);
+      coupled_start_.push_back(static_cast<int>(ghost_columns.size()));
+    }
+  }
+  check(MatRestoreRowUpperTriangular(A), "MatRestoreRowUpperTriangular");
+  // The separator on every rank: the union of all ranks' higher-rank columns, ascending.
+  std::vector<int> mine = ghost_columns;
+  std::sort(mine.begin(), mine.end());
+  mine.erase(std::unique(mine.begin(), mine.end()), mine.end());
+  int count = static_cast<int>(mine.size());
+  std::vector<int> counts(size_);
+  MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
+  std::vector<int> offsets = offsets_of(counts), separator(offsets.back());
+  MPI_Allgatherv(mine.data(), count, MPI_INT, separator.data(), counts.data(), offsets.data(), MPI_INT, comm_);
+  std::sort(separator.begin(), separator.end());
+  separator.erase(std::unique(separator.begin(), separator.end()), separator.end());
+  separator_ = static_cast<int>(separator.size());
+  auto separator_index = [&](int global) {
+    return static_cast<int>(std::lower_bound(separator.begin(), separator.end(), global) - separator.begin());
+  };
+  // Local order: the interior by nested dissection of its pairs, then this rank's separator
+  // particles and those of higher ranks it couples to, in S order (so the upper triangle of
+  // the local Schur complement is that of Ŝ).
+  std::vector<int> interior_index(owned_, -1);
+  std::vector<int> owned_separator;
+  interior_ = 0;
+  for (int r = 0; r < owned_; ++r) {
+    if (std::binary_search(separator.begin(), separator.end(), static_cast<int>(first + r))) owned_separator.push_back(r);
+    else interior_index[r] = interior_++;
+  }
+  std::vector<PairIndex> interior_pairs;
+  for (int r = 0; r < owned_; ++r)
+    for (PetscInt s = ia[r]; s < ia[r + 1]; ++s)
+      if (ja[s] != r && interior_index[r] >= 0 && interior_index[ja[s]] >= 0)
+        interior_pairs.emplace_back(interior_index[r], interior_index[ja[s]]);
+  const std::vector<int> order = nested_dissection(interior_, interior_pairs);
+  const int boundary = static_cast<int>(owned_separator.size() + mine.size());
+  boundary_.clear();
+  position_.assign(owned_, -1);
+  for (int r = 0; r < owned_; ++r)
+    if (interior_index[r] >= 0) position_[r] = order[interior_index[r]];
+  for (int r : owned_separator) {
+    position_[r] = interior_ + static_cast<int>(boundary_.size());
+    boundary_.push_back(separator_index(static_cast<int>(first + r)));
+  }
+  for (int g : mine) boundary_.push_back(separator_index(g));
+  auto ghost_position = [&](int g) {
+    return interior_ + static_cast<int>(owned_separator.size()) +
+           static_cast<int>(std::lower_bound(mine.begin(), mine.end(), g) - mine.begin());
+  };
+  // The local matrix's upper triangle: (row, column, source), source s ≥ 0 the diagonal
+  // part's slot s, −1 − s its transpose, kCoupled + k the k-th coupled block, kZero none.
+  constexpr long kCoupled = 1L << 40, kZero = 1L << 41;
+  std::vector<std::tuple<int, int, long>> entries;
+  for (int r = 0; r < owned_; ++r)
+    for (PetscInt s = ia[r]; s < ia[r + 1]; ++s) {
+      const int pr = position_[r], pc = position_[ja[s]];
+      entries.emplace_back(std::min(pr, pc), std::max(pr, pc), pr <= pc ? s : -1 - s);
+    }
+  const PetscInt diagonal_blocks = ia[owned_];
+  check(MatRestoreRowIJ(Ad, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
+  for (std::size_t k = 0; k + 1 < coupled_start_.size(); ++k)
+    for (int t = coupled_start_[k]; t < coupled_start_[k + 1]; ++t)
+      entries.emplace_back(position_[coupled_rows_[k]], ghost_position(ghost_columns[t]), kCoupled + t);
+  for (int g : mine) entries.emplace_back(ghost_position(g), ghost_position(g), kZero);  // the owner adds A_gg
+  std::sort(entries.begin(), entries.end());
+  const int n = interior_ + boundary;
+  std::vector<PetscInt> local_ia(n + 1, 0), local_ja(entries.size());
+  diagonal_source_.assign(diagonal_blocks, 0);
+  coupled_slots_.assign(ghost_columns.size(), 0);
+  for (std::size_t e = 0; e < entries.size(); ++e) {
+    const auto [row, column, source] = entries[e];
+    if (e > 0 && std::get<0>(entries[e - 1]) == row && std::get<1>(entries[e - 1]) == column)
+      throw SolveError("subdomain Cholesky: a block stored twice");
+    ++local_ia[row + 1];
+    local_ja[e] = column;
+    const int slot = static_cast<int>(e);
+    if (source >= kZero) continue;
+    if (source >= kCoupled) coupled_slots_[source - kCoupled] = slot;
+    else if (source >= 0) diagonal_source_[source] = slot;
+    else diagonal_source_[-1 - source] = -1 - slot;
+  }
+  for (int r = 0; r < n; ++r) local_ia[r + 1] += local_ia[r];
+  local_.analyse(n, local_ia.data(), local_ja.data(), interior_);
+  values_.assign(9 * entries.size(), 0.0);
+  // Rank 0 learns every rank's separator blocks, to sum their parts of Ŝ and of x_S.
+  count = boundary;
+  gathered_counts_.assign(rank_ == 0 ? size_ : 0, 0);
+  MPI_Gather(&count, 1, MPI_INT, gathered_counts_.data(), 1, MPI_INT, 0, comm_);
+  gathered_offsets_ = rank_ == 0 ? offsets_of(gathered_counts_) : std::vector<int>();
+  gathered_boundary_.assign(rank_ == 0 ? gathered_offsets_.back() : 0, 0);
+  MPI_Gatherv(boundary_.data(), count, MPI_INT, gathered_boundary_.data(), gathered_counts_.data(),
+              gathered_offsets_.data(), MPI_INT, 0, comm_);
+  const std::size_t unknowns = 3 * static_cast<std::size_t>(separator_);
+  schur_.assign(rank_ == 0 ? unknowns * unknowns : 0, 0.0);
+  analysed_ = true;
+}
+
+std::string SubdomainCholesky::factorise(Mat A) {
+  PetscInt first, last;
+  check(MatGetOwnershipRange(A, &first, &last), "MatGetOwnershipRange");
+  Mat Ad;
+  check(MatGetDiagonalBlock(A, &Ad), "MatGetDiagonalBlock");
+  // A pattern other than the analysed one (the caller did not forget_pattern) is an error on
+  // every rank, found before any rank factorises.
+  PetscInt rows;
+  const PetscInt *ia, *ja;
+  PetscBool done;
+  check(MatGetRowIJ(Ad, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
+  int changed = !done || rows != owned_ || static_cast<std::size_t>(ia[rows]) != diagonal_source_.size();
+  check(MatRestoreRowIJ(Ad, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
+  PetscScalar* v;
+  check(MatSeqSBAIJGetArray(Ad, &v), "MatSeqSBAIJGetArray");
+  for (std::size_t s = 0; !changed && s < diagonal_source_.size(); ++s) {
+    const int to = diagonal_source_[s];
+    const double* from = v + 9 * s;
+    double* w = values_.data() + 9 * static_cast<std::size_t>(to >= 0 ? to : -1 - to);
+    if (to >= 0) std::memcpy(w, from, 9 * sizeof(double));
+    else
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) w[a + 3 * b] = from[b + 3 * a];  // blocks column by column
+  }
+  check(MatSeqSBAIJRestoreArray(Ad, &v), "MatSeqSBAIJRestoreArray");
+  check(MatGetRowUpperTriangular(A), "MatGetRowUpperTriangular");
+  for (std::size_t k = 0; !changed && k < coupled_rows_.size(); ++k)
+    for (int a = 0; a < 3; ++a) {
+      const PetscInt row = 3 * (first / 3 + coupled_rows_[k]) + a;
+      PetscInt nc;
+      const PetscInt* cols;
+      const PetscScalar* vals;
+      check(MatGetRow(A, row, &nc, &cols, &vals), "MatGetRow");
+      int e_off = 0;
+      const int blocks = coupled_start_[k + 1] - coupled_start_[k];
+      for (PetscInt e = 0; e < nc; ++e) {
+        if (cols[e] < last) continue;
+        if (e_off >= 3 * blocks) {
+          e_off = -1;  // more blocks than analysed
+          break;
+        }
+        const int slot = coupled_slots_[coupled_start_[k] + e_off / 3];
+        values_[9 * static_cast<std::size_t>(slot) + a + 3 * (cols[e] % 3)] = vals[e];
+        ++e_off;
+      }
+      check(MatRestoreRow(A, row, &nc, &cols, &vals), "MatRestoreRow");
+      if (e_off != 3 * blocks) changed = 1;
+    }
+  check(MatRestoreRowUpperTriangular(A), "MatRestoreRowUpperTriangular");
+  MPI_Allreduce(MPI_IN_PLACE, &changed, 1, MPI_INT, MPI_MAX, comm_);
+  if (changed) throw SolveError("subdomain Cholesky: the matrix's pattern changed without forget_pattern");
+  const int failed = local_.factorise(values_.data());
+  std::string why = agree(failed < 0 ? "" : "on rank " + std::to_string(rank_) + " (interior), " + local_.failure());
+  if (!why.empty()) return why;
+  // Ŝ = Σ over ranks of their parts, on rank 0: each part's upper triangle, column by column.
+  const std::vector<double>& part = local_.separator_schur();
+  const int ld = 3 * (local_.blocks() - interior_);
+  packed_.clear();
+  for (int j = 0; j < ld; ++j) packed_.insert(packed_.end(), part.begin() + static_cast<std::size_t>(ld) * j,
+                                               part.begin() + static_cast<std::size_t>(ld) * j + j + 1);
+  const int size = static_cast<int>(packed_.size());
+  std::vector<int> sizes(rank_ == 0 ? size_ : 0), at;
+  MPI_Gather(&size, 1, MPI_INT, sizes.data(), 1, MPI_INT, 0, comm_);
+  if (rank_ == 0) at = offsets_of(sizes), gathered_.resize(at.back());
+  MPI_Gatherv(packed_.data(), size, MPI_DOUBLE, gathered_.data(), sizes.data(), at.data(), MPI_DOUBLE, 0, comm_);
+  std::string root_failure;
+  if (rank_ == 0 && separator_ > 0) {
+    PetscLogEventBegin(events().factor, 0, 0, 0, 0);
+    const std::size_t L = 3 * static_cast<std::size_t>(separator_);
+    std::fill(schur_.begin(), schur_.end(), 0.0);
+    for (int q = 0; q < size_; ++q) {
+      const int* S = gathered_boundary_.data() + gathered_offsets_[q];
+      const int m = 3 * gathered_counts_[q];
+      const double* p = gathered_.data() + at[q];
+      for (int j = 0; j < m; ++j) {
+        const std::size_t J = 3 * static_cast<std::size_t>(S[j / 3]) + j % 3;
+        for (int i = 0; i <= j; ++i) schur_[3 * static_cast<std::size_t>(S[i / 3]) + i % 3 + L * J] += *p++;
+      }
+    }
+    PetscBLASInt n = static_cast<PetscBLASInt>(L), info = 0;
+    LAPACKpotrf_("U", &n, schur_.data(), &n, &info);
+    PetscLogEventEnd(events().factor, 0, 0, 0, 0);
+    if (info > 0)
+      root_failure = "the separator's Schur complement (" + std::to_string(L) + " unknowns) is not positive definite at unknown " +
+                     std::to_string(info - 1) + " (a NaN or a negative drag)";
+    else if (info < 0)
+      root_failure = "LAPACK potrf rejected argument " + std::to_string(-info);
+  }
+  return agree(root_failure);
+}
+
+std::string SubdomainCholesky::factor(Mat A) {
+  PetscInt bs;
+  check(MatGetBlockSize(A, &bs), "MatGetBlockSize");
+  PetscBool sbaij = PETSC_FALSE;
+  check(PetscObjectTypeCompareAny((PetscObject)A, &sbaij, MATMPISBAIJ, MATSEQSBAIJ, ""), "PetscObjectTypeCompareAny");
+  if (!sbaij || bs != 3) throw SolveError("subdomain Cholesky: the matrix must be SBAIJ with 3×3 blocks");
+  if (!analysed_) analyse(A);
+  failure_ = factorise(A);
+  return failure_;
+}
+
+void SubdomainCholesky::solve(const double* const* b, double* const* x, int columns) {
+  if (!analysed_) throw SolveError("subdomain Cholesky: solve before factor");
+  if (columns < 1 || columns > 4) throw SolveError("subdomain Cholesky: at most 4 right-hand sides at once");
+  const int M = columns == 1 ? 1 : columns == 2 ? 2 : 4;  // three are solved as four
+  const int n = local_.blocks(), boundary = n - interior_;
+  work_.assign(3 * static_cast<std::size_t>(n) * M, 0.0);
+  double* w = work_.data();
+  for (int r = 0; r < owned_; ++r)
+    for (int a = 0; a < 3; ++a)
+      for (int c = 0; c < columns; ++c) w[M * (3 * position_[r] + a) + c] = b[c][3 * r + a];
+  local_.forward(w, M);
+  // The separator's right-hand side b_S − Σ_p L_{S I_p} y_{I_p} on rank 0; x_S to all.
+  double* wb = w + 3 * static_cast<std::size_t>(M) * interior_;
+  const int size = 3 * M * boundary;
+  std::vector<int> sizes, at;
+  if (rank_ == 0) {
+    sizes.resize(size_);
+    for (int q = 0; q < size_; ++q) sizes[q] = 3 * M * gathered_counts_[q];
+    at = offsets_of(sizes);
+    gathered_.resize(at.back());
+  }
+  MPI_Gatherv(wb, size, MPI_DOUBLE, gathered_.data(), sizes.data(), at.data(), MPI_DOUBLE, 0, comm_);
+  const std::size_t L = 3 * static_cast<std::size_t>(separator_);
+  separator_rhs_.assign(L * M, 0.0);
+  if (rank_ == 0 && separator_ > 0) {
+    PetscLogEventBegin(events().solve, 0, 0, 0, 0);
+    for (int q = 0; q < size_; ++q) {
+      const int* S = gathered_boundary_.data() + gathered_offsets_[q];
+      const double* p = gathered_.data() + at[q];
+      for (int u = 0; u < 3 * gathered_counts_[q]; ++u)
+        for (int c = 0; c < M; ++c) separator_rhs_[3 * static_cast<std::size_t>(S[u / 3]) + u % 3 + L * c] += *p++;
+    }
+    PetscBLASInt n_s = static_cast<PetscBLASInt>(L), rhs = M, info = 0;
+    LAPACKpotrs_("U", &n_s, &rhs, schur_.data(), &n_s, separator_rhs_.data(), &n_s, &info);
+    PetscLogEventEnd(events().solve, 0, 0, 0, 0);
+  }
+  MPI_Bcast(separator_rhs_.data(), static_cast<int>(L * M), MPI_DOUBLE, 0, comm_);
+  for (int k = 0; k < boundary; ++k)
+    for (int a = 0; a < 3; ++a)
+      for (int c = 0; c < M; ++c) wb[M * (3 * k + a) + c] = separator_rhs_[3 * static_cast<std::size_t>(boundary_[k]) + a + L * c];
+  local_.backward(w, M);
+  for (int r = 0; r < owned_; ++r)
+    for (int a = 0; a < 3; ++a)
+      for (int c = 0; c < columns; ++c) x[c][3 * r + a] = w[M * (3 * position_[r] + a) + c];
+}
+
+namespace {
+
+SubdomainCholesky* context(PC pc) { return shell_context<SubdomainCholesky>(pc); }
+
+PetscErrorCode set_up(PC pc) {
+  return guarded("SubdomainCholesky", [&] {
+    Mat A, P;
+    check(PCGetOperators(pc, &A, &P), "PCGetOperators");
+    const std::string why = context(pc)->factor(P);
+    check(PCSetFailedReason(pc, why.empty() ? PC_NOERROR : PC_FACTOR_NUMERIC_ZEROPIVOT), "PCSetFailedReason");
+  });
+}
+
+PetscErrorCode apply(PC pc, Vec b, Vec x) {
+  return guarded("SubdomainCholesky", [&] {
+    const PetscScalar* in;
+    PetscScalar* out;
+    check(VecGetArrayRead(b, &in), "VecGetArrayRead");
+    check(VecGetArrayWrite(x, &out), "VecGetArrayWrite");
+    context(pc)->solve(&in, &out, 1);
+    check(VecRestoreArrayWrite(x, &out), "VecRestoreArrayWrite");
+    check(VecRestoreArrayRead(b, &in), "VecRestoreArrayRead");
+  });
+}
+
+PetscErrorCode apply_columns(PC pc, Mat B, Mat X) {
+  return guarded("SubdomainCholesky", [&] {
+    PetscInt columns, ldb, ldx;
+    check(MatGetSize(B, nullptr, &columns), "MatGetSize");
+    check(MatDenseGetLDA(B, &ldb), "MatDenseGetLDA");
+    check(MatDenseGetLDA(X, &ldx), "MatDenseGetLDA");
+    if (columns > 4) throw SolveError("subdomain Cholesky: at most 4 right-hand sides at once");
+    const PetscScalar* b;
+    PetscScalar* x;
+    check(MatDenseGetArrayRead(B, &b), "MatDenseGetArrayRead");
+    check(MatDenseGetArrayWrite(X, &x), "MatDenseGetArrayWrite");
+    const double* bc[4];
+    double* xc[4];
+    for (PetscInt c = 0; c < columns; ++c) bc[c] = b + ldb * c, xc[c] = x + ldx * c;
+    context(pc)->solve(bc, xc, static_cast<int>(columns));
+    check(MatDenseRestoreArrayWrite(X, &x), "MatDenseRestoreArrayWrite");
+    check(MatDenseRestoreArrayRead(B, &b), "MatDenseRestoreArrayRead");
+  });
+}
+
+}  // namespace
+
+void use_subdomain_cholesky(PC pc, SubdomainCholesky* f) {
+  make_shell(pc, f, kSubdomainCholeskyName, set_up, apply, apply_columns);
+}
+
+}  // namespace thicken

@@ -1,0 +1,230 @@
+// The subdomain Cholesky (solver/subdomain_cholesky.cpp), under mpiexec -n 1, 2 and 4: each
+// rank's interior by the block Cholesky, the separator (particles coupled to a lower rank)
+// dense on rank 0. It solves an SPD lattice to round-off and gives one rank's solution to
+// round-off on any rank count, its separator is the rows next to the lower ranks, several
+// columns equal single solves, a new pattern is analysed after forget_pattern, a matrix that is
+// not positive definite names the rank or the separator (the same text on every rank) and makes
+// KSP stop with DIVERGED_PC_FAILED, and the resistance solver uses it across ranks.
+#include "thicken/options.hpp"
+#include "thicken/petsc_solver.hpp"
+#include "thicken/subdomain_cholesky.hpp"
+#include "lattice.hpp"
+#include "mpi_world.hpp"
+#include <gtest/gtest.h>
+#include <cmath>
+#include <string>
+#include <vector>
+
+using namespace thicken;
+using thicken_test::fill;
+using thicken_test::lattice;
+using thicken_test::relative_residual;
+using thicken_test::world_rank;
+using thicken_test::world_size;
+
+namespace {
+
+// x = A⁻¹ b for the columns of b (this rank's unknowns), through f's plain-array solve.
+std::vector<std::vector<double>> solve_columns(SubdomainCholesky& f, const std::vector<std::vector<double>>& b) {
+  std::vector<std::vector<double>> x(b.size(), std::vector<double>(b[0].size()));
+  std::vector<const double*> in;
+  std::vector<double*> out;
+  for (std::size_t c = 0; c < b.size(); ++c) in.push_back(b[c].data()), out.push_back(x[c].data());
+  f.solve(in.data(), out.data(), static_cast<int>(b.size()));
+  return x;
+}
+
+std::vector<double> values(Vec v) {
+  PetscInt n;
+  VecGetLocalSize(v, &n);
+  const PetscScalar* a;
+  VecGetArrayRead(v, &a);
+  std::vector<double> out(a, a + n);
+  VecRestoreArrayRead(v, &a);
+  return out;
+}
+
+void set_values(Vec v, const std::vector<double>& in) {
+  PetscScalar* a;
+  VecGetArray(v, &a);
+  std::copy(in.begin(), in.end(), a);
+  VecRestoreArray(v, &a);
+}
+
+// Solves A x = b (b filled with `phase`) with f; |b − A x| / |b|.
+double solve_residual(SubdomainCholesky& f, Mat A, double phase, Vec* solution = nullptr) {
+  Vec b, x;
+  MatCreateVecs(A, &x, &b);
+  fill(b, phase);
+  set_values(x, solve_columns(f, {values(b)})[0]);
+  const double r = relative_residual(A, b, x);
+  if (solution) *solution = x;
+  else VecDestroy(&x);
+  VecDestroy(&b);
+  return r;
+}
+
+}  // namespace
+
+TEST(SubdomainCholesky, SolvesToRoundOffAndGivesTheOneRankSolution) {
+  const int m = 20;  // 400 particles: whole lattice rows on each of 1, 2 or 4 ranks
+  Mat A = lattice(m, true);
+  SubdomainCholesky f(PETSC_COMM_WORLD);
+  ASSERT_EQ(f.factor(A), "");
+  // The separator is the first lattice row of every rank but the first (coupled to the rank
+  // below by the vertical and diagonal bonds); the rest is interior.
+  EXPECT_EQ(f.separator_unknowns(), 3 * m * (world_size() - 1));
+  EXPECT_EQ(f.interior_blocks(), m * m / world_size() - (world_rank() > 0 ? m : 0));
+  Vec x;
+  EXPECT_LT(solve_residual(f, A, 0.3, &x), 1e-12);
+
+  // The same system on this rank alone: the solutions agree to round-off (10⁻¹² relative).
+  Mat whole = lattice(m, true, 1.0, PETSC_COMM_SELF);
+  SubdomainCholesky one(PETSC_COMM_SELF);
+  ASSERT_EQ(one.factor(whole), "");
+  EXPECT_EQ(one.separator_unknowns(), 0);
+  Vec x1;
+  EXPECT_LT(solve_residual(one, whole, 0.3, &x1), 1e-12);
+  VecScatter to_all;
+  Vec gathered;
+  VecScatterCreateToAll(x, &to_all, &gathered);
+  VecScatterBegin(to_all, x, gathered, INSERT_VALUES, SCATTER_FORWARD);
+  VecScatterEnd(to_all, x, gathered, INSERT_VALUES, SCATTER_FORWARD);
+  VecAXPY(gathered, -1.0, x1);
+  PetscReal difference, scale;
+  VecNorm(gathered, NORM_2, &difference);
+  VecNorm(x1, NORM_2, &scale);
+  EXPECT_LT(difference, 1e-12 * scale);
+  VecScatterDestroy(&to_all);
+  VecDestroy(&gathered);
+  VecDestroy(&x);
+  VecDestroy(&x1);
+  MatDestroy(&whole);
+  MatDestroy(&A);
+}
+
+TEST(SubdomainCholesky, SeveralColumnsInOnePassEqualSingleSolves) {
+  Mat A = lattice(12, true);
+  SubdomainCholesky f(PETSC_COMM_WORLD);
+  ASSERT_EQ(f.factor(A), "");
+  Vec b;
+  MatCreateVecs(A, nullptr, &b);
+  std::vector<std::vector<double>> columns;
+  for (int c = 0; c < 4; ++c) {
+    fill(b, 1.0 + c);
+    columns.push_back(values(b));
+  }
+  for (int count : {2, 3, 4}) {
+    const std::vector<std::vector<double>> some(columns.begin(), columns.begin() + count);
+    const auto together = solve_columns(f, some);
+    for (int c = 0; c < count; ++c) {
+      const auto alone = solve_columns(f, {columns[c]})[0];
+      double difference = 0, scale = 0;
+      for (std::size_t u = 0; u < alone.size(); ++u) {
+        difference += (together[c][u] - alone[u]) * (together[c][u] - alone[u]);
+        scale += alone[u] * alone[u];
+      }
+      MPI_Allreduce(MPI_IN_PLACE, &difference, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+      MPI_Allreduce(MPI_IN_PLACE, &scale, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+      EXPECT_LT(std::sqrt(difference), 1e-14 * std::sqrt(scale)) << count << " columns, column " << c;
+    }
+  }
+  VecDestroy(&b);
+  MatDestroy(&A);
+}
+
+TEST(SubdomainCholesky, ANewPatternIsAnalysedAfterForgetPattern) {
+  SubdomainCholesky f(PETSC_COMM_WORLD);
+  Mat A = lattice(10, false);
+  ASSERT_EQ(f.factor(A), "");
+  Mat scaled = lattice(10, false, 3.0);  // same pattern, new values: the analysis serves
+  ASSERT_EQ(f.factor(scaled), "");
+  EXPECT_LT(solve_residual(f, scaled, 2.0), 1e-12);
+  Mat denser = lattice(10, true);
+  if (world_size() > 1) {  // the new blocks across ranks are noticed
+    EXPECT_THROW(f.factor(denser), SolveError);
+  }
+  f.forget_pattern();
+  ASSERT_EQ(f.factor(denser), "");
+  EXPECT_LT(solve_residual(f, denser, 2.0), 1e-12);
+  EXPECT_GT(solve_residual(f, denser, 2.0), 0.0);
+  MatDestroy(&A);
+  MatDestroy(&scaled);
+  MatDestroy(&denser);
+}
+
+TEST(SubdomainCholesky, AMatrixThatIsNotPositiveDefiniteSaysWhere) {
+  const int m = 12, P = world_size();
+  // A negative drag on the last particle, inside the last rank's interior.
+  Mat A = lattice(m, false, 1.0, PETSC_COMM_WORLD, m * m - 1, -1000.0);
+  SubdomainCholesky f(PETSC_COMM_WORLD);
+  const std::string interior = f.factor(A);
+  EXPECT_NE(interior.find("on rank " + std::to_string(P - 1) + " (interior)"), std::string::npos) << interior;
+  EXPECT_NE(interior.find("not positive definite"), std::string::npos) << interior;
+  EXPECT_EQ(f.failure(), interior);
+  // The same text on every rank.
+  int length = static_cast<int>(interior.size()), shortest = length, longest = length;
+  MPI_Allreduce(&length, &shortest, 1, MPI_INT, MPI_MIN, PETSC_COMM_WORLD);
+  MPI_Allreduce(&length, &longest, 1, MPI_INT, MPI_MAX, PETSC_COMM_WORLD);
+  EXPECT_EQ(shortest, longest);
+
+  // Through the PETSc shell, KSP stops with DIVERGED_PC_FAILED.
+  KSP ksp;
+  KSPCreate(PETSC_COMM_WORLD, &ksp);
+  KSPSetType(ksp, KSPPREONLY);
+  PC pc;
+  KSPGetPC(ksp, &pc);
+  SubdomainCholesky g(PETSC_COMM_WORLD);
+  use_subdomain_cholesky(pc, &g);
+  KSPSetOperators(ksp, A, A);
+  Vec b, x;
+  MatCreateVecs(A, &x, &b);
+  fill(b, 0.0);
+  KSPSolve(ksp, b, x);
+  KSPConvergedReason reason;
+  KSPGetConvergedReason(ksp, &reason);
+  EXPECT_EQ(reason, KSP_DIVERGED_PC_FAILED);
+  EXPECT_EQ(g.failure(), interior);
+
+  if (P > 1) {
+    // On the first particle of rank 1, which is in the separator: its Schur complement fails.
+    Mat B = lattice(m, false, 1.0, PETSC_COMM_WORLD, m * m / P, -1000.0);
+    const std::string separator = f.factor(B);
+    EXPECT_NE(separator.find("separator's Schur complement"), std::string::npos) << separator;
+    EXPECT_NE(separator.find("not positive definite"), std::string::npos) << separator;
+    MatDestroy(&B);
+  }
+  // A good matrix through the shell solves.
+  Mat good = lattice(m, false);
+  g.forget_pattern();
+  KSPSetOperators(ksp, good, good);
+  KSPSolve(ksp, b, x);
+  KSPGetConvergedReason(ksp, &reason);
+  EXPECT_GT(reason, 0);
+  EXPECT_LT(relative_residual(good, b, x), 1e-12);
+  VecDestroy(&b);
+  VecDestroy(&x);
+  KSPDestroy(&ksp);
+  MatDestroy(&good);
+  MatDestroy(&A);
+}
+
+// Across ranks the resistance solver factorises by subdomains unless the separator exceeds
+// -pc_subdomain_max_separator (then MUMPS: test_mumps_cholesky); a negative limit is refused.
+TEST(SubdomainCholesky, TheResistanceSolverUsesItAcrossRanks) {
+  if (world_size() > 1) {
+    PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
+    EXPECT_EQ(solver.description(), std::string("cg + ") + kSubdomainCholeskyName + ", adaptive lag");
+  }
+  PetscOptionsSetValue(nullptr, "-pc_subdomain_max_separator", "-1");
+  if (world_size() > 1) {
+    try {
+      PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
+      ADD_FAILURE() << "a negative -pc_subdomain_max_separator was accepted";
+    } catch (const SolveError& e) {
+      EXPECT_NE(std::string(e.what()).find("-pc_subdomain_max_separator"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("[0, inf)"), std::string::npos) << e.what();
+    }
+  }
+  PetscOptionsClearValue(nullptr, "-pc_subdomain_max_separator");
+}
