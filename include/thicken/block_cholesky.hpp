@@ -63,9 +63,11 @@ class BlockCholesky {
   std::vector<double> diagonal_inverse_;  // L_kk⁻¹ (lower triangular), row-major, 9 per block row
   std::vector<double> work_;              // the numeric factorisation's scattered row (12 per block)
   std::vector<double> schur_;             // the separator's Schur complement (see separator_schur)
+  std::vector<double> lanes_;             // separator rows' scattered rows, interleaved (12 per block per lane)
   mutable std::vector<double> columns_;   // right-hand sides interleaved unknown by unknown
   std::string failure_;
   int factorise_rows(const double* values);
+  void factorise_separator_rows(const double* values);
   void sweep(double* x, int columns, bool forward, bool backward) const;
   void solve_column(double* __restrict x, bool forward, bool backward) const;
   template <int M>

@@ -49,7 +49,8 @@ class SubdomainCholesky {
   std::vector<int> diagonal_source_;   // local_ slot of each stored block of A's diagonal part,
                                        // −1 − slot where it is the transpose
   std::vector<int> coupled_rows_;      // owned block rows with blocks in higher ranks' columns
-  std::vector<int> coupled_start_, coupled_slots_;  // their local_ slots, in column order
+  std::vector<int> coupled_start_, coupled_slots_;  // their local_ slots in column order, −1 − slot
+                                                    // where the transpose is stored
   std::vector<double> values_;         // local_'s matrix
   // Rank 0: every rank's separator blocks (S indices), the dense Ŝ and its factor.
   std::vector<int> gathered_counts_, gathered_offsets_, gathered_boundary_;

@@ -22,6 +22,10 @@ const Events& events() {
   return e;
 }
 
+// Separator rows eliminated together (factorise_separator_rows). At N = 4·10⁴ on 2 ranks 4 and
+// 8 were alike, 16 slower (docs/performance.md).
+constexpr int kLanes = 8;
+
 }  // namespace
 
 void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior) {
@@ -97,6 +101,7 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int i
   work_.assign(12 * static_cast<std::size_t>(n), 0.0);
   const std::size_t separator = 3 * static_cast<std::size_t>(n - m);
   schur_.assign(separator * separator, 0.0);
+  lanes_.assign(m < n ? 12 * kLanes * static_cast<std::size_t>(n) : 0, 0.0);
   m_ = m;
   n_ = n;
 }
@@ -122,7 +127,7 @@ int BlockCholesky::factorise_rows(const double* values) {
   failure_.clear();
   // X_r = A_rk − Σ_{m<r} L_rm L_kmᵀ = L_rr L_krᵀ for r in row k, row a of block r at 12 r + 4 a.
   double* X = work_.data();
-  for (int k = 0; k < n_; ++k) {
+  for (int k = 0; k < m_; ++k) {
     for (int t = upper_start_[k]; t < upper_start_[k + 1]; ++t) {
       const double* a = values + 9 * static_cast<std::size_t>(upper_slots_[t]);  // column-major A_rk
       double* x = X + 12 * upper_rows_[t];
@@ -154,21 +159,6 @@ int BlockCholesky::factorise_rows(const double* values) {
       }
       std::fill(xi, xi + 12, 0.0);
     }
-    if (k >= m_) {
-      // A separator row: X_r (m ≤ r < k) and D are now the blocks (r, k) and (k, k) of
-      // A_SS − L_SI L_SIᵀ, the Schur complement.
-      const std::size_t ld = 3 * static_cast<std::size_t>(n_ - m_), column = 3 * static_cast<std::size_t>(k - m_);
-      double* s = schur_.data() + ld * column;
-      for (int r = m_; r < k; ++r) {
-        double* xr = X + 12 * r;
-        for (int b = 0; b < 3; ++b)
-          for (int a = 0; a < 3; ++a) s[ld * b + 3 * (r - m_) + a] = xr[4 * a + b];
-        std::fill(xr, xr + 12, 0.0);
-      }
-      for (int b = 0; b < 3; ++b)
-        for (int a = 0; a < 3; ++a) s[ld * b + column + a] = D[a][b];
-      continue;
-    }
     // L_kk = chol(D), stored as its inverse.
     const double l00 = std::sqrt(D[0][0]);
     const double l10 = D[1][0] / l00, l20 = D[2][0] / l00;
@@ -188,7 +178,80 @@ int BlockCholesky::factorise_rows(const double* values) {
     m[7] = -l21 * m[4] * m[8];
     m[6] = -(m[7] * l10 + m[8] * l20) * m[0];
   }
+  if (m_ < n_) factorise_separator_rows(values);
   return -1;
+}
+
+// The separator rows need interior columns only, so they do not depend on one another: they
+// are eliminated kLanes at a time, their scattered rows interleaved (block row r: for each of
+// its rows a, the lanes' 3 entries padded to 4), so that each block of L updates all lanes in
+// one vector operation per row (a lane whose row lacks the column has X_i = 0 and adds
+// nothing). Each lane's X_r for the separator rows r ≤ k ends as block (r, k) of the Schur
+// complement A_SS − L_SI L_SIᵀ, X_k its diagonal block.
+void BlockCholesky::factorise_separator_rows(const double* values) {
+  constexpr int kWidth = 4 * kLanes, kBlock = 3 * kWidth;
+  typedef double W __attribute__((vector_size(8 * kWidth)));
+  auto load = [](const double* p) {
+    W v;
+    std::memcpy(&v, p, sizeof v);
+    return v;
+  };
+  auto store = [](double* p, const W& v) { std::memcpy(p, &v, sizeof v); };
+  double* X = lanes_.data();
+  const std::size_t ld = 3 * static_cast<std::size_t>(n_ - m_);
+  std::vector<int> columns;
+  for (int first = m_; first < n_; first += kLanes) {
+    const int lanes = std::min(kLanes, n_ - first), last = first + lanes - 1;
+    int next[kLanes];
+    columns.clear();
+    for (int j = 0; j < lanes; ++j) {
+      const int k = first + j;
+      next[j] = row_start_[k];
+      columns.insert(columns.end(), column_of_.begin() + row_start_[k], column_of_.begin() + row_start_[k + 1]);
+      auto put = [&](int r, const double* a) {  // column-major A_rk into lane j of X_r
+        for (int row = 0; row < 3; ++row)
+          for (int c = 0; c < 3; ++c) X[static_cast<std::size_t>(kBlock) * r + kWidth * row + 4 * j + c] = a[row + 3 * c];
+      };
+      for (int t = upper_start_[k]; t < upper_start_[k + 1]; ++t)
+        put(upper_rows_[t], values + 9 * static_cast<std::size_t>(upper_slots_[t]));
+      put(k, values + 9 * static_cast<std::size_t>(diagonal_slot_[k]));
+    }
+    std::sort(columns.begin(), columns.end());
+    columns.erase(std::unique(columns.begin(), columns.end()), columns.end());
+    for (int i : columns) {
+      double* xi = X + static_cast<std::size_t>(kBlock) * i;
+      const double* m = diagonal_inverse_.data() + 9 * i;
+      // Lane j of w_b: column b of L_{k_j i}ᵀ, i.e. L_{k_j i}(c, b) at 4 j + c (L_ii⁻¹ X_i).
+      const W x0 = load(xi), x1 = load(xi + kWidth), x2 = load(xi + 2 * kWidth);
+      const W w0 = m[0] * x0, w1 = m[3] * x0 + m[4] * x1, w2 = m[6] * x0 + m[7] * x1 + m[8] * x2;
+      for (int j = 0; j < lanes; ++j) {
+        const int k = first + j;
+        if (next[j] == row_start_[k + 1] || column_of_[next[j]] != i) continue;
+        double* lki = lower_.data() + 9 * static_cast<std::size_t>(row_position_[next[j]++]);
+        for (int c = 0; c < 3; ++c) lki[3 * c] = w0[4 * j + c], lki[3 * c + 1] = w1[4 * j + c], lki[3 * c + 2] = w2[4 * j + c];
+      }
+      // X_r −= L_ri L_{k_j i}ᵀ for the rows r ≤ last of column i (rows beyond a lane's own
+      // are not read).
+      for (int q = column_start_[i]; q < column_start_[i + 1] && row_[q] <= last; ++q) {
+        const double* l = lower_.data() + 9 * static_cast<std::size_t>(q);
+        double* xr = X + static_cast<std::size_t>(kBlock) * row_[q];
+        store(xr, load(xr) - (l[0] * w0 + l[1] * w1 + l[2] * w2));
+        store(xr + kWidth, load(xr + kWidth) - (l[3] * w0 + l[4] * w1 + l[5] * w2));
+        store(xr + 2 * kWidth, load(xr + 2 * kWidth) - (l[6] * w0 + l[7] * w1 + l[8] * w2));
+      }
+      std::fill(xi, xi + kBlock, 0.0);
+    }
+    for (int j = 0; j < lanes; ++j) {
+      const int k = first + j;
+      double* s = schur_.data() + ld * 3 * static_cast<std::size_t>(k - m_);
+      for (int r = m_; r <= k; ++r) {
+        const double* xr = X + static_cast<std::size_t>(kBlock) * r;
+        for (int b = 0; b < 3; ++b)
+          for (int a = 0; a < 3; ++a) s[ld * b + 3 * (r - m_) + a] = xr[kWidth * a + 4 * j + b];
+      }
+    }
+    std::fill(X + static_cast<std::size_t>(kBlock) * m_, X + static_cast<std::size_t>(kBlock) * (last + 1), 0.0);
+  }
 }
 
 // One column, scalar.

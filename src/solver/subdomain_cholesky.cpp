@@ -97,8 +97,7 @@ void SubdomainCholesky::analyse(Mat A) {
     return static_cast<int>(std::lower_bound(separator.begin(), separator.end(), global) - separator.begin());
   };
   // Local order: the interior by nested dissection of its pairs, then this rank's separator
-  // particles and those of higher ranks it couples to, in S order (so the upper triangle of
-  // the local Schur complement is that of Ŝ).
+  // particles and those of higher ranks it couples to.
   std::vector<int> interior_index(owned_, -1);
   std::vector<int> owned_separator;
   interior_ = 0;
@@ -113,22 +112,50 @@ void SubdomainCholesky::analyse(Mat A) {
         interior_pairs.emplace_back(interior_index[r], interior_index[ja[s]]);
   const std::vector<int> order = nested_dissection(interior_, interior_pairs);
   const int boundary = static_cast<int>(owned_separator.size() + mine.size());
-  boundary_.clear();
   position_.assign(owned_, -1);
   for (int r = 0; r < owned_; ++r)
     if (interior_index[r] >= 0) position_[r] = order[interior_index[r]];
-  for (int r : owned_separator) {
-    position_[r] = interior_ + static_cast<int>(boundary_.size());
-    boundary_.push_back(separator_index(static_cast<int>(first + r)));
-  }
-  for (int g : mine) boundary_.push_back(separator_index(g));
-  auto ghost_position = [&](int g) {
-    return interior_ + static_cast<int>(owned_separator.size()) +
-           static_cast<int>(std::lower_bound(mine.begin(), mine.end(), g) - mine.begin());
+  // The separator blocks (this rank's, then the ghosts in `mine`), ordered by the first
+  // interior position among their neighbours: blocks next to the same part of the dissection
+  // tree have nearly the same rows of L, which the block Cholesky eliminates together.
+  std::vector<int> first_neighbour(boundary, interior_);
+  auto boundary_of = [&](int r) {  // owned block r's index among the separator blocks, or −1
+    const auto at = std::lower_bound(owned_separator.begin(), owned_separator.end(), r);
+    return at != owned_separator.end() && *at == r ? static_cast<int>(at - owned_separator.begin()) : -1;
   };
+  auto ghost_of = [&](int g) {
+    return static_cast<int>(owned_separator.size() + (std::lower_bound(mine.begin(), mine.end(), g) - mine.begin()));
+  };
+  auto touch = [&](int b, int interior_block) {
+    if (b >= 0 && interior_block >= 0) first_neighbour[b] = std::min(first_neighbour[b], position_[interior_block]);
+  };
+  for (int r = 0; r < owned_; ++r)
+    for (PetscInt s = ia[r]; s < ia[r + 1]; ++s) {
+      const int c = static_cast<int>(ja[s]);
+      touch(boundary_of(r), interior_index[c] >= 0 ? c : -1);
+      touch(boundary_of(c), interior_index[r] >= 0 ? r : -1);
+    }
+  for (std::size_t k = 0; k + 1 < coupled_start_.size(); ++k)
+    for (int t = coupled_start_[k]; t < coupled_start_[k + 1]; ++t)
+      touch(ghost_of(ghost_columns[t]), interior_index[coupled_rows_[k]] >= 0 ? coupled_rows_[k] : -1);
+  std::vector<int> by_neighbour(boundary);
+  for (int b = 0; b < boundary; ++b) by_neighbour[b] = b;
+  std::stable_sort(by_neighbour.begin(), by_neighbour.end(),
+                   [&](int a, int b) { return first_neighbour[a] < first_neighbour[b]; });
+  std::vector<int> boundary_position(boundary);
+  boundary_.assign(boundary, 0);
+  const int owned_count = static_cast<int>(owned_separator.size());
+  for (int rank = 0; rank < boundary; ++rank) {
+    const int b = by_neighbour[rank];
+    boundary_position[b] = interior_ + rank;
+    boundary_[rank] = separator_index(b < owned_count ? static_cast<int>(first + owned_separator[b]) : mine[b - owned_count]);
+  }
+  for (int b = 0; b < owned_count; ++b) position_[owned_separator[b]] = boundary_position[b];
+  auto ghost_position = [&](int g) { return boundary_position[ghost_of(g)]; };
   // The local matrix's upper triangle: (row, column, source), source s ≥ 0 the diagonal
-  // part's slot s, −1 − s its transpose, kCoupled + k the k-th coupled block, kZero none.
-  constexpr long kCoupled = 1L << 40, kZero = 1L << 41;
+  // part's slot s, −1 − s its transpose, kCoupled + k the k-th coupled block (kTransposed
+  // added for its transpose), kZero none.
+  constexpr long kCoupled = 1L << 40, kTransposed = 1L << 39, kZero = 1L << 41;
   std::vector<std::tuple<int, int, long>> entries;
   for (int r = 0; r < owned_; ++r)
     for (PetscInt s = ia[r]; s < ia[r + 1]; ++s) {
@@ -138,8 +165,10 @@ void SubdomainCholesky::analyse(Mat A) {
   const PetscInt diagonal_blocks = ia[owned_];
   check(MatRestoreRowIJ(Ad, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
   for (std::size_t k = 0; k + 1 < coupled_start_.size(); ++k)
-    for (int t = coupled_start_[k]; t < coupled_start_[k + 1]; ++t)
-      entries.emplace_back(position_[coupled_rows_[k]], ghost_position(ghost_columns[t]), kCoupled + t);
+    for (int t = coupled_start_[k]; t < coupled_start_[k + 1]; ++t) {
+      const int pr = position_[coupled_rows_[k]], pc = ghost_position(ghost_columns[t]);
+      entries.emplace_back(std::min(pr, pc), std::max(pr, pc), kCoupled + t + (pr <= pc ? 0 : kTransposed));
+    }
   for (int g : mine) entries.emplace_back(ghost_position(g), ghost_position(g), kZero);  // the owner adds A_gg
   std::sort(entries.begin(), entries.end());
   const int n = interior_ + boundary;
@@ -154,7 +183,8 @@ void SubdomainCholesky::analyse(Mat A) {
     local_ja[e] = column;
     const int slot = static_cast<int>(e);
     if (source >= kZero) continue;
-    if (source >= kCoupled) coupled_slots_[source - kCoupled] = slot;
+    if (source >= kCoupled + kTransposed) coupled_slots_[source - kCoupled - kTransposed] = -1 - slot;
+    else if (source >= kCoupled) coupled_slots_[source - kCoupled] = slot;
     else if (source >= 0) diagonal_source_[source] = slot;
     else diagonal_source_[-1 - source] = -1 - slot;
   }
@@ -215,8 +245,9 @@ std::string SubdomainCholesky::factorise(Mat A) {
           e_off = -1;  // more blocks than analysed
           break;
         }
-        const int slot = coupled_slots_[coupled_start_[k] + e_off / 3];
-        values_[9 * static_cast<std::size_t>(slot) + a + 3 * (cols[e] % 3)] = vals[e];
+        const int slot = coupled_slots_[coupled_start_[k] + e_off / 3], c = static_cast<int>(cols[e] % 3);
+        if (slot >= 0) values_[9 * static_cast<std::size_t>(slot) + a + 3 * c] = vals[e];
+        else values_[9 * static_cast<std::size_t>(-1 - slot) + c + 3 * a] = vals[e];  // the transpose
         ++e_off;
       }
       check(MatRestoreRow(A, row, &nc, &cols, &vals), "MatRestoreRow");
@@ -228,7 +259,8 @@ std::string SubdomainCholesky::factorise(Mat A) {
   const int failed = local_.factorise(values_.data());
   std::string why = agree(failed < 0 ? "" : "on rank " + std::to_string(rank_) + " (interior), " + local_.failure());
   if (!why.empty()) return why;
-  // Ŝ = Σ over ranks of their parts, on rank 0: each part's upper triangle, column by column.
+  // Ŝ = Σ over ranks of their parts, on rank 0: each part's upper triangle, column by column
+  // (a rank's separator order is its own: an entry lands in Ŝ's upper triangle, Ŝ symmetric).
   const std::vector<double>& part = local_.separator_schur();
   const int ld = 3 * (local_.blocks() - interior_);
   packed_.clear();
@@ -250,7 +282,10 @@ std::string SubdomainCholesky::factorise(Mat A) {
       const double* p = gathered_.data() + at[q];
       for (int j = 0; j < m; ++j) {
         const std::size_t J = 3 * static_cast<std::size_t>(S[j / 3]) + j % 3;
-        for (int i = 0; i <= j; ++i) schur_[3 * static_cast<std::size_t>(S[i / 3]) + i % 3 + L * J] += *p++;
+        for (int i = 0; i <= j; ++i) {
+          const std::size_t I = 3 * static_cast<std::size_t>(S[i / 3]) + i % 3;
+          schur_[std::min(I, J) + L * std::max(I, J)] += *p++;
+        }
       }
     }
     PetscBLASInt n = static_cast<PetscBLASInt>(L), info = 0;
