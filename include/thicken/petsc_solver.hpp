@@ -111,8 +111,10 @@ class PetscResistanceSolver : public ResistanceSolver {
   std::unique_ptr<BlockCholesky> block_;  // or thicken's own (one rank)
   std::unique_ptr<SubdomainCholesky> subdomain_;  // or by subdomains (across ranks)
   // Across ranks: the subdomain Cholesky while the separator has at most max_separator_
-  // unknowns, else MUMPS; chosen at each new pattern (unset before the first).
-  long max_separator_ = 6000;
+  // unknowns, else MUMPS; chosen at each new pattern (unset before the first). Rank 0's dense
+  // factorisation of 2500 unknowns takes about 0.12 s, a two-column solve 5 ms (LAPACK here:
+  // 1047 in 13.5 and 0.9 ms, 3000 in 193 and 8.7 ms; docs/performance.md).
+  long max_separator_ = 2500;
   std::optional<bool> distributed_is_mumps_;
   bool factor_cost_given_ = false;
   void choose_distributed_factor(const std::vector<PairIndex>& pattern);
