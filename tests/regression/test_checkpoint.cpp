@@ -457,8 +457,9 @@ class ParallelRuns : public ::testing::Test {
 
 // Solved to 10⁻¹², the run on 2 and 4 ranks equals the run on 1 to round-off, row by row (~60
 // steps with pair-list rebuilds), with the same contact counts; the final snapshot is in id
-// order. (With the default 10⁻⁷ the factorisations differ, PETSc's on one rank and MUMPS on
-// several, and so do the lagged solves within that tolerance: DefaultSolverDiffersByItsTolerance.)
+// order. (With the default 10⁻⁷ the factorisations differ, the block Cholesky on one rank and
+// the subdomain Cholesky on several, and so do the lagged solves within that tolerance:
+// DefaultSolverDiffersByItsTolerance.)
 TEST_F(ParallelRuns, TwoAndFourRanksReproduceOneRank) {
   const std::string tight = " -ksp_rtol 1e-12";
   ASSERT_EQ(run_ranks(dir, 1, "run " + kParallelArgs + tight + " -strain 0.012 -output p1").status, 0);
@@ -504,8 +505,12 @@ TEST_F(ParallelRuns, TwoAndFourRanksReproduceOneRank) {
   }
 }
 
-// With the default solver (CG to 10⁻⁷ around lagged factors) one and two ranks differ by the
-// solver's tolerance, not by round-off: bounded here at 10⁻⁵ of each column's scale.
+// With the default solver (CG to 10⁻⁷ around lagged factors) one and two ranks may differ by
+// the solver's tolerance, not only by round-off: bounded here at 10⁻⁵ of each column's scale.
+// (With the subdomain Cholesky, whose lag rule counts a factorisation as the block Cholesky's
+// does, the two took the same lag decisions here and differed by 2·10⁻¹¹; a decision taken
+// differently, when an iteration count falls the other side of the tolerance, would leave the
+// solver's tolerance.)
 TEST_F(ParallelRuns, DefaultSolverDiffersByItsTolerance) {
   ASSERT_EQ(run_ranks(dir, 1, "run " + kParallelArgs + " -strain 0.012 -output d1").status, 0);
   ASSERT_EQ(run_ranks(dir, 2, "run " + kParallelArgs + " -strain 0.012 -output d2").status, 0);
@@ -517,15 +522,21 @@ TEST_F(ParallelRuns, DefaultSolverDiffersByItsTolerance) {
   std::printf("[measured] default solver, 2 ranks vs 1: largest relative difference %.2g (%s)\n", worst, where.c_str());
 }
 
-// Restart on the rank count of the checkpoint: bit for bit with a deterministic parallel
-// solver (block Jacobi + Cholesky; MUMPS itself differs from run to run at the 1e-13 level).
+// Restart on the rank count of the checkpoint: bit for bit with the default solver (the
+// subdomain Cholesky is deterministic: its sums over ranks are gathered in rank order; the
+// lagged factor is recomputed from the saved matrix) and with block Jacobi + Cholesky (MUMPS
+// itself differs from run to run at the 1e-13 level).
 TEST_F(ParallelRuns, RestartOnTwoRanksIsBitForBitWithADeterministicSolver) {
-  const std::string solver = " -pc_type bjacobi -sub_pc_type cholesky -mat_type aij";
-  ASSERT_EQ(run_ranks(dir, 2, "run " + kParallelArgs + solver + " -strain 0.012 -output u").status, 0);
-  ASSERT_EQ(run_ranks(dir, 2, "run " + kParallelArgs + solver + " -strain 0.006 -output h").status, 0);
-  const Result r = run_ranks(dir, 2, "run -restart h.chk.h5 -strain 0.012" + solver);
-  ASSERT_EQ(r.status, 0) << r.output;
-  expect_identical(read_run(dir + "/u.h5"), read_run(dir + "/h.h5"));
+  for (const std::string solver : {"", " -pc_type bjacobi -sub_pc_type cholesky -mat_type aij"}) {
+    ASSERT_EQ(run_ranks(dir, 2, "run " + kParallelArgs + solver + " -strain 0.012 -force -output u").status, 0);
+    ASSERT_EQ(run_ranks(dir, 2, "run " + kParallelArgs + solver + " -strain 0.006 -force -output h").status, 0);
+    const Result r = run_ranks(dir, 2, "run -restart h.chk.h5 -strain 0.012" + solver);
+    ASSERT_EQ(r.status, 0) << r.output;
+    if (solver.empty()) {
+      EXPECT_NE(r.output.find("dense separator"), std::string::npos) << r.output;
+    }
+    expect_identical(read_run(dir + "/u.h5"), read_run(dir + "/h.h5"));
+  }
 }
 
 // A checkpoint written on 2 ranks continues on 1 and on 4 (redistributed, refactorised),
