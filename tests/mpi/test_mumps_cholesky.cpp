@@ -4,14 +4,12 @@
 // indefinite matrix fails with its reason, PETSc's -mat_mumps_* options apply (those the
 // interface fixes are refused), and the resistance solver uses it by default across ranks and
 // reports its failures.
-#include "thicken/drag.hpp"
-#include "thicken/lubrication.hpp"
 #include "thicken/options.hpp"
 #include "thicken/ordering.hpp"
 #include "thicken/block_cholesky.hpp"
 #include "thicken/mumps_cholesky.hpp"
 #include "thicken/petsc_solver.hpp"
-#include "lattice.hpp"
+#include "systems.hpp"
 #include "mpi_world.hpp"
 #include <gtest/gtest.h>
 #include <algorithm>
@@ -21,6 +19,8 @@
 
 using namespace thicken;
 
+using thicken_test::assemble_chain;
+using thicken_test::chain_residual;
 using thicken_test::fill;
 using thicken_test::lattice;
 using thicken_test::relative_residual;
@@ -141,62 +141,22 @@ TEST(MumpsCholesky, AMatrixThatIsNotPositiveDefiniteFailsWithItsReason) {
 
 namespace {
 
-// A chain of 4 particles per rank along the ranks, lubricated pairs between neighbours
-// (local indices: own particles 0–3, then the left and right ghosts), with drag `drag`.
-void assemble_chain(PetscResistanceSolver& solver, double drag) {
-  const int size = world_size(), rank = world_rank(), n = 4;
-  std::vector<std::int64_t> rows;
-  for (int k = 0; k < n; ++k) rows.push_back(n * rank + k);
-  std::vector<PairIndex> pattern;
-  std::vector<std::pair<std::int64_t, std::int64_t>> global;  // each pair's global particles
-  for (int k = 0; k + 1 < n; ++k) pattern.emplace_back(k, k + 1);
-  if (rank > 0) {
-    rows.push_back(n * rank - 1);
-    pattern.emplace_back(0, static_cast<int>(rows.size()) - 1);
-  }
-  if (rank + 1 < size) {
-    rows.push_back(n * rank + n);
-    pattern.emplace_back(n - 1, static_cast<int>(rows.size()) - 1);
-  }
-  solver.begin_assembly(n, rows, pattern, true);
-  for (int k = 0; k < n; ++k) solver.add_self(k, drag * drag_translation(1.0), drag * drag_rotation(1.0));
-  for (std::size_t p = 0; p < pattern.size(); ++p) {
-    auto [i, j] = pattern[p];
-    // The lower global particle first, so that both ranks holding a pair add the same block.
-    if (rows[i] > rows[j]) std::swap(i, j);
-    const double g = static_cast<double>(rows[i]);
-    const double h = 0.02 * (1.0 + 0.5 * std::sin(0.9 * g));
-    const Vec2 nrm(std::cos(0.4 * g), std::sin(0.4 * g));
-    solver.add_pair(static_cast<int>(p), i, j, lubrication_pair(1.0, 1.0, nrm, h, LubricationParams{}).R_FU);
-  }
-  solver.end_assembly();
-}
-
-}  // namespace
-
-TEST(MumpsCholesky, TheResistanceSolverUsesItAcrossRanksAndReportsItsFailures) {
+// Solves the chain to round-off with the configured solver, then fails on a negative drag.
+void check_solver_failure_report(const std::string& which) {
+  SCOPED_TRACE(which);
   PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
   PC pc;
   KSPGetPC(solver.ksp(), &pc);
   PetscBool shell = PETSC_FALSE;
   PetscObjectTypeCompare((PetscObject)pc, PCSHELL, &shell);
-  // MUMPS across ranks, thicken's block Cholesky on one: both shells that diagnose a failure.
-  EXPECT_EQ(shell == PETSC_TRUE, world_size() == 1 || mumps_cholesky_available());
+  EXPECT_EQ(shell == PETSC_TRUE, world_size() == 1 || which == "default" || mumps_cholesky_available());
 
   assemble_chain(solver, 1.0);
-  std::vector<double> b(12), x, Rx;
+  std::vector<double> b(12), x;
   for (int k = 0; k < 12; ++k) b[k] = std::cos(0.5 * k + world_rank());
   const SolveStats st = solver.solve(b, x, "chain");
   EXPECT_LE(st.iterations, 2);  // a fresh exact factor (a second for round-off at 10⁻¹²)
-  solver.multiply(x, Rx);
-  double r = 0, bn = 0;
-  for (int k = 0; k < 12; ++k) {
-    r += (Rx[k] - b[k]) * (Rx[k] - b[k]);
-    bn += b[k] * b[k];
-  }
-  MPI_Allreduce(MPI_IN_PLACE, &r, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
-  MPI_Allreduce(MPI_IN_PLACE, &bn, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
-  EXPECT_LT(std::sqrt(r / bn), 1e-12);
+  EXPECT_LT(chain_residual(solver, b, x), 1e-12);
 
   if (!shell) return;
   assemble_chain(solver, -100.0);  // a negative drag: not positive definite
@@ -205,6 +165,18 @@ TEST(MumpsCholesky, TheResistanceSolverUsesItAcrossRanksAndReportsItsFailures) {
     ADD_FAILURE() << "the solve of an indefinite matrix did not fail";
   } catch (const SolveError& e) {
     EXPECT_NE(std::string(e.what()).find("not positive definite"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+
+// The resistance solver's shells diagnose a failure: thicken's block Cholesky on one rank;
+// across ranks the subdomain Cholesky and, with -pc_subdomain_max_separator 0, MUMPS.
+TEST(MumpsCholesky, TheResistanceSolverUsesItAcrossRanksAndReportsItsFailures) {
+  for (const char* limit : {"", "0"}) {
+    if (*limit) PetscOptionsSetValue(nullptr, "-pc_subdomain_max_separator", limit);
+    check_solver_failure_report(*limit ? "MUMPS" : "default");
+    PetscOptionsClearValue(nullptr, "-pc_subdomain_max_separator");
   }
 }
 

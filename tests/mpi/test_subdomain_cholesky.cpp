@@ -4,11 +4,13 @@
 // round-off on any rank count, its separator is the rows next to the lower ranks, several
 // columns equal single solves, a new pattern is analysed after forget_pattern, a matrix that is
 // not positive definite names the rank or the separator (the same text on every rank) and makes
-// KSP stop with DIVERGED_PC_FAILED, and the resistance solver uses it across ranks.
+// KSP stop with DIVERGED_PC_FAILED, and the resistance solver uses it across ranks, switching to
+// MUMPS for a separator above its limit.
+#include "thicken/mumps_cholesky.hpp"
 #include "thicken/options.hpp"
 #include "thicken/petsc_solver.hpp"
 #include "thicken/subdomain_cholesky.hpp"
-#include "lattice.hpp"
+#include "systems.hpp"
 #include "mpi_world.hpp"
 #include <gtest/gtest.h>
 #include <cmath>
@@ -16,6 +18,8 @@
 #include <vector>
 
 using namespace thicken;
+using thicken_test::assemble_chain;
+using thicken_test::chain_residual;
 using thicken_test::fill;
 using thicken_test::lattice;
 using thicken_test::relative_residual;
@@ -227,4 +231,25 @@ TEST(SubdomainCholesky, TheResistanceSolverUsesItAcrossRanks) {
     }
   }
   PetscOptionsClearValue(nullptr, "-pc_subdomain_max_separator");
+}
+
+// The choice is made again at every new pattern: with the limit at 3 unknowns per rank
+// boundary, one cross pair per boundary is factorised by subdomains, two by MUMPS, and one
+// again by subdomains; each solves to round-off.
+TEST(SubdomainCholesky, TheSolverSwitchesToMumpsForALargeSeparatorAndBack) {
+  if (world_size() == 1 || !mumps_cholesky_available()) GTEST_SKIP() << "needs several ranks and MUMPS";
+  const std::string limit = std::to_string(3 * (world_size() - 1));
+  PetscOptionsSetValue(nullptr, "-pc_subdomain_max_separator", limit.c_str());
+  PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
+  PetscOptionsClearValue(nullptr, "-pc_subdomain_max_separator");
+  for (int cross : {1, 2, 1}) {
+    assemble_chain(solver, 1.0, cross);
+    std::vector<double> b(12), x;
+    for (int k = 0; k < 12; ++k) b[k] = std::cos(0.5 * k + world_rank());
+    solver.solve(b, x, "chain");
+    EXPECT_EQ(solver.description(), std::string("cg + ") + (cross == 1 ? kSubdomainCholeskyName : kMumpsCholeskyName) +
+                                        ", adaptive lag")
+        << cross << " cross pairs";
+    EXPECT_LT(chain_residual(solver, b, x), 1e-10) << cross << " cross pairs";
+  }
 }

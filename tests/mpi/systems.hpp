@@ -1,13 +1,19 @@
-// A test matrix for the factorisations across ranks (MUMPS, subdomain Cholesky): an m × m
-// lattice of particles with 3 unknowns each, in SBAIJ with 3×3 blocks, and helpers for its
-// right-hand sides and residuals.
+// Test systems for the factorisations across ranks (MUMPS, subdomain Cholesky): an m × m
+// lattice of particles with 3 unknowns each, in SBAIJ with 3×3 blocks, with helpers for its
+// right-hand sides and residuals; and a chain of lubricated particles assembled through the
+// resistance solver.
 #pragma once
+#include "thicken/drag.hpp"
+#include "thicken/lubrication.hpp"
+#include "thicken/petsc_solver.hpp"
 #include "mpi_world.hpp"
 #include <petscmat.h>
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <utility>
+#include <vector>
 
 namespace thicken_test {
 
@@ -74,6 +80,52 @@ inline double relative_residual(Mat A, Vec b, Vec x) {
   VecNorm(b, NORM_2, &bn);
   VecDestroy(&r);
   return rn / bn;
+}
+
+// A chain of 4 particles per rank along the ranks, lubricated pairs between neighbours, with
+// drag `drag`; besides, the first `cross` particles of each rank but the first pair with the
+// last particle of the rank below, so that the separator of the subdomain Cholesky is
+// (ranks − 1)·cross particles. Local indices: own particles 0–3, then the ghosts.
+inline void assemble_chain(thicken::PetscResistanceSolver& solver, double drag, int cross = 1) {
+  using namespace thicken;
+  const int size = world_size(), rank = world_rank(), n = 4;
+  std::vector<std::int64_t> rows;
+  for (int k = 0; k < n; ++k) rows.push_back(n * rank + k);
+  std::vector<PairIndex> pattern;
+  for (int k = 0; k + 1 < n; ++k) pattern.emplace_back(k, k + 1);
+  if (rank > 0) {
+    rows.push_back(n * rank - 1);
+    for (int k = 0; k < cross; ++k) pattern.emplace_back(k, static_cast<int>(rows.size()) - 1);
+  }
+  if (rank + 1 < size)
+    for (int k = 0; k < cross; ++k) {
+      rows.push_back(n * rank + n + k);
+      pattern.emplace_back(n - 1, static_cast<int>(rows.size()) - 1);
+    }
+  solver.begin_assembly(n, rows, pattern, true);
+  for (int k = 0; k < n; ++k) solver.add_self(k, drag * drag_translation(1.0), drag * drag_rotation(1.0));
+  for (std::size_t p = 0; p < pattern.size(); ++p) {
+    auto [i, j] = pattern[p];
+    // The lower global particle first, so that both ranks holding a pair add the same block.
+    if (rows[i] > rows[j]) std::swap(i, j);
+    const double g = static_cast<double>(rows[i]) + 0.1 * static_cast<double>(rows[j]);
+    const double h = 0.02 * (1.0 + 0.5 * std::sin(0.9 * g));
+    const Vec2 nrm(std::cos(0.4 * g), std::sin(0.4 * g));
+    solver.add_pair(static_cast<int>(p), i, j, lubrication_pair(1.0, 1.0, nrm, h, LubricationParams{}).R_FU);
+  }
+  solver.end_assembly();
+}
+
+// |b − R x| / |b| over all ranks for the chain, R the solver's last assembled matrix.
+inline double chain_residual(thicken::PetscResistanceSolver& solver, const std::vector<double>& b,
+                             const std::vector<double>& x) {
+  std::vector<double> Rx;
+  solver.multiply(x, Rx);
+  double r = 0, bn = 0;
+  for (std::size_t k = 0; k < b.size(); ++k) r += (Rx[k] - b[k]) * (Rx[k] - b[k]), bn += b[k] * b[k];
+  MPI_Allreduce(MPI_IN_PLACE, &r, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+  MPI_Allreduce(MPI_IN_PLACE, &bn, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+  return std::sqrt(r / bn);
 }
 
 }  // namespace thicken_test
