@@ -78,6 +78,11 @@ class PetscResistanceSolver : public ResistanceSolver {
   MPI_Comm comm_;
   int pc_lag_;               // 0: adaptive
   double factor_cost_;       // a factorisation in CG iterations, for the adaptive lag
+  // Its defaults: a factorisation against one CG iteration (triangular solves + product),
+  // measured (docs/performance.md): 9–15 for PETSc's on one rank, 6–8 for MUMPS. For the block
+  // Cholesky 9 and 14 were equal at N = 10³, and below 14 the rule stopped lagging at 10⁴ (1.4×
+  // slower); for the subdomain Cholesky on 2 ranks at 4·10⁴, 8 never lagged and 24 was no faster.
+  static constexpr double kFactorCost = 14, kMumpsFactorCost = 5;
   LagCounts lag_;
   long factorisations_ = 0;
   static constexpr long kProbeCycles = 8, kMaxProbeCycles = 128;

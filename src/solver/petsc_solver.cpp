@@ -39,6 +39,13 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   int size = 1;
   MPI_Comm_size(comm_, &size);
   check(KSPCreate(comm_, &ksp_), "KSPCreate");
+  // An exception below (a refused option) leaves no destructor to run: the KSP goes with it.
+  struct KspGuard {
+    KSP* ksp;
+    ~KspGuard() {
+      if (ksp) KSPDestroy(ksp);
+    }
+  } guard{&ksp_};
   check(KSPSetType(ksp_, KSPCG), "KSPSetType");
   PC pc;
   check(KSPGetPC(ksp_, &pc), "KSPGetPC");
@@ -108,13 +115,8 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   MatSolverType solver_type = nullptr;
   if (factor_pc && !mumps_ && !block_ && !subdomain_)
     check(PCFactorGetMatSolverType(pc, &solver_type), "PCFactorGetMatSolverType");
-  const bool mumps = (mumps_ && !subdomain_) || (solver_type && std::strcmp(solver_type, MATSOLVERMUMPS) == 0);
-  if (factor_cost_ <= 0) {
-    // A factorisation against one CG iteration (triangular solves + product), measured
-    // (docs/performance.md): 9–15 for PETSc's on one rank, 6–8 for MUMPS. For the block Cholesky
-    // 9 and 14 were equal at N = 10³, and below 14 the rule stopped lagging at 10⁴ (1.4× slower).
-    factor_cost_ = mumps ? 5 : 14;
-  }
+  const bool mumps = uses_mumps() || (solver_type && std::strcmp(solver_type, MATSOLVERMUMPS) == 0);
+  if (!factor_cost_given_) factor_cost_ = mumps ? kMumpsFactorCost : kFactorCost;
   tolerance_ = rtol_;
   KSPType type;
   check(KSPGetType(ksp_, &type), "KSPGetType");
@@ -133,6 +135,7 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   check(KSPSetInitialGuessNonzero(ksp_, direct_ || correction_ ? PETSC_FALSE : PETSC_TRUE),
         "KSPSetInitialGuessNonzero");
   install_petsc_stage_hook();
+  guard.ksp = nullptr;
 }
 
 PetscResistanceSolver::~PetscResistanceSolver() {
@@ -172,7 +175,10 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   n_ = n;
   if (mumps_) mumps_->forget_pattern();
   if (block_) block_->forget_pattern();
-  if (subdomain_) subdomain_->forget_pattern(), choose_distributed_factor(pattern);
+  if (subdomain_) {
+    subdomain_->forget_pattern();
+    choose_distributed_factor(pattern);
+  }
   // Block nonzeros per block row of this rank, in the diagonal (owned columns) and off-diagonal
   // parts: upper triangle only for SBAIJ, both triangles otherwise.
   std::vector<PetscInt> d_upper(n, 1), o_upper(n, 0), d_full(n, 1), o_full(n, 0);
@@ -711,8 +717,7 @@ void PetscResistanceSolver::choose_distributed_factor(const std::vector<PairInde
   if (mumps) use_mumps_cholesky(pc, mumps_.get());
   else use_subdomain_cholesky(pc, subdomain_.get());
   distributed_is_mumps_ = mumps;
-  // A factorisation against one CG iteration: as measured for each (see the constructor).
-  if (!factor_cost_given_) factor_cost_ = mumps ? 5 : 14;
+  if (!factor_cost_given_) factor_cost_ = mumps ? kMumpsFactorCost : kFactorCost;
 }
 
 bool PetscResistanceSolver::uses_mumps() const { return mumps_ && (!subdomain_ || distributed_is_mumps_.value_or(false)); }
