@@ -10,15 +10,8 @@ namespace {
 
 // -log_view events: the numeric factorisation, and the triangular solves (one event per pass
 // over L, whatever the number of columns).
-struct Events {
-  PetscLogEvent factor = 0, solve = 0;
-  Events() {
-    PetscLogEventRegister("BlockCholFactor", PC_CLASSID, &factor);
-    PetscLogEventRegister("BlockCholSolve", PC_CLASSID, &solve);
-  }
-};
-const Events& events() {
-  static const Events e;
+const FactorEvents& events() {
+  static const FactorEvents e("BlockCholFactor", "BlockCholSolve");
   return e;
 }
 

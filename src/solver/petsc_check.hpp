@@ -32,6 +32,15 @@ T* shell_context(PC pc) {
   return f;
 }
 
+// A factorisation's -log_view events: the numeric factorisation and its solves.
+struct FactorEvents {
+  PetscLogEvent factor = 0, solve = 0;
+  FactorEvents(const char* factor_name, const char* solve_name) {
+    PetscLogEventRegister(factor_name, PC_CLASSID, &factor);
+    PetscLogEventRegister(solve_name, PC_CLASSID, &solve);
+  }
+};
+
 // Makes pc a shell around the object f: set-up, application to one vector and to the columns
 // of a dense matrix.
 inline void make_shell(PC pc, void* f, const char* name, PetscErrorCode (*set_up)(PC),

@@ -11,17 +11,29 @@ namespace thicken {
 namespace {
 
 // -log_view events: the separator's dense factorisation and solves on rank 0.
-struct Events {
-  PetscLogEvent factor = 0, solve = 0;
-  Events() {
-    PetscLogEventRegister("SeparatorFactor", PC_CLASSID, &factor);
-    PetscLogEventRegister("SeparatorSolve", PC_CLASSID, &solve);
-  }
-};
-const Events& events() {
-  static const Events e;
+const FactorEvents& events() {
+  static const FactorEvents e("SeparatorFactor", "SeparatorSolve");
   return e;
 }
+
+// The block pattern (CSR, upper triangle) of A's diagonal part, SeqSBAIJ, while this lives.
+struct DiagonalPattern {
+  Mat Ad = nullptr;
+  PetscInt rows = 0;
+  const PetscInt *ia = nullptr, *ja = nullptr;
+  explicit DiagonalPattern(Mat A) {
+    PetscBool done;
+    check(MatGetDiagonalBlock(A, &Ad), "MatGetDiagonalBlock");
+    check(MatGetRowIJ(Ad, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
+    if (!done) throw SolveError("subdomain Cholesky: MatGetRowIJ gave no block pattern");
+  }
+  ~DiagonalPattern() {
+    PetscBool done;
+    MatRestoreRowIJ(Ad, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done);
+  }
+  DiagonalPattern(const DiagonalPattern&) = delete;
+  DiagonalPattern& operator=(const DiagonalPattern&) = delete;
+};
 
 std::vector<int> offsets_of(const std::vector<int>& counts) {
   std::vector<int> offsets(counts.size() + 1, 0);
@@ -53,14 +65,10 @@ void SubdomainCholesky::analyse(Mat A) {
   PetscInt first, last;
   check(MatGetOwnershipRange(A, &first, &last), "MatGetOwnershipRange");
   first /= 3, last /= 3;  // block rows
-  Mat Ad;
-  check(MatGetDiagonalBlock(A, &Ad), "MatGetDiagonalBlock");
-  PetscInt rows;
-  const PetscInt *ia, *ja;
-  PetscBool done;
-  check(MatGetRowIJ(Ad, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
-  if (!done) throw SolveError("subdomain Cholesky: MatGetRowIJ gave no block pattern");
-  owned_ = static_cast<int>(rows);
+  const DiagonalPattern diagonal(A);
+  const PetscInt* ia = diagonal.ia;
+  const PetscInt* ja = diagonal.ja;
+  owned_ = static_cast<int>(diagonal.rows);
   // The blocks of this rank's rows in higher ranks' columns (SBAIJ stores the upper triangle,
   // so a rank's rows reach higher ranks only); every such column is a separator particle.
   coupled_rows_.clear();
@@ -163,7 +171,6 @@ void SubdomainCholesky::analyse(Mat A) {
       entries.emplace_back(std::min(pr, pc), std::max(pr, pc), pr <= pc ? s : -1 - s);
     }
   const PetscInt diagonal_blocks = ia[owned_];
-  check(MatRestoreRowIJ(Ad, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
   for (std::size_t k = 0; k + 1 < coupled_start_.size(); ++k)
     for (int t = coupled_start_[k]; t < coupled_start_[k + 1]; ++t) {
       const int pr = position_[coupled_rows_[k]], pc = ghost_position(ghost_columns[t]);
@@ -207,16 +214,15 @@ void SubdomainCholesky::analyse(Mat A) {
 std::string SubdomainCholesky::factorise(Mat A) {
   PetscInt first, last;
   check(MatGetOwnershipRange(A, &first, &last), "MatGetOwnershipRange");
-  Mat Ad;
-  check(MatGetDiagonalBlock(A, &Ad), "MatGetDiagonalBlock");
   // A pattern other than the analysed one (the caller did not forget_pattern) is an error on
   // every rank, found before any rank factorises.
-  PetscInt rows;
-  const PetscInt *ia, *ja;
-  PetscBool done;
-  check(MatGetRowIJ(Ad, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
-  int changed = !done || rows != owned_ || static_cast<std::size_t>(ia[rows]) != diagonal_source_.size();
-  check(MatRestoreRowIJ(Ad, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
+  Mat Ad;
+  int changed;
+  {
+    const DiagonalPattern diagonal(A);
+    Ad = diagonal.Ad;
+    changed = diagonal.rows != owned_ || static_cast<std::size_t>(diagonal.ia[diagonal.rows]) != diagonal_source_.size();
+  }
   PetscScalar* v;
   check(MatSeqSBAIJGetArray(Ad, &v), "MatSeqSBAIJGetArray");
   for (std::size_t s = 0; !changed && s < diagonal_source_.size(); ++s) {
