@@ -52,6 +52,7 @@ struct BenchResult {
   double stage[kStageCount] = {0};  // seconds per step
   std::size_t pairs = 0, contacts = 0;
   std::string solver;  // PetscResistanceSolver::description()
+  long separator = 0, max_separator = 0;  // across ranks: unknowns coupled to a lower rank's, and the limit
 };
 
 // Times b.steps steps of the state of p on the ranks of comm (after the warm-up strain).
@@ -95,6 +96,8 @@ BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bo
   r.kb_per_particle = domain.sum(double(ru.ru_maxrss)) / r.N;  // all ranks' peak memory per particle
   r.pairs = static_cast<std::size_t>(domain.sum(double(s.pairs.pairs().size())));
   r.solver = solver.description();
+  r.separator = solver.separator_unknowns();
+  r.max_separator = solver.max_separator_unknowns();
   r.contacts = static_cast<std::size_t>(domain.sum(double(dyn.begin_step(s).forces.contacts.size())));
   return r;
 }
@@ -104,6 +107,9 @@ void print_result(const Params& p, const BenchOptions& b, const BenchResult& r) 
               "pairs held = %zu, contacts held = %zu (pairs across slabs counted on both sides)\n",
               r.N, p.phi, p.stress, p.mu_r, r.ranks, static_cast<int>(b.steps), r.pairs, r.contacts);
   std::printf("  solver             %s\n", r.solver.c_str());
+  if (r.separator > 0)
+    std::printf("  separator          %10ld unknowns (%s; -pc_subdomain_max_separator %ld)\n", r.separator,
+                r.separator > r.max_separator ? "above the limit: MUMPS" : "dense on rank 0", r.max_separator);
   std::printf("  build              %s (%s)\n", code_build().c_str(), used_instruction_sets().c_str());
   std::printf("  time per step      %10.4f ms (CPU %.4f ms)\n", 1e3 * r.per_step, 1e3 * r.cpu_per_step);
   std::printf("  steps per strain   %10.0f\n", r.steps_per_strain);

@@ -67,6 +67,11 @@ class PetscResistanceSolver : public ResistanceSolver {
   // nested-dissection order, adaptive lag" (for benchmark and run reports).
   std::string description() const;
   long factorisations() const { return factorisations_; }  // numeric factorisations so far
+  // Across ranks with the default factorisation: the unknowns of the separator (particles
+  // coupled to a lower rank's) at the last new pattern, and the limit of the subdomain
+  // Cholesky (-pc_subdomain_max_separator); 0 otherwise.
+  long separator_unknowns() const { return separator_unknowns_; }
+  long max_separator_unknowns() const { return subdomain_ ? max_separator_ : 0; }
 
   SolverLag lag_state() const;
   // Applied by the next begin_assembly that keeps the pattern (a new pattern refactorises
@@ -121,6 +126,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   // 1047 in 13.5 and 0.9 ms, 3000 in 193 and 8.7 ms; docs/performance.md).
   long max_separator_ = 2500;
   std::optional<bool> distributed_is_mumps_;
+  long separator_unknowns_ = 0;
   bool factor_cost_given_ = false;
   void choose_distributed_factor(const std::vector<PairIndex>& pattern);
   bool uses_mumps() const;  // the preconditioner in use is the MUMPS shell

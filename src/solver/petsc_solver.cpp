@@ -710,6 +710,7 @@ void PetscResistanceSolver::choose_distributed_factor(const std::vector<PairInde
     }
   long unknowns = 3 * static_cast<long>(std::count(in_separator.begin(), in_separator.end(), 1));
   MPI_Allreduce(MPI_IN_PLACE, &unknowns, 1, MPI_LONG, MPI_SUM, comm_);
+  separator_unknowns_ = unknowns;
   const bool mumps = mumps_ && unknowns > max_separator_;
   if (distributed_is_mumps_ && *distributed_is_mumps_ == mumps) return;
   PC pc;

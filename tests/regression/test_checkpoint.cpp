@@ -564,6 +564,23 @@ TEST_F(ParallelRuns, RestartOnAnotherRankCountMatchesToRoundOff) {
   }
 }
 
+// bench on 2 ranks reports the separator of the subdomain Cholesky (and none on one rank).
+TEST_F(ParallelRuns, BenchReportsTheSeparatorAcrossRanks) {
+  const std::string args = "bench -N 300 -phi 0.74 -stress 10 -bench_steps 3 -bench_warmup_strain 0.001";
+  const Result two = run_ranks(dir, 2, args);
+  ASSERT_EQ(two.status, 0) << two.output;
+  const std::size_t at = two.output.find("  separator ");
+  ASSERT_NE(at, std::string::npos) << two.output;
+  long unknowns = 0;
+  std::istringstream(two.output.substr(at + 12)) >> unknowns;
+  EXPECT_GT(unknowns, 0) << two.output;
+  EXPECT_EQ(unknowns % 3, 0) << two.output;  // whole particles
+  EXPECT_NE(two.output.find("dense on rank 0; -pc_subdomain_max_separator 2500)"), std::string::npos) << two.output;
+  const Result one = run_ranks(dir, 1, args);
+  ASSERT_EQ(one.status, 0) << one.output;
+  EXPECT_EQ(one.output.find("  separator "), std::string::npos) << one.output;
+}
+
 // The strong-scaling jobscript runs bench over 1..P ranks and tabulates the BENCH lines.
 TEST_F(ParallelRuns, StrongScalingJobscriptWritesItsTable) {
   const std::string src = THICKEN_SOURCE_DIR;
