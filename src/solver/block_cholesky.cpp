@@ -449,23 +449,12 @@ PetscErrorCode apply(PC pc, Vec b, Vec x) {
 // The columns of the dense B in one pass, into X.
 PetscErrorCode apply_columns(PC pc, Mat B, Mat X) {
   return guarded("BlockCholesky", [&] {
-    PetscInt rows, columns, ldb, ldx;
-    check(MatGetSize(B, &rows, &columns), "MatGetSize");
-    check(MatDenseGetLDA(B, &ldb), "MatDenseGetLDA");
-    check(MatDenseGetLDA(X, &ldx), "MatDenseGetLDA");
+    PetscInt rows;
+    check(MatGetSize(B, &rows, nullptr), "MatGetSize");
     BlockCholesky* f = context(pc);
     if (rows != 3 * f->blocks()) throw SolveError("block Cholesky: right-hand sides of another size");
-    if (columns > 4) throw SolveError("block Cholesky: at most 4 right-hand sides at once");
-    const PetscScalar* b;
-    PetscScalar* x;
-    check(MatDenseGetArrayRead(B, &b), "MatDenseGetArrayRead");
-    check(MatDenseGetArrayWrite(X, &x), "MatDenseGetArrayWrite");
-    const double* bc[4];
-    double* xc[4];
-    for (PetscInt c = 0; c < columns; ++c) bc[c] = b + ldb * c, xc[c] = x + ldx * c;
-    f->solve(bc, xc, static_cast<int>(columns));
-    check(MatDenseRestoreArrayWrite(X, &x), "MatDenseRestoreArrayWrite");
-    check(MatDenseRestoreArrayRead(B, &b), "MatDenseRestoreArrayRead");
+    with_dense_columns(B, X, "block Cholesky",
+                       [&](const double* const* b, double* const* x, int columns) { f->solve(b, x, columns); });
   });
 }
 

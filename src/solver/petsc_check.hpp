@@ -1,6 +1,7 @@
 // PETSc errors inside the solver modules become exceptions carrying PETSc's code.
 #pragma once
 #include "thicken/resistance_solver.hpp"
+#include <petscmat.h>
 #include <petscpc.h>
 #include <petscsys.h>
 #include <exception>
@@ -40,6 +41,27 @@ struct FactorEvents {
     PetscLogEventRegister(solve_name, PC_CLASSID, &solve);
   }
 };
+
+// f(b, x, columns) with this rank's part of the columns of the dense B (read) and X (written)
+// as plain arrays, at most 4 (the shells' multi-column solves); `who` names the factorisation.
+template <class F>
+void with_dense_columns(Mat B, Mat X, const char* who, F&& f) {
+  PetscInt columns, ldb, ldx;
+  check(MatGetSize(B, nullptr, &columns), "MatGetSize");
+  check(MatDenseGetLDA(B, &ldb), "MatDenseGetLDA");
+  check(MatDenseGetLDA(X, &ldx), "MatDenseGetLDA");
+  if (columns > 4) throw SolveError(std::string(who) + ": at most 4 right-hand sides at once");
+  const PetscScalar* b;
+  PetscScalar* x;
+  check(MatDenseGetArrayRead(B, &b), "MatDenseGetArrayRead");
+  check(MatDenseGetArrayWrite(X, &x), "MatDenseGetArrayWrite");
+  const double* bc[4];
+  double* xc[4];
+  for (PetscInt c = 0; c < columns; ++c) bc[c] = b + ldb * c, xc[c] = x + ldx * c;
+  f(bc, xc, static_cast<int>(columns));
+  check(MatDenseRestoreArrayWrite(X, &x), "MatDenseRestoreArrayWrite");
+  check(MatDenseRestoreArrayRead(B, &b), "MatDenseRestoreArrayRead");
+}
 
 // Makes pc a shell around the object f: set-up, application to one vector and to the columns
 // of a dense matrix.

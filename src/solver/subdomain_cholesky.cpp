@@ -390,21 +390,9 @@ PetscErrorCode apply(PC pc, Vec b, Vec x) {
 
 PetscErrorCode apply_columns(PC pc, Mat B, Mat X) {
   return guarded("SubdomainCholesky", [&] {
-    PetscInt columns, ldb, ldx;
-    check(MatGetSize(B, nullptr, &columns), "MatGetSize");
-    check(MatDenseGetLDA(B, &ldb), "MatDenseGetLDA");
-    check(MatDenseGetLDA(X, &ldx), "MatDenseGetLDA");
-    if (columns > 4) throw SolveError("subdomain Cholesky: at most 4 right-hand sides at once");
-    const PetscScalar* b;
-    PetscScalar* x;
-    check(MatDenseGetArrayRead(B, &b), "MatDenseGetArrayRead");
-    check(MatDenseGetArrayWrite(X, &x), "MatDenseGetArrayWrite");
-    const double* bc[4];
-    double* xc[4];
-    for (PetscInt c = 0; c < columns; ++c) bc[c] = b + ldb * c, xc[c] = x + ldx * c;
-    context(pc)->solve(bc, xc, static_cast<int>(columns));
-    check(MatDenseRestoreArrayWrite(X, &x), "MatDenseRestoreArrayWrite");
-    check(MatDenseRestoreArrayRead(B, &b), "MatDenseRestoreArrayRead");
+    with_dense_columns(B, X, "subdomain Cholesky", [&](const double* const* b, double* const* x, int columns) {
+      context(pc)->solve(b, x, columns);
+    });
   });
 }
 
