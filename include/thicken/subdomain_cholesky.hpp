@@ -17,6 +17,7 @@
 #pragma once
 #include "thicken/block_cholesky.hpp"
 #include <petscksp.h>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,9 @@ class SubdomainCholesky {
   void analyse(Mat A);
   std::string factorise(Mat A);
   std::string agree(const std::string& local);  // the first failing rank's text, on every rank
+  // Every rank's `part`, per_rank(b) doubles for b separator blocks (gathered_counts_), into
+  // gathered_ on rank 0; returns where each rank's part starts there (rank 0 only).
+  std::vector<int> gather_separator_parts(const double* part, const std::function<int(int)>& per_rank);
 };
 
 // Makes pc a shell whose set-up factorises its operator with f and whose application solves

@@ -4,6 +4,7 @@
 #include <petscblaslapack.h>
 #include <algorithm>
 #include <cstring>
+#include <functional>
 #include <tuple>
 
 namespace thicken {
@@ -211,6 +212,18 @@ void SubdomainCholesky::analyse(Mat A) {
   analysed_ = true;
 }
 
+std::vector<int> SubdomainCholesky::gather_separator_parts(const double* part, const std::function<int(int)>& per_rank) {
+  std::vector<int> sizes, at;
+  if (rank_ == 0) {
+    for (int blocks : gathered_counts_) sizes.push_back(per_rank(blocks));
+    at = offsets_of(sizes);
+    gathered_.resize(at.back());
+  }
+  MPI_Gatherv(part, per_rank(local_.blocks() - interior_), MPI_DOUBLE, gathered_.data(), sizes.data(), at.data(),
+              MPI_DOUBLE, 0, comm_);
+  return at;
+}
+
 std::string SubdomainCholesky::factorise(Mat A) {
   PetscInt first, last;
   check(MatGetOwnershipRange(A, &first, &last), "MatGetOwnershipRange");
@@ -272,11 +285,8 @@ std::string SubdomainCholesky::factorise(Mat A) {
   packed_.clear();
   for (int j = 0; j < ld; ++j) packed_.insert(packed_.end(), part.begin() + static_cast<std::size_t>(ld) * j,
                                                part.begin() + static_cast<std::size_t>(ld) * j + j + 1);
-  const int size = static_cast<int>(packed_.size());
-  std::vector<int> sizes(rank_ == 0 ? size_ : 0), at;
-  MPI_Gather(&size, 1, MPI_INT, sizes.data(), 1, MPI_INT, 0, comm_);
-  if (rank_ == 0) at = offsets_of(sizes), gathered_.resize(at.back());
-  MPI_Gatherv(packed_.data(), size, MPI_DOUBLE, gathered_.data(), sizes.data(), at.data(), MPI_DOUBLE, 0, comm_);
+  const std::vector<int> at =
+      gather_separator_parts(packed_.data(), [](int blocks) { return 3 * blocks * (3 * blocks + 1) / 2; });
   std::string root_failure;
   if (rank_ == 0 && separator_ > 0) {
     PetscLogEventBegin(events().factor, 0, 0, 0, 0);
@@ -330,15 +340,7 @@ void SubdomainCholesky::solve(const double* const* b, double* const* x, int colu
   local_.forward(w, M);
   // The separator's right-hand side b_S − Σ_p L_{S I_p} y_{I_p} on rank 0; x_S to all.
   double* wb = w + 3 * static_cast<std::size_t>(M) * interior_;
-  const int size = 3 * M * boundary;
-  std::vector<int> sizes, at;
-  if (rank_ == 0) {
-    sizes.resize(size_);
-    for (int q = 0; q < size_; ++q) sizes[q] = 3 * M * gathered_counts_[q];
-    at = offsets_of(sizes);
-    gathered_.resize(at.back());
-  }
-  MPI_Gatherv(wb, size, MPI_DOUBLE, gathered_.data(), sizes.data(), at.data(), MPI_DOUBLE, 0, comm_);
+  const std::vector<int> at = gather_separator_parts(wb, [M](int blocks) { return 3 * M * blocks; });
   const std::size_t L = 3 * static_cast<std::size_t>(separator_);
   separator_rhs_.assign(L * M, 0.0);
   if (rank_ == 0 && separator_ > 0) {
