@@ -33,7 +33,7 @@ struct PackingRequest {
 struct Packing {
   Box box;  // strain 0
   std::vector<Vec2> pos;        // wrapped into [0, L_x) × [0, L_y)
-  std::vector<double> radius;   // exactly a_small or a_large; species in random order
+  std::vector<double> radius;   // exactly a_small or a_large; the species at random places
 };
 
 // Number of large particles for N particles: number mixture round(N f); area mixture the
@@ -43,7 +43,9 @@ int large_count(int N, double a_small, double a_large, double large_fraction, Mi
 
 // Random overlap-free packing with φ equal to req.phi to round-off and every nearest-image
 // surface gap >= req.min_gap. Throws std::runtime_error with a clear message for an
-// impossible request or if the packing jams before reaching the target.
+// impossible request or if the packing jams before reaching the target. The discs come
+// numbered band by band (bands of height 2 a_max across y, each by x), so that neighbours
+// have nearby indices.
 Packing make_packing(const PackingRequest& req);
 
 // The particles of a packing at rest: ids 0 … N−1 in packing order, positions, radii.

@@ -33,7 +33,12 @@
 // 6. Check. At the end every nearest-image gap with the true radii is tested against
 //    min_gap (find_pairs with range min_gap must come back empty); if any fails the last
 //    stage is resumed with a tighter tolerance, a few times.
-// 7. Restarts. Near φ_J the jamming fraction of a finite system fluctuates from one random
+// 7. Numbering. The finished discs are numbered band by band: bands of height 2 a_max across
+//    y, each by x. Neighbours then lie within a few hundred indices of each other, so that the
+//    loops over pairs touch memory nearly in order (at N = 4·10⁴ the assembly took a third less
+//    time than with the random numbering; docs/performance.md). Simple shear moves discs along
+//    x, within their band, so the numbering stays local through a run.
+// 8. Restarts. Near φ_J the jamming fraction of a finite system fluctuates from one random
 //    start to the next (widely for small N), so a jammed attempt is abandoned and the whole
 //    procedure restarts from fresh random positions, up to kAttempts times, before a
 //    std::runtime_error reports the failure. Growing more slowly was tried and does not
@@ -82,6 +87,23 @@ constexpr double kFireAlphaShrink = 0.99;
 constexpr double kFireDt0 = 0.05;
 constexpr double kFireDtMax = 0.4;
 constexpr double kFireDtMin = 1e-4;
+
+// Renumbers the discs band by band (method, step 7): band ⌊y / height⌋, then x.
+void number_in_bands(Packing& p, double height) {
+  const int N = static_cast<int>(p.pos.size());
+  std::vector<int> order(N);
+  for (int i = 0; i < N; ++i) order[i] = i;
+  auto band = [&](int i) { return std::floor(p.pos[i].y() / height); };
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    return band(a) != band(b) ? band(a) < band(b) : p.pos[a].x() != p.pos[b].x() ? p.pos[a].x() < p.pos[b].x() : a < b;
+  });
+  const std::vector<Vec2> pos = p.pos;
+  const std::vector<double> radius = p.radius;
+  for (int k = 0; k < N; ++k) {
+    p.pos[k] = pos[order[k]];
+    p.radius[k] = radius[order[k]];
+  }
+}
 
 [[noreturn]] void fail(const std::string& what) {
   throw std::runtime_error("make_packing: " + what);
@@ -405,7 +427,10 @@ Packing make_packing(const PackingRequest& req) {
         if (last != SoftDiscs::Outcome::converged) break;
         discs.wrap_all();
         // The strict test with the true radii.
-        if (find_pairs(out.box, out.pos, out.radius, req.min_gap).empty()) return out;
+        if (find_pairs(out.box, out.pos, out.radius, req.min_gap).empty()) {
+          number_in_bands(out, 2 * a_max);
+          return out;
+        }
         tol *= 0.25;
       }
     }

@@ -201,6 +201,37 @@ TEST(Packing, DISABLED_Large10000At078) {
   EXPECT_GE(min_surface_gap(p.box, p.pos, p.radius), req.min_gap);
 }
 
+// The discs are numbered band by band (bands of height 2 a_max across y, each by x), so every
+// interacting pair is at most two bands apart in the numbering. A random numbering (as before)
+// puts typical pairs N/3 apart.
+TEST(Packing, DiscsAreNumberedBandByBandSoNeighboursHaveNearbyIndices) {
+  PackingRequest req;
+  req.N = 2000;
+  req.phi = 0.78;
+  const Packing p = make_packing(req);
+  const double height = 2 * req.a_large;
+  for (std::size_t i = 1; i < p.pos.size(); ++i) {
+    const double band = std::floor(p.pos[i].y() / height), before = std::floor(p.pos[i - 1].y() / height);
+    ASSERT_GE(band, before) << i;
+    if (band == before) {
+      ASSERT_GT(p.pos[i].x(), p.pos[i - 1].x()) << i;
+    }
+  }
+  const double bands = std::ceil(p.box.Ly / height);
+  const double per_band = req.N / bands;  // discs per band, on average
+  std::size_t worst = 0;
+  const auto pairs = find_pairs(p.box, p.pos, p.radius, req.interaction_range);
+  ASSERT_GT(pairs.size(), static_cast<std::size_t>(req.N));
+  for (const auto& [i, j] : pairs) {
+    // Pairs across the periodic boundary in y join the first and last bands.
+    const std::size_t d = i > j ? i - j : j - i, across = req.N - d;
+    worst = std::max(worst, std::min(d, across));
+  }
+  std::printf("[measured] N = %d: %.0f discs per band, largest index distance of a pair %zu\n", req.N, per_band,
+              worst);
+  EXPECT_LT(static_cast<double>(worst), 3 * per_band);
+}
+
 TEST(Packing, DeterministicForASeedDifferentForAnother) {
   PackingRequest req;
   req.N = 300;
