@@ -47,7 +47,7 @@ struct Params {
   int jam_steps = 200;             // ... for this many consecutive steps: shear jammed
   int pc_lag = 0;                  // refactorise every pc_lag assemblies; 0: adaptive
   double pc_lag_factor_cost = 0;   // adaptive lag: a factorisation's cost in CG iterations (0: per solver)
-  double predictor_rtol = 0;       // relative tolerance of the Heun predictor's solves (0: -ksp_rtol)
+  double predictor_rtol = 0;       // relative tolerance of the Heun predictor's solves (0: 10 × -ksp_rtol)
   double overlap_max = 50;         // a contact overlap δ_n beyond this many h_r is a numerical fault
 
   // Parallel decomposition (spatial_domain.hpp)

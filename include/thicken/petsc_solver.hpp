@@ -60,7 +60,7 @@ class PetscResistanceSolver : public ResistanceSolver {
                                               const char* what1, const std::vector<double>& rhs2,
                                               std::vector<double>& x2, const char* what2) override;
   void multiply(const std::vector<double>& x, std::vector<double>& y) override;
-  void set_relative_tolerance(double rtol) override;
+  void set_relative_tolerance(double rtol, double looser = 1) override;
 
   KSP ksp() const { return ksp_; }
   // The Krylov method and factorisation in use, e.g. "cg + MUMPS Cholesky in thicken's

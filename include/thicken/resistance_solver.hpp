@@ -50,8 +50,9 @@ class ResistanceSolver {
     SolveStats first = solve(rhs1, x1, what1);
     return {first, solve(rhs2, x2, what2)};
   }
-  // Relative tolerance of the following solves (iterative solvers; ≤ 0: the configured one).
-  virtual void set_relative_tolerance(double) {}
+  // Relative tolerance of the following solves (iterative solvers): rtol, but at least
+  // `looser` times the configured one (set_relative_tolerance(0) restores the configured one).
+  virtual void set_relative_tolerance(double /*rtol*/, double /*looser*/ = 1) {}
   // y = R x on this rank's rows (first 3n entries; y is resized to at least 3n).
   virtual void multiply(const std::vector<double>& x, std::vector<double>& y) = 0;
 };

@@ -8,6 +8,9 @@ namespace thicken {
 
 namespace {
 
+// The Heun predictor's default tolerance, against -ksp_rtol (-predictor_rtol 0).
+constexpr double kPredictorLooser = 10;
+
 void combine(const std::vector<double>& a, double ca, const std::vector<double>& b,
              std::vector<double>& out) {
   out.resize(a.size());
@@ -229,7 +232,10 @@ double Dynamics::finish_step(State& s) {
     constexpr int kMaxHalvings = 20;
     double previous = HUGE_VAL;
     bool unstable = false;
-    solver_.set_relative_tolerance(prm_.predictor_rtol);
+    // The predictor's solution enters the step with weight ½, and its solve error is far less
+    // than the step's own error (docs/performance.md: 10 × -ksp_rtol moved γ(t) by 10⁻² of
+    // the time-step error in a flowing state, with 15–30 % fewer factorisations).
+    solver_.set_relative_tolerance(prm_.predictor_rtol, prm_.predictor_rtol > 0 ? 1 : kPredictorLooser);
     for (;;) {
       q.box = s.box;
       q.particles = s.particles;

@@ -76,7 +76,7 @@ std::vector<RealOption> real_options(Params& p) {
       {"-dstrain_max", "largest strain increment per step", &p.dstrain_max, 0, kInf, true, true},
       {"-dt_max", "largest time step (t0)", &p.dt_max, 0, kInf, true, true},
       {"-pair_skin", "pair-list skin beyond h_cut (a_s)", &p.pair_skin, 0, kInf, true, true},
-      {"-predictor_rtol", "relative tolerance of the CG solves of the Heun predictor if looser than -ksp_rtol (0: -ksp_rtol; start and corrector keep -ksp_rtol)",
+      {"-predictor_rtol", "relative tolerance of the CG solves of the Heun predictor if looser than -ksp_rtol (0: 10 x -ksp_rtol; the solves at the start of a step keep -ksp_rtol)",
        &p.predictor_rtol, 0, 1, false, true},
       {"-pc_lag_factor_cost", "adaptive -pc_lag 0: the cost of one factorisation in CG iterations, 0: 14 for PETSc's, 5 for MUMPS (a lagged factor is kept while it saves more than it costs)",
        &p.pc_lag_factor_cost, 0, kInf, false, true},

@@ -750,8 +750,8 @@ std::string PetscResistanceSolver::description() const {
   return std::string(ksp_type) + " + " + pc_name + lag;
 }
 
-void PetscResistanceSolver::set_relative_tolerance(double rtol) {
-  tolerance_ = rtol > 0 ? std::max(rtol, rtol_) : rtol_;
+void PetscResistanceSolver::set_relative_tolerance(double rtol, double looser) {
+  tolerance_ = std::max(rtol, std::max(looser, 1.0) * rtol_);
 }
 
 void PetscResistanceSolver::multiply(const std::vector<double>& x, std::vector<double>& y) {

@@ -989,6 +989,48 @@ TEST(Solvers, TwoRightHandSidesAndWarmStartsMeetTheTolerance) {
   EXPECT_EQ(petsc.factorisations(), 1);
 }
 
+// The Heun predictor's solves run at 10 × -ksp_rtol by default (its solution enters the step
+// with weight ½; docs/performance.md), at -predictor_rtol where that is given, and the solves at
+// the start of a step at -ksp_rtol again.
+TEST(Solvers, ThePredictorSolvesAtTenTimesTheConfiguredTolerance) {
+  struct Recording : DenseResistanceSolver {
+    std::vector<std::pair<double, double>> calls;
+    void set_relative_tolerance(double rtol, double looser) override { calls.emplace_back(rtol, looser); }
+  };
+  for (const double given : {0.0, 3e-5}) {
+    Params prm = stress_params(10.0, 1.0, 0.3);
+    prm.predictor_rtol = given;
+    Recording solver;
+    Dynamics dyn(prm, solver);
+    State s = packed_state(prm, 20, 0.7, kDenseSeed);
+    dyn.begin_step(s);
+    dyn.finish_step(s);
+    ASSERT_EQ(solver.calls.size(), 2u);
+    EXPECT_EQ(solver.calls[0], std::make_pair(given, given > 0 ? 1.0 : 10.0));
+    EXPECT_EQ(solver.calls[1], std::make_pair(0.0, 1.0));
+  }
+  // The PETSc solver stops a lagged solve at max(rtol, looser × -ksp_rtol), here 10⁻¹²:
+  // CG cuts the residual by about 10 per iteration, so it stops within 30× of that tolerance.
+  const int n = 40;
+  PetscResistanceSolver petsc(PETSC_COMM_WORLD, 1000);  // factorise the first assembly only
+  std::vector<double> b(3 * n), x;
+  for (int k = 0; k < 3 * n; ++k) b[k] = std::sin(0.7 * k);
+  assemble_chain(petsc, n, 0);
+  petsc.solve(b, x, "fresh");
+  assemble_chain(petsc, n, 6);
+  for (const auto& [rtol, looser, expected] : {std::tuple{0.0, 1e6, 1e-6}, std::tuple{1e-5, 10.0, 1e-5},
+                                               std::tuple{0.0, 1.0, 1e-12}}) {
+    petsc.set_relative_tolerance(rtol, looser);
+    std::vector<double> start(3 * n, 0.0);
+    const SolveStats st = petsc.solve(b, start, "lagged");
+    const double relative = residual(petsc, b, start, n) / norm2(b, 3 * n);
+    std::printf("[measured] rtol %g, looser %g: |b - R x|/|b| = %.2e in %d iterations\n", rtol, looser, relative,
+                st.iterations);
+    EXPECT_LE(relative, expected * (1 + 1e-6));
+    EXPECT_GT(relative, expected / 30);
+  }
+}
+
 // A right-hand side much smaller than the previous one (in a run: the strain forcing R_FE:Ê of a
 // symmetric crystal, which cancels to round-off) once made the warm-started KSP stop with
 // DIVERGED_DTOL after 0 iterations: the warm start is dropped when it is worse than none.
