@@ -169,15 +169,32 @@ const RunData& disk_reference() {
   return ref;
 }
 
-// Starts `thicken run kDiskArgs -output name` in dir (with `launcher` in front), stops it
-// (SIGSTOP) once its first checkpoint exists, calls fault(pid) and lets it go on; returns its
-// exit status, or -1 when it ended before the checkpoint.
+// The environment words that preload the fault library (tests/support/enospc_shim.c) with the
+// variables `settings` ("NAME='value'"), each with `before` in front ("-x " for mpiexec). An
+// AddressSanitizer build of thicken would refuse a library preloaded before its runtime without
+// verify_asan_link_order=0.
+std::string shim_environment(const std::vector<std::string>& settings, const std::string& before) {
+  std::string words;
+  std::vector<std::string> all = {"LD_PRELOAD='" + std::string(THICKEN_ENOSPC_SHIM) + "'",
+                                  std::string("ASAN_OPTIONS=\"$ASAN_OPTIONS:verify_asan_link_order=0\"")};
+  all.insert(all.end(), settings.begin(), settings.end());
+  for (const std::string& w : all) words += " " + before + w;
+  return words;
+}
+
+// Starts `thicken run kDiskArgs -output name` in dir with the fault library preloaded (and
+// `settings` for it), which stops the run (SIGSTOP) right after its first checkpoint is in
+// place; calls fault(pid) and lets it go on. Returns its exit status, or -1 when it did not
+// stop there. (Polling for the checkpoint instead raced the run: on a loaded machine the rest
+// of this 55 ms run could finish before the poll saw the file.)
 int fault_after_first_checkpoint(const std::string& dir, const std::string& name, const std::function<void(pid_t)>& fault,
-                                 const std::string& launcher = "") {
+                                 const std::vector<std::string>& settings = {}) {
+  std::vector<std::string> all = {"THICKEN_STOP_AFTER_RENAME='*/" + name + ".chk.h5'"};
+  all.insert(all.end(), settings.begin(), settings.end());
   const pid_t pid = thicken_test::start_thicken(dir, thicken_exe(), "run " + kDiskArgs + " -output " + name,
-                                                name + ".log", launcher);
-  if (!wait_until(pid, [&] { return exists(dir + "/" + name + ".chk.h5"); })) return -1;
-  kill(pid, SIGSTOP);
+                                                name + ".log", "env" + shim_environment(all, ""));
+  int raw = 0;
+  if (waitpid(pid, &raw, WUNTRACED) != pid || !WIFSTOPPED(raw)) return -1;
   fault(pid);
   kill(pid, SIGCONT);
   return wait_for(pid);
@@ -206,19 +223,12 @@ double expect_consistent_after_output_fault(const std::string& dir, const std::s
   return c.checkpoint.box.strain;
 }
 
-// The environment that makes the ENOSPC library (tests/support/enospc_shim.c) fail the writes
-// to files matching `match` once `armed` exists (on MPI rank `rank` only, if given), as shell
-// words, each with `before` in front ("-x " for mpiexec). An AddressSanitizer build of thicken
-// would refuse a library preloaded before its runtime without verify_asan_link_order=0.
-std::string enospc_environment(const std::string& match, const std::string& armed, const std::string& before,
-                               const std::string& rank = "") {
-  std::string words;
-  for (const std::string& w : {"LD_PRELOAD='" + std::string(THICKEN_ENOSPC_SHIM) + "'", "THICKEN_ENOSPC_MATCH='" + match + "'",
-                               "THICKEN_ENOSPC_ARMED='" + armed + "'",
-                               std::string("ASAN_OPTIONS=\"$ASAN_OPTIONS:verify_asan_link_order=0\"")})
-    words += " " + before + w;
-  if (!rank.empty()) words += " " + before + "THICKEN_ENOSPC_RANK=" + rank;
-  return words;
+// The fault library's settings that fail the writes to files matching `match` with ENOSPC once
+// `armed` exists (on MPI rank `rank` only, if given).
+std::vector<std::string> enospc_settings(const std::string& match, const std::string& armed, const std::string& rank = "") {
+  std::vector<std::string> settings = {"THICKEN_ENOSPC_MATCH='" + match + "'", "THICKEN_ENOSPC_ARMED='" + armed + "'"};
+  if (!rank.empty()) settings.push_back("THICKEN_ENOSPC_RANK=" + rank);
+  return settings;
 }
 
 // 3b. A file-size limit (RLIMIT_FSIZE, as `ulimit -f` sets; SIGXFSZ is ignored by thicken)
@@ -306,7 +316,7 @@ TEST_F(Faults, CheckpointThatCannotBeWrittenStopsTheRunAndThePreviousContinuesIt
   const int status = fault_after_first_checkpoint(dir, "c", [&](pid_t) {
     first = slurp(dir + "/c.chk.h5");
     std::ofstream(dir + "/armed").put('1');
-  }, "env" + enospc_environment("*/c.chk.h5.tmp", dir + "/armed", ""));
+  }, enospc_settings("*/c.chk.h5.tmp", dir + "/armed"));
   const std::string log = slurp(dir + "/c.log");
   ASSERT_EQ(status, 74) << log;
   EXPECT_NE(log.find("cannot write the checkpoint 'c.chk.h5.tmp'"), std::string::npos) << log;
@@ -343,11 +353,11 @@ TEST_F(Faults, OutputFaultOnTwoRanksStopsEveryRankWith74) {
   for (const std::string rank : {"", "1"}) {
     SCOPED_TRACE(rank.empty() ? "ENOSPC on every rank" : "ENOSPC on rank 1 only");
     const std::string name = "m" + rank, armed = dir + "/armed" + rank;
-    const pid_t pid = thicken_test::start_thicken(dir, thicken_exe(), args + " -output " + name, name + ".log",
-                                                  mpiexec + enospc_environment("*/" + name + ".h5", armed, "-x ", rank));
-    ASSERT_TRUE(wait_until(pid, [&] { return exists(dir + "/" + name + ".chk.h5"); })) << slurp(dir + "/" + name + ".log");
-    std::ofstream(armed).put('1');
-    const int status = wait_for(pid);
+    // Armed by rank 0 itself once its first checkpoint is in place.
+    std::vector<std::string> settings = enospc_settings("*/" + name + ".h5", armed, rank);
+    settings.push_back("THICKEN_ARM_AFTER_RENAME='*/" + name + ".chk.h5'");
+    const int status = thicken_test::run_thicken(dir, thicken_exe(), args + " -output " + name, dir + "/" + name + ".log",
+                                                 mpiexec + shim_environment(settings, "-x ")).status;
     const std::string log = slurp(dir + "/" + name + ".log");
     ASSERT_EQ(status, 74) << log;
     EXPECT_NE(log.find("cannot write '" + name + ".h5'"), std::string::npos) << log;

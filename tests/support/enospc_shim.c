@@ -5,6 +5,11 @@
 // THICKEN_ENOSPC_RANK is set, only in the MPI process of that rank (OMPI_COMM_WORLD_RANK).
 // Other files, and writes through stdio (which calls the C library's write internally), are
 // not affected.
+// Two settings act right after the process's first successful rename onto a path whose absolute
+// form matches their pattern (e.g. its first checkpoint), so that a test applies a fault at
+// that exact point instead of racing the run with a poll: THICKEN_STOP_AFTER_RENAME stops the
+// process (SIGSTOP), THICKEN_ARM_AFTER_RENAME creates the file THICKEN_ENOSPC_ARMED (which
+// arms every process of an MPI run).
 #define _GNU_SOURCE
 #include <dlfcn.h>
 #include <errno.h>
@@ -14,6 +19,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/types.h>
+#include <signal.h>
 #include <sys/uio.h>
 #include <unistd.h>
 
@@ -48,4 +54,26 @@ ssize_t pwritev(int fd, const struct iovec* v, int k, off_t at) {
 }
 ssize_t pwritev64(int fd, const struct iovec* v, int k, off64_t at) {
   return full(fd) ? -1 : NEXT(pwritev64)(fd, v, k, at);
+}
+
+// Whether `path` matches the pattern in the variable `name`, the first time only.
+static int first_match(const char* name, const char* path, int* done) {
+  const char* pattern = getenv(name);
+  if (*done || !pattern || fnmatch(pattern, path, 0) != 0) return 0;
+  *done = 1;
+  return 1;
+}
+
+int rename(const char* from, const char* to) {
+  const int result = NEXT(rename)(from, to);
+  static int armed = 0, stopped = 0;
+  char path[4096];
+  if (result != 0 || !realpath(to, path)) return result;
+  const char* file = getenv("THICKEN_ENOSPC_ARMED");
+  if (first_match("THICKEN_ARM_AFTER_RENAME", path, &armed) && file) {
+    FILE* f = fopen(file, "w");
+    if (f) fclose(f);
+  }
+  if (first_match("THICKEN_STOP_AFTER_RENAME", path, &stopped)) raise(SIGSTOP);
+  return result;
 }
