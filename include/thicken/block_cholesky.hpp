@@ -15,6 +15,7 @@ namespace thicken {
 
 class BlockCholesky {
  public:
+  BlockCholesky();  // registers its -log_view events (on every rank that makes one, in order)
   // The pattern of the upper triangle in block CSR: block row r holds the block columns
   // ja[ia[r]], …, ja[ia[r+1] − 1], all ≥ r, ascending (the diagonal block is required).
   // With interior = m < n the block rows m, …, n − 1 are a separator: factorise eliminates

@@ -17,6 +17,7 @@
 namespace thicken {
 
 class BlockCholesky;
+class CrossRankProduct;
 class MumpsCholesky;
 class SubdomainCholesky;
 
@@ -60,6 +61,10 @@ class PetscResistanceSolver : public ResistanceSolver {
                                               const char* what1, const std::vector<double>& rhs2,
                                               std::vector<double>& x2, const char* what2) override;
   void multiply(const std::vector<double>& x, std::vector<double>& y) override;
+  // y_k = R x_k for two columns, in one pass over R where that is available (one rank with
+  // the block Cholesky's SBAIJ storage; across ranks MPISBAIJ, by CrossRankProduct).
+  void multiply(const std::vector<double>* const x[2], std::vector<double>* const y[2]);
+  bool fuses_products() const;  // whether multiply (two columns) and the lockstep CG fuse the columns
   void set_relative_tolerance(double rtol, double looser = 1) override;
 
   KSP ksp() const { return ksp_; }
@@ -111,6 +116,9 @@ class PetscResistanceSolver : public ResistanceSolver {
   enum { kB, kX, kR, kZ, kP, kW, kLockVectors };
   Vec lock_[2][kLockVectors] = {};
   std::vector<double> multiply_work_;  // the two-column product's scratch
+  std::unique_ptr<CrossRankProduct> cross_;  // across ranks: the two-column product (when fused)
+  // out[k] = R in[k] for the columns k with use[k]: both in one pass if fuses_products().
+  void multiply_columns(Vec const in[2], Vec const out[2], const bool use[2]);
   void destroy_lockstep_vectors();
   // Both systems by CG with the lagged factor, in lockstep (see the definition); false if either
   // broke down or did not converge, for the caller to solve them one by one.

@@ -21,6 +21,8 @@ constexpr int kLanes = 8;
 
 }  // namespace
 
+BlockCholesky::BlockCholesky() { events(); }
+
 void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior) {
   n_ = -1;
   const int m = interior < 0 || interior > n ? n : interior;

@@ -1,6 +1,7 @@
 #include "thicken/petsc_solver.hpp"
 #include "petsc_check.hpp"
 #include "thicken/block_cholesky.hpp"
+#include "thicken/cross_rank_product.hpp"
 #include "thicken/mumps_cholesky.hpp"
 #include "thicken/ordering.hpp"
 #include "thicken/stages.hpp"
@@ -231,6 +232,20 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   check(MatSetOption(A_, MAT_NEW_NONZERO_LOCATION_ERR, PETSC_TRUE), "MatSetOption");
   find_block_slots(pattern);
   check(MatCreateVecs(A_, &x_, &b_), "MatCreateVecs");
+  cross_.reset();
+  int ranks = 1;
+  MPI_Comm_size(comm_, &ranks);
+  if (ranks > 1 && upper_only_) {
+    // The fused product needs owned particle k at local block k of the vectors.
+    PetscInt first;
+    check(MatGetOwnershipRange(A_, &first, nullptr), "MatGetOwnershipRange");
+    bool in_order = true;
+    for (int k = 0; k < n && in_order; ++k) in_order = rows_[k] == first / 3 + k;
+    if (in_order) {
+      cross_ = std::make_unique<CrossRankProduct>();
+      cross_->create(b_, n, rows_, pattern);
+    }
+  }
   check(VecDuplicate(b_, &r_), "VecDuplicate");
   check(VecDuplicate(b_, &d_), "VecDuplicate");
   check(MatCreateDense(comm_, 3 * n, PETSC_DECIDE, PETSC_DETERMINE, 2, nullptr, &rhs_two_), "MatCreateDense");
@@ -258,6 +273,7 @@ void PetscResistanceSolver::begin_assembly(int n, const std::vector<std::int64_t
     pending_lag_.reset();
   }
   check(MatZeroEntries(A_), "MatZeroEntries");
+  if (cross_) cross_->zero();
   if (!diagonal_slot_.empty()) check(MatSeqSBAIJGetArray(A_, &values_), "MatSeqSBAIJGetArray");
 }
 
@@ -399,6 +415,7 @@ void PetscResistanceSolver::add_pair(int pair, int i, int j, const Mat6& block) 
   put(j, j, 1, 1);
   put(i, j, 0, 1);
   put(j, i, 1, 0);
+  if (cross_) cross_->add(pair, i, j, block);
 }
 
 void PetscResistanceSolver::end_assembly() {
@@ -596,22 +613,8 @@ bool PetscResistanceSolver::lockstep_cg(const std::vector<double>& rhs1, std::ve
   };
   // out_k = R in_k for the columns k in use: with both on one rank, in one pass over R.
   auto multiply = [&](int in, int out, const bool use[2]) {
-    if (use[0] && use[1] && block_) {
-      PetscInt rows;
-      const PetscInt *ia, *ja;
-      PetscBool done;
-      PetscScalar* values;
-      check(MatGetRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
-      check(MatSeqSBAIJGetArray(A_, &values), "MatSeqSBAIJGetArray");
-      with_arrays(in, out, [&](const PetscScalar* const* p, PetscScalar* const* w) {
-        multiply_symmetric_blocks(static_cast<int>(rows), ia, ja, values, p, w, multiply_work_);
-      });
-      check(MatSeqSBAIJRestoreArray(A_, &values), "MatSeqSBAIJRestoreArray");
-      check(MatRestoreRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
-    } else {
-      for (int k = 0; k < 2; ++k)
-        if (use[k]) check(MatMult(A_, lock_[k][in], lock_[k][out]), "MatMult");
-    }
+    Vec const from[2] = {lock_[0][in], lock_[1][in]}, to[2] = {lock_[0][out], lock_[1][out]};
+    multiply_columns(from, to, use);
   };
   PetscReal bnorm[2];
   bool warm[2];
@@ -758,6 +761,52 @@ void PetscResistanceSolver::multiply(const std::vector<double>& x, std::vector<d
   to_vec(x, x_);
   check(MatMult(A_, x_, b_), "MatMult");
   from_vec(b_, y);
+}
+
+bool PetscResistanceSolver::fuses_products() const { return block_ || (cross_ && cross_->ready()); }
+
+void PetscResistanceSolver::multiply_columns(Vec const in[2], Vec const out[2], const bool use[2]) {
+  if (!(use[0] && use[1] && fuses_products())) {
+    for (int k = 0; k < 2; ++k)
+      if (use[k]) check(MatMult(A_, in[k], out[k]), "MatMult");
+    return;
+  }
+  if (!block_) return cross_->multiply(A_, in, out);
+  PetscInt rows;
+  const PetscInt *ia, *ja;
+  PetscBool done;
+  PetscScalar* values;
+  check(MatGetRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
+  check(MatSeqSBAIJGetArray(A_, &values), "MatSeqSBAIJGetArray");
+  const PetscScalar* p[2];
+  PetscScalar* w[2];
+  for (int k = 0; k < 2; ++k) {
+    check(VecGetArrayRead(in[k], &p[k]), "VecGetArrayRead");
+    check(VecGetArrayWrite(out[k], &w[k]), "VecGetArrayWrite");
+  }
+  multiply_symmetric_blocks(static_cast<int>(rows), ia, ja, values, p, w, multiply_work_);
+  for (int k = 0; k < 2; ++k) {
+    check(VecRestoreArrayRead(in[k], &p[k]), "VecRestoreArrayRead");
+    check(VecRestoreArrayWrite(out[k], &w[k]), "VecRestoreArrayWrite");
+  }
+  check(MatSeqSBAIJRestoreArray(A_, &values), "MatSeqSBAIJRestoreArray");
+  check(MatRestoreRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
+}
+
+void PetscResistanceSolver::multiply(const std::vector<double>* const x[2], std::vector<double>* const y[2]) {
+  Vec in[2], out[2];
+  for (int k = 0; k < 2; ++k) {
+    check(VecDuplicate(b_, &in[k]), "VecDuplicate");
+    check(VecDuplicate(b_, &out[k]), "VecDuplicate");
+    to_vec(*x[k], in[k]);
+  }
+  const bool both[2] = {true, true};
+  multiply_columns(in, out, both);
+  for (int k = 0; k < 2; ++k) {
+    from_vec(out[k], *y[k]);
+    VecDestroy(&in[k]);
+    VecDestroy(&out[k]);
+  }
 }
 
 namespace {

@@ -47,6 +47,9 @@ std::vector<int> offsets_of(const std::vector<int>& counts) {
 SubdomainCholesky::SubdomainCholesky(MPI_Comm comm) : comm_(comm) {
   MPI_Comm_rank(comm_, &rank_);
   MPI_Comm_size(comm_, &size_);
+  // -log_view matches events across ranks by their order of registration: register them on
+  // every rank now, not at first use (rank 0 alone factorises the separator).
+  events();
 }
 
 std::string SubdomainCholesky::agree(const std::string& local) {

@@ -85,8 +85,10 @@ inline double relative_residual(Mat A, Vec b, Vec x) {
 // A chain of 4 particles per rank along the ranks, lubricated pairs between neighbours, with
 // drag `drag`; besides, the first `cross` particles of each rank but the first pair with the
 // last particle of the rank below, so that the separator of the subdomain Cholesky is
-// (ranks − 1)·cross particles. Local indices: own particles 0–3, then the ghosts.
-inline void assemble_chain(thicken::PetscResistanceSolver& solver, double drag, int cross = 1) {
+// (ranks − 1)·cross particles. Local indices: own particles 0–3, then the ghosts. The pair
+// blocks scale with `scale`; new_pattern false keeps the last assembly's pattern.
+inline void assemble_chain(thicken::PetscResistanceSolver& solver, double drag, int cross = 1, double scale = 1,
+                           bool new_pattern = true) {
   using namespace thicken;
   const int size = world_size(), rank = world_rank(), n = 4;
   std::vector<std::int64_t> rows;
@@ -102,7 +104,7 @@ inline void assemble_chain(thicken::PetscResistanceSolver& solver, double drag, 
       rows.push_back(n * rank + n + k);
       pattern.emplace_back(n - 1, static_cast<int>(rows.size()) - 1);
     }
-  solver.begin_assembly(n, rows, pattern, true);
+  solver.begin_assembly(n, rows, pattern, new_pattern);
   for (int k = 0; k < n; ++k) solver.add_self(k, drag * drag_translation(1.0), drag * drag_rotation(1.0));
   for (std::size_t p = 0; p < pattern.size(); ++p) {
     auto [i, j] = pattern[p];
@@ -111,7 +113,7 @@ inline void assemble_chain(thicken::PetscResistanceSolver& solver, double drag, 
     const double g = static_cast<double>(rows[i]) + 0.1 * static_cast<double>(rows[j]);
     const double h = 0.02 * (1.0 + 0.5 * std::sin(0.9 * g));
     const Vec2 nrm(std::cos(0.4 * g), std::sin(0.4 * g));
-    solver.add_pair(static_cast<int>(p), i, j, lubrication_pair(1.0, 1.0, nrm, h, LubricationParams{}).R_FU);
+    solver.add_pair(static_cast<int>(p), i, j, scale * lubrication_pair(1.0, 1.0, nrm, h, LubricationParams{}).R_FU);
   }
   solver.end_assembly();
 }
