@@ -79,6 +79,9 @@ class BlockCholesky {
 // upper triangle in block CSR as for analyse, values as for factorise); work: scratch.
 void multiply_symmetric_blocks(int n, const PetscInt* ia, const PetscInt* ja, const double* values,
                                const double* const x[2], double* const y[2], std::vector<double>& work);
+// The same for a sequential SBAIJ matrix with 3×3 blocks (or the diagonal part of an MPISBAIJ
+// one) and the local parts of two vectors.
+void multiply_symmetric_blocks(Mat A, Vec const x[2], Vec const y[2], std::vector<double>& work);
 
 // Makes pc a shell whose set-up factorises its operator (sequential SBAIJ, block size 3) with f,
 // analysing first when f has no pattern (BlockCholesky::forget_pattern after the pattern

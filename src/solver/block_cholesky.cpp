@@ -407,6 +407,29 @@ void multiply_symmetric_blocks(int n, const PetscInt* ia, const PetscInt* ja, co
   for (int u = 0; u < 3 * n; ++u) y[0][u] = work[2 * u], y[1][u] = work[2 * u + 1];
 }
 
+void multiply_symmetric_blocks(Mat A, Vec const x[2], Vec const y[2], std::vector<double>& work) {
+  PetscInt rows;
+  const PetscInt *ia, *ja;
+  PetscBool done;
+  check(MatGetRowIJ(A, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
+  if (!done) throw SolveError("two-column product: no block pattern of the SBAIJ matrix");
+  PetscScalar* values;
+  check(MatSeqSBAIJGetArray(A, &values), "MatSeqSBAIJGetArray");
+  const PetscScalar* in[2];
+  PetscScalar* out[2];
+  for (int c = 0; c < 2; ++c) {
+    check(VecGetArrayRead(x[c], &in[c]), "VecGetArrayRead");
+    check(VecGetArrayWrite(y[c], &out[c]), "VecGetArrayWrite");
+  }
+  multiply_symmetric_blocks(static_cast<int>(rows), ia, ja, values, in, out, work);
+  for (int c = 0; c < 2; ++c) {
+    check(VecRestoreArrayRead(x[c], &in[c]), "VecRestoreArrayRead");
+    check(VecRestoreArrayWrite(y[c], &out[c]), "VecRestoreArrayWrite");
+  }
+  check(MatSeqSBAIJRestoreArray(A, &values), "MatSeqSBAIJRestoreArray");
+  check(MatRestoreRowIJ(A, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
+}
+
 namespace {
 
 BlockCholesky* context(PC pc) { return shell_context<BlockCholesky>(pc); }

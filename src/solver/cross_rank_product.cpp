@@ -81,35 +81,21 @@ void CrossRankProduct::multiply(Mat A, Vec const x[2], Vec const y[2]) {
   // The diagonal part while the ghosts travel.
   Mat Ad;
   check(MatGetDiagonalBlock(A, &Ad), "MatGetDiagonalBlock");
-  PetscInt n;
-  const PetscInt *ia, *ja;
-  PetscBool done;
-  check(MatGetRowIJ(Ad, 0, PETSC_FALSE, PETSC_TRUE, &n, &ia, &ja, &done), "MatGetRowIJ");
-  if (!done) throw SolveError("cross-rank product: no block pattern of the diagonal part");
-  PetscScalar* values;
-  check(MatSeqSBAIJGetArray(Ad, &values), "MatSeqSBAIJGetArray");
-  const PetscScalar* in[2];
-  PetscScalar* out[2];
-  for (int c = 0; c < 2; ++c) {
-    check(VecGetArrayRead(x[c], &in[c]), "VecGetArrayRead");
-    check(VecGetArrayWrite(y[c], &out[c]), "VecGetArrayWrite");
-  }
-  multiply_symmetric_blocks(static_cast<int>(n), ia, ja, values, in, out, work_);
-  check(MatSeqSBAIJRestoreArray(Ad, &values), "MatSeqSBAIJRestoreArray");
-  check(MatRestoreRowIJ(Ad, 0, PETSC_FALSE, PETSC_TRUE, &n, &ia, &ja, &done), "MatRestoreRowIJ");
+  multiply_symmetric_blocks(Ad, x, y, work_);
   for (int c = 0; c < 2; ++c) {
     check(VecScatterEnd(scatter_[c], x[c], ghosts_[c], INSERT_VALUES, SCATTER_FORWARD), "VecScatterEnd");
     const PetscScalar* g;
+    PetscScalar* out;
     check(VecGetArrayRead(ghosts_[c], &g), "VecGetArrayRead");
+    check(VecGetArray(y[c], &out), "VecGetArray");
     for (std::size_t k = 0; k < owned_.size(); ++k) {
       const double* b = blocks_.data() + 9 * k;
       const double* xg = g + 3 * ghost_[k];
-      double* yi = out[c] + 3 * owned_[k];
+      double* yi = out + 3 * owned_[k];
       for (int a = 0; a < 3; ++a) yi[a] += b[3 * a] * xg[0] + b[3 * a + 1] * xg[1] + b[3 * a + 2] * xg[2];
     }
+    check(VecRestoreArray(y[c], &out), "VecRestoreArray");
     check(VecRestoreArrayRead(ghosts_[c], &g), "VecRestoreArrayRead");
-    check(VecRestoreArrayWrite(y[c], &out[c]), "VecRestoreArrayWrite");
-    check(VecRestoreArrayRead(x[c], &in[c]), "VecRestoreArrayRead");
   }
   PetscLogEventEnd(product_event(), 0, 0, 0, 0);
 }

@@ -771,26 +771,8 @@ void PetscResistanceSolver::multiply_columns(Vec const in[2], Vec const out[2], 
       if (use[k]) check(MatMult(A_, in[k], out[k]), "MatMult");
     return;
   }
-  if (!block_) return cross_->multiply(A_, in, out);
-  PetscInt rows;
-  const PetscInt *ia, *ja;
-  PetscBool done;
-  PetscScalar* values;
-  check(MatGetRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
-  check(MatSeqSBAIJGetArray(A_, &values), "MatSeqSBAIJGetArray");
-  const PetscScalar* p[2];
-  PetscScalar* w[2];
-  for (int k = 0; k < 2; ++k) {
-    check(VecGetArrayRead(in[k], &p[k]), "VecGetArrayRead");
-    check(VecGetArrayWrite(out[k], &w[k]), "VecGetArrayWrite");
-  }
-  multiply_symmetric_blocks(static_cast<int>(rows), ia, ja, values, p, w, multiply_work_);
-  for (int k = 0; k < 2; ++k) {
-    check(VecRestoreArrayRead(in[k], &p[k]), "VecRestoreArrayRead");
-    check(VecRestoreArrayWrite(out[k], &w[k]), "VecRestoreArrayWrite");
-  }
-  check(MatSeqSBAIJRestoreArray(A_, &values), "MatSeqSBAIJRestoreArray");
-  check(MatRestoreRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
+  if (block_) multiply_symmetric_blocks(A_, in, out, multiply_work_);
+  else cross_->multiply(A_, in, out);
 }
 
 void PetscResistanceSolver::multiply(const std::vector<double>* const x[2], std::vector<double>* const y[2]) {
