@@ -27,7 +27,6 @@ class CrossRankProduct {
   // `layout`, global block row rows[k]), then the ghosts; pattern: the local pairs.
   void create(Vec layout, int owned, const std::vector<PetscInt>& rows, const std::vector<PairIndex>& pattern);
   void destroy();
-  bool ready() const { return scatter_[0] != nullptr; }
   // The assembly: zero the copies, then the 6×6 block R_FU of pair `pair`, rows and columns
   // 0–2 those of particle i, 3–5 of j (either order of the pattern's pair).
   void zero() { std::fill(blocks_.begin(), blocks_.end(), 0.0); }

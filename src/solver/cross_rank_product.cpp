@@ -45,15 +45,17 @@ void CrossRankProduct::create(Vec layout, int owned, const std::vector<PetscInt>
     ghost_.push_back(ghost_index[g]);
   }
   blocks_.assign(9 * owned_.size(), 0.0);
-  IS from;
+  struct Indices {  // released also when a PETSc call below fails
+    IS is = nullptr;
+    ~Indices() { ISDestroy(&is); }
+  } from;
   check(ISCreateBlock(PETSC_COMM_SELF, 3, static_cast<PetscInt>(ghost_rows.size()), ghost_rows.data(), PETSC_COPY_VALUES,
-                      &from),
+                      &from.is),
         "ISCreateBlock");
   for (int c = 0; c < 2; ++c) {
     check(VecCreateSeq(PETSC_COMM_SELF, 3 * static_cast<PetscInt>(ghost_rows.size()), &ghosts_[c]), "VecCreateSeq");
-    check(VecScatterCreate(layout, from, ghosts_[c], nullptr, &scatter_[c]), "VecScatterCreate");
+    check(VecScatterCreate(layout, from.is, ghosts_[c], nullptr, &scatter_[c]), "VecScatterCreate");
   }
-  ISDestroy(&from);
 }
 
 void CrossRankProduct::destroy() {

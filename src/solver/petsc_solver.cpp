@@ -611,7 +611,7 @@ bool PetscResistanceSolver::lockstep_cg(const std::vector<double>& rhs1, std::ve
       check(VecRestoreArrayWrite(lock_[k][out], &b[k]), "VecRestoreArrayWrite");
     }
   };
-  // out_k = R in_k for the columns k in use: with both on one rank, in one pass over R.
+  // out_k = R in_k for the columns k in use, both in one pass over R where that is available.
   auto multiply = [&](int in, int out, const bool use[2]) {
     Vec const from[2] = {lock_[0][in], lock_[1][in]}, to[2] = {lock_[0][out], lock_[1][out]};
     multiply_columns(from, to, use);
@@ -763,7 +763,7 @@ void PetscResistanceSolver::multiply(const std::vector<double>& x, std::vector<d
   from_vec(b_, y);
 }
 
-bool PetscResistanceSolver::fuses_products() const { return block_ || (cross_ && cross_->ready()); }
+bool PetscResistanceSolver::fuses_products() const { return block_ || cross_; }
 
 void PetscResistanceSolver::multiply_columns(Vec const in[2], Vec const out[2], const bool use[2]) {
   if (!(use[0] && use[1] && fuses_products())) {
