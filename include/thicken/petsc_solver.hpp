@@ -140,10 +140,13 @@ class PetscResistanceSolver : public ResistanceSolver {
   bool uses_mumps() const;  // the preconditioner in use is the MUMPS shell
   Mat factored_ = nullptr;  // copy of the matrix of the current factor (pc_lag > 1)
   std::optional<SolverLag> pending_lag_;
-  // One rank (SBAIJ): blocks are added straight into PETSc's value array, at slots found once
-  // per pattern, per particle (diagonal) and per pattern pair (MatSetValuesBlocked's search
-  // was a tenth of the instructions of a step). values_ is set during an assembly only.
+  // SBAIJ: blocks are added straight into PETSc's value array, at slots found once per
+  // pattern, per owned particle (diagonal) and per pattern pair (MatSetValuesBlocked's search
+  // was a tenth of the instructions of a step on one rank). Across ranks that is the array of
+  // the diagonal part (pairs of two owned particles; a pair with a ghost, slot −1, goes through
+  // MatSetValuesBlocked). values_ is set during an assembly only, into stored_.
   std::vector<PetscInt> diagonal_slot_, pair_slot_;
+  Mat stored_ = nullptr;  // A_ (one rank) or its diagonal part: borrowed, not destroyed
   PetscScalar* values_ = nullptr;
   void find_block_slots(const std::vector<PairIndex>& pattern);
   void create_matrix(int n, const std::vector<PairIndex>& pattern);

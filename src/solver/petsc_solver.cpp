@@ -274,22 +274,30 @@ void PetscResistanceSolver::begin_assembly(int n, const std::vector<std::int64_t
   }
   check(MatZeroEntries(A_), "MatZeroEntries");
   if (cross_) cross_->zero();
-  if (!diagonal_slot_.empty()) check(MatSeqSBAIJGetArray(A_, &values_), "MatSeqSBAIJGetArray");
+  if (!diagonal_slot_.empty()) check(MatSeqSBAIJGetArray(stored_, &values_), "MatSeqSBAIJGetArray");
 }
 
 void PetscResistanceSolver::find_block_slots(const std::vector<PairIndex>& pattern) {
   diagonal_slot_.clear();
   pair_slot_.clear();
-  PetscBool seq_sbaij = PETSC_FALSE;
+  stored_ = nullptr;
+  PetscBool seq_sbaij = PETSC_FALSE, mpi_sbaij = PETSC_FALSE;
   check(PetscObjectTypeCompare((PetscObject)A_, MATSEQSBAIJ, &seq_sbaij), "PetscObjectTypeCompare");
-  if (!seq_sbaij) return;
+  check(PetscObjectTypeCompare((PetscObject)A_, MATMPISBAIJ, &mpi_sbaij), "PetscObjectTypeCompare");
+  Mat stored = A_;
+  if (mpi_sbaij) check(MatGetDiagonalBlock(A_, &stored), "MatGetDiagonalBlock");
+  else if (!seq_sbaij) return;
+  PetscInt first;  // this rank's first block row: the diagonal part's rows and columns are local
+  check(MatGetOwnershipRange(A_, &first, nullptr), "MatGetOwnershipRange");
+  first /= 3;
   // Block CSR of the stored (upper) blocks: the slot of block (r, c) is its index in ja.
   PetscInt rows;
   const PetscInt *ia, *ja;
   PetscBool done;
-  check(MatGetRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
+  check(MatGetRowIJ(stored, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
   if (!done) return;
   auto slot = [&](PetscInt r, PetscInt c) {
+    r -= first, c -= first;
     const PetscInt* at = std::lower_bound(ja + ia[r], ja + ia[r + 1], c);
     if (at == ja + ia[r + 1] || *at != c) throw SolveError("a pattern block is missing from the matrix");
     return static_cast<PetscInt>(at - ja);
@@ -297,8 +305,10 @@ void PetscResistanceSolver::find_block_slots(const std::vector<PairIndex>& patte
   diagonal_slot_.resize(n_);
   for (int i = 0; i < n_; ++i) diagonal_slot_[i] = slot(rows_[i], rows_[i]);
   pair_slot_.reserve(pattern.size());
-  for (const auto& [i, j] : pattern) pair_slot_.push_back(slot(std::min(rows_[i], rows_[j]), std::max(rows_[i], rows_[j])));
-  check(MatRestoreRowIJ(A_, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
+  for (const auto& [i, j] : pattern)
+    pair_slot_.push_back(mine(i) && mine(j) ? slot(std::min(rows_[i], rows_[j]), std::max(rows_[i], rows_[j])) : -1);
+  check(MatRestoreRowIJ(stored, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
+  stored_ = stored;
 }
 
 bool PetscResistanceSolver::reuse_factor_next() const {
@@ -387,21 +397,7 @@ void PetscResistanceSolver::add_self(int i, double translation, double rotation)
 }
 
 void PetscResistanceSolver::add_pair(int pair, int i, int j, const Mat6& block) {
-  if (values_) {
-    // SBAIJ blocks are stored column by column; the diagonal ones in full, of the others the
-    // block row of the lower row.
-    auto add = [&](PetscInt slot, int br, int bc) {
-      PetscScalar* v = values_ + 9 * slot;
-      for (int b = 0; b < 3; ++b)
-        for (int a = 0; a < 3; ++a) v[a + 3 * b] += block(3 * br + a, 3 * bc + b);
-    };
-    if (pair < 0 || pair >= static_cast<int>(pair_slot_.size())) throw SolveError("pair outside the assembled pattern");
-    add(diagonal_slot_[i], 0, 0);
-    add(diagonal_slot_[j], 1, 1);
-    if (rows_[i] < rows_[j]) add(pair_slot_[pair], 0, 1);
-    else add(pair_slot_[pair], 1, 0);
-    return;
-  }
+  if (cross_) cross_->add(pair, i, j, block);
   // Row-major 3×3 blocks of this rank's rows; SBAIJ stores only the upper triangle (block
   // row of the lower global row).
   PetscScalar v[9];
@@ -411,15 +407,36 @@ void PetscResistanceSolver::add_pair(int pair, int i, int j, const Mat6& block) 
       for (int b = 0; b < 3; ++b) v[3 * a + b] = block(3 * br + a, 3 * bc + b);
     check(MatSetValuesBlocked(A_, 1, &rows_[r], 1, &rows_[c], v, ADD_VALUES), "MatSetValuesBlocked");
   };
+  if (values_) {
+    // SBAIJ blocks are stored column by column; the diagonal ones in full, of the others the
+    // block row of the lower row.
+    auto add = [&](PetscInt slot, int br, int bc) {
+      PetscScalar* w = values_ + 9 * slot;
+      for (int b = 0; b < 3; ++b)
+        for (int a = 0; a < 3; ++a) w[a + 3 * b] += block(3 * br + a, 3 * bc + b);
+    };
+    if (pair < 0 || pair >= static_cast<int>(pair_slot_.size())) throw SolveError("pair outside the assembled pattern");
+    if (mine(i)) add(diagonal_slot_[i], 0, 0);
+    if (mine(j)) add(diagonal_slot_[j], 1, 1);
+    const PetscInt slot = pair_slot_[pair];
+    if (slot < 0) {  // a ghost's pair: the off-diagonal part
+      put(i, j, 0, 1);
+      put(j, i, 1, 0);
+    } else if (rows_[i] < rows_[j]) {
+      add(slot, 0, 1);
+    } else {
+      add(slot, 1, 0);
+    }
+    return;
+  }
   put(i, i, 0, 0);
   put(j, j, 1, 1);
   put(i, j, 0, 1);
   put(j, i, 1, 0);
-  if (cross_) cross_->add(pair, i, j, block);
 }
 
 void PetscResistanceSolver::end_assembly() {
-  if (values_) check(MatSeqSBAIJRestoreArray(A_, &values_), "MatSeqSBAIJRestoreArray");
+  if (values_) check(MatSeqSBAIJRestoreArray(stored_, &values_), "MatSeqSBAIJRestoreArray");
   values_ = nullptr;
   check(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
   check(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
