@@ -22,7 +22,11 @@ class BlockCholesky {
   // rows 0, …, m − 1 only and leaves the Schur complement A_SS − A_SI A_II⁻¹ A_IS of the
   // separator in separator_schur(), and a solve is forward(), the separator's own solve, then
   // backward() (SubdomainCholesky, across ranks).
-  void analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior = -1);
+  // Without a separator, a top chain of the elimination tree with at least dense_root block
+  // rows (0: never) is factorised densely by LAPACK (the nested dissection's last separator);
+  // this is invisible to the caller.
+  void analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior = -1, int dense_root = kDenseRoot);
+  static constexpr int kDenseRoot = 300;
   bool analysed() const { return n_ >= 0; }
   void forget_pattern() { n_ = -1; }
   // Numeric factorisation from the stored blocks' values, 9 per block in the order of ja, each
@@ -42,6 +46,7 @@ class BlockCholesky {
   // square, the upper triangle (rows ≤ columns) set.
   const std::vector<double>& separator_schur() const { return schur_; }
   int interior() const { return m_; }
+  int dense_root() const { return n_ - root_; }  // block rows factorised densely (0: none)
   // x[c] = A⁻¹ b[c] for c < columns (at most 4), each a plain vector, in one pass over L.
   void solve(const double* const* b, double* const* x, int columns) const;
 
@@ -51,6 +56,7 @@ class BlockCholesky {
  private:
   int n_ = -1;
   int m_ = -1;  // interior block rows: n_ unless there is a separator
+  int root_ = -1;  // the first row of the dense root (n_ if none), factorised in schur_ first
   // Upper triangle of A by columns: for block column k the rows r < k at upper_rows_ and the
   // value slots at upper_slots_ (from upper_start_[k]); diagonal_slot_[k] is the slot of A_kk.
   std::vector<int> upper_start_, upper_rows_, upper_slots_, diagonal_slot_;
@@ -68,7 +74,11 @@ class BlockCholesky {
   mutable std::vector<double> columns_;   // right-hand sides interleaved unknown by unknown
   std::string failure_;
   int factorise_rows(const double* values);
-  void factorise_separator_rows(const double* values);
+  int factorise_dense_root(const double* values);
+  // The rows from s0 on (a separator, or the dense root): their columns before s0, and their
+  // Schur complement into schur_.
+  template <int Lanes>
+  void factorise_separator_rows(const double* values, int s0);
   void sweep(double* x, int columns, bool forward, bool backward) const;
   void solve_column(double* __restrict x, bool forward, bool backward) const;
   template <int M>

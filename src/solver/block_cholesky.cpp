@@ -1,5 +1,6 @@
 #include "thicken/block_cholesky.hpp"
 #include "petsc_check.hpp"
+#include <petscblaslapack.h>
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -23,7 +24,7 @@ constexpr int kLanes = 8;
 
 BlockCholesky::BlockCholesky() { events(); }
 
-void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior) {
+void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior, int dense_root) {
   n_ = -1;
   const int m = interior < 0 || interior > n ? n : interior;
   // The upper triangle by columns (rows ascending within each).
@@ -60,6 +61,17 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int i
         if (up == -1) parent[i] = k;
         i = up;
       }
+  // Without a separator, the chain at the top of the elimination tree (a nested dissection's
+  // last separator, whose rows of L are dense) is factorised densely when it has at least
+  // dense_root block rows: its Schur complement is formed as a separator's, LAPACK factorises
+  // it (potrf) in place of the block updates among its rows, and the result is written into L,
+  // so that the solves are unchanged.
+  int chain = 0;
+  if (m == n && n > 0) {
+    chain = 1;
+    while (chain < n && parent[n - chain - 1] == n - chain) ++chain;
+  }
+  root_ = m == n && dense_root > 0 && chain >= dense_root && chain < n ? n - chain : n;
   // Row k of L is the set of tree nodes reached from the rows of A's column k (Davis §4.2),
   // taken in ascending order, which is a topological order of the row's dependencies. Of a
   // separator row only the interior columns (below m) are computed: L_SI = A_SI L_IIᵀ⁻¹ is the
@@ -94,9 +106,9 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int i
   lower_.assign(9 * row_.size(), 0.0);
   diagonal_inverse_.assign(9 * static_cast<std::size_t>(n), 0.0);
   work_.assign(12 * static_cast<std::size_t>(n), 0.0);
-  const std::size_t separator = 3 * static_cast<std::size_t>(n - m);
+  const std::size_t separator = 3 * static_cast<std::size_t>(n - std::min(m, root_));
   schur_.assign(separator * separator, 0.0);
-  lanes_.assign(m < n ? 12 * kLanes * static_cast<std::size_t>(n) : 0, 0.0);
+  lanes_.assign(separator > 0 ? 12 * kLanes * static_cast<std::size_t>(n) : 0, 0.0);
   m_ = m;
   n_ = n;
 }
@@ -122,7 +134,7 @@ int BlockCholesky::factorise_rows(const double* values) {
   failure_.clear();
   // X_r = A_rk − Σ_{m<r} L_rm L_kmᵀ = L_rr L_krᵀ for r in row k, row a of block r at 12 r + 4 a.
   double* X = work_.data();
-  for (int k = 0; k < m_; ++k) {
+  for (int k = 0; k < std::min(m_, root_); ++k) {
     for (int t = upper_start_[k]; t < upper_start_[k + 1]; ++t) {
       const double* a = values + 9 * static_cast<std::size_t>(upper_slots_[t]);  // column-major A_rk
       double* x = X + 12 * upper_rows_[t];
@@ -173,7 +185,45 @@ int BlockCholesky::factorise_rows(const double* values) {
     m[7] = -l21 * m[4] * m[8];
     m[6] = -(m[7] * l10 + m[8] * l20) * m[0];
   }
-  if (m_ < n_) factorise_separator_rows(values);
+  if (root_ < n_) return factorise_dense_root(values);
+  if (m_ < n_) factorise_separator_rows<kLanes>(values, m_);
+  return -1;
+}
+
+int BlockCholesky::factorise_dense_root(const double* values) {
+  // One row at a time: in the dissection's order the root's rows share few columns (8 together
+  // were no faster than the plain elimination, docs/performance.md).
+  factorise_separator_rows<1>(values, root_);
+  const int size = 3 * (n_ - root_);
+  PetscBLASInt n = size, info = 0;
+  LAPACKpotrf_("U", &n, schur_.data(), &n, &info);
+  if (info != 0) {
+    const int k = root_ + (info > 0 ? static_cast<int>(info - 1) / 3 : 0);
+    std::fill(lanes_.begin(), lanes_.end(), 0.0);
+    failure_ = "the pivot block of block row " + std::to_string(k) + " of " + std::to_string(n_) +
+               " is not positive definite (a NaN or a negative drag)";
+    return k;
+  }
+  // L_rj = U_jrᵀ for the root's columns j (U = chol(Ŝ) upper, column-major, at U(a, b) =
+  // schur_[a + size b]); L_jj is kept as its inverse, as factorise_rows keeps it.
+  auto U = [&](int a, int b) { return schur_[static_cast<std::size_t>(a) + static_cast<std::size_t>(size) * b]; };
+  for (int j = root_; j < n_; ++j) {
+    const int u = 3 * (j - root_);
+    const double l00 = U(u, u), l10 = U(u, u + 1), l20 = U(u, u + 2), l11 = U(u + 1, u + 1), l21 = U(u + 1, u + 2),
+                 l22 = U(u + 2, u + 2);
+    double* m = diagonal_inverse_.data() + 9 * j;
+    m[0] = 1 / l00, m[4] = 1 / l11, m[8] = 1 / l22;
+    m[1] = m[2] = m[5] = 0;
+    m[3] = -l10 * m[0] * m[4];
+    m[7] = -l21 * m[4] * m[8];
+    m[6] = -(m[7] * l10 + m[8] * l20) * m[0];
+    for (int q = column_start_[j]; q < column_start_[j + 1]; ++q) {
+      const int v = 3 * (row_[q] - root_);
+      double* l = lower_.data() + 9 * static_cast<std::size_t>(q);  // row-major L_rj
+      for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) l[3 * a + b] = U(u + b, v + a);
+    }
+  }
   return -1;
 }
 
@@ -183,9 +233,10 @@ int BlockCholesky::factorise_rows(const double* values) {
 // one vector operation per row (a lane whose row lacks the column has X_i = 0 and adds
 // nothing). Each lane's X_r for the separator rows r ≤ k ends as block (r, k) of the Schur
 // complement A_SS − L_SI L_SIᵀ, X_k its diagonal block.
-void BlockCholesky::factorise_separator_rows(const double* values) {
-  constexpr int kWidth = 4 * kLanes, kBlock = 3 * kWidth;
-  typedef double W __attribute__((vector_size(8 * kWidth)));
+template <int Lanes>
+void BlockCholesky::factorise_separator_rows(const double* values, int s0) {
+  constexpr int kWidth = 4 * Lanes, kBlock = 3 * kWidth;
+  typedef double W __attribute__((vector_size(32 * Lanes)));  // kWidth doubles
   auto load = [](const double* p) {
     W v;
     std::memcpy(&v, p, sizeof v);
@@ -193,16 +244,18 @@ void BlockCholesky::factorise_separator_rows(const double* values) {
   };
   auto store = [](double* p, const W& v) { std::memcpy(p, &v, sizeof v); };
   double* X = lanes_.data();
-  const std::size_t ld = 3 * static_cast<std::size_t>(n_ - m_);
+  const std::size_t ld = 3 * static_cast<std::size_t>(n_ - s0);
   std::vector<int> columns;
-  for (int first = m_; first < n_; first += kLanes) {
-    const int lanes = std::min(kLanes, n_ - first), last = first + lanes - 1;
-    int next[kLanes];
+  for (int first = s0; first < n_; first += Lanes) {
+    const int lanes = std::min(Lanes, n_ - first), last = first + lanes - 1;
+    int next[Lanes];
     columns.clear();
     for (int j = 0; j < lanes; ++j) {
       const int k = first + j;
       next[j] = row_start_[k];
-      columns.insert(columns.end(), column_of_.begin() + row_start_[k], column_of_.begin() + row_start_[k + 1]);
+      // The columns before the separator (a dense root's rows of L also have its own).
+      columns.insert(columns.end(), column_of_.begin() + row_start_[k],
+                     std::lower_bound(column_of_.begin() + row_start_[k], column_of_.begin() + row_start_[k + 1], s0));
       auto put = [&](int r, const double* a) {  // column-major A_rk into lane j of X_r
         for (int row = 0; row < 3; ++row)
           for (int c = 0; c < 3; ++c) X[static_cast<std::size_t>(kBlock) * r + kWidth * row + 4 * j + c] = a[row + 3 * c];
@@ -219,11 +272,15 @@ void BlockCholesky::factorise_separator_rows(const double* values) {
       // Lane j of w_b: column b of L_{k_j i}ᵀ, i.e. L_{k_j i}(c, b) at 4 j + c (L_ii⁻¹ X_i).
       const W x0 = load(xi), x1 = load(xi + kWidth), x2 = load(xi + 2 * kWidth);
       const W w0 = m[0] * x0, w1 = m[3] * x0 + m[4] * x1, w2 = m[6] * x0 + m[7] * x1 + m[8] * x2;
+      double l0[kWidth], l1[kWidth], l2[kWidth];  // the lanes (GCC cannot subscript a dependent vector type)
+      std::memcpy(l0, &w0, sizeof w0);
+      std::memcpy(l1, &w1, sizeof w1);
+      std::memcpy(l2, &w2, sizeof w2);
       for (int j = 0; j < lanes; ++j) {
         const int k = first + j;
         if (next[j] == row_start_[k + 1] || column_of_[next[j]] != i) continue;
         double* lki = lower_.data() + 9 * static_cast<std::size_t>(row_position_[next[j]++]);
-        for (int c = 0; c < 3; ++c) lki[3 * c] = w0[4 * j + c], lki[3 * c + 1] = w1[4 * j + c], lki[3 * c + 2] = w2[4 * j + c];
+        for (int c = 0; c < 3; ++c) lki[3 * c] = l0[4 * j + c], lki[3 * c + 1] = l1[4 * j + c], lki[3 * c + 2] = l2[4 * j + c];
       }
       // X_r −= L_ri L_{k_j i}ᵀ for the rows r ≤ last of column i (rows beyond a lane's own
       // are not read).
@@ -238,14 +295,14 @@ void BlockCholesky::factorise_separator_rows(const double* values) {
     }
     for (int j = 0; j < lanes; ++j) {
       const int k = first + j;
-      double* s = schur_.data() + ld * 3 * static_cast<std::size_t>(k - m_);
-      for (int r = m_; r <= k; ++r) {
+      double* s = schur_.data() + ld * 3 * static_cast<std::size_t>(k - s0);
+      for (int r = s0; r <= k; ++r) {
         const double* xr = X + static_cast<std::size_t>(kBlock) * r;
         for (int b = 0; b < 3; ++b)
-          for (int a = 0; a < 3; ++a) s[ld * b + 3 * (r - m_) + a] = xr[kWidth * a + 4 * j + b];
+          for (int a = 0; a < 3; ++a) s[ld * b + 3 * (r - s0) + a] = xr[kWidth * a + 4 * j + b];
       }
     }
-    std::fill(X + static_cast<std::size_t>(kBlock) * m_, X + static_cast<std::size_t>(kBlock) * (last + 1), 0.0);
+    std::fill(X + static_cast<std::size_t>(kBlock) * s0, X + static_cast<std::size_t>(kBlock) * (last + 1), 0.0);
   }
 }
 

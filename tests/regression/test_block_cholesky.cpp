@@ -10,7 +10,9 @@
 #include "thicken/block_cholesky.hpp"
 #include "thicken/drag.hpp"
 #include "thicken/lubrication.hpp"
+#include "thicken/ordering.hpp"
 #include "thicken/petsc_solver.hpp"
+#include <chrono>
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 #include <algorithm>
@@ -224,6 +226,87 @@ TEST(BlockCholesky, AMatrixThatIsNotPositiveDefiniteNamesItsPivotRow) {
   const Eigen::VectorXd b = x;
   f.solve(x.data(), 1);
   EXPECT_LT((m.dense * x - b).norm(), 1e-13 * b.norm());
+}
+
+// The top chain of the elimination tree (a nested dissection's last separator) is factorised
+// densely by LAPACK when it has at least `dense_root` rows (default kDenseRoot): the factor has
+// the same pattern, the solves agree with the block elimination's to round-off, and a pivot
+// that fails inside the root names the same row.
+TEST(BlockCholesky, ADenseRootGivesTheFactorOfTheBlockElimination) {
+  for (unsigned seed : {1u, 2u, 4u}) {
+    BlockMatrix m = random_matrix(60, 80, seed);
+    BlockCholesky blocks, dense;
+    blocks.analyse(m.n, m.ia.data(), m.ja.data(), -1, 0);
+    dense.analyse(m.n, m.ia.data(), m.ja.data(), -1, 4);
+    EXPECT_EQ(dense.factor_blocks(), blocks.factor_blocks());
+    EXPECT_EQ(dense.interior(), m.n);
+    EXPECT_GE(dense.dense_root(), 4) << "seed " << seed;
+    EXPECT_LT(dense.dense_root(), m.n) << "seed " << seed;
+    std::printf("[measured] seed %u: dense root of %d of %d block rows\n", seed, dense.dense_root(), m.n);
+    EXPECT_EQ(blocks.dense_root(), 0);
+    ASSERT_EQ(blocks.factorise(m.values.data()), -1);
+    ASSERT_EQ(dense.factorise(m.values.data()), -1);
+    const Eigen::VectorXd b = right_hand_side(3 * m.n, seed);
+    Eigen::VectorXd x = b, y = b;
+    blocks.solve(x.data(), 1);
+    dense.solve(y.data(), 1);
+    EXPECT_LT((x - y).norm(), 1e-12 * x.norm()) << "seed " << seed;
+    EXPECT_LT((m.dense * y - b).norm(), 1e-13 * b.norm()) << "seed " << seed;
+    // Each block row of the root loses its rotational drag in turn: both name it.
+    const int last = m.n - 1;
+    m.values[9 * m.ia[last] + 8] -= 1e3;
+    EXPECT_EQ(blocks.factorise(m.values.data()), last);
+    EXPECT_EQ(dense.factorise(m.values.data()), last);
+    EXPECT_EQ(dense.failure(), blocks.failure());
+    m.values[9 * m.ia[last] + 8] += 1e3;
+    ASSERT_EQ(dense.factorise(m.values.data()), -1);
+    y = b;
+    dense.solve(y.data(), 1);
+    EXPECT_LT((m.dense * y - b).norm(), 1e-13 * b.norm()) << "seed " << seed << ", after a failure";
+  }
+}
+
+// Timing only (run with --gtest_also_run_disabled_tests): a 200 × 200 lattice with diagonal
+// bonds in nested-dissection order, factorised with and without the dense root, alternately.
+TEST(BlockCholesky, DISABLED_DenseRootTiming) {
+  for (const int side : {100, 200, 320}) {
+  const int n = side * side;
+  std::vector<PairIndex> bonds;
+  for (int y = 0; y < side; ++y)
+    for (int x = 0; x < side; ++x) {
+      const int p = x + side * y;
+      if (x + 1 < side) bonds.emplace_back(p, p + 1);
+      if (y + 1 < side) bonds.emplace_back(p, p + side);
+      if (x + 1 < side && y + 1 < side) bonds.emplace_back(p, p + side + 1);
+    }
+  const std::vector<int> at = nested_dissection(n, bonds);
+  std::vector<std::vector<int>> upper(n);
+  for (int k = 0; k < n; ++k) upper[k].push_back(k);
+  for (const auto& [i, j] : bonds) upper[std::min(at[i], at[j])].push_back(std::max(at[i], at[j]));
+  std::vector<PetscInt> ia(1, 0), ja;
+  std::vector<double> values;
+  for (int r = 0; r < n; ++r) {
+    std::sort(upper[r].begin(), upper[r].end());
+    for (int c : upper[r]) {
+      ja.push_back(c);
+      const double d = c == r ? 20.0 : -1.0;  // diagonally dominant
+      for (int e = 0; e < 9; ++e) values.push_back(e % 4 == 0 ? d : 0.01 * (c == r ? 1 : -1));
+    }
+    ia.push_back(static_cast<PetscInt>(ja.size()));
+  }
+  BlockCholesky blocks, dense;
+  blocks.analyse(n, ia.data(), ja.data(), -1, 0);
+  dense.analyse(n, ia.data(), ja.data(), -1, 48);
+  double best[2] = {1e9, 1e9};
+  for (int rep = 0; rep < 6; ++rep)
+    for (int k = 0; k < 2; ++k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      ASSERT_EQ((k ? dense : blocks).factorise(values.data()), -1);
+      best[k] = std::min(best[k], std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+  std::printf("[ timing   ] %d-block lattice: factorisation %.1f ms by blocks, %.1f ms with the dense root (%d rows)\n",
+              n, 1e3 * best[0], 1e3 * best[1], dense.dense_root());
+  }
 }
 
 TEST(BlockCholesky, AsAPreconditionerItSolvesSbaijAndFailsKspCleanly) {
