@@ -20,6 +20,20 @@ const FactorEvents& events() {
 // 8 were alike, 16 slower (docs/performance.md).
 constexpr int kLanes = 8;
 
+// m = L⁻¹ (row-major) of the lower triangular pivot block L = [l00; l10 l11; l20 l21 l22].
+void store_inverse(double* m, double l00, double l10, double l20, double l11, double l21, double l22) {
+  m[0] = 1 / l00, m[4] = 1 / l11, m[8] = 1 / l22;
+  m[1] = m[2] = m[5] = 0;
+  m[3] = -l10 * m[0] * m[4];
+  m[7] = -l21 * m[4] * m[8];
+  m[6] = -(m[7] * l10 + m[8] * l20) * m[0];
+}
+
+std::string pivot_failure(int k, int n) {
+  return "the pivot block of block row " + std::to_string(k) + " of " + std::to_string(n) +
+         " is not positive definite (a NaN or a negative drag)";
+}
+
 }  // namespace
 
 BlockCholesky::BlockCholesky() { events(); }
@@ -174,16 +188,10 @@ int BlockCholesky::factorise_rows(const double* values) {
     const double l22 = std::sqrt(D[2][2] - l20 * l20 - l21 * l21);
     if (!(l00 > 0 && l11 > 0 && l22 > 0) || !std::isfinite(l00 * l11 * l22)) {
       std::fill(work_.begin(), work_.end(), 0.0);  // ready for the next factorisation
-      failure_ = "the pivot block of block row " + std::to_string(k) + " of " + std::to_string(n_) +
-                 " is not positive definite (a NaN or a negative drag)";
+      failure_ = pivot_failure(k, n_);
       return k;
     }
-    double* m = diagonal_inverse_.data() + 9 * k;
-    m[0] = 1 / l00, m[4] = 1 / l11, m[8] = 1 / l22;
-    m[1] = m[2] = m[5] = 0;
-    m[3] = -l10 * m[0] * m[4];
-    m[7] = -l21 * m[4] * m[8];
-    m[6] = -(m[7] * l10 + m[8] * l20) * m[0];
+    store_inverse(diagonal_inverse_.data() + 9 * k, l00, l10, l20, l11, l21, l22);
   }
   if (root_ < n_) return factorise_dense_root(values);
   if (m_ < n_) factorise_separator_rows<kLanes>(values, m_);
@@ -200,8 +208,7 @@ int BlockCholesky::factorise_dense_root(const double* values) {
   if (info != 0) {
     const int k = root_ + (info > 0 ? static_cast<int>(info - 1) / 3 : 0);
     std::fill(lanes_.begin(), lanes_.end(), 0.0);
-    failure_ = "the pivot block of block row " + std::to_string(k) + " of " + std::to_string(n_) +
-               " is not positive definite (a NaN or a negative drag)";
+    failure_ = pivot_failure(k, n_);
     return k;
   }
   // L_rj = U_jrᵀ for the root's columns j (U = chol(Ŝ) upper, column-major, at U(a, b) =
@@ -209,14 +216,8 @@ int BlockCholesky::factorise_dense_root(const double* values) {
   auto U = [&](int a, int b) { return schur_[static_cast<std::size_t>(a) + static_cast<std::size_t>(size) * b]; };
   for (int j = root_; j < n_; ++j) {
     const int u = 3 * (j - root_);
-    const double l00 = U(u, u), l10 = U(u, u + 1), l20 = U(u, u + 2), l11 = U(u + 1, u + 1), l21 = U(u + 1, u + 2),
-                 l22 = U(u + 2, u + 2);
-    double* m = diagonal_inverse_.data() + 9 * j;
-    m[0] = 1 / l00, m[4] = 1 / l11, m[8] = 1 / l22;
-    m[1] = m[2] = m[5] = 0;
-    m[3] = -l10 * m[0] * m[4];
-    m[7] = -l21 * m[4] * m[8];
-    m[6] = -(m[7] * l10 + m[8] * l20) * m[0];
+    store_inverse(diagonal_inverse_.data() + 9 * j, U(u, u), U(u, u + 1), U(u, u + 2), U(u + 1, u + 1),
+                  U(u + 1, u + 2), U(u + 2, u + 2));
     for (int q = column_start_[j]; q < column_start_[j + 1]; ++q) {
       const int v = 3 * (row_[q] - root_);
       double* l = lower_.data() + 9 * static_cast<std::size_t>(q);  // row-major L_rj
