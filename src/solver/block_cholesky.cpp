@@ -122,7 +122,8 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int i
   work_.assign(12 * static_cast<std::size_t>(n), 0.0);
   const std::size_t separator = 3 * static_cast<std::size_t>(n - std::min(m, root_));
   schur_.assign(separator * separator, 0.0);
-  lanes_.assign(separator > 0 ? 12 * kLanes * static_cast<std::size_t>(n) : 0, 0.0);
+  const int lanes = m < n ? kLanes : 1;  // a dense root's rows go one at a time
+  lanes_.assign(separator > 0 ? 12 * static_cast<std::size_t>(lanes) * n : 0, 0.0);
   m_ = m;
   n_ = n;
 }
