@@ -2,7 +2,8 @@
 // its symbolic factorisation predicts exactly the fill of a dense elimination, its solve equals
 // a dense Cholesky solve to round-off, several columns in one pass equal single solves, the
 // two-column product equals the dense one, a matrix that is not positive definite names its
-// pivot row, with a separator it leaves the separator's Schur complement, and as a PETSc
+// pivot row, with a separator it leaves the separator's Schur complement, a dense root (the
+// top of the elimination tree factorised by LAPACK) gives the same factor, and as a PETSc
 // preconditioner it
 // solves an SBAIJ matrix, refactorises a changed pattern when told, and fails KSP cleanly; with
 // a lagged factor the resistance solver's lockstep CG for two systems gives the iterates of two
