@@ -360,14 +360,7 @@ namespace {
 
 MumpsCholesky* context(PC pc) { return shell_context<MumpsCholesky>(pc); }
 
-PetscErrorCode set_up(PC pc) {
-  return guarded("MumpsCholesky", [&] {
-    Mat A, P;
-    check(PCGetOperators(pc, &A, &P), "PCGetOperators");
-    const bool ok = context(pc)->factor(P).empty();
-    check(PCSetFailedReason(pc, ok ? PC_NOERROR : PC_FACTOR_NUMERIC_ZEROPIVOT), "PCSetFailedReason");
-  });
-}
+PetscErrorCode set_up(PC pc) { return factor_set_up<MumpsCholesky>(pc, "MumpsCholesky"); }
 
 PetscErrorCode apply(PC pc, Vec b, Vec x) {
   return guarded("MumpsCholesky", [&] { context(pc)->solve(b, x); });

@@ -33,6 +33,19 @@ T* shell_context(PC pc) {
   return f;
 }
 
+// The set-up of a shell whose context T factorises the preconditioning matrix with
+// `std::string T::factor(Mat)` ("" or why it failed): a failure sets PC_FACTOR_NUMERIC_ZEROPIVOT,
+// so KSP stops with DIVERGED_PC_FAILED.
+template <class T>
+PetscErrorCode factor_set_up(PC pc, const char* who) {
+  return guarded(who, [&] {
+    Mat A, P;
+    check(PCGetOperators(pc, &A, &P), "PCGetOperators");
+    const bool ok = shell_context<T>(pc)->factor(P).empty();
+    check(PCSetFailedReason(pc, ok ? PC_NOERROR : PC_FACTOR_NUMERIC_ZEROPIVOT), "PCSetFailedReason");
+  });
+}
+
 // A factorisation's -log_view events: the numeric factorisation and its solves.
 struct FactorEvents {
   PetscLogEvent factor = 0, solve = 0;

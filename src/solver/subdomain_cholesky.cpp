@@ -372,14 +372,7 @@ namespace {
 
 SubdomainCholesky* context(PC pc) { return shell_context<SubdomainCholesky>(pc); }
 
-PetscErrorCode set_up(PC pc) {
-  return guarded("SubdomainCholesky", [&] {
-    Mat A, P;
-    check(PCGetOperators(pc, &A, &P), "PCGetOperators");
-    const std::string why = context(pc)->factor(P);
-    check(PCSetFailedReason(pc, why.empty() ? PC_NOERROR : PC_FACTOR_NUMERIC_ZEROPIVOT), "PCSetFailedReason");
-  });
-}
+PetscErrorCode set_up(PC pc) { return factor_set_up<SubdomainCholesky>(pc, "SubdomainCholesky"); }
 
 PetscErrorCode apply(PC pc, Vec b, Vec x) {
   return guarded("SubdomainCholesky", [&] {
