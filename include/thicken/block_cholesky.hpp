@@ -22,11 +22,16 @@ class BlockCholesky {
   // rows 0, …, m − 1 only and leaves the Schur complement A_SS − A_SI A_II⁻¹ A_IS of the
   // separator in separator_schur(), and a solve is forward(), the separator's own solve, then
   // backward() (SubdomainCholesky, across ranks).
-  // Without a separator, a top chain of the elimination tree with at least dense_root block
-  // rows (0: never) is factorised densely by LAPACK (the nested dissection's last separator);
-  // this is invisible to the caller.
-  void analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior = -1, int dense_root = kDenseRoot);
-  static constexpr int kDenseRoot = 300;
+  // Supernodes: when the interior's longest chain of the elimination tree (parent(j) = j + 1,
+  // the nested dissection's top separator) has at least supernodal_root block rows, the chains
+  // with at least `supernode` block rows (0: never) and every interior row above them are
+  // factorised as dense panels by LAPACK and BLAS (potrf, trsm, syrk, gemm); the result is
+  // written into L's blocks, so this is invisible to the caller.
+  void analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior = -1, int supernode = kSupernode,
+               int supernodal_root = kSupernodalRoot);
+  // At N = 10⁴ (top separator under 300 rows) the block elimination was faster, from 4·10⁴ on
+  // the supernodes; 32 rows and 48 were alike at 10⁵, 16 and 64 slower (docs/performance.md).
+  static constexpr int kSupernode = 32, kSupernodalRoot = 300;
   bool analysed() const { return n_ >= 0; }
   void forget_pattern() { n_ = -1; }
   // Numeric factorisation from the stored blocks' values, 9 per block in the order of ja, each
@@ -46,7 +51,8 @@ class BlockCholesky {
   // square, the upper triangle (rows ≤ columns) set.
   const std::vector<double>& separator_schur() const { return schur_; }
   int interior() const { return m_; }
-  int dense_root() const { return n_ - root_; }  // block rows factorised densely (0: none)
+  int supernodes() const { return static_cast<int>(supernodes_.size()); }
+  int supernode_rows() const { return static_cast<int>(panel_rows_.size()); }  // block rows in dense panels
   // x[c] = A⁻¹ b[c] for c < columns (at most 4), each a plain vector, in one pass over L.
   void solve(const double* const* b, double* const* x, int columns) const;
 
@@ -56,7 +62,22 @@ class BlockCholesky {
  private:
   int n_ = -1;
   int m_ = -1;  // interior block rows: n_ unless there is a separator
-  int root_ = -1;  // the first row of the dense root (n_ if none), factorised in schur_ first
+  // A supernode: the block rows [first, end), a chain of the elimination tree, whose columns
+  // of L have the rows below (its interior ancestors, ascending) besides their own; its panel
+  // holds those columns densely, column-major, at panels_[panel], rows() × columns() unknowns.
+  struct Supernode {
+    int first = 0, end = 0;
+    std::vector<int> below;
+    std::size_t panel = 0;
+    int columns() const { return 3 * (end - first); }
+    int rows() const { return 3 * (end - first + static_cast<int>(below.size())); }
+    int position(int r) const;  // the panel's block row of row r (r in the supernode or below it)
+  };
+  std::vector<Supernode> supernodes_;
+  std::vector<int> supernode_of_;  // block row → its supernode, −1 for a row eliminated by blocks
+  std::vector<int> panel_rows_;    // the supernodes' rows, ascending
+  std::vector<double> panels_, update_;
+  std::vector<int> relative_;      // scratch: the rows of an update in the target panel
   // Upper triangle of A by columns: for block column k the rows r < k at upper_rows_ and the
   // value slots at upper_slots_ (from upper_start_[k]); diagonal_slot_[k] is the slot of A_kk.
   std::vector<int> upper_start_, upper_rows_, upper_slots_, diagonal_slot_;
@@ -70,14 +91,19 @@ class BlockCholesky {
   std::vector<double> diagonal_inverse_;  // L_kk⁻¹ (lower triangular), row-major, 9 per block row
   std::vector<double> work_;              // the numeric factorisation's scattered row (12 per block)
   std::vector<double> schur_;             // the separator's Schur complement (see separator_schur)
-  std::vector<double> lanes_;             // separator rows' scattered rows, interleaved (12 per block per lane)
+  std::vector<double> lanes_;             // independent rows' scattered rows, interleaved (12 per block per lane)
   mutable std::vector<double> columns_;   // right-hand sides interleaved unknown by unknown
   std::string failure_;
   int factorise_rows(const double* values);
-  int factorise_dense_root(const double* values);
-  // The rows from s0 on (a separator, or the dense root): their columns before s0, and their
-  // Schur complement into schur_.
-  template <int Lanes>
+  void find_supernodes(const std::vector<int>& parent, int m, int threshold, int root);
+  int factorise_supernodes(const double* values);
+  // Block rows (ascending) that need only the columns i with solved(i), Lanes at a time: their
+  // entries of L in those columns, and for each row its scattered Schur complement, handed to
+  // done(lane, row, X), before clear(rows, lanes, last row, columns used, X) zeroes X again.
+  template <int Lanes, class Solved, class Done, class Clear>
+  void eliminate_independent_rows(const double* values, const std::vector<int>& rows, Solved solved, Done done,
+                                  Clear clear);
+  // The separator rows from s0 on: their interior columns, and their Schur complement into schur_.
   void factorise_separator_rows(const double* values, int s0);
   void sweep(double* x, int columns, bool forward, bool backward) const;
   void solve_column(double* __restrict x, bool forward, bool backward) const;

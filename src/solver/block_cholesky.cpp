@@ -16,9 +16,12 @@ const FactorEvents& events() {
   return e;
 }
 
-// Separator rows eliminated together (factorise_separator_rows). At N = 4·10⁴ on 2 ranks 4 and
+// Independent rows eliminated together (eliminate_independent_rows). At N = 4·10⁴ on 2 ranks 4 and
 // 8 were alike, 16 slower (docs/performance.md).
 constexpr int kLanes = 8;
+// A supernode's rows are reduced by the other columns one at a time: at N = 10⁵ two and eight
+// together were slower (these rows share few of those columns).
+constexpr int kCoupled = 1;
 
 // m = L⁻¹ (row-major) of the lower triangular pivot block L = [l00; l10 l11; l20 l21 l22].
 void store_inverse(double* m, double l00, double l10, double l20, double l11, double l21, double l22) {
@@ -38,7 +41,8 @@ std::string pivot_failure(int k, int n) {
 
 BlockCholesky::BlockCholesky() { events(); }
 
-void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior, int dense_root) {
+void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior, int supernode,
+                            int supernodal_root) {
   n_ = -1;
   const int m = interior < 0 || interior > n ? n : interior;
   // The upper triangle by columns (rows ascending within each).
@@ -75,17 +79,6 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int i
         if (up == -1) parent[i] = k;
         i = up;
       }
-  // Without a separator, the chain at the top of the elimination tree (a nested dissection's
-  // last separator, whose rows of L are dense) is factorised densely when it has at least
-  // dense_root block rows: its Schur complement is formed as a separator's, LAPACK factorises
-  // it (potrf) in place of the block updates among its rows, and the result is written into L,
-  // so that the solves are unchanged.
-  int chain = 0;
-  if (m == n && n > 0) {
-    chain = 1;
-    while (chain < n && parent[n - chain - 1] == n - chain) ++chain;
-  }
-  root_ = m == n && dense_root > 0 && chain >= dense_root && chain < n ? n - chain : n;
   // Row k of L is the set of tree nodes reached from the rows of A's column k (Davis §4.2),
   // taken in ascending order, which is a topological order of the row's dependencies. Of a
   // separator row only the interior columns (below m) are computed: L_SI = A_SI L_IIᵀ⁻¹ is the
@@ -117,15 +110,80 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int i
       row_position_[t] = q;
     }
   column_of_ = std::move(row_column);
+  find_supernodes(parent, m, supernode, supernodal_root);
   lower_.assign(9 * row_.size(), 0.0);
   diagonal_inverse_.assign(9 * static_cast<std::size_t>(n), 0.0);
   work_.assign(12 * static_cast<std::size_t>(n), 0.0);
-  const std::size_t separator = 3 * static_cast<std::size_t>(n - std::min(m, root_));
+  const std::size_t separator = 3 * static_cast<std::size_t>(n - m);
   schur_.assign(separator * separator, 0.0);
-  const int lanes = m < n ? kLanes : 1;  // a dense root's rows go one at a time
-  lanes_.assign(separator > 0 ? 12 * static_cast<std::size_t>(lanes) * n : 0, 0.0);
+  const int lanes = separator > 0 ? kLanes : supernodes_.empty() ? 0 : kCoupled;
+  lanes_.assign(12 * static_cast<std::size_t>(lanes) * n, 0.0);
   m_ = m;
   n_ = n;
+}
+
+// Supernodes, for a factorisation large enough that dense kernels pay (its longest chain in the
+// interior's elimination tree, the nested dissection's top separator, has at least `root`
+// rows): the chains with at least `threshold` rows, and all the interior rows
+// above them (closed towards the root), cut into fundamental supernodes, whose columns have the
+// same rows below the supernode (struct(L_*j) = {j + 1} ∪ struct(L_*,j+1), Davis §4.1): their
+// panels hold exactly the blocks of L, with no zeros.
+void BlockCholesky::find_supernodes(const std::vector<int>& parent, int m, int threshold, int root) {
+  supernodes_.clear();
+  panel_rows_.clear();
+  supernode_of_.assign(m, -1);
+  auto linked = [&](int j) { return parent[j] == j + 1 && j + 1 < m; };
+  std::vector<char> in_panels(m, 0);
+  int longest = 0;
+  for (int j = 0; j < m;) {
+    int end = j + 1;
+    while (end < m && linked(end - 1)) ++end;
+    longest = std::max(longest, end - j);
+    if (threshold > 0 && end - j >= threshold) std::fill(in_panels.begin() + j, in_panels.begin() + end, 1);
+    j = end;
+  }
+  if (threshold <= 0 || longest < root) return;
+  for (int j = 0; j < m; ++j)
+    if (in_panels[j] && parent[j] >= 0 && parent[j] < m) in_panels[parent[j]] = 1;
+  auto rows_below = [&](int j) {  // of column j of L, among the interior rows
+    int count = 0;
+    for (int q = column_start_[j]; q < column_start_[j + 1] && row_[q] < m; ++q) ++count;
+    return count;
+  };
+  std::size_t panel = 0, largest_update = 0;
+  for (int first = 0; first < m;) {
+    if (!in_panels[first]) {
+      ++first;
+      continue;
+    }
+    Supernode s;
+    s.first = first;
+    s.end = first + 1;
+    for (int below = rows_below(first); s.end < m && in_panels[s.end] && linked(s.end - 1); ++s.end) {
+      const int next = rows_below(s.end);
+      if (next != below - 1) break;
+      below = next;
+    }
+    for (int q = column_start_[s.end - 1]; q < column_start_[s.end] && row_[q] < m; ++q) s.below.push_back(row_[q]);
+    s.panel = panel;
+    panel += static_cast<std::size_t>(s.rows()) * s.columns();
+    for (int r = s.first; r < s.end; ++r) {
+      supernode_of_[r] = static_cast<int>(supernodes_.size());
+      panel_rows_.push_back(r);
+    }
+    const std::size_t below = s.below.size();
+    largest_update = std::max(largest_update, 9 * below * below);
+    first = s.end;
+    supernodes_.push_back(std::move(s));
+  }
+  panels_.assign(panel, 0.0);  // each factorisation writes them whole (fundamental supernodes)
+  update_.assign(largest_update, 0.0);
+  relative_.resize(m);
+}
+
+int BlockCholesky::Supernode::position(int r) const {
+  if (r < end) return r - first;
+  return end - first + static_cast<int>(std::lower_bound(below.begin(), below.end(), r) - below.begin());
 }
 
 int BlockCholesky::factorise(const double* values) {
@@ -149,7 +207,8 @@ int BlockCholesky::factorise_rows(const double* values) {
   failure_.clear();
   // X_r = A_rk − Σ_{m<r} L_rm L_kmᵀ = L_rr L_krᵀ for r in row k, row a of block r at 12 r + 4 a.
   double* X = work_.data();
-  for (int k = 0; k < std::min(m_, root_); ++k) {
+  for (int k = 0; k < m_; ++k) {
+    if (supernode_of_[k] >= 0) continue;  // a supernode's row: factorise_supernodes
     for (int t = upper_start_[k]; t < upper_start_[k + 1]; ++t) {
       const double* a = values + 9 * static_cast<std::size_t>(upper_slots_[t]);  // column-major A_rk
       double* x = X + 12 * upper_rows_[t];
@@ -194,49 +253,140 @@ int BlockCholesky::factorise_rows(const double* values) {
     }
     store_inverse(diagonal_inverse_.data() + 9 * k, l00, l10, l20, l11, l21, l22);
   }
-  if (root_ < n_) return factorise_dense_root(values);
-  if (m_ < n_) factorise_separator_rows<kLanes>(values, m_);
+  if (!supernodes_.empty()) {
+    const int failed = factorise_supernodes(values);
+    if (failed >= 0) return failed;
+  }
+  if (m_ < n_) factorise_separator_rows(values, m_);
   return -1;
 }
 
-int BlockCholesky::factorise_dense_root(const double* values) {
-  // One row at a time: in the dissection's order the root's rows share few columns (8 together
-  // were no faster than the plain elimination, docs/performance.md).
-  factorise_separator_rows<1>(values, root_);
-  const int size = 3 * (n_ - root_);
-  PetscBLASInt n = size, info = 0;
-  LAPACKpotrf_("U", &n, schur_.data(), &n, &info);
-  if (info != 0) {
-    const int k = root_ + (info > 0 ? static_cast<int>(info - 1) / 3 : 0);
-    std::fill(lanes_.begin(), lanes_.end(), 0.0);
-    failure_ = pivot_failure(k, n_);
-    return k;
-  }
-  // L_rj = U_jrᵀ for the root's columns j (U = chol(Ŝ) upper, column-major, at U(a, b) =
-  // schur_[a + size b]); L_jj is kept as its inverse, as factorise_rows keeps it.
-  auto U = [&](int a, int b) { return schur_[static_cast<std::size_t>(a) + static_cast<std::size_t>(size) * b]; };
-  for (int j = root_; j < n_; ++j) {
-    const int u = 3 * (j - root_);
-    store_inverse(diagonal_inverse_.data() + 9 * j, U(u, u), U(u, u + 1), U(u, u + 2), U(u + 1, u + 1),
-                  U(u + 1, u + 2), U(u + 2, u + 2));
-    for (int q = column_start_[j]; q < column_start_[j + 1]; ++q) {
-      const int v = 3 * (row_[q] - root_);
-      double* l = lower_.data() + 9 * static_cast<std::size_t>(q);  // row-major L_rj
+int BlockCholesky::factorise_supernodes(const double* values) {
+  // 1. The supernodes' rows in their columns eliminated by blocks, and their Schur complement
+  //    A_BB − L_BS L_BSᵀ (B the supernodes' rows, S the others) into the panels: block (k, r)
+  //    of row k, for its columns r in supernodes and r = k.
+  constexpr int kWidth = 4 * kCoupled, kBlock = 3 * kWidth;
+  auto by_blocks = [this](int i) { return supernode_of_[i] < 0; };
+  auto into_panels = [this](int lane, int k, const double* X) {
+    const Supernode* s = nullptr;
+    int position = 0;
+    auto put = [&](int r) {
+      if (s != &supernodes_[supernode_of_[r]]) {
+        s = &supernodes_[supernode_of_[r]];
+        position = s->position(k);
+      }
+      const std::size_t w = s->columns();
+      double* u = panels_.data() + s->panel + w * 3 * position + 3 * (r - s->first);  // L(3 pos + a, 3 (r − first) + c)
+      const double* xr = X + static_cast<std::size_t>(kBlock) * r;                   // X_r(c, a) = block (r, k)
       for (int a = 0; a < 3; ++a)
-        for (int b = 0; b < 3; ++b) l[3 * a + b] = U(u + b, v + a);
+        for (int c = 0; c < 3; ++c) u[c + w * a] = xr[kWidth * c + 4 * lane + a];
+    };
+    for (int t = row_start_[k]; t < row_start_[k + 1]; ++t)
+      if (supernode_of_[column_of_[t]] >= 0) put(column_of_[t]);
+    put(k);
+  };
+  // The rows written: those of the columns used, up to the last row, and the rows' own blocks of A.
+  auto clear = [this](const int* rows, int lanes, int last, const std::vector<int>& columns, double* X) {
+    auto zero = [X](int r) { std::fill_n(X + static_cast<std::size_t>(kBlock) * r, kBlock, 0.0); };
+    for (int i : columns)
+      for (int q = column_start_[i]; q < column_start_[i + 1] && row_[q] <= last; ++q) zero(row_[q]);
+    for (int j = 0; j < lanes; ++j) {
+      for (int t = upper_start_[rows[j]]; t < upper_start_[rows[j] + 1]; ++t) zero(upper_rows_[t]);
+      zero(rows[j]);
+    }
+  };
+  eliminate_independent_rows<kCoupled>(values, panel_rows_, by_blocks, into_panels, clear);
+  // 2. Each supernode J in turn, its panel F = [F_JJ; F_PJ] stored by rows (so the column-major
+  //    U = Fᵀ for LAPACK): F_JJ = L_JJ L_JJᵀ (potrf), L_PJ = F_PJ L_JJ⁻ᵀ (trsm), and the update
+  //    L_PJ L_PJᵀ subtracted from the panels of the supernodes above, one supernode A at a time:
+  //    A's columns Q = P ∩ A are contiguous in P, and the rows R, the rest of P from Q on, are
+  //    all among A's rows. Of the update only the lower triangle is formed (syrk for Q × Q,
+  //    gemm for the rows below).
+  for (Supernode& s : supernodes_) {
+    double* U = panels_.data() + s.panel;
+    const PetscBLASInt w = s.columns(), below = s.rows() - w;
+    PetscBLASInt info = 0;
+    LAPACKpotrf_("U", &w, U, &w, &info);
+    for (int d = 0; d < w && info == 0; ++d)  // OpenBLAS's potrf lets a NaN through
+      if (!std::isfinite(U[d + static_cast<std::size_t>(w) * d])) info = d + 1;
+    if (info != 0) {  // every entry of a panel is rewritten by the next factorisation (step 1)
+      const int k = s.first + (info > 0 ? static_cast<int>(info - 1) / 3 : 0);
+      failure_ = pivot_failure(k, n_);
+      return k;
+    }
+    if (below == 0) continue;
+    const double one = 1, zero = 0;
+    double* UP = U + static_cast<std::size_t>(w) * w;  // L_PJᵀ, column t for row t of P
+    BLAStrsm_("L", "U", "T", "N", &w, &below, &one, U, &w, UP, &w);
+    const int rows = static_cast<int>(s.below.size());
+    for (int i = 0; i < rows;) {
+      const Supernode& a = supernodes_[supernode_of_[s.below[i]]];
+      int end = i;
+      while (end < rows && s.below[end] < a.end) ++end;
+      // W(x, y) = (L_R L_Qᵀ)(y, x) for x in Q, y in R, column-major with leading dimension q.
+      const PetscBLASInt q = 3 * (end - i), rest = 3 * (rows - end);
+      const double* Ui = UP + static_cast<std::size_t>(w) * 3 * i;
+      double* W = update_.data();
+      BLASsyrk_("U", "T", &q, &w, &one, Ui, &w, &zero, W, &q);
+      if (rest > 0) BLASgemm_("T", "N", &q, &rest, &w, &one, Ui, &w, Ui + static_cast<std::size_t>(w) * q, &w, &zero, W + q * q, &q);
+      for (int t = i, p = 0; t < rows; ++t) {  // rows of a's panel (both lists ascending)
+        const int row = s.below[t];
+        if (row < a.end) relative_[t] = row - a.first;
+        else {
+          while (a.below[p] < row) ++p;
+          relative_[t] = a.end - a.first + p;
+        }
+      }
+      const std::size_t wa = a.columns();
+      for (int t = i; t < rows; ++t)
+        for (int e = 0; e < 3; ++e) {
+          double* ua = panels_.data() + a.panel + wa * (3 * relative_[t] + e);  // row 3 rel + e of A's panel
+          const double* wt = W + static_cast<std::size_t>(q) * (3 * (t - i) + e);
+          for (int c = 0; c < std::min(t, end - 1) - i + 1; ++c) {  // the lower triangle's blocks
+            double* target = ua + 3 * (s.below[i + c] - a.first);
+            const int columns = i + c == t ? e + 1 : 3;  // within a diagonal block, its lower triangle
+            for (int cc = 0; cc < columns; ++cc) target[cc] -= wt[3 * c + cc];
+          }
+        }
+      i = end;
+    }
+  }
+  // 3. The panels into L's blocks (L_jj as its inverse), where the solves and a separator's
+  //    rows find them.
+  for (const Supernode& s : supernodes_) {
+    const std::size_t w = s.columns();
+    const double* U = panels_.data() + s.panel;
+    for (int j = s.first; j < s.end; ++j) {
+      const int d = 3 * (j - s.first);
+      auto L = [&](int row, int b) { return U[d + b + w * row]; };  // L(row, d + b)
+      store_inverse(diagonal_inverse_.data() + 9 * j, L(d, 0), L(d + 1, 0), L(d + 2, 0), L(d + 1, 1), L(d + 2, 1),
+                    L(d + 2, 2));
+      for (int q = column_start_[j], p = 0; q < column_start_[j + 1] && row_[q] < m_; ++q) {
+        const int row = row_[q];
+        int position = row - s.first;
+        if (row >= s.end) {
+          while (s.below[p] < row) ++p;
+          position = s.end - s.first + p;
+        }
+        double* l = lower_.data() + 9 * static_cast<std::size_t>(q);  // row-major L_rj
+        for (int a = 0; a < 3; ++a)
+          for (int b = 0; b < 3; ++b) l[3 * a + b] = L(3 * position + a, b);
+      }
     }
   }
   return -1;
 }
 
-// The separator rows need interior columns only, so they do not depend on one another: they
-// are eliminated kLanes at a time, their scattered rows interleaved (block row r: for each of
-// its rows a, the lanes' 3 entries padded to 4), so that each block of L updates all lanes in
-// one vector operation per row (a lane whose row lacks the column has X_i = 0 and adds
-// nothing). Each lane's X_r for the separator rows r ≤ k ends as block (r, k) of the Schur
-// complement A_SS − L_SI L_SIᵀ, X_k its diagonal block.
-template <int Lanes>
-void BlockCholesky::factorise_separator_rows(const double* values, int s0) {
+// Rows that need only columns eliminated by blocks (a separator's rows need interior columns
+// only, a supernode's rows are first reduced by the columns outside supernodes) do not depend
+// on one another: they are eliminated Lanes at a time, their scattered rows interleaved (block
+// row r: for each of its rows a, the lanes' 3 entries padded to 4), so that each block of L
+// updates all lanes in one vector operation per row (a lane whose row lacks the column has
+// X_i = 0 and adds nothing). Each lane's X_r for the rows r ≤ k not eliminated here ends as
+// block (r, k) of their Schur complement, X_k its diagonal block.
+template <int Lanes, class Solved, class Done, class Clear>
+void BlockCholesky::eliminate_independent_rows(const double* values, const std::vector<int>& rows, Solved solved,
+                                               Done done, Clear clear) {
   constexpr int kWidth = 4 * Lanes, kBlock = 3 * kWidth;
   typedef double W __attribute__((vector_size(32 * Lanes)));  // kWidth doubles
   auto load = [](const double* p) {
@@ -246,18 +396,18 @@ void BlockCholesky::factorise_separator_rows(const double* values, int s0) {
   };
   auto store = [](double* p, const W& v) { std::memcpy(p, &v, sizeof v); };
   double* X = lanes_.data();
-  const std::size_t ld = 3 * static_cast<std::size_t>(n_ - s0);
   std::vector<int> columns;
-  for (int first = s0; first < n_; first += Lanes) {
-    const int lanes = std::min(Lanes, n_ - first), last = first + lanes - 1;
+  const int count = static_cast<int>(rows.size());
+  for (int first = 0; first < count; first += Lanes) {
+    const int lanes = std::min(Lanes, count - first), last = rows[first + lanes - 1];
+    const int* k_of = rows.data() + first;  // the lanes' rows, ascending
     int next[Lanes];
     columns.clear();
     for (int j = 0; j < lanes; ++j) {
-      const int k = first + j;
+      const int k = k_of[j];
       next[j] = row_start_[k];
-      // The columns before the separator (a dense root's rows of L also have its own).
-      columns.insert(columns.end(), column_of_.begin() + row_start_[k],
-                     std::lower_bound(column_of_.begin() + row_start_[k], column_of_.begin() + row_start_[k + 1], s0));
+      for (int t = row_start_[k]; t < row_start_[k + 1]; ++t)
+        if (solved(column_of_[t])) columns.push_back(column_of_[t]);
       auto put = [&](int r, const double* a) {  // column-major A_rk into lane j of X_r
         for (int row = 0; row < 3; ++row)
           for (int c = 0; c < 3; ++c) X[static_cast<std::size_t>(kBlock) * r + kWidth * row + 4 * j + c] = a[row + 3 * c];
@@ -279,8 +429,9 @@ void BlockCholesky::factorise_separator_rows(const double* values, int s0) {
       std::memcpy(l1, &w1, sizeof w1);
       std::memcpy(l2, &w2, sizeof w2);
       for (int j = 0; j < lanes; ++j) {
-        const int k = first + j;
-        if (next[j] == row_start_[k + 1] || column_of_[next[j]] != i) continue;
+        const int end = row_start_[k_of[j] + 1];
+        while (next[j] < end && column_of_[next[j]] < i) ++next[j];  // past the columns not solved here
+        if (next[j] == end || column_of_[next[j]] != i) continue;
         double* lki = lower_.data() + 9 * static_cast<std::size_t>(row_position_[next[j]++]);
         for (int c = 0; c < 3; ++c) lki[3 * c] = l0[4 * j + c], lki[3 * c + 1] = l1[4 * j + c], lki[3 * c + 2] = l2[4 * j + c];
       }
@@ -295,17 +446,29 @@ void BlockCholesky::factorise_separator_rows(const double* values, int s0) {
       }
       std::fill(xi, xi + kBlock, 0.0);
     }
-    for (int j = 0; j < lanes; ++j) {
-      const int k = first + j;
-      double* s = schur_.data() + ld * 3 * static_cast<std::size_t>(k - s0);
-      for (int r = s0; r <= k; ++r) {
-        const double* xr = X + static_cast<std::size_t>(kBlock) * r;
-        for (int b = 0; b < 3; ++b)
-          for (int a = 0; a < 3; ++a) s[ld * b + 3 * (r - s0) + a] = xr[kWidth * a + 4 * j + b];
-      }
-    }
-    std::fill(X + static_cast<std::size_t>(kBlock) * s0, X + static_cast<std::size_t>(kBlock) * (last + 1), 0.0);
+    for (int j = 0; j < lanes; ++j) done(j, k_of[j], static_cast<const double*>(X));
+    clear(k_of, lanes, last, columns, X);
   }
+}
+
+void BlockCholesky::factorise_separator_rows(const double* values, int s0) {
+  constexpr int kWidth = 4 * kLanes, kBlock = 3 * kWidth;
+  std::vector<int> rows(n_ - s0);
+  for (int k = s0; k < n_; ++k) rows[k - s0] = k;
+  const std::size_t ld = 3 * static_cast<std::size_t>(n_ - s0);
+  auto interior = [s0](int i) { return i < s0; };
+  auto into_schur = [&](int lane, int k, const double* X) {  // blocks (r, k), r ≤ k: the upper triangle
+    double* s = schur_.data() + ld * 3 * static_cast<std::size_t>(k - s0);
+    for (int r = s0; r <= k; ++r) {
+      const double* xr = X + static_cast<std::size_t>(kBlock) * r;
+      for (int b = 0; b < 3; ++b)
+        for (int a = 0; a < 3; ++a) s[ld * b + 3 * (r - s0) + a] = xr[kWidth * a + 4 * lane + b];
+    }
+  };
+  auto clear = [s0](const int*, int, int last, const std::vector<int>&, double* X) {
+    std::fill(X + static_cast<std::size_t>(kBlock) * s0, X + static_cast<std::size_t>(kBlock) * (last + 1), 0.0);
+  };
+  eliminate_independent_rows<kLanes>(values, rows, interior, into_schur, clear);
 }
 
 // One column, scalar.

@@ -2,8 +2,8 @@
 // its symbolic factorisation predicts exactly the fill of a dense elimination, its solve equals
 // a dense Cholesky solve to round-off, several columns in one pass equal single solves, the
 // two-column product equals the dense one, a matrix that is not positive definite names its
-// pivot row, with a separator it leaves the separator's Schur complement, a dense root (the
-// top of the elimination tree factorised by LAPACK) gives the same factor, and as a PETSc
+// pivot row, with a separator it leaves the separator's Schur complement, supernodes (dense
+// panels factorised by LAPACK and BLAS) give the same factor, and as a PETSc
 // preconditioner it
 // solves an SBAIJ matrix, refactorises a changed pattern when told, and fails KSP cleanly; with
 // a lagged factor the resistance solver's lockstep CG for two systems gives the iterates of two
@@ -117,24 +117,29 @@ TEST(BlockCholesky, WithASeparatorLeavesItsSchurComplementAndSolvesInTwoHalves) 
   for (unsigned seed : {4u, 5u}) {
     const BlockMatrix m = random_matrix(40, 90, seed);
     const int interior = 31, s = 3 * (m.n - interior), i = 3 * interior;
+    for (const int supernode : {0, 3}) {  // the interior by blocks, or in supernodes
     BlockCholesky f;
-    f.analyse(m.n, m.ia.data(), m.ja.data(), interior);
+    f.analyse(m.n, m.ia.data(), m.ja.data(), interior, supernode, 3);
     EXPECT_EQ(f.interior(), interior);
+    if (supernode > 0) {
+      EXPECT_GE(f.supernodes(), 1) << "seed " << seed;
+    }
     ASSERT_EQ(f.factorise(m.values.data()), -1);
     const Eigen::MatrixXd A_II = m.dense.topLeftCorner(i, i), A_IS = m.dense.topRightCorner(i, s);
     const Eigen::MatrixXd schur = m.dense.bottomRightCorner(s, s) - A_IS.transpose() * A_II.llt().solve(A_IS);
     const Eigen::Map<const Eigen::MatrixXd> computed(f.separator_schur().data(), s, s);
     const Eigen::MatrixXd upper = computed.triangularView<Eigen::Upper>();
     const Eigen::MatrixXd expected = schur.triangularView<Eigen::Upper>();
-    EXPECT_LT((upper - expected).norm(), 1e-12 * expected.norm()) << "seed " << seed;
+    EXPECT_LT((upper - expected).norm(), 1e-12 * expected.norm()) << "seed " << seed << ", supernodes from " << supernode;
     const Eigen::VectorXd b = right_hand_side(3 * m.n, seed);
     Eigen::VectorXd x = b;
     f.forward(x.data(), 1);
     x.tail(s) = schur.llt().solve(Eigen::VectorXd(x.tail(s)));
     f.backward(x.data(), 1);
     const Eigen::VectorXd exact = m.dense.llt().solve(b);
-    EXPECT_LT((x - exact).norm(), 1e-12 * exact.norm()) << "seed " << seed;
+    EXPECT_LT((x - exact).norm(), 1e-12 * exact.norm()) << "seed " << seed << ", supernodes from " << supernode;
     EXPECT_THROW(f.solve(x.data(), 1), SolveError);  // a whole solve needs the separator's
+    }
   }
 }
 
@@ -229,47 +234,61 @@ TEST(BlockCholesky, AMatrixThatIsNotPositiveDefiniteNamesItsPivotRow) {
   EXPECT_LT((m.dense * x - b).norm(), 1e-13 * b.norm());
 }
 
-// The top chain of the elimination tree (a nested dissection's last separator) is factorised
-// densely by LAPACK when it has at least `dense_root` rows (default kDenseRoot): the factor has
-// the same pattern, the solves agree with the block elimination's to round-off, and a pivot
-// that fails inside the root names the same row.
-TEST(BlockCholesky, ADenseRootGivesTheFactorOfTheBlockElimination) {
+// Supernodes (chains of the elimination tree and the rows above them, factorised as dense
+// panels by LAPACK/BLAS, here from chains of 4 rows when the longest has 4): the factor has the
+// same pattern, the solves agree with the block elimination's to round-off, a failing pivot
+// names the same row inside a supernode, at its top and among the rows eliminated by blocks,
+// and a NaN leaves nothing behind in the panels for the next factorisation.
+TEST(BlockCholesky, SupernodesGiveTheFactorOfTheBlockElimination) {
   for (unsigned seed : {1u, 2u, 4u}) {
     BlockMatrix m = random_matrix(60, 80, seed);
-    BlockCholesky blocks, dense;
+    BlockCholesky blocks, panels;
     blocks.analyse(m.n, m.ia.data(), m.ja.data(), -1, 0);
-    dense.analyse(m.n, m.ia.data(), m.ja.data(), -1, 4);
-    EXPECT_EQ(dense.factor_blocks(), blocks.factor_blocks());
-    EXPECT_EQ(dense.interior(), m.n);
-    EXPECT_GE(dense.dense_root(), 4) << "seed " << seed;
-    EXPECT_LT(dense.dense_root(), m.n) << "seed " << seed;
-    std::printf("[measured] seed %u: dense root of %d of %d block rows\n", seed, dense.dense_root(), m.n);
-    EXPECT_EQ(blocks.dense_root(), 0);
+    panels.analyse(m.n, m.ia.data(), m.ja.data(), -1, 4, 4);
+    EXPECT_EQ(panels.factor_blocks(), blocks.factor_blocks());
+    EXPECT_EQ(blocks.supernodes(), 0);
+    EXPECT_GE(panels.supernodes(), 2) << "seed " << seed;
+    EXPECT_LT(panels.supernode_rows(), m.n - 10) << "seed " << seed;  // rows eliminated by blocks too
+    std::printf("[measured] seed %u: %d supernodes, %d of %d block rows\n", seed, panels.supernodes(),
+                panels.supernode_rows(), m.n);
     ASSERT_EQ(blocks.factorise(m.values.data()), -1);
-    ASSERT_EQ(dense.factorise(m.values.data()), -1);
+    ASSERT_EQ(panels.factorise(m.values.data()), -1);
     const Eigen::VectorXd b = right_hand_side(3 * m.n, seed);
-    Eigen::VectorXd x = b, y = b;
-    blocks.solve(x.data(), 1);
-    dense.solve(y.data(), 1);
-    EXPECT_LT((x - y).norm(), 1e-12 * x.norm()) << "seed " << seed;
-    EXPECT_LT((m.dense * y - b).norm(), 1e-13 * b.norm()) << "seed " << seed;
-    // Each block row of the root loses its rotational drag in turn: both name it.
-    const int last = m.n - 1;
-    m.values[9 * m.ia[last] + 8] -= 1e3;
-    EXPECT_EQ(blocks.factorise(m.values.data()), last);
-    EXPECT_EQ(dense.factorise(m.values.data()), last);
-    EXPECT_EQ(dense.failure(), blocks.failure());
-    m.values[9 * m.ia[last] + 8] += 1e3;
-    ASSERT_EQ(dense.factorise(m.values.data()), -1);
-    y = b;
-    dense.solve(y.data(), 1);
-    EXPECT_LT((m.dense * y - b).norm(), 1e-13 * b.norm()) << "seed " << seed << ", after a failure";
+    auto check_solve = [&](const char* when) {
+      Eigen::VectorXd x = b, y = b;
+      blocks.solve(x.data(), 1);
+      panels.solve(y.data(), 1);
+      EXPECT_LT((x - y).norm(), 1e-12 * x.norm()) << "seed " << seed << when;
+      EXPECT_LT((m.dense * y - b).norm(), 1e-13 * b.norm()) << "seed " << seed << when;
+    };
+    check_solve("");
+    // A row's rotational drag made negative, in turn: the last row (the top supernode), a row
+    // in the middle (in a supernode or not) and the first.
+    for (const int row : {m.n - 1, m.n / 2, 0}) {
+      double& drag = m.values[9 * m.ia[row] + 8];
+      drag -= 1e3;
+      EXPECT_EQ(blocks.factorise(m.values.data()), row);
+      EXPECT_EQ(panels.factorise(m.values.data()), row) << "seed " << seed;
+      EXPECT_EQ(panels.failure(), blocks.failure());
+      drag += 1e3;
+    }
+    ASSERT_EQ(panels.factorise(m.values.data()), -1);
+    check_solve(", after failures");
+    double& drag = m.values[9 * m.ia[m.n - 1] + 4];  // in the top supernode
+    const double kept = drag;
+    drag = std::nan("");
+    EXPECT_EQ(blocks.factorise(m.values.data()), m.n - 1);
+    EXPECT_EQ(panels.factorise(m.values.data()), m.n - 1) << "seed " << seed;  // LAPACK's potrf passes a NaN
+    drag = kept;
+    ASSERT_EQ(blocks.factorise(m.values.data()), -1);
+    ASSERT_EQ(panels.factorise(m.values.data()), -1);
+    check_solve(", after a NaN");
   }
 }
 
-// Timing only (run with --gtest_also_run_disabled_tests): a 200 × 200 lattice with diagonal
-// bonds in nested-dissection order, factorised with and without the dense root, alternately.
-TEST(BlockCholesky, DISABLED_DenseRootTiming) {
+// Timing only (run with --gtest_also_run_disabled_tests): square lattices (side 100, 200, 320) with diagonal
+// bonds in nested-dissection order, factorised by blocks and with the default supernodes, alternately.
+TEST(BlockCholesky, DISABLED_SupernodeTiming) {
   for (const int side : {100, 200, 320}) {
   const int n = side * side;
   std::vector<PairIndex> bonds;
@@ -295,18 +314,18 @@ TEST(BlockCholesky, DISABLED_DenseRootTiming) {
     }
     ia.push_back(static_cast<PetscInt>(ja.size()));
   }
-  BlockCholesky blocks, dense;
+  BlockCholesky blocks, panels;
   blocks.analyse(n, ia.data(), ja.data(), -1, 0);
-  dense.analyse(n, ia.data(), ja.data(), -1, 48);
+  panels.analyse(n, ia.data(), ja.data());
   double best[2] = {1e9, 1e9};
   for (int rep = 0; rep < 6; ++rep)
     for (int k = 0; k < 2; ++k) {
       const auto t0 = std::chrono::steady_clock::now();
-      ASSERT_EQ((k ? dense : blocks).factorise(values.data()), -1);
+      ASSERT_EQ((k ? panels : blocks).factorise(values.data()), -1);
       best[k] = std::min(best[k], std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }
-  std::printf("[ timing   ] %d-block lattice: factorisation %.1f ms by blocks, %.1f ms with the dense root (%d rows)\n",
-              n, 1e3 * best[0], 1e3 * best[1], dense.dense_root());
+  std::printf("[ timing   ] %d-block lattice: factorisation %.1f ms by blocks, %.1f ms with %d supernodes (%d rows)\n",
+              n, 1e3 * best[0], 1e3 * best[1], panels.supernodes(), panels.supernode_rows());
   }
 }
 
