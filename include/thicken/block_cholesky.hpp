@@ -76,6 +76,7 @@ class BlockCholesky {
   std::vector<Supernode> supernodes_;
   std::vector<int> supernode_of_;  // block row → its supernode, −1 for a row eliminated by blocks
   std::vector<int> panel_rows_;    // the supernodes' rows, ascending
+  std::vector<int> coupled_rows_;  // those and a separator's: the rows reduced by the other columns first
   std::vector<double> panels_, update_;
   std::vector<int> relative_;      // scratch: the rows of an update in the target panel
   // Upper triangle of A by columns: for block column k the rows r < k at upper_rows_ and the
@@ -103,8 +104,11 @@ class BlockCholesky {
   template <int Lanes, class Solved, class Done, class Clear>
   void eliminate_independent_rows(const double* values, const std::vector<int>& rows, Solved solved, Done done,
                                   Clear clear);
-  // The separator rows from s0 on: their interior columns, and their Schur complement into schur_.
-  void factorise_separator_rows(const double* values, int s0);
+  // Without supernodes, the separator's rows: their interior columns, and their Schur
+  // complement into schur_.
+  void factorise_separator_rows(const double* values);
+  template <int Lanes>
+  void store_schur_column(int lane, int k, const double* X);
   void sweep(double* x, int columns, bool forward, bool backward) const;
   void solve_column(double* __restrict x, bool forward, bool backward) const;
   template <int M>

@@ -116,7 +116,7 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int i
   work_.assign(12 * static_cast<std::size_t>(n), 0.0);
   const std::size_t separator = 3 * static_cast<std::size_t>(n - m);
   schur_.assign(separator * separator, 0.0);
-  const int lanes = separator > 0 ? kLanes : supernodes_.empty() ? 0 : kCoupled;
+  const int lanes = !supernodes_.empty() ? kCoupled : separator > 0 ? kLanes : 0;
   lanes_.assign(12 * static_cast<std::size_t>(lanes) * n, 0.0);
   m_ = m;
   n_ = n;
@@ -129,8 +129,10 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int i
 // same rows below the supernode (struct(L_*j) = {j + 1} ∪ struct(L_*,j+1), Davis §4.1): their
 // panels hold exactly the blocks of L, with no zeros.
 void BlockCholesky::find_supernodes(const std::vector<int>& parent, int m, int threshold, int root) {
+  const int n = static_cast<int>(parent.size());
   supernodes_.clear();
   panel_rows_.clear();
+  coupled_rows_.clear();
   supernode_of_.assign(m, -1);
   auto linked = [&](int j) { return parent[j] == j + 1 && j + 1 < m; };
   std::vector<char> in_panels(m, 0);
@@ -145,11 +147,7 @@ void BlockCholesky::find_supernodes(const std::vector<int>& parent, int m, int t
   if (threshold <= 0 || longest < root) return;
   for (int j = 0; j < m; ++j)
     if (in_panels[j] && parent[j] >= 0 && parent[j] < m) in_panels[parent[j]] = 1;
-  auto rows_below = [&](int j) {  // of column j of L, among the interior rows
-    int count = 0;
-    for (int q = column_start_[j]; q < column_start_[j + 1] && row_[q] < m; ++q) ++count;
-    return count;
-  };
+  auto rows_below = [&](int j) { return column_start_[j + 1] - column_start_[j]; };  // of column j of L
   std::size_t panel = 0, largest_update = 0;
   for (int first = 0; first < m;) {
     if (!in_panels[first]) {
@@ -164,7 +162,7 @@ void BlockCholesky::find_supernodes(const std::vector<int>& parent, int m, int t
       if (next != below - 1) break;
       below = next;
     }
-    for (int q = column_start_[s.end - 1]; q < column_start_[s.end] && row_[q] < m; ++q) s.below.push_back(row_[q]);
+    s.below.assign(row_.begin() + column_start_[s.end - 1], row_.begin() + column_start_[s.end]);  // separator rows last
     s.panel = panel;
     panel += static_cast<std::size_t>(s.rows()) * s.columns();
     for (int r = s.first; r < s.end; ++r) {
@@ -178,7 +176,9 @@ void BlockCholesky::find_supernodes(const std::vector<int>& parent, int m, int t
   }
   panels_.assign(panel, 0.0);  // each factorisation writes them whole (fundamental supernodes)
   update_.assign(largest_update, 0.0);
-  relative_.resize(m);
+  relative_.resize(3 * static_cast<std::size_t>(n));
+  coupled_rows_ = panel_rows_;  // and a separator's rows, which need the interior's columns only
+  for (int k = m; k < n; ++k) coupled_rows_.push_back(k);
 }
 
 int BlockCholesky::Supernode::position(int r) const {
@@ -253,18 +253,16 @@ int BlockCholesky::factorise_rows(const double* values) {
     }
     store_inverse(diagonal_inverse_.data() + 9 * k, l00, l10, l20, l11, l21, l22);
   }
-  if (!supernodes_.empty()) {
-    const int failed = factorise_supernodes(values);
-    if (failed >= 0) return failed;
-  }
-  if (m_ < n_) factorise_separator_rows(values, m_);
+  if (!supernodes_.empty()) return factorise_supernodes(values);
+  if (m_ < n_) factorise_separator_rows(values);
   return -1;
 }
 
 int BlockCholesky::factorise_supernodes(const double* values) {
-  // 1. The supernodes' rows in their columns eliminated by blocks, and their Schur complement
-  //    A_BB − L_BS L_BSᵀ (B the supernodes' rows, S the others) into the panels: block (k, r)
-  //    of row k, for its columns r in supernodes and r = k.
+  // 1. The supernodes' rows and a separator's in their columns eliminated by blocks, and their
+  //    Schur complement A_BB − L_BS L_BSᵀ (B these rows, S the others) into the panels, block
+  //    (k, r) of row k for its columns r in supernodes and r = k, and into the separator's
+  //    Schur complement, blocks (r, k) of its rows r ≤ k.
   constexpr int kWidth = 4 * kCoupled, kBlock = 3 * kWidth;
   auto by_blocks = [this](int i) { return supernode_of_[i] < 0; };
   auto into_panels = [this](int lane, int k, const double* X) {
@@ -283,7 +281,8 @@ int BlockCholesky::factorise_supernodes(const double* values) {
     };
     for (int t = row_start_[k]; t < row_start_[k + 1]; ++t)
       if (supernode_of_[column_of_[t]] >= 0) put(column_of_[t]);
-    put(k);
+    if (k < m_) put(k);
+    else store_schur_column<kCoupled>(lane, k, X);
   };
   // The rows written: those of the columns used, up to the last row, and the rows' own blocks of A.
   auto clear = [this](const int* rows, int lanes, int last, const std::vector<int>& columns, double* X) {
@@ -295,7 +294,7 @@ int BlockCholesky::factorise_supernodes(const double* values) {
       zero(rows[j]);
     }
   };
-  eliminate_independent_rows<kCoupled>(values, panel_rows_, by_blocks, into_panels, clear);
+  eliminate_independent_rows<kCoupled>(values, coupled_rows_, by_blocks, into_panels, clear);
   // 2. Each supernode J in turn, its panel F = [F_JJ; F_PJ] stored by rows (so the column-major
   //    U = Fᵀ for LAPACK): F_JJ = L_JJ L_JJᵀ (potrf), L_PJ = F_PJ L_JJ⁻ᵀ (trsm), and the update
   //    L_PJ L_PJᵀ subtracted from the panels of the supernodes above, one supernode A at a time:
@@ -320,6 +319,20 @@ int BlockCholesky::factorise_supernodes(const double* values) {
     BLAStrsm_("L", "U", "T", "N", &w, &below, &one, U, &w, UP, &w);
     const int rows = static_cast<int>(s.below.size());
     for (int i = 0; i < rows;) {
+      if (s.below[i] >= m_) {  // the separator's rows, the last: Ŝ −= L_SJ L_SJᵀ, its upper triangle
+        const PetscBLASInt q = 3 * (rows - i);
+        const double* Ui = UP + static_cast<std::size_t>(w) * 3 * i;
+        BLASsyrk_("U", "T", &q, &w, &one, Ui, &w, &zero, update_.data(), &q);
+        const std::size_t ld = 3 * static_cast<std::size_t>(n_ - m_);
+        for (int t = i; t < rows; ++t)  // Ŝ's unknown of the update's x = 3 (t − i) + a
+          for (int a = 0; a < 3; ++a) relative_[3 * (t - i) + a] = 3 * (s.below[t] - m_) + a;
+        for (int y = 0; y < q; ++y) {
+          double* column = schur_.data() + ld * relative_[y];
+          const double* u = update_.data() + static_cast<std::size_t>(q) * y;
+          for (int x = 0; x <= y; ++x) column[relative_[x]] -= u[x];
+        }
+        break;
+      }
       const Supernode& a = supernodes_[supernode_of_[s.below[i]]];
       int end = i;
       while (end < rows && s.below[end] < a.end) ++end;
@@ -361,7 +374,7 @@ int BlockCholesky::factorise_supernodes(const double* values) {
       auto L = [&](int row, int b) { return U[d + b + w * row]; };  // L(row, d + b)
       store_inverse(diagonal_inverse_.data() + 9 * j, L(d, 0), L(d + 1, 0), L(d + 2, 0), L(d + 1, 1), L(d + 2, 1),
                     L(d + 2, 2));
-      for (int q = column_start_[j], p = 0; q < column_start_[j + 1] && row_[q] < m_; ++q) {
+      for (int q = column_start_[j], p = 0; q < column_start_[j + 1]; ++q) {
         const int row = row_[q];
         int position = row - s.first;
         if (row >= s.end) {
@@ -451,20 +464,27 @@ void BlockCholesky::eliminate_independent_rows(const double* values, const std::
   }
 }
 
-void BlockCholesky::factorise_separator_rows(const double* values, int s0) {
+// Blocks (r, k) for the separator's rows r ≤ k (the upper triangle of its Schur complement's
+// block column k) from lane `lane` of X.
+template <int Lanes>
+void BlockCholesky::store_schur_column(int lane, int k, const double* X) {
+  constexpr int kWidth = 4 * Lanes, kBlock = 3 * kWidth;
+  const std::size_t ld = 3 * static_cast<std::size_t>(n_ - m_);
+  double* s = schur_.data() + ld * 3 * static_cast<std::size_t>(k - m_);
+  for (int r = m_; r <= k; ++r) {
+    const double* xr = X + static_cast<std::size_t>(kBlock) * r;
+    for (int b = 0; b < 3; ++b)
+      for (int a = 0; a < 3; ++a) s[ld * b + 3 * (r - m_) + a] = xr[kWidth * a + 4 * lane + b];
+  }
+}
+
+void BlockCholesky::factorise_separator_rows(const double* values) {
   constexpr int kWidth = 4 * kLanes, kBlock = 3 * kWidth;
+  const int s0 = m_;
   std::vector<int> rows(n_ - s0);
   for (int k = s0; k < n_; ++k) rows[k - s0] = k;
-  const std::size_t ld = 3 * static_cast<std::size_t>(n_ - s0);
   auto interior = [s0](int i) { return i < s0; };
-  auto into_schur = [&](int lane, int k, const double* X) {  // blocks (r, k), r ≤ k: the upper triangle
-    double* s = schur_.data() + ld * 3 * static_cast<std::size_t>(k - s0);
-    for (int r = s0; r <= k; ++r) {
-      const double* xr = X + static_cast<std::size_t>(kBlock) * r;
-      for (int b = 0; b < 3; ++b)
-        for (int a = 0; a < 3; ++a) s[ld * b + 3 * (r - s0) + a] = xr[kWidth * a + 4 * lane + b];
-    }
-  };
+  auto into_schur = [this](int lane, int k, const double* X) { store_schur_column<kLanes>(lane, k, X); };
   auto clear = [s0](const int*, int, int last, const std::vector<int>&, double* X) {
     std::fill(X + static_cast<std::size_t>(kBlock) * s0, X + static_cast<std::size_t>(kBlock) * (last + 1), 0.0);
   };
