@@ -2,8 +2,9 @@
 // (R_FU on one rank: a particle's two velocities and its angular velocity), in the matrix's
 // own order, which thicken makes a nested dissection of the pair graph. The numeric
 // factorisation is up-looking, one block row of L at a time (T. A. Davis, Direct Methods for
-// Sparse Linear Systems, SIAM 2006, §4.7, on blocks); the symbolic one (elimination tree, the
-// pattern of every row of L) runs once per nonzero pattern. Its triangular solves take several
+// Sparse Linear Systems, SIAM 2006, §4.7, on blocks), except at the top of a large dissection,
+// whose separators are factorised as dense supernodes by LAPACK and BLAS; the symbolic one
+// (elimination tree, the pattern of every row of L) runs once per nonzero pattern. Its triangular solves take several
 // right-hand sides in one pass, each block of L loaded once for all of them (two columns cost
 // about 1.1× one), which the lockstep CG of the resistance solver uses.
 #pragma once
