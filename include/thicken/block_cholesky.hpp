@@ -2,10 +2,10 @@
 // (R_FU on one rank: a particle's two velocities and its angular velocity), in the matrix's
 // own order, which thicken makes a nested dissection of the pair graph. The numeric
 // factorisation is up-looking, one block row of L at a time (T. A. Davis, Direct Methods for
-// Sparse Linear Systems, SIAM 2006, §4.7, on blocks), except at the top of a large dissection,
-// whose separators are factorised as dense supernodes by LAPACK and BLAS; the symbolic one
-// (elimination tree, the pattern of every row of L) runs once per nonzero pattern. Its triangular solves take several
-// right-hand sides in one pass, each block of L loaded once for all of them (two columns cost
+// Sparse Linear Systems, SIAM 2006, §4.7, on blocks), except at the top of a large
+// dissection, whose separators are factorised as dense supernodes by LAPACK and BLAS; the
+// symbolic one (elimination tree, the pattern of every row of L) runs once per nonzero
+// pattern. Its triangular solves take several right-hand sides in one pass, each block of L loaded once for all of them (two columns cost
 // about 1.1× one), which the lockstep CG of the resistance solver uses.
 #pragma once
 #include <petscksp.h>
@@ -23,16 +23,16 @@ class BlockCholesky {
   // rows 0, …, m − 1 only and leaves the Schur complement A_SS − A_SI A_II⁻¹ A_IS of the
   // separator in separator_schur(), and a solve is forward(), the separator's own solve, then
   // backward() (SubdomainCholesky, across ranks).
-  // Supernodes: when the interior's longest chain of the elimination tree (parent(j) = j + 1,
-  // the nested dissection's top separator) has at least supernodal_root block rows, the chains
-  // with at least `supernode` block rows (0: never) and every interior row above them are
-  // factorised as dense panels by LAPACK and BLAS (potrf, trsm, syrk, gemm); the result is
-  // written into L's blocks, so this is invisible to the caller.
-  void analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior = -1, int supernode = kSupernode,
-               int supernodal_root = kSupernodalRoot);
+  void analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior = -1);
+  // Supernodes (for the next analyse): when the interior's longest chain of the elimination
+  // tree (parent(j) = j + 1, the nested dissection's top separator) has at least `root` block
+  // rows (0: never), the chains of at least `chain` block rows and every interior row above
+  // them are factorised as dense panels by LAPACK and BLAS (potrf, trsm, syrk, gemm); the
+  // result is written into L's blocks, so this is invisible to the caller.
+  void set_supernodes(int chain, int root) { supernode_chain_ = chain, supernodal_root_ = root; }
   // At N = 10⁴ (top separator under 300 rows) the block elimination was faster, from 4·10⁴ on
   // the supernodes; 32 rows and 48 were alike at 10⁵, 16 and 64 slower (docs/performance.md).
-  static constexpr int kSupernode = 32, kSupernodalRoot = 300;
+  static constexpr int kSupernodeChain = 32, kSupernodalRoot = 300;
   bool analysed() const { return n_ >= 0; }
   void forget_pattern() { n_ = -1; }
   // Numeric factorisation from the stored blocks' values, 9 per block in the order of ja, each
@@ -63,9 +63,11 @@ class BlockCholesky {
  private:
   int n_ = -1;
   int m_ = -1;  // interior block rows: n_ unless there is a separator
+  int supernode_chain_ = kSupernodeChain, supernodal_root_ = kSupernodalRoot;
   // A supernode: the block rows [first, end), a chain of the elimination tree, whose columns
-  // of L have the rows below (its interior ancestors, ascending) besides their own; its panel
-  // holds those columns densely, column-major, at panels_[panel], rows() × columns() unknowns.
+  // of L have the rows below (its ancestors, ascending, a separator's last) besides their own;
+  // its panel holds those columns densely at panels_[panel], rows() × columns() unknowns,
+  // stored by rows (factorise_supernodes).
   struct Supernode {
     int first = 0, end = 0;
     std::vector<int> below;
@@ -79,7 +81,7 @@ class BlockCholesky {
   std::vector<int> panel_rows_;    // the supernodes' rows, ascending
   std::vector<int> coupled_rows_;  // those and a separator's: the rows reduced by the other columns first
   std::vector<double> panels_, update_;
-  std::vector<int> relative_;      // scratch: the rows of an update in the target panel
+  std::vector<int> relative_;      // scratch: where an update's rows go (a panel's rows, Ŝ's unknowns)
   // Upper triangle of A by columns: for block column k the rows r < k at upper_rows_ and the
   // value slots at upper_slots_ (from upper_start_[k]); diagonal_slot_[k] is the slot of A_kk.
   std::vector<int> upper_start_, upper_rows_, upper_slots_, diagonal_slot_;
@@ -97,7 +99,7 @@ class BlockCholesky {
   mutable std::vector<double> columns_;   // right-hand sides interleaved unknown by unknown
   std::string failure_;
   int factorise_rows(const double* values);
-  void find_supernodes(const std::vector<int>& parent, int m, int threshold, int root);
+  void find_supernodes(const std::vector<int>& parent, int m);
   int factorise_supernodes(const double* values);
   // Block rows (ascending) that need only the columns i with solved(i), Lanes at a time: their
   // entries of L in those columns, and for each row its scattered Schur complement, handed to

@@ -38,6 +38,9 @@ class SubdomainCholesky {
   const std::string& failure() const { return failure_; }
   int separator_unknowns() const { return 3 * separator_; }  // of the whole separator, after factor()
   int interior_blocks() const { return interior_; }          // this rank's interior particles
+  // The interior's supernodes (BlockCholesky::set_supernodes), for the next analysis.
+  void set_supernodes(int chain, int root) { local_.set_supernodes(chain, root); }
+  int supernodes() const { return local_.supernodes(); }  // this rank's, after factor()
 
  private:
   MPI_Comm comm_;

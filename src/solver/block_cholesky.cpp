@@ -41,8 +41,7 @@ std::string pivot_failure(int k, int n) {
 
 BlockCholesky::BlockCholesky() { events(); }
 
-void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior, int supernode,
-                            int supernodal_root) {
+void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior) {
   n_ = -1;
   const int m = interior < 0 || interior > n ? n : interior;
   // The upper triangle by columns (rows ascending within each).
@@ -110,7 +109,7 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int i
       row_position_[t] = q;
     }
   column_of_ = std::move(row_column);
-  find_supernodes(parent, m, supernode, supernodal_root);
+  find_supernodes(parent, m);
   lower_.assign(9 * row_.size(), 0.0);
   diagonal_inverse_.assign(9 * static_cast<std::size_t>(n), 0.0);
   work_.assign(12 * static_cast<std::size_t>(n), 0.0);
@@ -123,12 +122,13 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int i
 }
 
 // Supernodes, for a factorisation large enough that dense kernels pay (its longest chain in the
-// interior's elimination tree, the nested dissection's top separator, has at least `root`
-// rows): the chains with at least `threshold` rows, and all the interior rows
+// interior's elimination tree, the nested dissection's top separator, has supernodal_root_
+// rows): the chains with at least supernode_chain_ rows, and all the interior rows
 // above them (closed towards the root), cut into fundamental supernodes, whose columns have the
 // same rows below the supernode (struct(L_*j) = {j + 1} ∪ struct(L_*,j+1), Davis §4.1): their
 // panels hold exactly the blocks of L, with no zeros.
-void BlockCholesky::find_supernodes(const std::vector<int>& parent, int m, int threshold, int root) {
+void BlockCholesky::find_supernodes(const std::vector<int>& parent, int m) {
+  const int threshold = supernode_chain_;
   const int n = static_cast<int>(parent.size());
   supernodes_.clear();
   panel_rows_.clear();
@@ -144,7 +144,7 @@ void BlockCholesky::find_supernodes(const std::vector<int>& parent, int m, int t
     if (threshold > 0 && end - j >= threshold) std::fill(in_panels.begin() + j, in_panels.begin() + end, 1);
     j = end;
   }
-  if (threshold <= 0 || longest < root) return;
+  if (threshold <= 0 || supernodal_root_ <= 0 || longest < supernodal_root_) return;
   for (int j = 0; j < m; ++j)
     if (in_panels[j] && parent[j] >= 0 && parent[j] < m) in_panels[parent[j]] = 1;
   auto rows_below = [&](int j) { return column_start_[j + 1] - column_start_[j]; };  // of column j of L

@@ -84,10 +84,19 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   check(PetscOptionsGetString(nullptr, nullptr, "-mat_type", mat_type, sizeof mat_type, &type_given),
         "PetscOptionsGetString");
   const bool sbaij = !type_given || std::strcmp(mat_type, MATSBAIJ) == 0 || std::strcmp(mat_type, MATSEQSBAIJ) == 0;
+  // The block Cholesky's supernodes, from a top separator of -pc_supernode_rows block rows.
+  PetscInt supernode_rows = BlockCholesky::kSupernodalRoot;
+  check(PetscOptionsGetInt(nullptr, nullptr, "-pc_supernode_rows", &supernode_rows, nullptr), "PetscOptionsGetInt");
+  if (supernode_rows < 0)
+    throw SolveError("option -pc_supernode_rows: " + std::to_string(supernode_rows) +
+                     " is outside the allowed range [0, inf) (block rows of the top separator from which the block "
+                     "Cholesky uses supernodes; 0: never)");
+  const int chain = BlockCholesky::kSupernodeChain, root = static_cast<int>(supernode_rows);
   if (!pc_given && !package_given) {
     if (size == 1) {
       if (sbaij && !ordering_given) {
         block_ = std::make_unique<BlockCholesky>();
+        block_->set_supernodes(chain, root);
         use_block_cholesky(pc, block_.get());
       }
     } else if (sbaij) {
@@ -100,6 +109,7 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
                          " is outside the allowed range [0, inf) (unknowns of the separator; 0: always MUMPS)");
       max_separator_ = max_separator;
       subdomain_ = std::make_unique<SubdomainCholesky>(comm_);
+      subdomain_->set_supernodes(chain, root);
       use_subdomain_cholesky(pc, subdomain_.get());
       if (mumps_cholesky_available()) mumps_ = std::make_unique<MumpsCholesky>(comm_);
     } else if (mumps_cholesky_available()) {

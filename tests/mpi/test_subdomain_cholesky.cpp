@@ -1,11 +1,12 @@
 // The subdomain Cholesky (solver/subdomain_cholesky.cpp), under mpiexec -n 1, 2 and 4: each
 // rank's interior by the block Cholesky, the separator (particles coupled to a lower rank)
 // dense on rank 0. It solves an SPD lattice to round-off and gives one rank's solution to
-// round-off on any rank count, its separator is the rows next to the lower ranks, several
-// columns equal single solves, a new pattern is analysed after forget_pattern, a matrix that is
-// not positive definite names the rank or the separator (the same text on every rank) and makes
-// KSP stop with DIVERGED_PC_FAILED, and the resistance solver uses it across ranks, switching to
-// MUMPS for a separator above its limit.
+// round-off on any rank count (with the interiors by blocks or in supernodes), its separator
+// is the rows next to the lower ranks, several columns equal single solves, a new pattern is
+// analysed after forget_pattern, a matrix that is not positive definite names the rank or the
+// separator (the same text on every rank) and makes KSP stop with DIVERGED_PC_FAILED, and the
+// resistance solver uses it across ranks, switching to MUMPS for a separator above its limit;
+// negative limits (-pc_subdomain_max_separator, -pc_supernode_rows) are refused.
 #include "thicken/mumps_cholesky.hpp"
 #include "thicken/options.hpp"
 #include "thicken/petsc_solver.hpp"
@@ -71,40 +72,46 @@ double solve_residual(SubdomainCholesky& f, Mat A, double phase, Vec* solution =
 }  // namespace
 
 TEST(SubdomainCholesky, SolvesToRoundOffAndGivesTheOneRankSolution) {
-  const int m = 20;  // 400 particles: whole lattice rows on each of 1, 2 or 4 ranks
-  Mat A = lattice(m, true);
-  SubdomainCholesky f(PETSC_COMM_WORLD);
-  ASSERT_EQ(f.factor(A), "");
-  // The separator is the first lattice row of every rank but the first (coupled to the rank
-  // below by the vertical and diagonal bonds); the rest is interior.
-  EXPECT_EQ(f.separator_unknowns(), 3 * m * (world_size() - 1));
-  EXPECT_EQ(f.interior_blocks(), m * m / world_size() - (world_rank() > 0 ? m : 0));
-  Vec x;
-  EXPECT_LT(solve_residual(f, A, 0.3, &x), 1e-12);
+  for (const bool supernodes : {false, true}) {  // each interior by blocks, or in supernodes (from chains of 4)
+    SCOPED_TRACE(supernodes ? "supernodes" : "by blocks");
+    const int m = 20;  // 400 particles: whole lattice rows on each of 1, 2 or 4 ranks
+    Mat A = lattice(m, true);
+    SubdomainCholesky f(PETSC_COMM_WORLD);
+    if (supernodes) f.set_supernodes(4, 4);
+    ASSERT_EQ(f.factor(A), "");
+    if (supernodes) EXPECT_GE(f.supernodes(), 1);
+    else EXPECT_EQ(f.supernodes(), 0);
+    // The separator is the first lattice row of every rank but the first (coupled to the rank
+    // below by the vertical and diagonal bonds); the rest is interior.
+    EXPECT_EQ(f.separator_unknowns(), 3 * m * (world_size() - 1));
+    EXPECT_EQ(f.interior_blocks(), m * m / world_size() - (world_rank() > 0 ? m : 0));
+    Vec x;
+    EXPECT_LT(solve_residual(f, A, 0.3, &x), 1e-12);
 
-  // The same system on this rank alone: the solutions agree to round-off (10⁻¹² relative).
-  Mat whole = lattice(m, true, 1.0, PETSC_COMM_SELF);
-  SubdomainCholesky one(PETSC_COMM_SELF);
-  ASSERT_EQ(one.factor(whole), "");
-  EXPECT_EQ(one.separator_unknowns(), 0);
-  Vec x1;
-  EXPECT_LT(solve_residual(one, whole, 0.3, &x1), 1e-12);
-  VecScatter to_all;
-  Vec gathered;
-  VecScatterCreateToAll(x, &to_all, &gathered);
-  VecScatterBegin(to_all, x, gathered, INSERT_VALUES, SCATTER_FORWARD);
-  VecScatterEnd(to_all, x, gathered, INSERT_VALUES, SCATTER_FORWARD);
-  VecAXPY(gathered, -1.0, x1);
-  PetscReal difference, scale;
-  VecNorm(gathered, NORM_2, &difference);
-  VecNorm(x1, NORM_2, &scale);
-  EXPECT_LT(difference, 1e-12 * scale);
-  VecScatterDestroy(&to_all);
-  VecDestroy(&gathered);
-  VecDestroy(&x);
-  VecDestroy(&x1);
-  MatDestroy(&whole);
-  MatDestroy(&A);
+    // The same system on this rank alone: the solutions agree to round-off (10⁻¹² relative).
+    Mat whole = lattice(m, true, 1.0, PETSC_COMM_SELF);
+    SubdomainCholesky one(PETSC_COMM_SELF);
+    ASSERT_EQ(one.factor(whole), "");
+    EXPECT_EQ(one.separator_unknowns(), 0);
+    Vec x1;
+    EXPECT_LT(solve_residual(one, whole, 0.3, &x1), 1e-12);
+    VecScatter to_all;
+    Vec gathered;
+    VecScatterCreateToAll(x, &to_all, &gathered);
+    VecScatterBegin(to_all, x, gathered, INSERT_VALUES, SCATTER_FORWARD);
+    VecScatterEnd(to_all, x, gathered, INSERT_VALUES, SCATTER_FORWARD);
+    VecAXPY(gathered, -1.0, x1);
+    PetscReal difference, scale;
+    VecNorm(gathered, NORM_2, &difference);
+    VecNorm(x1, NORM_2, &scale);
+    EXPECT_LT(difference, 1e-12 * scale);
+    VecScatterDestroy(&to_all);
+    VecDestroy(&gathered);
+    VecDestroy(&x);
+    VecDestroy(&x1);
+    MatDestroy(&whole);
+    MatDestroy(&A);
+  }
 }
 
 TEST(SubdomainCholesky, SeveralColumnsInOnePassEqualSingleSolves) {
@@ -214,7 +221,8 @@ TEST(SubdomainCholesky, AMatrixThatIsNotPositiveDefiniteSaysWhere) {
 }
 
 // Across ranks the resistance solver factorises by subdomains unless the separator exceeds
-// -pc_subdomain_max_separator (then MUMPS: test_mumps_cholesky); a negative limit is refused.
+// -pc_subdomain_max_separator (then MUMPS: test_mumps_cholesky); a negative limit is refused,
+// and so is a negative -pc_supernode_rows.
 TEST(SubdomainCholesky, TheResistanceSolverUsesItAcrossRanks) {
   if (world_size() > 1) {
     PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
@@ -231,6 +239,17 @@ TEST(SubdomainCholesky, TheResistanceSolverUsesItAcrossRanks) {
     }
   }
   PetscOptionsClearValue(nullptr, "-pc_subdomain_max_separator");
+  // The block Cholesky's -pc_supernode_rows, on one rank and across ranks.
+  PetscOptionsSetValue(nullptr, "-pc_supernode_rows", "-1");
+  try {
+    PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
+    ADD_FAILURE() << "a negative -pc_supernode_rows was accepted";
+  } catch (const SolveError& e) {
+    EXPECT_NE(std::string(e.what()).find("-pc_supernode_rows: -1 is outside the allowed range [0, inf)"),
+              std::string::npos)
+        << e.what();
+  }
+  PetscOptionsClearValue(nullptr, "-pc_supernode_rows");
 }
 
 // The choice is made again at every new pattern: with the limit at 3 unknowns per rank

@@ -118,27 +118,28 @@ TEST(BlockCholesky, WithASeparatorLeavesItsSchurComplementAndSolvesInTwoHalves) 
     const BlockMatrix m = random_matrix(40, 90, seed);
     const int interior = 31, s = 3 * (m.n - interior), i = 3 * interior;
     for (const int supernode : {0, 3}) {  // the interior by blocks, or in supernodes
-    BlockCholesky f;
-    f.analyse(m.n, m.ia.data(), m.ja.data(), interior, supernode, 3);
-    EXPECT_EQ(f.interior(), interior);
-    if (supernode > 0) {
-      EXPECT_GE(f.supernodes(), 1) << "seed " << seed;
-    }
-    ASSERT_EQ(f.factorise(m.values.data()), -1);
-    const Eigen::MatrixXd A_II = m.dense.topLeftCorner(i, i), A_IS = m.dense.topRightCorner(i, s);
-    const Eigen::MatrixXd schur = m.dense.bottomRightCorner(s, s) - A_IS.transpose() * A_II.llt().solve(A_IS);
-    const Eigen::Map<const Eigen::MatrixXd> computed(f.separator_schur().data(), s, s);
-    const Eigen::MatrixXd upper = computed.triangularView<Eigen::Upper>();
-    const Eigen::MatrixXd expected = schur.triangularView<Eigen::Upper>();
-    EXPECT_LT((upper - expected).norm(), 1e-12 * expected.norm()) << "seed " << seed << ", supernodes from " << supernode;
-    const Eigen::VectorXd b = right_hand_side(3 * m.n, seed);
-    Eigen::VectorXd x = b;
-    f.forward(x.data(), 1);
-    x.tail(s) = schur.llt().solve(Eigen::VectorXd(x.tail(s)));
-    f.backward(x.data(), 1);
-    const Eigen::VectorXd exact = m.dense.llt().solve(b);
-    EXPECT_LT((x - exact).norm(), 1e-12 * exact.norm()) << "seed " << seed << ", supernodes from " << supernode;
-    EXPECT_THROW(f.solve(x.data(), 1), SolveError);  // a whole solve needs the separator's
+      BlockCholesky f;
+      f.set_supernodes(supernode, 3);
+      f.analyse(m.n, m.ia.data(), m.ja.data(), interior);
+      EXPECT_EQ(f.interior(), interior);
+      if (supernode > 0) {
+        EXPECT_GE(f.supernodes(), 1) << "seed " << seed;
+      }
+      ASSERT_EQ(f.factorise(m.values.data()), -1);
+      const Eigen::MatrixXd A_II = m.dense.topLeftCorner(i, i), A_IS = m.dense.topRightCorner(i, s);
+      const Eigen::MatrixXd schur = m.dense.bottomRightCorner(s, s) - A_IS.transpose() * A_II.llt().solve(A_IS);
+      const Eigen::Map<const Eigen::MatrixXd> computed(f.separator_schur().data(), s, s);
+      const Eigen::MatrixXd upper = computed.triangularView<Eigen::Upper>();
+      const Eigen::MatrixXd expected = schur.triangularView<Eigen::Upper>();
+      EXPECT_LT((upper - expected).norm(), 1e-12 * expected.norm()) << "seed " << seed << ", supernodes from " << supernode;
+      const Eigen::VectorXd b = right_hand_side(3 * m.n, seed);
+      Eigen::VectorXd x = b;
+      f.forward(x.data(), 1);
+      x.tail(s) = schur.llt().solve(Eigen::VectorXd(x.tail(s)));
+      f.backward(x.data(), 1);
+      const Eigen::VectorXd exact = m.dense.llt().solve(b);
+      EXPECT_LT((x - exact).norm(), 1e-12 * exact.norm()) << "seed " << seed << ", supernodes from " << supernode;
+      EXPECT_THROW(f.solve(x.data(), 1), SolveError);  // a whole solve needs the separator's
     }
   }
 }
@@ -243,8 +244,10 @@ TEST(BlockCholesky, SupernodesGiveTheFactorOfTheBlockElimination) {
   for (unsigned seed : {1u, 2u, 4u}) {
     BlockMatrix m = random_matrix(60, 80, seed);
     BlockCholesky blocks, panels;
-    blocks.analyse(m.n, m.ia.data(), m.ja.data(), -1, 0);
-    panels.analyse(m.n, m.ia.data(), m.ja.data(), -1, 4, 4);
+    blocks.set_supernodes(0, 0);
+    panels.set_supernodes(4, 4);
+    blocks.analyse(m.n, m.ia.data(), m.ja.data());
+    panels.analyse(m.n, m.ia.data(), m.ja.data());
     EXPECT_EQ(panels.factor_blocks(), blocks.factor_blocks());
     EXPECT_EQ(blocks.supernodes(), 0);
     EXPECT_GE(panels.supernodes(), 2) << "seed " << seed;
@@ -286,8 +289,9 @@ TEST(BlockCholesky, SupernodesGiveTheFactorOfTheBlockElimination) {
   }
 }
 
-// Timing only (run with --gtest_also_run_disabled_tests): square lattices (side 100, 200, 320) with diagonal
-// bonds in nested-dissection order, factorised by blocks and with the default supernodes, alternately.
+// Timing only (run with --gtest_also_run_disabled_tests): square lattices (side 100, 200, 320)
+// with diagonal bonds in nested-dissection order, factorised by blocks and with the default
+// supernodes, alternately.
 TEST(BlockCholesky, DISABLED_SupernodeTiming) {
   for (const int side : {100, 200, 320}) {
   const int n = side * side;
@@ -315,7 +319,8 @@ TEST(BlockCholesky, DISABLED_SupernodeTiming) {
     ia.push_back(static_cast<PetscInt>(ja.size()));
   }
   BlockCholesky blocks, panels;
-  blocks.analyse(n, ia.data(), ja.data(), -1, 0);
+  blocks.set_supernodes(0, 0);
+  blocks.analyse(n, ia.data(), ja.data());
   panels.analyse(n, ia.data(), ja.data());
   double best[2] = {1e9, 1e9};
   for (int rep = 0; rep < 6; ++rep)
