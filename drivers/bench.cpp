@@ -52,6 +52,7 @@ struct BenchResult {
   double stage[kStageCount] = {0};  // seconds per step
   std::size_t pairs = 0, contacts = 0;
   std::string solver;  // PetscResistanceSolver::description()
+  long supernode_rows = 0, supernode_root = 0;  // all ranks' block rows in supernodes, and -pc_supernode_rows
   long separator = 0, max_separator = 0;  // across ranks: unknowns coupled to a lower rank's, and the limit
 };
 
@@ -98,6 +99,8 @@ BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bo
   r.solver = solver.description();
   r.separator = solver.separator_unknowns();
   r.max_separator = solver.max_separator_unknowns();
+  r.supernode_rows = static_cast<long>(domain.sum(double(solver.supernode_rows())));
+  r.supernode_root = solver.supernode_root_rows();
   r.contacts = static_cast<std::size_t>(domain.sum(double(dyn.begin_step(s).forces.contacts.size())));
   return r;
 }
@@ -110,6 +113,9 @@ void print_result(const Params& p, const BenchOptions& b, const BenchResult& r) 
   if (r.separator > 0)
     std::printf("  separator          %10ld unknowns (%s; -pc_subdomain_max_separator %ld)\n", r.separator,
                 r.separator > r.max_separator ? "above the limit: MUMPS" : "dense on rank 0", r.max_separator);
+  if (r.supernode_rows > 0)
+    std::printf("  supernodes         %10ld block rows of the factor in dense panels (-pc_supernode_rows %ld)\n",
+                r.supernode_rows, r.supernode_root);
   std::printf("  build              %s (%s)\n", code_build().c_str(), used_instruction_sets().c_str());
   std::printf("  time per step      %10.4f ms (CPU %.4f ms)\n", 1e3 * r.per_step, 1e3 * r.cpu_per_step);
   std::printf("  steps per strain   %10.0f\n", r.steps_per_strain);

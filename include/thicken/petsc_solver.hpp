@@ -77,6 +77,10 @@ class PetscResistanceSolver : public ResistanceSolver {
   // Cholesky (-pc_subdomain_max_separator); 0 otherwise.
   long separator_unknowns() const { return separator_unknowns_; }
   long max_separator_unknowns() const { return subdomain_ ? max_separator_ : 0; }
+  // This rank's block rows that the block Cholesky factorises in supernodes (0 with another
+  // factorisation, or below -pc_supernode_rows); supernode_root_rows() is that threshold.
+  long supernode_rows() const;
+  long supernode_root_rows() const { return supernode_root_rows_; }
 
   SolverLag lag_state() const;
   // Applied by the next begin_assembly that keeps the pattern (a new pattern refactorises
@@ -135,6 +139,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   long max_separator_ = 2500;
   std::optional<bool> distributed_is_mumps_;
   long separator_unknowns_ = 0;
+  long supernode_root_rows_ = 0;
   bool factor_cost_given_ = false;
   void choose_distributed_factor(const std::vector<PairIndex>& pattern);
   bool uses_mumps() const;  // the preconditioner in use is the MUMPS shell

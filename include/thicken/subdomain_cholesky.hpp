@@ -41,6 +41,7 @@ class SubdomainCholesky {
   // The interior's supernodes (BlockCholesky::set_supernodes), for the next analysis.
   void set_supernodes(int chain, int root) { local_.set_supernodes(chain, root); }
   int supernodes() const { return local_.supernodes(); }  // this rank's, after factor()
+  int supernode_rows() const { return local_.supernode_rows(); }
 
  private:
   MPI_Comm comm_;

@@ -92,6 +92,7 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
                      " is outside the allowed range [0, inf) (block rows of the top separator from which the block "
                      "Cholesky uses supernodes; 0: never)");
   const int chain = BlockCholesky::kSupernodeChain, root = static_cast<int>(supernode_rows);
+  supernode_root_rows_ = root;
   if (!pc_given && !package_given) {
     if (size == 1) {
       if (sbaij && !ordering_given) {
@@ -728,6 +729,12 @@ bool PetscResistanceSolver::lockstep_cg(const std::vector<double>& rhs1, std::ve
   }
   st = {out[0], out[1]};
   return true;
+}
+
+long PetscResistanceSolver::supernode_rows() const {
+  if (block_) return block_->supernode_rows();
+  if (subdomain_ && distributed_is_mumps_ && !*distributed_is_mumps_) return subdomain_->supernode_rows();
+  return 0;
 }
 
 void PetscResistanceSolver::choose_distributed_factor(const std::vector<PairIndex>& pattern) {

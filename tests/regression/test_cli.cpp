@@ -100,7 +100,8 @@ TEST_F(Cli, ABinaryBuiltForAnotherCpuStopsWithAClearMessage) {
   EXPECT_EQ(run("info").status, 0);
 }
 
-// Benchmark results name what produced them: the solver and how the binary was built.
+// Benchmark results name what produced them: the solver (with its supernodes, if any) and
+// how the binary was built.
 TEST_F(Cli, BenchReportsTheSolverTheBuildAndItsBenchLine) {
   const Result r = run("bench -N 30 -bench_steps 2 -bench_warmup_strain 0");
   ASSERT_EQ(r.status, 0) << r.output;
@@ -109,6 +110,18 @@ TEST_F(Cli, BenchReportsTheSolverTheBuildAndItsBenchLine) {
       << r.output;
   EXPECT_NE(r.output.find(std::string("  build              ") + THICKEN_BUILD + " ("), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("BENCH N=30 ranks=1 ms_per_step="), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("  supernodes "), std::string::npos) << r.output;  // too small for them
+  // With supernodes from a top separator of one row, bench says how many rows they hold.
+  const Result s = run("bench -N 3000 -bench_steps 1 -bench_warmup_strain 0 -pc_supernode_rows 1");
+  ASSERT_EQ(s.status, 0) << s.output;
+  const std::size_t at = s.output.find("  supernodes ");
+  ASSERT_NE(at, std::string::npos) << s.output;
+  long rows = 0;
+  std::istringstream(s.output.substr(at + 13)) >> rows;
+  EXPECT_GT(rows, 32) << s.output;  // at least one chain of 32
+  EXPECT_LT(rows, 3000) << s.output;
+  EXPECT_NE(s.output.find("block rows of the factor in dense panels (-pc_supernode_rows 1)"), std::string::npos)
+      << s.output;
 }
 
 TEST_F(Cli, OutOfRangePhiIsNamedWithItsRangeAndWritesNothing) {
