@@ -2,6 +2,7 @@
 // contact and repulsion forces F^P with their force moments, the resistance matrix and the
 // strain forcing R_FE:Ê, the lubrication stresslets, and the contact spring rates.
 #pragma once
+#include "thicken/lubrication.hpp"
 #include "thicken/pair_list.hpp"
 #include "thicken/params.hpp"
 #include "thicken/resistance_solver.hpp"
@@ -49,7 +50,7 @@ void evaluate_forces(const Box& box, const Particles& p, PairList& list, const P
 struct StressletOperator {
   struct PairBlock {
     int i, j;
-    Eigen::Matrix<double, 3, 6> R_SU;
+    PairStressletCoefficients R_SU;  // R_SU in compact form (lubrication.hpp)
   };
   std::vector<PairBlock> pairs;
   Stress3 strain = Stress3::Zero();  // the c-coefficient, isolated spheres included

@@ -52,6 +52,33 @@ struct PairStresslet {
 };
 PairStresslet pair_stresslet(const LubricationFunctions& f, const Vec2& n);
 
+// The same velocity part in the compact form the stresslet sums keep per pair (8 numbers, not
+// R_SU's 18). With the coefficients summed over the pair's two particles, X^G_β = X^G_iβ +
+// X^G_jβ (likewise Y^G, Y^H; β = i, j), and t = ẑ × n,
+//   R_SU·(Ũ_i, Ũ_j) = A (nn − I/3) + (n D + D n) − 2B nn + C (nt + tn),
+//   A = Σ_β X^G_β n·Ũ_β,  B = Σ_β Y^G_β n·Ũ_β,  C = Σ_β Y^H_β W̃_β,  D = Σ_β Y^G_β Ũ_β,
+// the terms X^G (nn − I/3)(n·Ũ) + Y^G (nŨ + Ũn − 2nn(n·Ũ)) + Y^H W̃ (nt + tn) of R_SU summed.
+struct PairStressletCoefficients {
+  Vec2 n;
+  double XG[2], YG[2], YH[2];
+};
+PairStressletCoefficients pair_stresslet_coefficients(const LubricationFunctions& f, const Vec2& n);
+// R_SE of pair_stresslet (the strain part, summed over the two particles).
+Eigen::Vector3d pair_stresslet_strain(const LubricationFunctions& f, const Vec2& n);
+// R_SU·(Ũ_i, Ũ_j) (in-plane xx, xy, yy) for Ũ_i = U_i[0..2], Ũ_j = U_j[0..2].
+inline Eigen::Vector3d stresslet_velocity_product(const PairStressletCoefficients& c, const double* U_i,
+                                                  const double* U_j) {
+  const double nx = c.n.x(), ny = c.n.y();
+  const double ui = nx * U_i[0] + ny * U_i[1], uj = nx * U_j[0] + ny * U_j[1];
+  const double A = c.XG[0] * ui + c.XG[1] * uj, B = c.YG[0] * ui + c.YG[1] * uj;
+  const double C = c.YH[0] * U_i[2] + c.YH[1] * U_j[2];
+  const double Dx = c.YG[0] * U_i[0] + c.YG[1] * U_j[0], Dy = c.YG[0] * U_i[1] + c.YG[1] * U_j[1];
+  const double nxy = nx * ny;
+  return Eigen::Vector3d(A * (nx * nx - 1.0 / 3.0) + 2 * nx * Dx - 2 * B * nx * nx - 2 * C * nxy,
+                         A * nxy + nx * Dy + ny * Dx - 2 * B * nxy + C * (nx * nx - ny * ny),
+                         A * (ny * ny - 1.0 / 3.0) + 2 * ny * Dy - 2 * B * ny * ny + 2 * C * nxy);
+}
+
 // Hydrodynamic force/torque (F_x, F_y, T of i, then of j) and in-plane stresslets
 // (S_xx, S_xy, S_yy of i, then of j) of one pair for the velocities Ũ = V − V∞ and shear rate γ̇.
 inline Vec6 lubrication_force_torque(const PairResistance& r, const Vec6& U, double gamma_dot) {

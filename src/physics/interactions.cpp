@@ -16,15 +16,6 @@ Vec2 relative_velocity(const std::vector<double>& V, int i, int j, const PairGeo
   return velocity(V, i) - velocity(V, j) - Vec2(rate * g.d.y(), 0);
 }
 
-Vec6 pair_velocity(const std::vector<double>& V, int i, int j) {
-  Vec6 v;
-  for (int k = 0; k < 3; ++k) {
-    v[k] = V[3 * i + k];
-    v[3 + k] = V[3 * j + k];
-  }
-  return v;
-}
-
 // Calls visit(k, pair, functions, normal) for every pair of the list within the lubrication
 // range, with its lubrication functions.
 template <class Visit>
@@ -44,9 +35,8 @@ void for_each_lubricated_pair(const Particles& p, const PairList& list, const Fo
 void add_stresslet(const Particles& p, const Pair& q, const LubricationFunctions& fn, const Vec2& n,
                    StressletOperator& S) {
   if (!counted_here(p, q)) return;
-  const PairStresslet ps = pair_stresslet(fn, n);
-  S.pairs.push_back({q.i, q.j, ps.R_SU});
-  S.strain += ps.R_SE;
+  S.pairs.push_back({q.i, q.j, pair_stresslet_coefficients(fn, n)});
+  S.strain += pair_stresslet_strain(fn, n);
 }
 
 void add_isolated_stresslets(const Particles& p, StressletOperator& S) {
@@ -157,7 +147,7 @@ StressletOperator stresslet_operator(const Particles& p, const PairList& list, c
 
 Stress3 hydrodynamic_stresslet(const StressletOperator& S, const std::vector<double>& V, double c) {
   Stress3 sum = c * S.strain;
-  for (const auto& b : S.pairs) sum -= b.R_SU * pair_velocity(V, b.i, b.j);
+  for (const auto& b : S.pairs) sum -= stresslet_velocity_product(b.R_SU, &V[3 * b.i], &V[3 * b.j]);
   return sum;
 }
 

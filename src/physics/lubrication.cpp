@@ -138,24 +138,38 @@ LubricationFunctions lubrication_functions(double a_i, double a_j, double h,
   return f;
 }
 
-PairStresslet pair_stresslet(const LubricationFunctions& f, const Vec2& n) {
-  // The rows of R_SU and R_SE summed over α = i, j: the tensors of each entry do not depend on
-  // α, so they are weighted by the coefficients summed over α (the forms as in lubrication_pair).
-  PairStresslet s;
-  const Vec2 t = perp(n);
+PairStressletCoefficients pair_stresslet_coefficients(const LubricationFunctions& f, const Vec2& n) {
+  PairStressletCoefficients c;
+  c.n = n;
+  for (int b = 0; b < 2; ++b) {
+    c.XG[b] = f.XG[0][b] + f.XG[1][b];
+    c.YG[b] = f.YG[0][b] + f.YG[1][b];
+    c.YH[b] = f.YH[0][b] + f.YH[1][b];
+  }
+  return c;
+}
+
+Vec3 pair_stresslet_strain(const LubricationFunctions& f, const Vec2& n) {
+  // (3/2) X^M (nn − I/3)(n·Ê·n) + Y^M (n(Ê·n) + (Ê·n)n − 2nn(n·Ê·n)), X^M and Y^M summed over
+  // both rows and columns (the tensors do not depend on α or β).
   const double nEn = n.x() * n.y();
   const Vec2 En(0.5 * n.y(), 0.5 * n.x());
-  const Vec3 nn_d = nn_dev(n), s_nn = sym2(n, n);
   double XM = 0, YM = 0;
-  for (int b = 0; b < 2; ++b) {
-    const double XG = f.XG[0][b] + f.XG[1][b], YG = f.YG[0][b] + f.YG[1][b], YH = f.YH[0][b] + f.YH[1][b];
-    for (int k = 0; k < 2; ++k)
-      s.R_SU.col(3 * b + k) = XG * nn_d * n(k) + YG * (sym2(n, Vec2::Unit(k)) - n(k) * s_nn);
-    s.R_SU.col(3 * b + 2) = YH * sym2(n, t);
-    XM += f.XM[0][b] + f.XM[1][b];
-    YM += f.YM[0][b] + f.YM[1][b];
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b) XM += f.XM[a][b], YM += f.YM[a][b];
+  return 1.5 * XM * nn_dev(n) * nEn + YM * (sym2(n, En) - nEn * sym2(n, n));
+}
+
+PairStresslet pair_stresslet(const LubricationFunctions& f, const Vec2& n) {
+  // R_SU column by column: its product with each unit velocity.
+  PairStresslet s;
+  const PairStressletCoefficients c = pair_stresslet_coefficients(f, n);
+  for (int k = 0; k < 6; ++k) {
+    double U[6] = {0, 0, 0, 0, 0, 0};
+    U[k] = 1;
+    s.R_SU.col(k) = stresslet_velocity_product(c, U, U + 3);
   }
-  s.R_SE = 1.5 * XM * nn_d * nEn + YM * (sym2(n, En) - nEn * s_nn);
+  s.R_SE = pair_stresslet_strain(f, n);
   return s;
 }
 
