@@ -8,6 +8,7 @@
 // pattern. Its triangular solves take several right-hand sides in one pass, each block of L loaded once for all of them (two columns cost
 // about 1.1× one), which the lockstep CG of the resistance solver uses.
 #pragma once
+#include "thicken/huge_pages.hpp"
 #include <petscksp.h>
 #include <string>
 #include <vector>
@@ -80,15 +81,17 @@ class BlockCholesky {
   std::vector<int> supernode_of_;  // block row → its supernode, −1 for a row eliminated by blocks
   std::vector<int> panel_rows_;    // the supernodes' rows, ascending
   std::vector<int> coupled_rows_;  // those and a separator's: the rows reduced by the other columns first
-  std::vector<double> panels_, update_;
+  HugePageVector<double> panels_;
+  std::vector<double> update_;
   std::vector<int> relative_;      // scratch: where an update's rows go (a panel's rows, Ŝ's unknowns)
   // Upper triangle of A by columns: for block column k the rows r < k at upper_rows_ and the
   // value slots at upper_slots_ (from upper_start_[k]); diagonal_slot_[k] is the slot of A_kk.
   std::vector<int> upper_start_, upper_rows_, upper_slots_, diagonal_slot_;
   // L's strictly lower blocks by columns: column i holds rows row_[q] for q in
   // [column_start_[i], column_start_[i+1]), ascending, block L_{row_[q], i} at 9q (row-major).
-  std::vector<int> column_start_, row_;
-  std::vector<double> lower_;
+  std::vector<int> column_start_;
+  HugePageVector<int> row_;
+  HugePageVector<double> lower_;
   // Row k of L, entries t from row_start_[k], columns ascending: column column_of_[t], block
   // at position row_position_[t] of the column storage.
   std::vector<int> row_start_, row_position_, column_of_;

@@ -18,6 +18,7 @@
 #include <gtest/gtest.h>
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <set>
 #include <vector>
@@ -482,4 +483,31 @@ TEST(BlockCholesky, TwoLaggedSolvesInLockstepAreThoseOfTwoSeparateSolves) {
     for (int k = 0; k < 3 * n; ++k) rr += (r[k] - (*b)[k]) * (r[k] - (*b)[k]), bb += (*b)[k] * (*b)[k];
     EXPECT_LT(std::sqrt(rr / bb), 2e-7);
   }
+}
+
+// The factor's storage (huge_pages.hpp): plain memory below 2 MiB, aligned to 2 MiB from there
+// on (huge pages where the kernel grants them), and otherwise an ordinary vector through
+// growth, copies and frees (the ASan build of scripts/leakcheck checks the frees).
+TEST(HugePageVector, AlignsLargeArraysAndBehavesAsAVector) {
+  constexpr std::size_t kPage = HugePageAllocator<double>::kPage;
+  auto aligned = [&](const HugePageVector<double>& v) {
+    return reinterpret_cast<std::uintptr_t>(v.data()) % kPage == 0;
+  };
+  HugePageVector<double> small(100, 1.0);
+  HugePageVector<double> large(3 * kPage / sizeof(double), 2.0);
+  EXPECT_TRUE(aligned(large));
+  large.resize(5 * kPage / sizeof(double) + 7, 3.0);  // reallocates, keeping the values
+  EXPECT_TRUE(aligned(large));
+  EXPECT_EQ(large.front(), 2.0);
+  EXPECT_EQ(large[3 * kPage / sizeof(double) - 1], 2.0);
+  EXPECT_EQ(large.back(), 3.0);
+  const HugePageVector<double> copy = large;
+  EXPECT_TRUE(aligned(copy));
+  EXPECT_TRUE(copy == large);
+  small.assign(large.end() - 10, large.end());
+  EXPECT_EQ(small.size(), 10u);
+  EXPECT_EQ(small[9], 3.0);
+  large.clear();
+  large.shrink_to_fit();
+  EXPECT_EQ(large.capacity(), 0u);
 }
