@@ -123,6 +123,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   std::unique_ptr<CrossRankProduct> cross_;  // across ranks: the two-column product (when fused)
   // out[k] = R in[k] for the columns k with use[k]: both in one pass if fuses_products().
   void multiply_columns(Vec const in[2], Vec const out[2], const bool use[2]);
+  void create_lockstep_vectors();  // lock_, made once per matrix size
   void destroy_lockstep_vectors();
   // Both systems by CG with the lagged factor, in lockstep (see the definition); false if either
   // broke down or did not converge, for the caller to solve them one by one.

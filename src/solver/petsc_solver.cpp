@@ -163,6 +163,12 @@ PetscResistanceSolver::~PetscResistanceSolver() {
   destroy_lockstep_vectors();
 }
 
+void PetscResistanceSolver::create_lockstep_vectors() {
+  if (!lock_[0][0])
+    for (auto& column : lock_)
+      for (Vec& v : column) check(VecDuplicate(b_, &v), "VecDuplicate");
+}
+
 void PetscResistanceSolver::destroy_lockstep_vectors() {
   for (auto& column : lock_)
     for (Vec& v : column) VecDestroy(&v);
@@ -616,9 +622,7 @@ bool PetscResistanceSolver::lockstep_cg(const std::vector<double>& rhs1, std::ve
   // is worse than none; the two columns advance together, so that while both iterate each
   // application of the factor is one two-column pass (PCMatApply, or the block Cholesky's
   // directly), and on one rank so is each product with R.
-  if (!lock_[0][0])
-    for (auto& column : lock_)
-      for (Vec& v : column) check(VecDuplicate(b_, &v), "VecDuplicate");
+  create_lockstep_vectors();
   const std::vector<double>* rhs[2] = {&rhs1, &rhs2};
   std::vector<double>* x[2] = {&x1, &x2};
   PetscReal target[2], rnorm[2];
@@ -810,19 +814,12 @@ void PetscResistanceSolver::multiply_columns(Vec const in[2], Vec const out[2], 
 }
 
 void PetscResistanceSolver::multiply(const std::vector<double>* const x[2], std::vector<double>* const y[2]) {
-  Vec in[2], out[2];
-  for (int k = 0; k < 2; ++k) {
-    check(VecDuplicate(b_, &in[k]), "VecDuplicate");
-    check(VecDuplicate(b_, &out[k]), "VecDuplicate");
-    to_vec(*x[k], in[k]);
-  }
+  create_lockstep_vectors();  // scratch between solves: no vectors made per call
+  Vec in[2] = {lock_[0][kP], lock_[1][kP]}, out[2] = {lock_[0][kW], lock_[1][kW]};
+  for (int k = 0; k < 2; ++k) to_vec(*x[k], in[k]);
   const bool both[2] = {true, true};
   multiply_columns(in, out, both);
-  for (int k = 0; k < 2; ++k) {
-    from_vec(out[k], *y[k]);
-    VecDestroy(&in[k]);
-    VecDestroy(&out[k]);
-  }
+  for (int k = 0; k < 2; ++k) from_vec(out[k], *y[k]);
 }
 
 namespace {
