@@ -2,8 +2,8 @@
 // blocks and row indices): from 2 MiB on, memory aligned to 2 MiB and advised for Linux's
 // transparent huge pages (madvise MADV_HUGEPAGE; granted where
 // /sys/kernel/mm/transparent_hugepage/enabled is "madvise" or "always", plain pages
-// elsewhere). A sweep over the 147 MB factor at N = 10⁵ then misses the TLB once per 2 MiB
-// instead of once per 4 KiB: 7–8 % faster on the development VM (docs/performance.md).
+// elsewhere, and on systems without MADV_HUGEPAGE). With fewer TLB misses a sweep over the
+// 147 MB factor at N = 10⁵ was 7–8 % faster on the development VM (docs/performance.md).
 #pragma once
 #include <cstddef>
 #include <cstdlib>
@@ -26,7 +26,9 @@ struct HugePageAllocator {
     const std::size_t rounded = (bytes + kPage - 1) / kPage * kPage;
     void* p = std::aligned_alloc(kPage, rounded);
     if (!p) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
     madvise(p, rounded, MADV_HUGEPAGE);  // advice: where it is refused, plain pages
+#endif
     return static_cast<T*>(p);
   }
   void deallocate(T* p, std::size_t n) {

@@ -53,7 +53,8 @@ class PairList {
 
   std::vector<Pair>& pairs() { return pairs_; }
   const std::vector<Pair>& pairs() const { return pairs_; }
-  std::vector<PairIndex> indices() const;
+  // The (i, j) of every pair, into `out` (its storage reused from call to call).
+  void indices(std::vector<PairIndex>& out) const;
   int rebuilds() const { return rebuilds_; }
   double a_max() const { return a_max_; }
 

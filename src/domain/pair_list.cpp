@@ -67,11 +67,9 @@ bool PairList::update(const Box& box, const Particles& p, bool force) {
   return true;
 }
 
-std::vector<PairIndex> PairList::indices() const {
-  std::vector<PairIndex> out;
-  out.reserve(pairs_.size());
+void PairList::indices(std::vector<PairIndex>& out) const {
+  out.clear();
   for (const Pair& q : pairs_) out.emplace_back(q.i, q.j);
-  return out;
 }
 
 }  // namespace thicken

@@ -43,7 +43,8 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
   {
     StageScope stage(Stage::assembly);
     evaluate_forces(s.box, p, s.pairs, prm_, e.forces);
-    solver_.begin_assembly(owned, domain_.rows(), s.pairs.indices(), pattern_changed);
+    s.pairs.indices(pattern_);
+    solver_.begin_assembly(owned, domain_.rows(), pattern_, pattern_changed);
     assemble_resistance(p, s.pairs, e.forces, prm_, solver_, e.rhs_E, e.stresslets);
     solver_.end_assembly();
   }

@@ -9,17 +9,25 @@ std::vector<int> nested_dissection(int n, const std::vector<PairIndex>& pattern)
   std::vector<int> position(n);
   for (int i = 0; i < n; ++i) position[i] = i;
   if (n < 3 || pattern.empty()) return position;
-  std::vector<std::vector<idx_t>> adjacent(n);
-  for (const auto& [i, j] : pattern) {
-    adjacent[i].push_back(j);
-    adjacent[j].push_back(i);
+  // The graph in CSR (both directions of every pair), each row sorted and without repeats:
+  // counted, filled, then compacted in place.
+  std::vector<idx_t> xadj(n + 1, 0), adjncy(2 * pattern.size());
+  for (const auto& [i, j] : pattern) ++xadj[i + 1], ++xadj[j + 1];
+  for (int v = 0; v < n; ++v) xadj[v + 1] += xadj[v];
+  std::vector<idx_t> fill(xadj.begin(), xadj.end() - 1);
+  for (const auto& [i, j] : pattern) adjncy[fill[i]++] = j, adjncy[fill[j]++] = i;
+  idx_t kept = 0;
+  for (int v = 0; v < n; ++v) {
+    idx_t* row = adjncy.data() + xadj[v];
+    const idx_t length = xadj[v + 1] - xadj[v];
+    std::sort(row, row + length);
+    const idx_t unique = static_cast<idx_t>(std::unique(row, row + length) - row);
+    std::copy(row, row + unique, adjncy.data() + kept);
+    xadj[v] = kept;
+    kept += unique;
   }
-  std::vector<idx_t> xadj(1, 0), adjncy;
-  for (auto& a : adjacent) {
-    std::sort(a.begin(), a.end());
-    adjncy.insert(adjncy.end(), a.begin(), std::unique(a.begin(), a.end()));
-    xadj.push_back(static_cast<idx_t>(adjncy.size()));
-  }
+  xadj[n] = kept;
+  adjncy.resize(kept);
   idx_t vertices = n;
   idx_t options[METIS_NOPTIONS];
   METIS_SetDefaultOptions(options);

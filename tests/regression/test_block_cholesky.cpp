@@ -511,3 +511,46 @@ TEST(HugePageVector, AlignsLargeArraysAndBehavesAsAVector) {
   large.shrink_to_fit();
   EXPECT_EQ(large.capacity(), 0u);
 }
+
+// The fill-reducing order (ordering.cpp): a permutation; a pair given twice or in both
+// orientations is one edge of the graph, so the order is that of the clean pattern; and on a
+// lattice it separates: the factor has far fewer blocks than in the lattice's own order.
+TEST(NestedDissection, IsAPermutationOfTheGraphWithoutRepeatsThatReducesFill) {
+  const int side = 30, n = side * side;
+  std::vector<PairIndex> bonds;
+  for (int y = 0; y < side; ++y)
+    for (int x = 0; x + 1 < side; ++x) {
+      bonds.emplace_back(x + side * y, x + 1 + side * y);
+      bonds.emplace_back(y + side * x, y + side * (x + 1));
+    }
+  const std::vector<int> order = nested_dissection(n, bonds);
+  std::vector<int> sorted = order;
+  std::sort(sorted.begin(), sorted.end());
+  for (int k = 0; k < n; ++k) ASSERT_EQ(sorted[k], k);
+  std::vector<PairIndex> repeated = bonds;
+  for (std::size_t k = 0; k < bonds.size(); k += 3) repeated.emplace_back(bonds[k].second, bonds[k].first);
+  for (std::size_t k = 1; k < bonds.size(); k += 5) repeated.push_back(bonds[k]);
+  EXPECT_EQ(nested_dissection(n, repeated), order);
+  // Blocks of L from the elimination: the lattice order fills the band (side per row), the
+  // dissection about n log n.
+  auto factor_blocks = [&](const std::vector<int>& at) {
+    std::vector<PetscInt> ia(1, 0), ja;
+    std::vector<std::vector<int>> upper(n);
+    for (int k = 0; k < n; ++k) upper[k].push_back(k);
+    for (const auto& [i, j] : bonds) upper[std::min(at[i], at[j])].push_back(std::max(at[i], at[j]));
+    for (auto& row : upper) {
+      std::sort(row.begin(), row.end());
+      ja.insert(ja.end(), row.begin(), row.end());
+      ia.push_back(static_cast<PetscInt>(ja.size()));
+    }
+    BlockCholesky c;
+    c.analyse(n, ia.data(), ja.data());
+    return c.factor_blocks();
+  };
+  std::vector<int> natural(n);
+  for (int k = 0; k < n; ++k) natural[k] = k;
+  const long banded = factor_blocks(natural), dissected = factor_blocks(order);
+  std::printf("[measured] %d² lattice: %ld blocks of L in lattice order, %ld in nested dissection\n", side, banded,
+              dissected);
+  EXPECT_LT(dissected, 0.6 * banded);
+}
