@@ -330,8 +330,19 @@ TEST(BlockCholesky, DISABLED_SupernodeTiming) {
       ASSERT_EQ((k ? panels : blocks).factorise(values.data()), -1);
       best[k] = std::min(best[k], std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }
-  std::printf("[ timing   ] %d-block lattice: factorisation %.1f ms by blocks, %.1f ms with %d supernodes (%d rows)\n",
-              n, 1e3 * best[0], 1e3 * best[1], panels.supernodes(), panels.supernode_rows());
+  // A two-column pass (forward and backward sweeps), as the lockstep CG makes it.
+  std::vector<double> x(6 * static_cast<std::size_t>(n));
+  double pass = 1e9;
+  for (int rep = 0; rep < 20; ++rep) {
+    std::fill(x.begin(), x.end(), 1.0);
+    const auto t0 = std::chrono::steady_clock::now();
+    panels.solve(x.data(), 2);
+    pass = std::min(pass, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::printf("[ timing   ] %d-block lattice: factorisation %.1f ms by blocks, %.1f ms with %d supernodes (%d rows); "
+              "a two-column pass over its %ld blocks %.2f ms\n",
+              n, 1e3 * best[0], 1e3 * best[1], panels.supernodes(), panels.supernode_rows(), panels.factor_blocks(),
+              1e3 * pass);
   }
 }
 
