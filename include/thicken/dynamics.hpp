@@ -94,6 +94,7 @@ class Dynamics {
   Evaluation e0_, e1_;
   std::vector<Vec2> rt0_, rr0_, rt1_, rr1_;  // spring rates per pair at start and predictor
   std::vector<PairIndex> pattern_;           // the pairs' (i, j), the matrix pattern
+  std::vector<double> product_;              // R_FU·Ṽ for the dissipation
   std::unique_ptr<State> pred_storage_;
   double dt_limit_ = HUGE_VAL;  // stability limit learnt from rejected predictors
   int rejections_ = 0;

@@ -100,7 +100,7 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
 
   if (with_power) {
     // σ_xy γ̇ A = D_H − P_P, D_H = Ṽ·R·Ṽ − 2γ̇ Ṽ·(R_FE:Ê) + γ̇² Ê:R_SE:Ê (solvent excluded).
-    std::vector<double> RV;
+    std::vector<double>& RV = product_;
     solver_.multiply(e.V, RV);
     // Friction torques use the lever arms a_i, a_j (model.md §4) while the force moment uses
     // the centre distance a_i + a_j + h: the identity then misses (γ̇/2) Σ h n × F^t.

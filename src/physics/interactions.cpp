@@ -122,6 +122,7 @@ void assemble_resistance(const Particles& p, const PairList& list, const ForceFi
                          StressletOperator& S) {
   rhs_E.assign(3 * p.size(), 0.0);
   S.clear();
+  S.pairs.reserve(list.pairs().size());  // at most one per pair: no regrowth within a pattern
   add_isolated_stresslets(p, S);
   for (int i = 0; i < p.owned(); ++i)
     solver.add_self(i, drag_translation(p.radius[i]), drag_rotation(p.radius[i]));
