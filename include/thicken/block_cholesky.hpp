@@ -76,6 +76,12 @@ class BlockCholesky {
     int columns() const { return 3 * (end - first); }
     int rows() const { return 3 * (end - first + static_cast<int>(below.size())); }
     int position(int r) const;  // the panel's block row of row r (r in the supernode or below it)
+    // The same for ascending rows r, walking `below` from p (start at p = 0).
+    int position(int r, int& p) const {
+      if (r < end) return r - first;
+      while (below[p] < r) ++p;
+      return end - first + p;
+    }
   };
   std::vector<Supernode> supernodes_;
   std::vector<int> supernode_of_;  // block row → its supernode, −1 for a row eliminated by blocks

@@ -342,14 +342,7 @@ int BlockCholesky::factorise_supernodes(const double* values) {
       double* W = update_.data();
       BLASsyrk_("U", "T", &q, &w, &one, Ui, &w, &zero, W, &q);
       if (rest > 0) BLASgemm_("T", "N", &q, &rest, &w, &one, Ui, &w, Ui + static_cast<std::size_t>(w) * q, &w, &zero, W + q * q, &q);
-      for (int t = i, p = 0; t < rows; ++t) {  // rows of a's panel (both lists ascending)
-        const int row = s.below[t];
-        if (row < a.end) relative_[t] = row - a.first;
-        else {
-          while (a.below[p] < row) ++p;
-          relative_[t] = a.end - a.first + p;
-        }
-      }
+      for (int t = i, p = 0; t < rows; ++t) relative_[t] = a.position(s.below[t], p);  // rows of a's panel
       const std::size_t wa = a.columns();
       for (int t = i; t < rows; ++t)
         for (int e = 0; e < 3; ++e) {
@@ -375,12 +368,7 @@ int BlockCholesky::factorise_supernodes(const double* values) {
       store_inverse(diagonal_inverse_.data() + 9 * j, L(d, 0), L(d + 1, 0), L(d + 2, 0), L(d + 1, 1), L(d + 2, 1),
                     L(d + 2, 2));
       for (int q = column_start_[j], p = 0; q < column_start_[j + 1]; ++q) {
-        const int row = row_[q];
-        int position = row - s.first;
-        if (row >= s.end) {
-          while (s.below[p] < row) ++p;
-          position = s.end - s.first + p;
-        }
+        const int position = s.position(row_[q], p);
         double* l = lower_.data() + 9 * static_cast<std::size_t>(q);  // row-major L_rj
         for (int a = 0; a < 3; ++a)
           for (int b = 0; b < 3; ++b) l[3 * a + b] = L(3 * position + a, b);
