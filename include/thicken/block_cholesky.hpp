@@ -44,6 +44,9 @@ class BlockCholesky {
   // x ← A⁻¹ x for `columns` (1, 2 or 4) right-hand sides stored unknown by unknown: unknown u
   // of column c at x[columns·u + c] (one column: the natural layout).
   void solve(double* x, int columns) const;
+  // x ← A⁻¹ x for column `column` (0 or 1) of two interleaved ones (unknown u at x[2u + column]),
+  // the other left as it is: a one-column pass.
+  void solve_one_of_two(double* x, int column) const;
   // With a separator, the two halves of a solve, same layout. forward: the interior's
   // x_I ← L_II⁻¹ x_I, and x_S ← x_S − L_SI x_I. backward (x_S the separator's solution):
   // x_I ← L_IIᵀ⁻¹ (x_I − L_SIᵀ x_S).
@@ -122,18 +125,20 @@ class BlockCholesky {
   template <int Lanes>
   void store_schur_column(int lane, int k, const double* X);
   void sweep(double* x, int columns, bool forward, bool backward) const;
+  template <int S>
   void solve_column(double* __restrict x, bool forward, bool backward) const;
   template <int M>
   void solve_columns(double* __restrict x, bool forward, bool backward) const;
 };
 
-// y[c] = A x[c] for two columns in one pass over the stored blocks of the symmetric A (the
-// upper triangle in block CSR as for analyse, values as for factorise); work: scratch.
-void multiply_symmetric_blocks(int n, const PetscInt* ia, const PetscInt* ja, const double* values,
-                               const double* const x[2], double* const y[2], std::vector<double>& work);
+// y = A x for two interleaved columns (unknown u of column c at [2u + c]) in one pass over the
+// stored blocks of the symmetric A (the upper triangle in block CSR as for analyse, values as
+// for factorise).
+void multiply_symmetric_blocks(int n, const PetscInt* ia, const PetscInt* ja, const double* values, const double* x,
+                               double* y);
 // The same for a sequential SBAIJ matrix with 3×3 blocks (or the diagonal part of an MPISBAIJ
-// one) and the local parts of two vectors.
-void multiply_symmetric_blocks(Mat A, Vec const x[2], Vec const y[2], std::vector<double>& work);
+// one).
+void multiply_symmetric_blocks(Mat A, const double* x, double* y);
 
 // Makes pc a shell whose set-up factorises its operator (sequential SBAIJ, block size 3) with f,
 // analysing first when f has no pattern (BlockCholesky::forget_pattern after the pattern

@@ -6,7 +6,7 @@
 //       + Σ_g R_ig x_g        over the pairs of an owned particle i with a ghost g, from this
 //                             rank's own copy of R_ig (both ranks of such a pair evaluate it, and
 //                             each adds to its own particle's rows: no reverse communication);
-// the ghosts' x_g by one scatter per column.
+// the ghosts' x_g by one scatter of both columns.
 #pragma once
 #include "thicken/pairs.hpp"
 #include "thicken/types.hpp"
@@ -31,8 +31,9 @@ class CrossRankProduct {
   // 0–2 those of particle i, 3–5 of j (either order of the pattern's pair).
   void zero() { std::fill(blocks_.begin(), blocks_.end(), 0.0); }
   void add(int pair, int i, int j, const Mat6& block);
-  // y[c] = A x[c] for c = 0, 1; A the assembled MPISBAIJ matrix of the same pattern.
-  void multiply(Mat A, Vec const x[2], Vec const y[2]);
+  // y = A x for two interleaved columns (unknown u of column c at [2u + c], this rank's
+  // unknowns); A the assembled MPISBAIJ matrix of the same pattern. Collective.
+  void multiply(Mat A, const double* x, double* y);
 
  private:
   // Per pair of the pattern: its index among the cross pairs, or −1.
@@ -42,9 +43,9 @@ class CrossRankProduct {
   // row-major (9 per pair).
   std::vector<int> owned_, ghost_;
   std::vector<double> blocks_;
-  VecScatter scatter_[2] = {nullptr, nullptr};  // one per column, so that both can be in flight
-  Vec ghosts_[2] = {nullptr, nullptr};
-  std::vector<double> work_;
+  Vec interleaved_ = nullptr;  // x's layout (its array placed at each product)
+  VecScatter scatter_ = nullptr;
+  Vec ghosts_ = nullptr;
 };
 
 }  // namespace thicken

@@ -6,6 +6,7 @@
 // -mat_type option overrides them. The nonzero pattern (and so the symbolic factorisation) is
 // kept while the pair list is unchanged.
 #pragma once
+#include "thicken/lockstep_cg.hpp"
 #include "thicken/resistance_solver.hpp"
 #include <petscksp.h>
 #include <algorithm>
@@ -72,6 +73,12 @@ class PetscResistanceSolver : public ResistanceSolver {
   // nested-dissection order, adaptive lag" (for benchmark and run reports).
   std::string description() const;
   long factorisations() const { return factorisations_; }  // numeric factorisations so far
+  // Pairs of lagged solves by the lockstep CG so far, and those it gave up on (a breakdown, or
+  // no convergence), which solve_two then solved one by one.
+  struct LockstepCounts {
+    long solved = 0, failed = 0;
+  };
+  const LockstepCounts& lockstep_counts() const { return lockstep_counts_; }
   // Across ranks with the default factorisation: the unknowns of the separator (particles
   // coupled to a lower rank's) at the last new pattern, and the limit of the subdomain
   // Cholesky (-pc_subdomain_max_separator); 0 otherwise.
@@ -115,14 +122,24 @@ class PetscResistanceSolver : public ResistanceSolver {
   Mat A_ = nullptr;
   Vec b_ = nullptr, x_ = nullptr, r_ = nullptr, d_ = nullptr;  // rhs, solution, residual, correction
   Mat rhs_two_ = nullptr, x_two_ = nullptr;  // two right-hand sides and solutions (dense columns)
-  // Per column of the lockstep CG: right-hand side, iterate, residual, preconditioned
-  // residual, search direction, R times it.
-  enum { kB, kX, kR, kZ, kP, kW, kLockVectors };
-  Vec lock_[2][kLockVectors] = {};
+  // Two columns' products and preconditioner applications through PETSc vectors: lock_[0][c]
+  // the input of column c, lock_[1][c] the output.
+  Vec lock_[2][2] = {};
   std::vector<double> multiply_work_;  // the two-column product's scratch
+  // The lockstep CG on interleaved vectors (lockstep_cg.hpp), its right-hand sides and iterates.
+  LockstepCG lockstep_;
+  LockstepCounts lockstep_counts_;
+  std::vector<double> lock_rhs_, lock_x_;
+  class LockstepOperator;
+  // Two particle-ordered columns (nullptr: zero) into interleaved vectors in this rank's row
+  // order, and back.
+  void interleave(const std::vector<double>* const in[2], std::vector<double>& out) const;
+  void deinterleave(const std::vector<double>& in, std::vector<double>* const out[2]) const;
   std::unique_ptr<CrossRankProduct> cross_;  // across ranks: the two-column product (when fused)
   // out[k] = R in[k] for the columns k with use[k]: both in one pass if fuses_products().
   void multiply_columns(Vec const in[2], Vec const out[2], const bool use[2]);
+  // y = R x for two interleaved columns in one pass (only where fuses_products()).
+  void multiply_interleaved(const double* x, double* y);
   void create_lockstep_vectors();  // lock_, made once per matrix size
   void destroy_lockstep_vectors();
   // Both systems by CG with the lagged factor, in lockstep (see the definition); false if either

@@ -35,6 +35,8 @@ class SubdomainCholesky {
   // x[c] = A⁻¹ b[c] for c < columns (at most 4): this rank's unknowns, in A's local order.
   // Collective.
   void solve(const double* const* b, double* const* x, int columns);
+  // The same for two columns interleaved (unknown u of column c at [2u + c]).
+  void solve_interleaved(const double* b, double* x);
   const std::string& failure() const { return failure_; }
   int separator_unknowns() const { return 3 * separator_; }  // of the whole separator, after factor()
   int interior_blocks() const { return interior_; }          // this rank's interior particles
@@ -64,6 +66,7 @@ class SubdomainCholesky {
   std::vector<double> work_, separator_rhs_;       // a solve's interleaved columns; x_S
   std::string failure_;
   void analyse(Mat A);
+  void solve_work(int M);  // the solve of work_'s M interleaved columns, in local_'s order
   std::string factorise(Mat A);
   std::string agree(const std::string& local);  // the first failing rank's text, on every rank
   // Every rank's `part`, per_rank(b) doubles for b separator blocks (gathered_counts_), into

@@ -479,40 +479,41 @@ void BlockCholesky::factorise_separator_rows(const double* values) {
   eliminate_independent_rows<kLanes>(values, rows, interior, into_schur, clear);
 }
 
-// One column, scalar.
+// One column, scalar: unknown u at x[S u] (S = 2: one column of two interleaved ones).
+template <int S>
 void BlockCholesky::solve_column(double* __restrict x, bool forward, bool backward) const {
   const double* __restrict m = diagonal_inverse_.data();
   const double* __restrict L = lower_.data();
   const int* __restrict row = row_.data();
   const int* __restrict start = column_start_.data();
   for (int i = 0; forward && i < m_; ++i) {  // forward, as below
-    double* xi = x + 3 * i;
+    double* xi = x + 3 * S * i;
     const double* d = m + 9 * i;
-    const double y0 = d[0] * xi[0], y1 = d[3] * xi[0] + d[4] * xi[1], y2 = d[6] * xi[0] + d[7] * xi[1] + d[8] * xi[2];
-    xi[0] = y0, xi[1] = y1, xi[2] = y2;
+    const double y0 = d[0] * xi[0], y1 = d[3] * xi[0] + d[4] * xi[S], y2 = d[6] * xi[0] + d[7] * xi[S] + d[8] * xi[2 * S];
+    xi[0] = y0, xi[S] = y1, xi[2 * S] = y2;
     for (int q = start[i]; q < start[i + 1]; ++q) {
       const double* l = L + 9 * static_cast<std::size_t>(q);
-      double* xr = x + 3 * row[q];
+      double* xr = x + 3 * S * row[q];
       xr[0] -= l[0] * y0 + l[1] * y1 + l[2] * y2;
-      xr[1] -= l[3] * y0 + l[4] * y1 + l[5] * y2;
-      xr[2] -= l[6] * y0 + l[7] * y1 + l[8] * y2;
+      xr[S] -= l[3] * y0 + l[4] * y1 + l[5] * y2;
+      xr[2 * S] -= l[6] * y0 + l[7] * y1 + l[8] * y2;
     }
   }
   // Backward, L's blocks read in descending order: a stream the hardware prefetches (at
   // N = 10⁵ a sweep took 18.2 ms instead of 22.0 reading each column upwards).
   for (int i = m_ - 1; backward && i >= 0; --i) {
-    double* xi = x + 3 * i;
-    double s0 = xi[0], s1 = xi[1], s2 = xi[2];
+    double* xi = x + 3 * S * i;
+    double s0 = xi[0], s1 = xi[S], s2 = xi[2 * S];
     for (int q = start[i + 1] - 1; q >= start[i]; --q) {
       const double* l = L + 9 * static_cast<std::size_t>(q);
-      const double* xr = x + 3 * row[q];
-      s0 -= l[0] * xr[0] + l[3] * xr[1] + l[6] * xr[2];
-      s1 -= l[1] * xr[0] + l[4] * xr[1] + l[7] * xr[2];
-      s2 -= l[2] * xr[0] + l[5] * xr[1] + l[8] * xr[2];
+      const double* xr = x + 3 * S * row[q];
+      s0 -= l[0] * xr[0] + l[3] * xr[S] + l[6] * xr[2 * S];
+      s1 -= l[1] * xr[0] + l[4] * xr[S] + l[7] * xr[2 * S];
+      s2 -= l[2] * xr[0] + l[5] * xr[S] + l[8] * xr[2 * S];
     }
     const double* d = m + 9 * i;
-    xi[2] = d[8] * s2;
-    xi[1] = d[4] * s1 + d[7] * s2;
+    xi[2 * S] = d[8] * s2;
+    xi[S] = d[4] * s1 + d[7] * s2;
     xi[0] = d[0] * s0 + d[3] * s1 + d[6] * s2;
   }
 }
@@ -577,9 +578,18 @@ void BlockCholesky::sweep(double* x, int columns, bool forward, bool backward) c
   if (columns != 1 && columns != 2 && columns != 4)
     throw SolveError("block Cholesky: 1, 2 or 4 interleaved right-hand sides");
   PetscLogEventBegin(events().solve, 0, 0, 0, 0);
-  if (columns == 1) solve_column(x, forward, backward);
+  if (columns == 1) solve_column<1>(x, forward, backward);
   else if (columns == 2) solve_columns<2>(x, forward, backward);
   else solve_columns<4>(x, forward, backward);
+  PetscLogEventEnd(events().solve, 0, 0, 0, 0);
+}
+
+void BlockCholesky::solve_one_of_two(double* x, int column) const {
+  if (m_ != n_) throw SolveError("block Cholesky: a factor with a separator is solved by forward and backward");
+  if (n_ < 0) throw SolveError("block Cholesky: solve before factorise");
+  if (column != 0 && column != 1) throw SolveError("block Cholesky: column 0 or 1 of two");
+  PetscLogEventBegin(events().solve, 0, 0, 0, 0);
+  solve_column<2>(x + column, true, true);
   PetscLogEventEnd(events().solve, 0, 0, 0, 0);
 }
 
@@ -600,30 +610,28 @@ void BlockCholesky::solve(const double* const* b, double* const* x, int columns)
     for (int u = 0; u < unknowns; ++u) x[c][u] = w[width * u + c];
 }
 
-void multiply_symmetric_blocks(int n, const PetscInt* ia, const PetscInt* ja, const double* values,
-                               const double* const x[2], double* const y[2], std::vector<double>& work) {
+void multiply_symmetric_blocks(int n, const PetscInt* ia, const PetscInt* ja, const double* values, const double* x,
+                               double* y) {
   typedef double V __attribute__((vector_size(16)));  // unknown u of both columns
-  auto in = [&](int b, int a) { return V{x[0][3 * b + a], x[1][3 * b + a]}; };
-  work.assign(6 * static_cast<std::size_t>(n), 0.0);  // y interleaved, unknown by unknown
-  double* w = work.data();
-  auto get = [w](int b, int a) {
-    V v;
-    std::memcpy(&v, w + 2 * (3 * b + a), sizeof v);
-    return v;
+  auto get = [](const double* v, int b, int a) {
+    V u;
+    std::memcpy(&u, v + 2 * (3 * b + a), sizeof u);
+    return u;
   };
-  auto add = [w](int b, int a, const V& v) {
+  auto add = [y](int b, int a, const V& v) {
     V sum;
-    std::memcpy(&sum, w + 2 * (3 * b + a), sizeof sum);
+    std::memcpy(&sum, y + 2 * (3 * b + a), sizeof sum);
     sum += v;
-    std::memcpy(w + 2 * (3 * b + a), &sum, sizeof sum);
+    std::memcpy(y + 2 * (3 * b + a), &sum, sizeof sum);
   };
+  std::fill(y, y + 6 * static_cast<std::size_t>(n), 0.0);
   for (int r = 0; r < n; ++r) {
-    const V xr0 = in(r, 0), xr1 = in(r, 1), xr2 = in(r, 2);
-    V yr0 = get(r, 0), yr1 = get(r, 1), yr2 = get(r, 2);
+    const V xr0 = get(x, r, 0), xr1 = get(x, r, 1), xr2 = get(x, r, 2);
+    V yr0 = get(y, r, 0), yr1 = get(y, r, 1), yr2 = get(y, r, 2);
     for (PetscInt s = ia[r]; s < ia[r + 1]; ++s) {
       const int c = static_cast<int>(ja[s]);
       const double* v = values + 9 * static_cast<std::size_t>(s);  // A(a, b) at v[a + 3 b]
-      const V xc0 = in(c, 0), xc1 = in(c, 1), xc2 = in(c, 2);
+      const V xc0 = get(x, c, 0), xc1 = get(x, c, 1), xc2 = get(x, c, 2);
       yr0 += v[0] * xc0 + v[3] * xc1 + v[6] * xc2;
       yr1 += v[1] * xc0 + v[4] * xc1 + v[7] * xc2;
       yr2 += v[2] * xc0 + v[5] * xc1 + v[8] * xc2;
@@ -633,14 +641,17 @@ void multiply_symmetric_blocks(int n, const PetscInt* ia, const PetscInt* ja, co
         add(c, 2, v[6] * xr0 + v[7] * xr1 + v[8] * xr2);
       }
     }
-    std::memcpy(w + 6 * r, &yr0, sizeof yr0);
-    std::memcpy(w + 6 * r + 2, &yr1, sizeof yr1);
-    std::memcpy(w + 6 * r + 4, &yr2, sizeof yr2);
+    std::memcpy(y + 6 * r, &yr0, sizeof yr0);
+    std::memcpy(y + 6 * r + 2, &yr1, sizeof yr1);
+    std::memcpy(y + 6 * r + 4, &yr2, sizeof yr2);
   }
-  for (int u = 0; u < 3 * n; ++u) y[0][u] = work[2 * u], y[1][u] = work[2 * u + 1];
 }
 
-void multiply_symmetric_blocks(Mat A, Vec const x[2], Vec const y[2], std::vector<double>& work) {
+namespace {
+
+// f(n, ia, ja, values) on the block CSR storage of the sequential SBAIJ A.
+template <class F>
+void with_symmetric_blocks(Mat A, F&& f) {
   PetscInt rows;
   const PetscInt *ia, *ja;
   PetscBool done;
@@ -648,19 +659,17 @@ void multiply_symmetric_blocks(Mat A, Vec const x[2], Vec const y[2], std::vecto
   if (!done) throw SolveError("two-column product: no block pattern of the SBAIJ matrix");
   PetscScalar* values;
   check(MatSeqSBAIJGetArray(A, &values), "MatSeqSBAIJGetArray");
-  const PetscScalar* in[2];
-  PetscScalar* out[2];
-  for (int c = 0; c < 2; ++c) {
-    check(VecGetArrayRead(x[c], &in[c]), "VecGetArrayRead");
-    check(VecGetArrayWrite(y[c], &out[c]), "VecGetArrayWrite");
-  }
-  multiply_symmetric_blocks(static_cast<int>(rows), ia, ja, values, in, out, work);
-  for (int c = 0; c < 2; ++c) {
-    check(VecRestoreArrayRead(x[c], &in[c]), "VecRestoreArrayRead");
-    check(VecRestoreArrayWrite(y[c], &out[c]), "VecRestoreArrayWrite");
-  }
+  f(static_cast<int>(rows), ia, ja, values);
   check(MatSeqSBAIJRestoreArray(A, &values), "MatSeqSBAIJRestoreArray");
   check(MatRestoreRowIJ(A, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
+}
+
+}  // namespace
+
+void multiply_symmetric_blocks(Mat A, const double* x, double* y) {
+  with_symmetric_blocks(A, [&](int n, const PetscInt* ia, const PetscInt* ja, const double* values) {
+    multiply_symmetric_blocks(n, ia, ja, values, x, y);
+  });
 }
 
 namespace {

@@ -49,20 +49,22 @@ void CrossRankProduct::create(Vec layout, int owned, const std::vector<PetscInt>
     IS is = nullptr;
     ~Indices() { ISDestroy(&is); }
   } from;
-  check(ISCreateBlock(PETSC_COMM_SELF, 3, static_cast<PetscInt>(ghost_rows.size()), ghost_rows.data(), PETSC_COPY_VALUES,
+  // Both columns interleaved: 6 entries per particle, global block b the particle of row b.
+  check(ISCreateBlock(PETSC_COMM_SELF, 6, static_cast<PetscInt>(ghost_rows.size()), ghost_rows.data(), PETSC_COPY_VALUES,
                       &from.is),
         "ISCreateBlock");
-  for (int c = 0; c < 2; ++c) {
-    check(VecCreateSeq(PETSC_COMM_SELF, 3 * static_cast<PetscInt>(ghost_rows.size()), &ghosts_[c]), "VecCreateSeq");
-    check(VecScatterCreate(layout, from.is, ghosts_[c], nullptr, &scatter_[c]), "VecScatterCreate");
-  }
+  MPI_Comm comm;
+  check(PetscObjectGetComm(reinterpret_cast<PetscObject>(layout), &comm), "PetscObjectGetComm");
+  check(VecCreateMPIWithArray(comm, 6, 6 * static_cast<PetscInt>(owned), PETSC_DECIDE, nullptr, &interleaved_),
+        "VecCreateMPIWithArray");
+  check(VecCreateSeq(PETSC_COMM_SELF, 6 * static_cast<PetscInt>(ghost_rows.size()), &ghosts_), "VecCreateSeq");
+  check(VecScatterCreate(interleaved_, from.is, ghosts_, nullptr, &scatter_), "VecScatterCreate");
 }
 
 void CrossRankProduct::destroy() {
-  for (int c = 0; c < 2; ++c) {
-    VecScatterDestroy(&scatter_[c]);
-    VecDestroy(&ghosts_[c]);
-  }
+  VecScatterDestroy(&scatter_);
+  VecDestroy(&ghosts_);
+  VecDestroy(&interleaved_);
 }
 
 void CrossRankProduct::add(int pair, int i, int j, const Mat6& block) {
@@ -76,29 +78,27 @@ void CrossRankProduct::add(int pair, int i, int j, const Mat6& block) {
     for (int e = 0; e < 3; ++e) b[3 * a + e] += block(r + a, c + e);
 }
 
-void CrossRankProduct::multiply(Mat A, Vec const x[2], Vec const y[2]) {
+void CrossRankProduct::multiply(Mat A, const double* x, double* y) {
   PetscLogEventBegin(product_event(), 0, 0, 0, 0);
-  for (int c = 0; c < 2; ++c)
-    check(VecScatterBegin(scatter_[c], x[c], ghosts_[c], INSERT_VALUES, SCATTER_FORWARD), "VecScatterBegin");
+  // A forward scatter only reads x.
+  check(VecPlaceArray(interleaved_, const_cast<double*>(x)), "VecPlaceArray");
+  check(VecScatterBegin(scatter_, interleaved_, ghosts_, INSERT_VALUES, SCATTER_FORWARD), "VecScatterBegin");
   // The diagonal part while the ghosts travel.
   Mat Ad;
   check(MatGetDiagonalBlock(A, &Ad), "MatGetDiagonalBlock");
-  multiply_symmetric_blocks(Ad, x, y, work_);
-  for (int c = 0; c < 2; ++c) {
-    check(VecScatterEnd(scatter_[c], x[c], ghosts_[c], INSERT_VALUES, SCATTER_FORWARD), "VecScatterEnd");
-    const PetscScalar* g;
-    PetscScalar* out;
-    check(VecGetArrayRead(ghosts_[c], &g), "VecGetArrayRead");
-    check(VecGetArray(y[c], &out), "VecGetArray");
-    for (std::size_t k = 0; k < owned_.size(); ++k) {
-      const double* b = blocks_.data() + 9 * k;
-      const double* xg = g + 3 * ghost_[k];
-      double* yi = out + 3 * owned_[k];
-      for (int a = 0; a < 3; ++a) yi[a] += b[3 * a] * xg[0] + b[3 * a + 1] * xg[1] + b[3 * a + 2] * xg[2];
-    }
-    check(VecRestoreArray(y[c], &out), "VecRestoreArray");
-    check(VecRestoreArrayRead(ghosts_[c], &g), "VecRestoreArrayRead");
+  multiply_symmetric_blocks(Ad, x, y);
+  check(VecScatterEnd(scatter_, interleaved_, ghosts_, INSERT_VALUES, SCATTER_FORWARD), "VecScatterEnd");
+  check(VecResetArray(interleaved_), "VecResetArray");
+  const PetscScalar* g;
+  check(VecGetArrayRead(ghosts_, &g), "VecGetArrayRead");
+  for (std::size_t k = 0; k < owned_.size(); ++k) {
+    const double* b = blocks_.data() + 9 * k;
+    const double* xg = g + 6 * ghost_[k];
+    double* yi = y + 6 * owned_[k];
+    for (int a = 0; a < 3; ++a)
+      for (int c = 0; c < 2; ++c) yi[2 * a + c] += b[3 * a] * xg[c] + b[3 * a + 1] * xg[2 + c] + b[3 * a + 2] * xg[4 + c];
   }
+  check(VecRestoreArrayRead(ghosts_, &g), "VecRestoreArrayRead");
   PetscLogEventEnd(product_event(), 0, 0, 0, 0);
 }
 

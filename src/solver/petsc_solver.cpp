@@ -1,6 +1,7 @@
 #include "thicken/petsc_solver.hpp"
 #include "petsc_check.hpp"
 #include "thicken/block_cholesky.hpp"
+#include "thicken/lockstep_cg.hpp"
 #include "thicken/cross_rank_product.hpp"
 #include "thicken/mumps_cholesky.hpp"
 #include "thicken/ordering.hpp"
@@ -34,6 +35,30 @@ void PetscResistanceSolver::from_vec(Vec v, std::vector<double>& out) const {
     for (int i = 0; i < n_; ++i) std::copy(a + 3 * position_[i], a + 3 * position_[i] + 3, out.begin() + 3 * i);
   check(VecRestoreArrayRead(v, &a), "VecRestoreArrayRead");
 }
+
+namespace {
+
+// Column c of the interleaved a (unknown u of column c at [2u + c]) into v (this rank's
+// entries), and back.
+void column_to_vec(const double* a, int c, Vec v) {
+  PetscInt size;
+  PetscScalar* out;
+  check(VecGetLocalSize(v, &size), "VecGetLocalSize");
+  check(VecGetArrayWrite(v, &out), "VecGetArrayWrite");
+  for (PetscInt u = 0; u < size; ++u) out[u] = a[2 * u + c];
+  check(VecRestoreArrayWrite(v, &out), "VecRestoreArrayWrite");
+}
+
+void vec_to_column(Vec v, int c, double* a) {
+  PetscInt size;
+  const PetscScalar* in;
+  check(VecGetLocalSize(v, &size), "VecGetLocalSize");
+  check(VecGetArrayRead(v, &in), "VecGetArrayRead");
+  for (PetscInt u = 0; u < size; ++u) a[2 * u + c] = in[u];
+  check(VecRestoreArrayRead(v, &in), "VecRestoreArrayRead");
+}
+
+}  // namespace
 
 PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost)
     : comm_(comm), pc_lag_(pc_lag < 0 ? 0 : pc_lag), factor_cost_(factor_cost) {
@@ -165,13 +190,13 @@ PetscResistanceSolver::~PetscResistanceSolver() {
 
 void PetscResistanceSolver::create_lockstep_vectors() {
   if (!lock_[0][0])
-    for (auto& column : lock_)
-      for (Vec& v : column) check(VecDuplicate(b_, &v), "VecDuplicate");
+    for (auto& side : lock_)
+      for (Vec& v : side) check(VecDuplicate(b_, &v), "VecDuplicate");
 }
 
 void PetscResistanceSolver::destroy_lockstep_vectors() {
-  for (auto& column : lock_)
-    for (Vec& v : column) VecDestroy(&v);
+  for (auto& side : lock_)
+    for (Vec& v : side) VecDestroy(&v);
 }
 
 void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& pattern) {
@@ -614,122 +639,106 @@ std::pair<SolveStats, SolveStats> PetscResistanceSolver::solve_two(const std::ve
   return {st[0], st[1]};
 }
 
+// The lockstep CG's products and preconditioner. On one rank with the block Cholesky both work
+// on the interleaved vectors in place (one pass over R or L for both columns, no copies);
+// otherwise the columns go through PETSc vectors (the two-column product across ranks,
+// PCMatApply for both columns, PCApply for one).
+class PetscResistanceSolver::LockstepOperator : public TwoColumnOperator {
+ public:
+  explicit LockstepOperator(PetscResistanceSolver& s) : s_(s) {}
+  void multiply(const double* p, double* w, const bool use[2]) override {
+    if (s_.fuses_products()) return s_.multiply_interleaved(p, w);  // both columns
+    Vec* in = s_.lock_[0];
+    Vec* out = s_.lock_[1];
+    for (int c = 0; c < 2; ++c)
+      if (use[c]) column_to_vec(p, c, in[c]);
+    s_.multiply_columns(in, out, use);
+    for (int c = 0; c < 2; ++c)
+      if (use[c]) vec_to_column(out[c], c, w);
+  }
+  void precondition(const double* r, double* z, const bool use[2]) override {
+    const std::size_t unknowns = 3 * static_cast<std::size_t>(s_.n_);
+    if (s_.block_) {
+      if (use[0] && use[1]) {
+        std::copy(r, r + 2 * unknowns, z);
+        return s_.block_->solve(z, 2);
+      }
+      const int c = use[0] ? 0 : 1;
+      for (std::size_t u = 0; u < unknowns; ++u) z[2 * u + c] = r[2 * u + c];
+      return s_.block_->solve_one_of_two(z, c);
+    }
+    if (use[0] && use[1] && s_.subdomain_ && !s_.uses_mumps()) return s_.subdomain_->solve_interleaved(r, z);
+    PC pc;
+    check(KSPGetPC(s_.ksp_, &pc), "KSPGetPC");
+    if (use[0] && use[1]) {
+      Vec column;
+      for (PetscInt c = 0; c < 2; ++c) {
+        check(MatDenseGetColumnVecWrite(s_.rhs_two_, c, &column), "MatDenseGetColumnVecWrite");
+        column_to_vec(r, static_cast<int>(c), column);
+        check(MatDenseRestoreColumnVecWrite(s_.rhs_two_, c, &column), "MatDenseRestoreColumnVecWrite");
+      }
+      check(PCMatApply(pc, s_.rhs_two_, s_.x_two_), "PCMatApply");
+      for (PetscInt c = 0; c < 2; ++c) {
+        check(MatDenseGetColumnVecRead(s_.x_two_, c, &column), "MatDenseGetColumnVecRead");
+        vec_to_column(column, static_cast<int>(c), z);
+        check(MatDenseRestoreColumnVecRead(s_.x_two_, c, &column), "MatDenseRestoreColumnVecRead");
+      }
+      return;
+    }
+    const int c = use[0] ? 0 : 1;
+    column_to_vec(r, c, s_.lock_[0][c]);
+    check(PCApply(pc, s_.lock_[0][c], s_.lock_[1][c]), "PCApply");
+    vec_to_column(s_.lock_[1][c], c, z);
+  }
+
+ private:
+  PetscResistanceSolver& s_;
+};
+
+void PetscResistanceSolver::interleave(const std::vector<double>* const in[2], std::vector<double>& out) const {
+  out.resize(6 * static_cast<std::size_t>(n_));
+  for (int c = 0; c < 2; ++c) {
+    const double* a = in[c] ? in[c]->data() : nullptr;
+    for (int i = 0; i < n_; ++i) {
+      const std::size_t block = position_.empty() ? i : position_[i];
+      for (int e = 0; e < 3; ++e) out[2 * (3 * block + e) + c] = a ? a[3 * i + e] : 0.0;
+    }
+  }
+}
+
+void PetscResistanceSolver::deinterleave(const std::vector<double>& in, std::vector<double>* const out[2]) const {
+  for (int c = 0; c < 2; ++c) {
+    if (out[c]->size() < 3 * static_cast<std::size_t>(n_)) out[c]->resize(3 * static_cast<std::size_t>(n_));
+    double* a = out[c]->data();  // beyond 3 n_: the ghosts' entries, left to the caller
+    for (int i = 0; i < n_; ++i) {
+      const std::size_t block = position_.empty() ? i : position_[i];
+      for (int e = 0; e < 3; ++e) a[3 * i + e] = in[2 * (3 * block + e) + c];
+    }
+  }
+}
+
 bool PetscResistanceSolver::lockstep_cg(const std::vector<double>& rhs1, std::vector<double>& x1,
                                         const std::vector<double>& rhs2, std::vector<double>& x2,
                                         std::pair<SolveStats, SolveStats>& st) {
-  // Preconditioned CG for each column, the iterates those of KSPCG with the unpreconditioned
-  // norm (|b − R x| ≤ tolerance·|b| on the recursive residual), from the warm start x unless it
-  // is worse than none; the two columns advance together, so that while both iterate each
-  // application of the factor is one two-column pass (PCMatApply, or the block Cholesky's
-  // directly), and on one rank so is each product with R.
   create_lockstep_vectors();
   const std::vector<double>* rhs[2] = {&rhs1, &rhs2};
   std::vector<double>* x[2] = {&x1, &x2};
-  PetscReal target[2], rnorm[2];
-  PetscScalar rho[2] = {0, 0};
-  bool active[2];
-  int its[2] = {0, 0};
-  // f(in arrays, out arrays) on the two columns' vectors lock_[k][in] and lock_[k][out].
-  auto with_arrays = [&](int in, int out, auto&& f) {
-    const PetscScalar* a[2];
-    PetscScalar* b[2];
-    for (int k = 0; k < 2; ++k) {
-      check(VecGetArrayRead(lock_[k][in], &a[k]), "VecGetArrayRead");
-      check(VecGetArrayWrite(lock_[k][out], &b[k]), "VecGetArrayWrite");
-    }
-    f(a, b);
-    for (int k = 0; k < 2; ++k) {
-      check(VecRestoreArrayRead(lock_[k][in], &a[k]), "VecRestoreArrayRead");
-      check(VecRestoreArrayWrite(lock_[k][out], &b[k]), "VecRestoreArrayWrite");
-    }
-  };
-  // out_k = R in_k for the columns k in use, both in one pass over R where that is available.
-  auto multiply = [&](int in, int out, const bool use[2]) {
-    Vec const from[2] = {lock_[0][in], lock_[1][in]}, to[2] = {lock_[0][out], lock_[1][out]};
-    multiply_columns(from, to, use);
-  };
-  PetscReal bnorm[2];
-  bool warm[2];
-  for (int k = 0; k < 2; ++k) {
-    to_vec(*rhs[k], lock_[k][kB]);
-    check(VecNorm(lock_[k][kB], NORM_2, &bnorm[k]), "VecNorm");
-    warm[k] = x[k]->size() >= static_cast<std::size_t>(3 * n_) && bnorm[k] > 0;
-    if (warm[k]) to_vec(*x[k], lock_[k][kX]);
-  }
-  multiply(kX, kR, warm);
-  for (int k = 0; k < 2; ++k) {
-    Vec b = lock_[k][kB], xk = lock_[k][kX], r = lock_[k][kR];
-    rnorm[k] = bnorm[k];
-    if (warm[k]) {
-      check(VecAYPX(r, -1.0, b), "VecAYPX");
-      check(VecNorm(r, NORM_2, &rnorm[k]), "VecNorm");
-    }
-    if (!warm[k] || rnorm[k] > bnorm[k]) {  // not from a start worse than none
-      check(VecSet(xk, 0.0), "VecSet");
-      check(VecCopy(b, r), "VecCopy");
-      rnorm[k] = bnorm[k];
-    }
-    target[k] = tolerance_ * bnorm[k];
-    active[k] = rnorm[k] > target[k];
-  }
-  PC pc;
-  check(KSPGetPC(ksp_, &pc), "KSPGetPC");
-  // z_k = M⁻¹ r_k for the active columns.
-  auto precondition = [&] {
-    if (active[0] && active[1] && block_) {
-      with_arrays(kR, kZ, [&](const PetscScalar* const* r, PetscScalar* const* z) { block_->solve(r, z, 2); });
-    } else if (active[0] && active[1]) {
-      Vec column;
-      for (PetscInt k = 0; k < 2; ++k) {
-        check(MatDenseGetColumnVecWrite(rhs_two_, k, &column), "MatDenseGetColumnVecWrite");
-        check(VecCopy(lock_[k][kR], column), "VecCopy");
-        check(MatDenseRestoreColumnVecWrite(rhs_two_, k, &column), "MatDenseRestoreColumnVecWrite");
-      }
-      check(PCMatApply(pc, rhs_two_, x_two_), "PCMatApply");
-      for (PetscInt k = 0; k < 2; ++k) {
-        check(MatDenseGetColumnVecRead(x_two_, k, &column), "MatDenseGetColumnVecRead");
-        check(VecCopy(column, lock_[k][kZ]), "VecCopy");
-        check(MatDenseRestoreColumnVecRead(x_two_, k, &column), "MatDenseRestoreColumnVecRead");
-      }
-    } else {
-      for (int k = 0; k < 2; ++k)
-        if (active[k]) check(PCApply(pc, lock_[k][kR], lock_[k][kZ]), "PCApply");
-    }
-  };
+  const bool warm[2] = {x1.size() >= static_cast<std::size_t>(3 * n_), x2.size() >= static_cast<std::size_t>(3 * n_)};
+  const std::vector<double>* start[2] = {warm[0] ? &x1 : nullptr, warm[1] ? &x2 : nullptr};
+  interleave(rhs, lock_rhs_);
+  interleave(start, lock_x_);
   PetscInt max_its;
   check(KSPGetTolerances(ksp_, nullptr, nullptr, nullptr, &max_its), "KSPGetTolerances");
-  for (int it = 1; (active[0] || active[1]) && it <= max_its; ++it) {
-    precondition();
-    PetscScalar rz[2] = {0, 0};
-    for (int k = 0; k < 2; ++k) {
-      if (!active[k]) continue;
-      Vec r = lock_[k][kR], z = lock_[k][kZ], p = lock_[k][kP];
-      check(VecDot(r, z, &rz[k]), "VecDot");
-      if (its[k] == 0) check(VecCopy(z, p), "VecCopy");
-      else check(VecAYPX(p, rz[k] / rho[k], z), "VecAYPX");  // p = z + β p
-      rho[k] = rz[k];
-    }
-    multiply(kP, kW, active);
-    for (int k = 0; k < 2; ++k) {
-      if (!active[k]) continue;
-      Vec xk = lock_[k][kX], r = lock_[k][kR], p = lock_[k][kP], w = lock_[k][kW];
-      PetscScalar pw;
-      check(VecDot(p, w, &pw), "VecDot");
-      if (!(pw > 0) || !std::isfinite(rz[k])) return false;  // breakdown: not SPD, or a NaN
-      const PetscScalar alpha = rz[k] / pw;
-      check(VecAXPY(xk, alpha, p), "VecAXPY");
-      check(VecAXPY(r, -alpha, w), "VecAXPY");
-      check(VecNorm(r, NORM_2, &rnorm[k]), "VecNorm");
-      its[k] = it;
-      if (rnorm[k] <= target[k]) active[k] = false;
-    }
-  }
-  if (active[0] || active[1]) return false;
+  LockstepOperator op(*this);
+  const LockstepResult result = lockstep_.solve(comm_, 3 * static_cast<std::size_t>(n_), lock_rhs_.data(),
+                                                lock_x_.data(), warm, tolerance_, static_cast<int>(max_its), op);
+  ++(result.converged ? lockstep_counts_.solved : lockstep_counts_.failed);
+  if (!result.converged) return false;
+  deinterleave(lock_x_, x);
   SolveStats out[2];
   for (int k = 0; k < 2; ++k) {
-    from_vec(lock_[k][kX], *x[k]);
-    out[k] = {its[k], rnorm[k]};
-    count_solve(its[k]);
+    out[k] = {result.iterations[k], result.residual[k]};
+    count_solve(result.iterations[k]);
   }
   st = {out[0], out[1]};
   return true;
@@ -803,19 +812,30 @@ void PetscResistanceSolver::multiply(const std::vector<double>& x, std::vector<d
 
 bool PetscResistanceSolver::fuses_products() const { return block_ || cross_; }
 
+void PetscResistanceSolver::multiply_interleaved(const double* x, double* y) {
+  if (block_) multiply_symmetric_blocks(A_, x, y);
+  else if (cross_) cross_->multiply(A_, x, y);
+  else throw SolveError("two-column product: not available with this matrix type");
+}
+
 void PetscResistanceSolver::multiply_columns(Vec const in[2], Vec const out[2], const bool use[2]) {
   if (!(use[0] && use[1] && fuses_products())) {
     for (int k = 0; k < 2; ++k)
       if (use[k]) check(MatMult(A_, in[k], out[k]), "MatMult");
     return;
   }
-  if (block_) multiply_symmetric_blocks(A_, in, out, multiply_work_);
-  else cross_->multiply(A_, in, out);
+  const std::size_t unknowns = 3 * static_cast<std::size_t>(n_);
+  multiply_work_.resize(4 * unknowns);
+  double *x = multiply_work_.data(), *y = x + 2 * unknowns;
+  for (int k = 0; k < 2; ++k) vec_to_column(in[k], k, x);
+  multiply_interleaved(x, y);
+  for (int k = 0; k < 2; ++k) column_to_vec(y, k, out[k]);
 }
 
 void PetscResistanceSolver::multiply(const std::vector<double>* const x[2], std::vector<double>* const y[2]) {
   create_lockstep_vectors();  // scratch between solves: no vectors made per call
-  Vec in[2] = {lock_[0][kP], lock_[1][kP]}, out[2] = {lock_[0][kW], lock_[1][kW]};
+  Vec* in = lock_[0];
+  Vec* out = lock_[1];
   for (int k = 0; k < 2; ++k) to_vec(*x[k], in[k]);
   const bool both[2] = {true, true};
   multiply_columns(in, out, both);

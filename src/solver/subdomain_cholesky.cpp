@@ -334,12 +334,29 @@ void SubdomainCholesky::solve(const double* const* b, double* const* x, int colu
   if (!analysed_) throw SolveError("subdomain Cholesky: solve before factor");
   if (columns < 1 || columns > 4) throw SolveError("subdomain Cholesky: at most 4 right-hand sides at once");
   const int M = columns == 1 ? 1 : columns == 2 ? 2 : 4;  // three are solved as four
-  const int n = local_.blocks(), boundary = n - interior_;
-  work_.assign(3 * static_cast<std::size_t>(n) * M, 0.0);
+  work_.assign(3 * static_cast<std::size_t>(local_.blocks()) * M, 0.0);
   double* w = work_.data();
   for (int r = 0; r < owned_; ++r)
     for (int a = 0; a < 3; ++a)
       for (int c = 0; c < columns; ++c) w[M * (3 * position_[r] + a) + c] = b[c][3 * r + a];
+  solve_work(M);
+  for (int r = 0; r < owned_; ++r)
+    for (int a = 0; a < 3; ++a)
+      for (int c = 0; c < columns; ++c) x[c][3 * r + a] = w[M * (3 * position_[r] + a) + c];
+}
+
+void SubdomainCholesky::solve_interleaved(const double* b, double* x) {
+  if (!analysed_) throw SolveError("subdomain Cholesky: solve before factor");
+  work_.assign(6 * static_cast<std::size_t>(local_.blocks()), 0.0);
+  double* w = work_.data();
+  for (int r = 0; r < owned_; ++r) std::memcpy(w + 6 * position_[r], b + 6 * r, 6 * sizeof(double));
+  solve_work(2);
+  for (int r = 0; r < owned_; ++r) std::memcpy(x + 6 * r, w + 6 * position_[r], 6 * sizeof(double));
+}
+
+void SubdomainCholesky::solve_work(int M) {
+  const int n = local_.blocks(), boundary = n - interior_;
+  double* w = work_.data();
   local_.forward(w, M);
   // The separator's right-hand side b_S − Σ_p L_{S I_p} y_{I_p} on rank 0; x_S to all.
   double* wb = w + 3 * static_cast<std::size_t>(M) * interior_;
@@ -363,9 +380,6 @@ void SubdomainCholesky::solve(const double* const* b, double* const* x, int colu
     for (int a = 0; a < 3; ++a)
       for (int c = 0; c < M; ++c) wb[M * (3 * k + a) + c] = separator_rhs_[3 * static_cast<std::size_t>(boundary_[k]) + a + L * c];
   local_.backward(w, M);
-  for (int r = 0; r < owned_; ++r)
-    for (int a = 0; a < 3; ++a)
-      for (int c = 0; c < columns; ++c) x[c][3 * r + a] = w[M * (3 * position_[r] + a) + c];
 }
 
 namespace {

@@ -1,7 +1,9 @@
 // The two-column product with R_FU in one pass (solver/cross_rank_product.cpp across ranks, the
 // block Cholesky's SBAIJ storage on one rank), under mpiexec -n 1, 2 and 4: it equals two
 // single products (PETSc's MatMult) to round-off, after a new pattern and after a reassembly
-// on the same pattern, and a full-storage matrix falls back to MatMult.
+// on the same pattern, and a full-storage matrix falls back to MatMult; and the lockstep CG
+// that uses it (with the subdomain Cholesky's interleaved solves) takes the iterations of two
+// separate KSP solves and gives their solutions.
 #include "thicken/petsc_solver.hpp"
 #include "systems.hpp"
 #include "mpi_world.hpp"
@@ -72,4 +74,41 @@ TEST(CrossRankProduct, FullStorageFallsBackToSingleProducts) {
     EXPECT_LT(fused_against_single(solver), 1e-15);
   }
   PetscOptionsClearValue(nullptr, "-mat_type");
+}
+
+TEST(CrossRankProduct, TwoLaggedSolvesInLockstepAreThoseOfTwoSeparateSolves) {
+  // Refactorise every 1000 assemblies: the second assembly reuses the first's factor.
+  PetscResistanceSolver lockstep(PETSC_COMM_WORLD, 1000), separate(PETSC_COMM_WORLD, 1000);
+  const int unknowns = 12, rank = world_rank();  // the chain's 4 particles per rank
+  std::vector<double> b1(unknowns), b2(unknowns), x1, x2, y1, y2;
+  for (int u = 0; u < unknowns; ++u) {
+    const double g = unknowns * rank + u;
+    b1[u] = std::cos(0.3 * g), b2[u] = std::sin(0.7 * g) + 0.2;
+  }
+  for (PetscResistanceSolver* s : {&lockstep, &separate}) assemble_chain(*s, 1.0, 2);
+  lockstep.solve_two(b1, x1, "first", b2, x2, "second");  // fresh factors: one pass
+  separate.solve_two(b1, y1, "first", b2, y2, "second");
+  y1 = x1, y2 = x2;  // the same warm starts for both
+  for (PetscResistanceSolver* s : {&lockstep, &separate}) assemble_chain(*s, 1.0, 2, 0.8, false);
+  for (int u = 0; u < unknowns; ++u) b1[u] += 3 * std::cos(1.1 * (unknowns * rank + u));
+  const auto [s1, s2] = lockstep.solve_two(b1, x1, "first", b2, x2, "second");
+  const SolveStats t1 = separate.solve(b1, y1, "first"), t2 = separate.solve(b2, y2, "second");
+  EXPECT_EQ(lockstep.factorisations(), 1);
+  EXPECT_EQ(separate.factorisations(), 1);
+  EXPECT_EQ(lockstep.lockstep_counts().solved, 1);  // not given up for the separate solves
+  EXPECT_EQ(lockstep.lockstep_counts().failed, 0);
+  EXPECT_GE(std::min(s1.iterations, s2.iterations), 2) << "both iterate with the lagged factor";
+  EXPECT_EQ(s1.iterations, t1.iterations);
+  EXPECT_EQ(s2.iterations, t2.iterations);
+  double d[4] = {0, 0, 0, 0};  // |x − y|² and |y|² of both columns
+  for (int u = 0; u < unknowns; ++u) {
+    d[0] += (x1[u] - y1[u]) * (x1[u] - y1[u]), d[1] += y1[u] * y1[u];
+    d[2] += (x2[u] - y2[u]) * (x2[u] - y2[u]), d[3] += y2[u] * y2[u];
+  }
+  MPI_Allreduce(MPI_IN_PLACE, d, 4, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+  if (rank == 0)
+    std::printf("[measured] %d ranks: lockstep %d and %d iterations, against separate solves %.1e and %.1e\n",
+                world_size(), s1.iterations, s2.iterations, std::sqrt(d[0] / d[1]), std::sqrt(d[2] / d[3]));
+  EXPECT_LT(std::sqrt(d[0] / d[1]), 1e-12);
+  EXPECT_LT(std::sqrt(d[2] / d[3]), 1e-12);
 }

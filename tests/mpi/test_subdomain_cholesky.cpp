@@ -2,7 +2,7 @@
 // rank's interior by the block Cholesky, the separator (particles coupled to a lower rank)
 // dense on rank 0. It solves an SPD lattice to round-off and gives one rank's solution to
 // round-off on any rank count (with the interiors by blocks or in supernodes), its separator
-// is the rows next to the lower ranks, several columns equal single solves, a new pattern is
+// is the rows next to the lower ranks, several columns (also two interleaved) equal single solves, a new pattern is
 // analysed after forget_pattern, a matrix that is not positive definite names the rank or the
 // separator (the same text on every rank) and makes KSP stop with DIVERGED_PC_FAILED, and the
 // resistance solver uses it across ranks, switching to MUMPS for a separator above its limit;
@@ -139,6 +139,22 @@ TEST(SubdomainCholesky, SeveralColumnsInOnePassEqualSingleSolves) {
       MPI_Allreduce(MPI_IN_PLACE, &scale, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
       EXPECT_LT(std::sqrt(difference), 1e-14 * std::sqrt(scale)) << count << " columns, column " << c;
     }
+  }
+  // Two columns interleaved (unknown u of column c at [2u + c]), as the lockstep CG keeps them.
+  const std::size_t unknowns = columns[0].size();
+  std::vector<double> pair(2 * unknowns), solved(2 * unknowns);
+  for (std::size_t u = 0; u < unknowns; ++u) pair[2 * u] = columns[0][u], pair[2 * u + 1] = columns[1][u];
+  f.solve_interleaved(pair.data(), solved.data());
+  for (int c = 0; c < 2; ++c) {
+    const auto alone = solve_columns(f, {columns[c]})[0];
+    double difference = 0, scale = 0;
+    for (std::size_t u = 0; u < unknowns; ++u) {
+      difference += (solved[2 * u + c] - alone[u]) * (solved[2 * u + c] - alone[u]);
+      scale += alone[u] * alone[u];
+    }
+    MPI_Allreduce(MPI_IN_PLACE, &difference, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+    MPI_Allreduce(MPI_IN_PLACE, &scale, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+    EXPECT_LT(std::sqrt(difference), 1e-14 * std::sqrt(scale)) << "interleaved, column " << c;
   }
   VecDestroy(&b);
   MatDestroy(&A);

@@ -194,6 +194,20 @@ TEST(BlockCholesky, SeveralColumnsInOnePassEqualSingleSolves) {
         }
       }
   }
+  // One column of two interleaved ones, the other left as it was.
+  for (int c = 0; c < 2; ++c) {
+    const Eigen::VectorXd b = right_hand_side(unknowns, 5 + c);
+    Eigen::VectorXd single = b;
+    f.solve(single.data(), 1);
+    std::vector<double> pair(2 * unknowns);
+    for (int u = 0; u < unknowns; ++u) pair[2 * u + c] = b[u], pair[2 * u + 1 - c] = u;
+    f.solve_one_of_two(pair.data(), c);
+    for (int u = 0; u < unknowns; ++u) {
+      EXPECT_NEAR(pair[2 * u + c], single[u], 1e-14 * single.norm()) << "column " << c << " of two";
+      EXPECT_EQ(pair[2 * u + 1 - c], u) << "the other column";
+    }
+  }
+  EXPECT_THROW(f.solve_one_of_two(nullptr, 2), SolveError);
   const double* five[5] = {};
   double* out[5] = {};
   EXPECT_THROW(f.solve(five, out, 5), SolveError);
@@ -202,11 +216,12 @@ TEST(BlockCholesky, SeveralColumnsInOnePassEqualSingleSolves) {
 TEST(BlockCholesky, TheTwoColumnProductIsThatOfTheDenseMatrix) {
   const BlockMatrix m = random_matrix(45, 80, 13);
   const Eigen::VectorXd x0 = right_hand_side(3 * m.n, 0.2), x1 = right_hand_side(3 * m.n, 1.7);
-  Eigen::VectorXd y0 = Eigen::VectorXd::Zero(3 * m.n), y1 = y0;
-  const double* x[2] = {x0.data(), x1.data()};
-  double* y[2] = {y0.data(), y1.data()};
-  std::vector<double> work;
-  multiply_symmetric_blocks(m.n, m.ia.data(), m.ja.data(), m.values.data(), x, y, work);
+  // Interleaved, unknown u of column c at [2u + c]; y starts as garbage, which it overwrites.
+  std::vector<double> x(6 * m.n), y(6 * m.n, 1e300);
+  for (int u = 0; u < 3 * m.n; ++u) x[2 * u] = x0[u], x[2 * u + 1] = x1[u];
+  multiply_symmetric_blocks(m.n, m.ia.data(), m.ja.data(), m.values.data(), x.data(), y.data());
+  Eigen::VectorXd y0(3 * m.n), y1(3 * m.n);
+  for (int u = 0; u < 3 * m.n; ++u) y0[u] = y[2 * u], y1[u] = y[2 * u + 1];
   const Eigen::VectorXd exact0 = m.dense * x0, exact1 = m.dense * x1;
   EXPECT_LT((y0 - exact0).norm(), 1e-14 * exact0.norm());
   EXPECT_LT((y1 - exact1).norm(), 1e-14 * exact1.norm());
@@ -475,6 +490,8 @@ TEST(BlockCholesky, TwoLaggedSolvesInLockstepAreThoseOfTwoSeparateSolves) {
   const SolveStats t1 = separate.solve(b1, y1, "first"), t2 = separate.solve(b2, y2, "second");
   EXPECT_EQ(lockstep.factorisations(), 1);
   EXPECT_EQ(separate.factorisations(), 1);
+  EXPECT_EQ(lockstep.lockstep_counts().solved, 1);  // not given up for the separate solves
+  EXPECT_EQ(lockstep.lockstep_counts().failed, 0);
   EXPECT_GE(std::min(s1.iterations, s2.iterations), 2);  // both iterate with the lagged factor
   EXPECT_NE(s1.iterations, s2.iterations);  // and one finishes first
   EXPECT_EQ(s1.iterations, t1.iterations);
