@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -72,23 +73,38 @@ TEST(FuzzInputs, CheckpointDatasetLargerThanTheFileIsRefused) {
 
 // A campaign with `seeds: 0000050015` (50015 runs): the check for a run made twice compared
 // every new run with all before it, ~10^9 string comparisons (a libFuzzer timeout). Now a set;
-// more than 100000 runs are refused.
+// more than 100000 runs are refused. The expansion must grow about linearly: 10× the runs in
+// well under the 100× that the pairwise check took (best of three of each; a ratio, so that a
+// slow machine or the sanitizer build, 36× slower, does not matter).
 TEST(FuzzInputs, CampaignWithManySeedsExpandsQuickly) {
   std::ifstream in(kData + "fuzz_campaign_many_seeds.yaml");
   std::stringstream text;
   text << in.rdbuf();
-  const auto t0 = std::chrono::steady_clock::now();
-  const thicken::Campaign c = thicken::parse_campaign(text.str(), "many.yaml");
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  EXPECT_EQ(c.runs.size(), 50015u);
-  EXPECT_LT(seconds, 5.0);
+  const std::string many = text.str();
+  std::string fewer = many;
+  fewer.replace(fewer.find("0000050015"), 10, "0000005001");
+  std::size_t runs[2] = {0, 0};
+  auto best_time = [&](const std::string& yaml, std::size_t& count) {
+    double best = 1e300;
+    for (int k = 0; k < 3; ++k) {
+      const auto t0 = std::chrono::steady_clock::now();
+      count = thicken::parse_campaign(yaml, "many.yaml").runs.size();
+      best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
+    return best;
+  };
+  const double seconds = best_time(many, runs[0]), tenth = best_time(fewer, runs[1]);
+  EXPECT_EQ(runs[0], 50015u);
+  EXPECT_EQ(runs[1], 5001u);
+  std::printf("[measured] 5001 and 50015 runs expanded in %.4f and %.4f s (ratio %.1f)\n", tenth, seconds,
+              seconds / tenth);
+  EXPECT_LT(seconds, 40 * tenth);
   try {
     thicken::parse_campaign("surfaces: {a: {}, b: {}}\nphi: [0.7, 0.71]\nstress: [1]\nseeds: 30000\n", "big.yaml");
     ADD_FAILURE() << "120000 runs accepted";
   } catch (const thicken::CampaignError& e) {
     EXPECT_NE(std::string(e.what()).find("more than 100000 runs"), std::string::npos) << e.what();
   }
-  std::printf("[measured] 50015 runs expanded in %.3f s\n", seconds);
 }
 
 // A checkpoint whose attribute message was damaged so that libhdf5 1.10 reads past a heap
