@@ -7,6 +7,7 @@
 #include "thicken/petsc_solver.hpp"
 #include "systems.hpp"
 #include "mpi_world.hpp"
+#include "../support/lockstep_comparison.hpp"
 #include <gtest/gtest.h>
 #include <petscsys.h>
 #include <algorithm>
@@ -88,27 +89,13 @@ TEST(CrossRankProduct, TwoLaggedSolvesInLockstepAreThoseOfTwoSeparateSolves) {
   for (PetscResistanceSolver* s : {&lockstep, &separate}) assemble_chain(*s, 1.0, 2);
   lockstep.solve_two(b1, x1, "first", b2, x2, "second");  // fresh factors: one pass
   separate.solve_two(b1, y1, "first", b2, y2, "second");
-  y1 = x1, y2 = x2;  // the same warm starts for both
   for (PetscResistanceSolver* s : {&lockstep, &separate}) assemble_chain(*s, 1.0, 2, 0.8, false);
   for (int u = 0; u < unknowns; ++u) b1[u] += 3 * std::cos(1.1 * (unknowns * rank + u));
-  const auto [s1, s2] = lockstep.solve_two(b1, x1, "first", b2, x2, "second");
-  const SolveStats t1 = separate.solve(b1, y1, "first"), t2 = separate.solve(b2, y2, "second");
-  EXPECT_EQ(lockstep.factorisations(), 1);
-  EXPECT_EQ(separate.factorisations(), 1);
-  EXPECT_EQ(lockstep.lockstep_counts().solved, 1);  // not given up for the separate solves
-  EXPECT_EQ(lockstep.lockstep_counts().failed, 0);
-  EXPECT_GE(std::min(s1.iterations, s2.iterations), 2) << "both iterate with the lagged factor";
-  EXPECT_EQ(s1.iterations, t1.iterations);
-  EXPECT_EQ(s2.iterations, t2.iterations);
-  double d[4] = {0, 0, 0, 0};  // |x − y|² and |y|² of both columns
-  for (int u = 0; u < unknowns; ++u) {
-    d[0] += (x1[u] - y1[u]) * (x1[u] - y1[u]), d[1] += y1[u] * y1[u];
-    d[2] += (x2[u] - y2[u]) * (x2[u] - y2[u]), d[3] += y2[u] * y2[u];
-  }
-  MPI_Allreduce(MPI_IN_PLACE, d, 4, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+  const thicken_test::LockstepComparison c = thicken_test::compare_lockstep(lockstep, separate, b1, b2, x1, x2);
+  EXPECT_GE(std::min(c.lockstep[0].iterations, c.lockstep[1].iterations), 2) << "both iterate with the lagged factor";
   if (rank == 0)
     std::printf("[measured] %d ranks: lockstep %d and %d iterations, against separate solves %.1e and %.1e\n",
-                world_size(), s1.iterations, s2.iterations, std::sqrt(d[0] / d[1]), std::sqrt(d[2] / d[3]));
-  EXPECT_LT(std::sqrt(d[0] / d[1]), 1e-12);
-  EXPECT_LT(std::sqrt(d[2] / d[3]), 1e-12);
+                world_size(), c.lockstep[0].iterations, c.lockstep[1].iterations, c.difference[0], c.difference[1]);
+  EXPECT_LT(c.difference[0], 1e-12);
+  EXPECT_LT(c.difference[1], 1e-12);
 }

@@ -13,6 +13,7 @@
 #include "thicken/lubrication.hpp"
 #include "thicken/ordering.hpp"
 #include "thicken/petsc_solver.hpp"
+#include "../support/lockstep_comparison.hpp"
 #include <chrono>
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
@@ -482,27 +483,14 @@ TEST(BlockCholesky, TwoLaggedSolvesInLockstepAreThoseOfTwoSeparateSolves) {
     assemble_lattice(*s, m, 0.0);
   lockstep.solve_two(b1, x1, "first", b2, x2, "second");  // fresh factors: one pass
   separate.solve_two(b1, y1, "first", b2, y2, "second");
-  y1 = x1, y2 = x2;  // the same warm starts for both
   for (ResistanceSolver* s : {static_cast<ResistanceSolver*>(&lockstep), static_cast<ResistanceSolver*>(&separate)})
     assemble_lattice(*s, m, 0.05);
   for (int k = 0; k < 3 * n; ++k) b1[k] += 3 * std::cos(1.1 * k);  // the first starts further off
-  const auto [s1, s2] = lockstep.solve_two(b1, x1, "first", b2, x2, "second");
-  const SolveStats t1 = separate.solve(b1, y1, "first"), t2 = separate.solve(b2, y2, "second");
-  EXPECT_EQ(lockstep.factorisations(), 1);
-  EXPECT_EQ(separate.factorisations(), 1);
-  EXPECT_EQ(lockstep.lockstep_counts().solved, 1);  // not given up for the separate solves
-  EXPECT_EQ(lockstep.lockstep_counts().failed, 0);
-  EXPECT_GE(std::min(s1.iterations, s2.iterations), 2);  // both iterate with the lagged factor
-  EXPECT_NE(s1.iterations, s2.iterations);  // and one finishes first
-  EXPECT_EQ(s1.iterations, t1.iterations);
-  EXPECT_EQ(s2.iterations, t2.iterations);
-  double d1 = 0, d2 = 0, n1 = 0, n2 = 0;
-  for (int k = 0; k < 3 * n; ++k) {
-    d1 += (x1[k] - y1[k]) * (x1[k] - y1[k]), n1 += y1[k] * y1[k];
-    d2 += (x2[k] - y2[k]) * (x2[k] - y2[k]), n2 += y2[k] * y2[k];
-  }
-  EXPECT_LT(std::sqrt(d1 / n1), 1e-12);
-  EXPECT_LT(std::sqrt(d2 / n2), 1e-12);
+  const thicken_test::LockstepComparison c = thicken_test::compare_lockstep(lockstep, separate, b1, b2, x1, x2);
+  EXPECT_GE(std::min(c.lockstep[0].iterations, c.lockstep[1].iterations), 2);  // both iterate with the lagged factor
+  EXPECT_NE(c.lockstep[0].iterations, c.lockstep[1].iterations);  // and one finishes first
+  EXPECT_LT(c.difference[0], 1e-12);
+  EXPECT_LT(c.difference[1], 1e-12);
   // Both meet the tolerance on the true residual.
   std::vector<double> r;
   for (const auto& [x, b] : {std::pair{&x1, &b1}, {&x2, &b2}}) {
