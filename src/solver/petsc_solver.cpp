@@ -698,6 +698,7 @@ class PetscResistanceSolver::LockstepOperator : public TwoColumnOperator {
 void PetscResistanceSolver::interleave(const std::vector<double>* const in[2], std::vector<double>& out) const {
   out.resize(6 * static_cast<std::size_t>(n_));
   for (int c = 0; c < 2; ++c) {
+    if (in[c] && in[c]->size() < 3 * static_cast<std::size_t>(n_)) throw SolveError("vector shorter than the system");
     const double* a = in[c] ? in[c]->data() : nullptr;
     for (int i = 0; i < n_; ++i) {
       const std::size_t block = position_.empty() ? i : position_[i];
