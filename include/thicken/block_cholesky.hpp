@@ -131,14 +131,17 @@ class BlockCholesky {
   void solve_columns(double* __restrict x, bool forward, bool backward) const;
 };
 
-// y = A x for two interleaved columns (unknown u of column c at [2u + c]) in one pass over the
-// stored blocks of the symmetric A (the upper triangle in block CSR as for analyse, values as
-// for factorise).
+// y = A x for `columns` (1 or 2) interleaved columns (unknown u of column c at [2u + c]) in
+// one pass over the stored blocks of the symmetric A (the upper triangle in block CSR as for
+// analyse, values as for factorise).
 void multiply_symmetric_blocks(int n, const PetscInt* ia, const PetscInt* ja, const double* values, const double* x,
-                               double* y);
+                               double* y, int columns = 2);
 // The same for a sequential SBAIJ matrix with 3×3 blocks (or the diagonal part of an MPISBAIJ
 // one).
-void multiply_symmetric_blocks(Mat A, const double* x, double* y);
+void multiply_symmetric_blocks(Mat A, const double* x, double* y, int columns = 2);
+// MatMult of such a matrix, as MATOP_MULT: in process no slower than PETSc's SBAIJ product, and
+// 18–38 % faster at N = 10³, 10⁴ and 10⁵ (docs/performance.md).
+PetscErrorCode multiply_symmetric_blocks(Mat A, Vec x, Vec y);
 
 // Makes pc a shell whose set-up factorises its operator (sequential SBAIJ, block size 3) with f,
 // analysing first when f has no pattern (BlockCholesky::forget_pattern after the pattern

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <type_traits>
 
 namespace thicken {
 
@@ -610,21 +611,25 @@ void BlockCholesky::solve(const double* const* b, double* const* x, int columns)
     for (int u = 0; u < unknowns; ++u) x[c][u] = w[width * u + c];
 }
 
-void multiply_symmetric_blocks(int n, const PetscInt* ia, const PetscInt* ja, const double* values, const double* x,
-                               double* y) {
-  typedef double V __attribute__((vector_size(16)));  // unknown u of both columns
+namespace {
+
+// y = A x for M (1 or 2) interleaved columns: unknown u of all columns in one V.
+template <int M>
+void multiply_blocks(int n, const PetscInt* ia, const PetscInt* ja, const double* values, const double* x, double* y) {
+  typedef double Pair __attribute__((vector_size(16)));
+  using V = std::conditional_t<M == 1, double, Pair>;
   auto get = [](const double* v, int b, int a) {
     V u;
-    std::memcpy(&u, v + 2 * (3 * b + a), sizeof u);
+    std::memcpy(&u, v + M * (3 * b + a), sizeof u);
     return u;
   };
   auto add = [y](int b, int a, const V& v) {
     V sum;
-    std::memcpy(&sum, y + 2 * (3 * b + a), sizeof sum);
+    std::memcpy(&sum, y + M * (3 * b + a), sizeof sum);
     sum += v;
-    std::memcpy(y + 2 * (3 * b + a), &sum, sizeof sum);
+    std::memcpy(y + M * (3 * b + a), &sum, sizeof sum);
   };
-  std::fill(y, y + 6 * static_cast<std::size_t>(n), 0.0);
+  std::fill(y, y + 3 * M * static_cast<std::size_t>(n), 0.0);
   for (int r = 0; r < n; ++r) {
     const V xr0 = get(x, r, 0), xr1 = get(x, r, 1), xr2 = get(x, r, 2);
     V yr0 = get(y, r, 0), yr1 = get(y, r, 1), yr2 = get(y, r, 2);
@@ -641,10 +646,19 @@ void multiply_symmetric_blocks(int n, const PetscInt* ia, const PetscInt* ja, co
         add(c, 2, v[6] * xr0 + v[7] * xr1 + v[8] * xr2);
       }
     }
-    std::memcpy(y + 6 * r, &yr0, sizeof yr0);
-    std::memcpy(y + 6 * r + 2, &yr1, sizeof yr1);
-    std::memcpy(y + 6 * r + 4, &yr2, sizeof yr2);
+    std::memcpy(y + 3 * M * r, &yr0, sizeof yr0);
+    std::memcpy(y + 3 * M * r + M, &yr1, sizeof yr1);
+    std::memcpy(y + 3 * M * r + 2 * M, &yr2, sizeof yr2);
   }
+}
+
+}  // namespace
+
+void multiply_symmetric_blocks(int n, const PetscInt* ia, const PetscInt* ja, const double* values, const double* x,
+                               double* y, int columns) {
+  if (columns == 1) multiply_blocks<1>(n, ia, ja, values, x, y);
+  else if (columns == 2) multiply_blocks<2>(n, ia, ja, values, x, y);
+  else throw SolveError("symmetric block product: 1 or 2 interleaved columns");
 }
 
 namespace {
@@ -666,9 +680,21 @@ void with_symmetric_blocks(Mat A, F&& f) {
 
 }  // namespace
 
-void multiply_symmetric_blocks(Mat A, const double* x, double* y) {
+void multiply_symmetric_blocks(Mat A, const double* x, double* y, int columns) {
   with_symmetric_blocks(A, [&](int n, const PetscInt* ia, const PetscInt* ja, const double* values) {
-    multiply_symmetric_blocks(n, ia, ja, values, x, y);
+    multiply_symmetric_blocks(n, ia, ja, values, x, y, columns);
+  });
+}
+
+PetscErrorCode multiply_symmetric_blocks(Mat A, Vec x, Vec y) {
+  return guarded("symmetric block product", [&] {
+    const PetscScalar* in;
+    PetscScalar* out;
+    check(VecGetArrayRead(x, &in), "VecGetArrayRead");
+    check(VecGetArrayWrite(y, &out), "VecGetArrayWrite");
+    multiply_symmetric_blocks(A, in, out, 1);
+    check(VecRestoreArrayWrite(y, &out), "VecRestoreArrayWrite");
+    check(VecRestoreArrayRead(x, &in), "VecRestoreArrayRead");
   });
 }
 

@@ -272,6 +272,10 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   check(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
   check(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
   check(MatSetOption(A_, MAT_NEW_NONZERO_LOCATION_ERR, PETSC_TRUE), "MatSetOption");
+  if (block_) {  // one rank, SBAIJ: its products (KSP's, residuals) by the block Cholesky's kernel
+    PetscErrorCode (*product)(Mat, Vec, Vec) = multiply_symmetric_blocks;
+    check(MatSetOperation(A_, MATOP_MULT, reinterpret_cast<void (*)(void)>(product)), "MatSetOperation");
+  }
   find_block_slots(pattern);
   check(MatCreateVecs(A_, &x_, &b_), "MatCreateVecs");
   cross_.reset();

@@ -226,6 +226,12 @@ TEST(BlockCholesky, TheTwoColumnProductIsThatOfTheDenseMatrix) {
   const Eigen::VectorXd exact0 = m.dense * x0, exact1 = m.dense * x1;
   EXPECT_LT((y0 - exact0).norm(), 1e-14 * exact0.norm());
   EXPECT_LT((y1 - exact1).norm(), 1e-14 * exact1.norm());
+  // One column (the resistance solver's MatMult on one rank).
+  Eigen::VectorXd one = Eigen::VectorXd::Constant(3 * m.n, 1e300);
+  multiply_symmetric_blocks(m.n, m.ia.data(), m.ja.data(), m.values.data(), x1.data(), one.data(), 1);
+  EXPECT_LT((one - exact1).norm(), 1e-14 * exact1.norm());
+  EXPECT_THROW(multiply_symmetric_blocks(m.n, m.ia.data(), m.ja.data(), m.values.data(), x1.data(), one.data(), 3),
+               SolveError);
 }
 
 TEST(BlockCholesky, AMatrixThatIsNotPositiveDefiniteNamesItsPivotRow) {
