@@ -1,6 +1,7 @@
 // thicken: stress-controlled simulations of dense shear-thickening suspensions.
 // Usage: thicken <command> [options]; options go through PETSc's options database.
 #include "commands.hpp"
+#include "thicken/held_signals.hpp"
 #include "thicken/options.hpp"
 #include <petscsys.h>
 #include <cstdio>
@@ -55,7 +56,12 @@ std::string take_command(int& argc, char** argv) {
 
 int main(int argc, char** argv) {
   std::string command = take_command(argc, argv);
-  if (PetscInitialize(&argc, &argv, nullptr, kUsage)) return 1;
+  {
+    // MPI's threads start with the stop signals blocked, so they reach this thread only
+    // (thicken/held_signals.hpp).
+    const thicken::HeldSignals held{SIGTERM, SIGUSR1};
+    if (PetscInitialize(&argc, &argv, nullptr, kUsage)) return 1;
+  }
   int status = 0;
   try {
     if (command == "run") status = thicken::command_run();

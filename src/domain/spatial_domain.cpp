@@ -1,4 +1,5 @@
 #include "thicken/spatial_domain.hpp"
+#include "thicken/held_signals.hpp"
 #include "thicken/stages.hpp"
 #include <metis.h>
 #include <algorithm>
@@ -215,8 +216,12 @@ void SpatialDomain::metis_cells(const Box& box, const Particles& p, double reach
   METIS_SetDefaultOptions(options);
   options[METIS_OPTION_SEED] = 1;  // the same partition on every rank and every run
   std::vector<idx_t> part(n, 0);
-  const int status = METIS_PartGraphKway(&vertices, &constraints, xadj.data(), adjncy.data(), weight.data(), nullptr,
-                                         nullptr, &parts, nullptr, nullptr, options, &cut, part.data());
+  int status;
+  {
+    const HeldSignals held{SIGTERM};  // METIS would catch it (held_signals.hpp)
+    status = METIS_PartGraphKway(&vertices, &constraints, xadj.data(), adjncy.data(), weight.data(), nullptr, nullptr,
+                                 &parts, nullptr, nullptr, options, &cut, part.data());
+  }
   if (status != METIS_OK) throw DomainError("METIS could not partition the cell graph (status " + std::to_string(status) + ")");
   for (int c = 0; c < n; ++c) cell_owner_[c] = static_cast<int>(part[c]);
 }

@@ -1,4 +1,5 @@
 #include "thicken/ordering.hpp"
+#include "thicken/held_signals.hpp"
 #include "thicken/resistance_solver.hpp"
 #include <metis.h>
 #include <algorithm>
@@ -37,8 +38,12 @@ std::vector<int> nested_dissection(int n, const std::vector<PairIndex>& pattern)
   // (a few per thousand steps); no change at N = 10³ (docs/performance.md).
   options[METIS_OPTION_NSEPS] = 4;
   std::vector<idx_t> perm(n), iperm(n);
-  if (METIS_NodeND(&vertices, xadj.data(), adjncy.data(), nullptr, options, perm.data(), iperm.data()) != METIS_OK)
-    throw SolveError("METIS could not order the resistance matrix");
+  int status;
+  {
+    const HeldSignals held{SIGTERM};  // METIS would catch it (held_signals.hpp)
+    status = METIS_NodeND(&vertices, xadj.data(), adjncy.data(), nullptr, options, perm.data(), iperm.data());
+  }
+  if (status != METIS_OK) throw SolveError("METIS could not order the resistance matrix");
   for (int i = 0; i < n; ++i) position[i] = static_cast<int>(iperm[i]);
   return position;
 }

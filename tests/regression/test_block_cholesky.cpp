@@ -18,6 +18,10 @@
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 #include <algorithm>
+#include <pthread.h>
+#include <thread>
+#include <csignal>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -537,14 +541,27 @@ TEST(HugePageVector, AlignsLargeArraysAndBehavesAsAVector) {
 // The fill-reducing order (ordering.cpp): a permutation; a pair given twice or in both
 // orientations is one edge of the graph, so the order is that of the clean pattern; and on a
 // lattice it separates: the factor has far fewer blocks than in the lattice's own order.
-TEST(NestedDissection, IsAPermutationOfTheGraphWithoutRepeatsThatReducesFill) {
-  const int side = 30, n = side * side;
+namespace {
+
+// The bonds of a side × side square lattice (not periodic).
+std::vector<PairIndex> lattice_bonds(int side) {
   std::vector<PairIndex> bonds;
   for (int y = 0; y < side; ++y)
     for (int x = 0; x + 1 < side; ++x) {
       bonds.emplace_back(x + side * y, x + 1 + side * y);
       bonds.emplace_back(y + side * x, y + side * (x + 1));
     }
+  return bonds;
+}
+
+volatile std::sig_atomic_t sigterms = 0;
+void count_sigterm(int) { sigterms = sigterms + 1; }
+
+}  // namespace
+
+TEST(NestedDissection, IsAPermutationOfTheGraphWithoutRepeatsThatReducesFill) {
+  const int side = 30, n = side * side;
+  const std::vector<PairIndex> bonds = lattice_bonds(side);
   const std::vector<int> order = nested_dissection(n, bonds);
   std::vector<int> sorted = order;
   std::sort(sorted.begin(), sorted.end());
@@ -575,4 +592,38 @@ TEST(NestedDissection, IsAPermutationOfTheGraphWithoutRepeatsThatReducesFill) {
   std::printf("[measured] %d² lattice: %ld blocks of L in lattice order, %ld in nested dissection\n", side, banded,
               dissected);
   EXPECT_LT(dissected, 0.6 * banded);
+}
+
+// SIGTERM (SLURM's, before a time limit) sent again and again during an ordering: METIS (its
+// GKlib) would catch one and fail the ordering, so a run stopped with exit 3 instead of a
+// checkpoint. Now the ordering completes, gives the same order, and the signals reach the
+// process's own handler afterwards (held_signals.hpp).
+TEST(NestedDissection, ASigtermDuringTheOrderingWaitsForItsEnd) {
+  const int side = 200, n = side * side;
+  const std::vector<PairIndex> bonds = lattice_bonds(side);
+  const std::vector<int> quiet = nested_dissection(n, bonds);
+  struct sigaction count = {}, previous;
+  count.sa_handler = count_sigterm;
+  sigemptyset(&count.sa_mask);
+  sigaction(SIGTERM, &count, &previous);
+  sigterms = 0;
+  std::atomic<bool> done{false};
+  const pthread_t orderer = pthread_self();
+  std::thread sender([&] {
+    while (!done) {
+      pthread_kill(orderer, SIGTERM);
+      std::this_thread::sleep_for(std::chrono::microseconds(500));
+    }
+  });
+  std::vector<int> order;
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_NO_THROW(order = nested_dissection(n, bonds));
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  done = true;
+  sender.join();
+  sigaction(SIGTERM, &previous, nullptr);
+  std::printf("[measured] ordering of %d vertices under SIGTERM every 0.5 ms: %.3f s, %d signals handled\n", n,
+              seconds, static_cast<int>(sigterms));
+  EXPECT_EQ(order, quiet);
+  EXPECT_GE(sigterms, 1);
 }
