@@ -97,12 +97,17 @@ LockstepResult LockstepCG::solve(MPI_Comm comm, std::size_t unknowns, const doub
       }
       const V total = sum[0] + sum[1];
       rr[0] = total[0], rr[1] = total[1];
-    } else {
-      for_columns(unknowns, active, [&](std::size_t i, int c) {
-        x[i] += alpha[c] * p[i];
-        r[i] -= alpha[c] * w[i];
-        rr[c] += r[i] * r[i];
-      });
+    } else {  // one column, its |r|² in two local partial sums (not through rr[c] in memory)
+      const int c = active[0] ? 0 : 1;
+      const double a = alpha[c];
+      double sum[2] = {0, 0};
+      for (std::size_t u = 0; u < unknowns; ++u) {
+        const std::size_t i = 2 * u + c;
+        x[i] += a * p[i];
+        r[i] -= a * w[i];
+        sum[u & 1] += r[i] * r[i];
+      }
+      rr[c] = sum[0] + sum[1];
     }
     MPI_Allreduce(MPI_IN_PLACE, rr, 2, MPI_DOUBLE, MPI_SUM, comm);
     for (int c = 0; c < 2; ++c) {
