@@ -688,17 +688,13 @@ void multiply_symmetric_blocks(Mat A, const double* x, double* y, int columns) {
 
 PetscErrorCode multiply_symmetric_blocks(Mat A, Vec x, Vec y) {
   return guarded("symmetric block product", [&] {
-    const PetscScalar* in;
-    PetscScalar* out;
-    check(VecGetArrayRead(x, &in), "VecGetArrayRead");
-    check(VecGetArrayWrite(y, &out), "VecGetArrayWrite");
-    with_symmetric_blocks(A, [&](int n, const PetscInt* ia, const PetscInt* ja, const double* values) {
-      multiply_symmetric_blocks(n, ia, ja, values, in, out, 1);
-      // For -log_view: 18 flops per stored block, twice for those off the diagonal.
-      check(PetscLogFlops(18.0 * (2.0 * static_cast<double>(ia[n]) - n)), "PetscLogFlops");
+    with_arrays(x, y, [&](const PetscScalar* in, PetscScalar* out) {
+      with_symmetric_blocks(A, [&](int n, const PetscInt* ia, const PetscInt* ja, const double* values) {
+        multiply_symmetric_blocks(n, ia, ja, values, in, out, 1);
+        // For -log_view: 18 flops per stored block, twice for those off the diagonal.
+        check(PetscLogFlops(18.0 * (2.0 * static_cast<double>(ia[n]) - n)), "PetscLogFlops");
+      });
     });
-    check(VecRestoreArrayWrite(y, &out), "VecRestoreArrayWrite");
-    check(VecRestoreArrayRead(x, &in), "VecRestoreArrayRead");
   });
 }
 

@@ -76,6 +76,18 @@ void with_dense_columns(Mat B, Mat X, const char* who, F&& f) {
   check(MatDenseRestoreArrayRead(B, &b), "MatDenseRestoreArrayRead");
 }
 
+// f(in, out) on this rank's entries of the vectors in (read) and out (written).
+template <class F>
+void with_arrays(Vec in, Vec out, F&& f) {
+  const PetscScalar* a;
+  PetscScalar* b;
+  check(VecGetArrayRead(in, &a), "VecGetArrayRead");
+  check(VecGetArrayWrite(out, &b), "VecGetArrayWrite");
+  f(a, b);
+  check(VecRestoreArrayWrite(out, &b), "VecRestoreArrayWrite");
+  check(VecRestoreArrayRead(in, &a), "VecRestoreArrayRead");
+}
+
 // Makes pc a shell around the object f: set-up, application to one vector and to the columns
 // of a dense matrix.
 inline void make_shell(PC pc, void* f, const char* name, PetscErrorCode (*set_up)(PC),

@@ -390,13 +390,7 @@ PetscErrorCode set_up(PC pc) { return factor_set_up<SubdomainCholesky>(pc, "Subd
 
 PetscErrorCode apply(PC pc, Vec b, Vec x) {
   return guarded("SubdomainCholesky", [&] {
-    const PetscScalar* in;
-    PetscScalar* out;
-    check(VecGetArrayRead(b, &in), "VecGetArrayRead");
-    check(VecGetArrayWrite(x, &out), "VecGetArrayWrite");
-    context(pc)->solve(&in, &out, 1);
-    check(VecRestoreArrayWrite(x, &out), "VecRestoreArrayWrite");
-    check(VecRestoreArrayRead(b, &in), "VecRestoreArrayRead");
+    with_arrays(b, x, [&](const PetscScalar* in, PetscScalar* out) { context(pc)->solve(&in, &out, 1); });
   });
 }
 

@@ -607,14 +607,16 @@ TEST(NestedDissection, ASigtermDuringTheOrderingWaitsForItsEnd) {
   sigemptyset(&count.sa_mask);
   sigaction(SIGTERM, &count, &previous);
   sigterms = 0;
-  std::atomic<bool> done{false};
+  std::atomic<bool> started{false}, done{false};
   const pthread_t orderer = pthread_self();
   std::thread sender([&] {
     while (!done) {
       pthread_kill(orderer, SIGTERM);
+      started = true;
       std::this_thread::sleep_for(std::chrono::microseconds(500));
     }
   });
+  while (!started) std::this_thread::yield();  // the first signal is out (a loaded machine may delay the thread)
   std::vector<int> order;
   const auto t0 = std::chrono::steady_clock::now();
   EXPECT_NO_THROW(order = nested_dissection(n, bonds));
