@@ -125,7 +125,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   // Two columns' products and preconditioner applications through PETSc vectors: lock_[0][c]
   // the input of column c, lock_[1][c] the output.
   Vec lock_[2][2] = {};
-  std::vector<double> multiply_work_;  // the two-column product's scratch
+  std::vector<double> product_in_, product_out_;  // multiply(x[2], y[2]): the columns interleaved
   // The lockstep CG on interleaved vectors (lockstep_cg.hpp), its right-hand sides and iterates.
   LockstepCG lockstep_;
   LockstepCounts lockstep_counts_;
@@ -136,8 +136,6 @@ class PetscResistanceSolver : public ResistanceSolver {
   void interleave(const std::vector<double>* const in[2], std::vector<double>& out) const;
   void deinterleave(const std::vector<double>& in, std::vector<double>* const out[2]) const;
   std::unique_ptr<CrossRankProduct> cross_;  // across ranks: the two-column product (when fused)
-  // out[k] = R in[k] for the columns k with use[k]: both in one pass if fuses_products().
-  void multiply_columns(Vec const in[2], Vec const out[2], const bool use[2]);
   // y = R x for two interleaved columns in one pass (only where fuses_products()).
   void multiply_interleaved(const double* x, double* y);
   void create_lockstep_vectors();  // lock_, made once per matrix size

@@ -643,22 +643,22 @@ std::pair<SolveStats, SolveStats> PetscResistanceSolver::solve_two(const std::ve
   return {st[0], st[1]};
 }
 
-// The lockstep CG's products and preconditioner. On one rank with the block Cholesky both work
-// on the interleaved vectors in place (one pass over R or L for both columns, no copies);
-// otherwise the columns go through PETSc vectors (the two-column product across ranks,
-// PCMatApply for both columns, PCApply for one).
+// The lockstep CG's products and preconditioner, on its interleaved vectors. The products work
+// on them in place wherever both columns fuse (the block Cholesky's SBAIJ storage on one rank,
+// CrossRankProduct across ranks), and so do the block Cholesky's passes and the subdomain
+// Cholesky's solves of both columns; otherwise the columns go through PETSc vectors
+// (PCMatApply for both columns, PCApply for one, MatMult for a full-storage matrix).
 class PetscResistanceSolver::LockstepOperator : public TwoColumnOperator {
  public:
   explicit LockstepOperator(PetscResistanceSolver& s) : s_(s) {}
   void multiply(const double* p, double* w, const bool use[2]) override {
     if (s_.fuses_products()) return s_.multiply_interleaved(p, w);  // both columns
-    Vec* in = s_.lock_[0];
-    Vec* out = s_.lock_[1];
-    for (int c = 0; c < 2; ++c)
-      if (use[c]) column_to_vec(p, c, in[c]);
-    s_.multiply_columns(in, out, use);
-    for (int c = 0; c < 2; ++c)
-      if (use[c]) vec_to_column(out[c], c, w);
+    for (int c = 0; c < 2; ++c) {  // a full-storage matrix (-mat_type): PETSc's product, column by column
+      if (!use[c]) continue;
+      column_to_vec(p, c, s_.lock_[0][c]);
+      check(MatMult(s_.A_, s_.lock_[0][c], s_.lock_[1][c]), "MatMult");
+      vec_to_column(s_.lock_[1][c], c, w);
+    }
   }
   void precondition(const double* r, double* z, const bool use[2]) override {
     const std::size_t unknowns = 3 * static_cast<std::size_t>(s_.n_);
@@ -823,28 +823,14 @@ void PetscResistanceSolver::multiply_interleaved(const double* x, double* y) {
   else throw SolveError("two-column product: not available with this matrix type");
 }
 
-void PetscResistanceSolver::multiply_columns(Vec const in[2], Vec const out[2], const bool use[2]) {
-  if (!(use[0] && use[1] && fuses_products())) {
-    for (int k = 0; k < 2; ++k)
-      if (use[k]) check(MatMult(A_, in[k], out[k]), "MatMult");
-    return;
-  }
-  const std::size_t unknowns = 3 * static_cast<std::size_t>(n_);
-  multiply_work_.resize(4 * unknowns);
-  double *x = multiply_work_.data(), *y = x + 2 * unknowns;
-  for (int k = 0; k < 2; ++k) vec_to_column(in[k], k, x);
-  multiply_interleaved(x, y);
-  for (int k = 0; k < 2; ++k) column_to_vec(y, k, out[k]);
-}
-
 void PetscResistanceSolver::multiply(const std::vector<double>* const x[2], std::vector<double>* const y[2]) {
-  create_lockstep_vectors();  // scratch between solves: no vectors made per call
-  Vec* in = lock_[0];
-  Vec* out = lock_[1];
-  for (int k = 0; k < 2; ++k) to_vec(*x[k], in[k]);
-  const bool both[2] = {true, true};
-  multiply_columns(in, out, both);
-  for (int k = 0; k < 2; ++k) from_vec(out[k], *y[k]);
+  if (fuses_products()) {
+    interleave(x, product_in_);
+    product_out_.resize(product_in_.size());
+    multiply_interleaved(product_in_.data(), product_out_.data());
+    return deinterleave(product_out_, y);
+  }
+  for (int k = 0; k < 2; ++k) multiply(*x[k], *y[k]);
 }
 
 namespace {
