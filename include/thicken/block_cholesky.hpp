@@ -124,6 +124,8 @@ class BlockCholesky {
   void factorise_separator_rows(const double* values);
   template <int Lanes>
   void store_schur_column(int lane, int k, const double* X);
+  // Throws unless factorised; `whole`: and without a separator (solved by forward and backward).
+  void require_factor(bool whole) const;
   void sweep(double* x, int columns, bool forward, bool backward) const;
   template <int S>
   void solve_column(double* __restrict x, bool forward, bool backward) const;

@@ -569,13 +569,18 @@ void BlockCholesky::solve_columns(double* __restrict x, bool forward, bool backw
   }
 }
 
+void BlockCholesky::require_factor(bool whole) const {
+  if (n_ < 0) throw SolveError("block Cholesky: solve before factorise");
+  if (whole && m_ != n_) throw SolveError("block Cholesky: a factor with a separator is solved by forward and backward");
+}
+
 void BlockCholesky::solve(double* x, int columns) const {
-  if (m_ != n_) throw SolveError("block Cholesky: a factor with a separator is solved by forward and backward");
+  require_factor(true);
   sweep(x, columns, true, true);
 }
 
 void BlockCholesky::sweep(double* x, int columns, bool forward, bool backward) const {
-  if (n_ < 0) throw SolveError("block Cholesky: solve before factorise");
+  require_factor(false);
   if (columns != 1 && columns != 2 && columns != 4)
     throw SolveError("block Cholesky: 1, 2 or 4 interleaved right-hand sides");
   PetscLogEventBegin(events().solve, 0, 0, 0, 0);
@@ -586,8 +591,7 @@ void BlockCholesky::sweep(double* x, int columns, bool forward, bool backward) c
 }
 
 void BlockCholesky::solve_one_of_two(double* x, int column) const {
-  if (m_ != n_) throw SolveError("block Cholesky: a factor with a separator is solved by forward and backward");
-  if (n_ < 0) throw SolveError("block Cholesky: solve before factorise");
+  require_factor(true);
   if (column != 0 && column != 1) throw SolveError("block Cholesky: column 0 or 1 of two");
   PetscLogEventBegin(events().solve, 0, 0, 0, 0);
   solve_column<2>(x + column, true, true);

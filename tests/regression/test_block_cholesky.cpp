@@ -146,6 +146,8 @@ TEST(BlockCholesky, WithASeparatorLeavesItsSchurComplementAndSolvesInTwoHalves) 
       const Eigen::VectorXd exact = m.dense.llt().solve(b);
       EXPECT_LT((x - exact).norm(), 1e-12 * exact.norm()) << "seed " << seed << ", supernodes from " << supernode;
       EXPECT_THROW(f.solve(x.data(), 1), SolveError);  // a whole solve needs the separator's
+      std::vector<double> two(2 * x.size());
+      EXPECT_THROW(f.solve_one_of_two(two.data(), 0), SolveError);
     }
   }
 }
@@ -213,6 +215,9 @@ TEST(BlockCholesky, SeveralColumnsInOnePassEqualSingleSolves) {
     }
   }
   EXPECT_THROW(f.solve_one_of_two(nullptr, 2), SolveError);
+  const BlockCholesky unfactorised;
+  EXPECT_THROW(unfactorised.solve(nullptr, 1), SolveError);
+  EXPECT_THROW(unfactorised.solve_one_of_two(nullptr, 0), SolveError);
   const double* five[5] = {};
   double* out[5] = {};
   EXPECT_THROW(f.solve(five, out, 5), SolveError);
