@@ -66,6 +66,7 @@ BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bo
   whole.particles = c.particles;
   domain.distribute(whole, s);
   Dynamics dyn(p, solver, domain);
+  set_stage_logging(false);  // -log_view: the timed steps only
   dyn.begin_step(s);
   if (check_options) reject_unused_options();
   while (s.box.strain < b.warmup_strain) {
@@ -73,6 +74,7 @@ BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bo
     dyn.begin_step(s);
   }
   reset_stage_clock();
+  set_stage_logging(true);
   long iterations = 0, solves = 0;
   MPI_Barrier(comm);
   const double strain0 = s.box.strain, t0 = wall_seconds(), c0 = cpu_seconds();

@@ -192,5 +192,8 @@ class PetscResistanceSolver : public ResistanceSolver {
 
 // Mirrors the thicken stages (stages.hpp) into PETSc's log, so -log_view shows them.
 void install_petsc_stage_hook();
+// Whether PETSc's log records the events and times of those stages (on by default); `thicken
+// bench` turns it off for the warm-up, so that -log_view shows the timed steps only.
+void set_stage_logging(bool active);
 
 }  // namespace thicken

@@ -836,6 +836,7 @@ void PetscResistanceSolver::multiply(const std::vector<double>* const x[2], std:
 namespace {
 
 PetscLogStage stage_ids[kStageCount];
+bool stages_registered = false;
 
 void petsc_stage(Stage s, bool begin) {
   if (begin) PetscLogStagePush(stage_ids[static_cast<int>(s)]);
@@ -845,13 +846,18 @@ void petsc_stage(Stage s, bool begin) {
 }  // namespace
 
 void install_petsc_stage_hook() {
-  static bool registered = false;
-  if (!registered) {
+  if (!stages_registered) {
     for (int k = 0; k < kStageCount; ++k)
       PetscLogStageRegister(stage_name(static_cast<Stage>(k)), &stage_ids[k]);
-    registered = true;
+    stages_registered = true;
   }
   set_stage_hook(petsc_stage);
+}
+
+void set_stage_logging(bool active) {
+  install_petsc_stage_hook();
+  for (int k = 0; k < kStageCount; ++k)
+    check(PetscLogStageSetActive(stage_ids[k], active ? PETSC_TRUE : PETSC_FALSE), "PetscLogStageSetActive");
 }
 
 }  // namespace thicken

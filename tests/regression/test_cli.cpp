@@ -124,6 +124,20 @@ TEST_F(Cli, BenchReportsTheSolverTheBuildAndItsBenchLine) {
       << s.output;
 }
 
+// bench -log_view covers the timed steps only, not the warm-up: with a factorisation at every
+// assembly (-pc_lag 1), 3 timed steps make 6 (more if a predictor is redone at half the step),
+// where the warm-up to strain 0.01 alone makes about a hundred.
+TEST_F(Cli, BenchLogViewCountsTheTimedStepsOnly) {
+  const Result r = run("bench -N 30 -bench_steps 3 -bench_warmup_strain 0.01 -pc_lag 1 -log_view");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::size_t at = r.output.find("\nBlockCholFactor ");
+  ASSERT_NE(at, std::string::npos) << r.output;
+  long factorisations = 0;
+  std::istringstream(r.output.substr(at + 17)) >> factorisations;
+  EXPECT_GE(factorisations, 6) << r.output.substr(at, 120);
+  EXPECT_LE(factorisations, 12) << r.output.substr(at, 120);
+}
+
 TEST_F(Cli, OutOfRangePhiIsNamedWithItsRangeAndWritesNothing) {
   const Result r = run("run -phi 0.9");
   EXPECT_NE(r.status, 0) << r.output;
