@@ -49,6 +49,7 @@ BenchOptions read_bench_options() {
 struct BenchResult {
   int N = 0, ranks = 1;
   double per_step = 0, cpu_per_step = 0, steps_per_strain = 0, its_per_solve = 0, kb_per_particle = 0;
+  double its_E = 0, its_P = 0;  // per step's start evaluation: V^E's and V^P's CG iterations
   double stage[kStageCount] = {0};  // seconds per step
   std::size_t pairs = 0, contacts = 0;
   std::string solver;  // PetscResistanceSolver::description()
@@ -75,13 +76,15 @@ BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bo
   }
   reset_stage_clock();
   set_stage_logging(true);
-  long iterations = 0, solves = 0;
+  long iterations = 0, solves = 0, iterations_E = 0, iterations_P = 0;
   MPI_Barrier(comm);
   const double strain0 = s.box.strain, t0 = wall_seconds(), c0 = cpu_seconds();
   for (PetscInt k = 0; k < b.steps; ++k) {
     dyn.finish_step(s);
     const Evaluation& e = dyn.begin_step(s);
     iterations += e.solve_E.iterations + e.solve_P.iterations;
+    iterations_E += e.solve_E.iterations;
+    iterations_P += e.solve_P.iterations;
     solves += p.control == Control::stress ? 2 : 1;
   }
   BenchResult r;
@@ -93,6 +96,8 @@ BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bo
   const double dstrain = s.box.strain - strain0;
   r.steps_per_strain = dstrain > 0 ? b.steps / dstrain : 0;
   r.its_per_solve = solves ? double(iterations) / solves : 0.0;
+  r.its_E = double(iterations_E) / b.steps;
+  r.its_P = double(iterations_P) / b.steps;
   for (int k = 0; k < kStageCount; ++k) r.stage[k] = domain.max(stage_seconds(static_cast<Stage>(k))) / b.steps;
   struct rusage ru;
   getrusage(RUSAGE_SELF, &ru);
@@ -122,7 +127,7 @@ void print_result(const Params& p, const BenchOptions& b, const BenchResult& r) 
   std::printf("  time per step      %10.4f ms (CPU %.4f ms)\n", 1e3 * r.per_step, 1e3 * r.cpu_per_step);
   std::printf("  steps per strain   %10.0f\n", r.steps_per_strain);
   std::printf("  time per strain    %10.2f s\n", r.per_step * r.steps_per_strain);
-  std::printf("  KSP its per solve  %10.2f\n", r.its_per_solve);
+  std::printf("  KSP its per solve  %10.2f (V^E %.2f, V^P %.2f)\n", r.its_per_solve, r.its_E, r.its_P);
   std::printf("  peak memory        %10.2f kB per particle (all ranks)\n", r.kb_per_particle);
   for (int k = 0; k < kStageCount; ++k)
     std::printf("  stage %-9s   %10.4f ms/step (%4.1f %%)\n", stage_name(static_cast<Stage>(k)),

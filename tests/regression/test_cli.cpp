@@ -9,6 +9,7 @@
 #include "cli_support.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -111,6 +112,15 @@ TEST_F(Cli, BenchReportsTheSolverTheBuildAndItsBenchLine) {
   EXPECT_NE(r.output.find(std::string("  build              ") + THICKEN_BUILD + " ("), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("BENCH N=30 ranks=1 ms_per_step="), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("  supernodes "), std::string::npos) << r.output;  // too small for them
+  // The iterations per solve are the mean of V^E's and V^P's (two solves per step under stress control).
+  const std::size_t its_at = r.output.find("  KSP its per solve ");
+  ASSERT_NE(its_at, std::string::npos) << r.output;
+  double its = 0, its_E = 0, its_P = 0;
+  ASSERT_EQ(std::sscanf(r.output.c_str() + its_at, " KSP its per solve %lf (V^E %lf, V^P %lf)", &its, &its_E, &its_P), 3)
+      << r.output.substr(its_at, 80);
+  EXPECT_GE(its_E, 1);
+  EXPECT_GE(its_P, 1);
+  EXPECT_NEAR(its, 0.5 * (its_E + its_P), 0.01) << r.output.substr(its_at, 80);
   // With supernodes from a top separator of one row, bench says how many rows they hold.
   const Result s = run("bench -N 3000 -bench_steps 1 -bench_warmup_strain 0 -pc_supernode_rows 1");
   ASSERT_EQ(s.status, 0) << s.output;
