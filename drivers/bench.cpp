@@ -87,6 +87,7 @@ BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bo
     iterations_P += e.solve_P.iterations;
     solves += p.control == Control::stress ? 2 : 1;
   }
+  set_stage_logging(false);  // nor the evaluation below that counts the contacts
   BenchResult r;
   r.ranks = domain.ranks();
   r.N = static_cast<int>(domain.sum(s.particles.owned()));

@@ -136,7 +136,7 @@ TEST_F(Cli, BenchReportsTheSolverTheBuildAndItsBenchLine) {
 
 // bench -log_view covers the timed steps only, not the warm-up: with a factorisation at every
 // assembly (-pc_lag 1), 3 timed steps make 6 (more if a predictor is redone at half the step),
-// where the warm-up to strain 0.01 alone makes about a hundred.
+// where the warm-up to strain 0.01 makes over a hundred.
 TEST_F(Cli, BenchLogViewCountsTheTimedStepsOnly) {
   const Result r = run("bench -N 30 -bench_steps 3 -bench_warmup_strain 0.01 -pc_lag 1 -log_view");
   ASSERT_EQ(r.status, 0) << r.output;
