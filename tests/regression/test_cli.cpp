@@ -64,6 +64,15 @@ class Cli : public ::testing::Test {
   }
 };
 
+// The number printed right after `label` in `text`; NaN (which fails any comparison) where the
+// label is missing.
+double number_after(const std::string& text, const std::string& label) {
+  const std::size_t at = text.find(label);
+  double value = std::nan("");
+  if (at != std::string::npos) std::istringstream(text.substr(at + label.size())) >> value;
+  return value;
+}
+
 }  // namespace
 
 TEST_F(Cli, UnknownOptionIsNamed) {
@@ -124,10 +133,7 @@ TEST_F(Cli, BenchReportsTheSolverTheBuildAndItsBenchLine) {
   // With supernodes from a top separator of one row, bench says how many rows they hold.
   const Result s = run("bench -N 3000 -bench_steps 1 -bench_warmup_strain 0 -pc_supernode_rows 1");
   ASSERT_EQ(s.status, 0) << s.output;
-  const std::size_t at = s.output.find("  supernodes ");
-  ASSERT_NE(at, std::string::npos) << s.output;
-  long rows = 0;
-  std::istringstream(s.output.substr(at + 13)) >> rows;
+  const double rows = number_after(s.output, "  supernodes ");
   EXPECT_GT(rows, 32) << s.output;  // at least one chain of 32
   EXPECT_LT(rows, 3000) << s.output;
   EXPECT_NE(s.output.find("block rows of the factor in dense panels (-pc_supernode_rows 1)"), std::string::npos)
@@ -140,12 +146,9 @@ TEST_F(Cli, BenchReportsTheSolverTheBuildAndItsBenchLine) {
 TEST_F(Cli, BenchLogViewCountsTheTimedStepsOnly) {
   const Result r = run("bench -N 30 -bench_steps 3 -bench_warmup_strain 0.01 -pc_lag 1 -log_view");
   ASSERT_EQ(r.status, 0) << r.output;
-  const std::size_t at = r.output.find("\nBlockCholFactor ");
-  ASSERT_NE(at, std::string::npos) << r.output;
-  long factorisations = 0;
-  std::istringstream(r.output.substr(at + 17)) >> factorisations;
-  EXPECT_GE(factorisations, 6) << r.output.substr(at, 120);
-  EXPECT_LE(factorisations, 12) << r.output.substr(at, 120);
+  const double factorisations = number_after(r.output, "\nBlockCholFactor ");
+  EXPECT_GE(factorisations, 6) << r.output;
+  EXPECT_LE(factorisations, 12) << r.output;
 }
 
 TEST_F(Cli, OutOfRangePhiIsNamedWithItsRangeAndWritesNothing) {
