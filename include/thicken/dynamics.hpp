@@ -93,6 +93,7 @@ class Dynamics {
   Domain& domain_;
   Evaluation e0_, e1_;
   std::vector<Vec2> rt0_, rr0_, rt1_, rr1_;  // spring rates per pair at start and predictor
+  std::vector<Vec2> contact_rt_, contact_rr_;  // the same per contact (scratch, kept to reuse its storage)
   std::vector<PairIndex> pattern_;           // the pairs' (i, j), the matrix pattern
   std::vector<double> product_;              // R_FU·Ṽ for the dissipation
   std::unique_ptr<State> pred_storage_;
@@ -104,7 +105,7 @@ class Dynamics {
   double predictor_change(const Particles& p, const Evaluation& a, const Evaluation& b) const;
 
   void spring_rates_per_pair(const State& s, const Evaluation& e, std::vector<Vec2>& rt,
-                             std::vector<Vec2>& rr) const;
+                             std::vector<Vec2>& rr);
 };
 
 }  // namespace thicken

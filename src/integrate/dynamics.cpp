@@ -150,14 +150,13 @@ double Dynamics::choose_dt(const State& s, const Evaluation& e) const {
 }
 
 void Dynamics::spring_rates_per_pair(const State& s, const Evaluation& e, std::vector<Vec2>& rt,
-                                     std::vector<Vec2>& rr) const {
-  std::vector<Vec2> ct, cr;
-  spring_rates(s.particles, s.pairs, e.forces, e.V, e.rate, ct, cr);
+                                     std::vector<Vec2>& rr) {
+  spring_rates(s.particles, s.pairs, e.forces, e.V, e.rate, contact_rt_, contact_rr_);
   rt.assign(s.pairs.pairs().size(), Vec2::Zero());
   rr.assign(s.pairs.pairs().size(), Vec2::Zero());
   for (std::size_t c = 0; c < e.forces.contacts.size(); ++c) {
-    rt[e.forces.contacts[c].pair] = ct[c];
-    rr[e.forces.contacts[c].pair] = cr[c];
+    rt[e.forces.contacts[c].pair] = contact_rt_[c];
+    rr[e.forces.contacts[c].pair] = contact_rr_[c];
   }
 }
 

@@ -1,0 +1,78 @@
+// Issue 7, item 3: no heap churn in the time step. Every C++ allocation of this test binary is
+// counted (a replacement operator new), and a step between pair-list rebuilds must make none:
+// the evaluations, the solves and the update reuse their storage. A rebuild (new pairs, ghosts,
+// ordering and matrix pattern) allocates, and so may the step after it, while the buffers sized
+// by the pair count grow to the new list; so may a step with more contacts than any before,
+// while the buffers sized by the contact count grow.
+#include "thicken/dynamics.hpp"
+#include "thicken/packing.hpp"
+#include "thicken/petsc_solver.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <new>
+
+namespace {
+std::atomic<long> allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  ++allocations;
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+using namespace thicken;
+
+TEST(HeapChurn, AStepBetweenPairListRebuildsAllocatesNothing) {
+  Params prm;
+  prm.control = Control::stress;
+  prm.stress = 10.0;
+  prm.mu_s = 1.0;
+  prm.mu_r = 0.3;
+  prm.N = 60;
+  prm.phi = 0.76;
+  prm.seed = 3;
+  prm.kn = default_kn(prm.stress);  // the driver's stiffness for this stress
+  const Packing pk = make_packing(packing_request(prm));
+  State s(prm);
+  s.box = pk.box;
+  s.particles = packed_particles(pk);
+  PetscResistanceSolver solver(PETSC_COMM_WORLD, prm.pc_lag);
+  Dynamics dyn(prm, solver);
+  dyn.begin_step(s);
+  for (int k = 0; k < 30; ++k) dyn.finish_step(s), dyn.begin_step(s);  // buffers at their working size
+  int quiet_steps = 0, rebuild_steps = 0, growth_steps = 0;
+  long quiet_allocations = 0;
+  bool after_rebuild = true;
+  std::size_t most_contacts = 0;
+  for (int k = 0; k < 300; ++k) {
+    const int rebuilds = s.pairs.rebuilds();
+    const long before = allocations.load();
+    dyn.finish_step(s);
+    const Evaluation& e = dyn.begin_step(s);
+    const long made = allocations.load() - before;
+    const bool rebuilt = s.pairs.rebuilds() != rebuilds;
+    const bool more_contacts = e.forces.contacts.size() > most_contacts;
+    most_contacts = std::max(most_contacts, e.forces.contacts.size());
+    if (!rebuilt && !after_rebuild && !more_contacts) {
+      ++quiet_steps;
+      quiet_allocations += made;
+      EXPECT_EQ(made, 0) << "step " << k << " (" << e.forces.contacts.size() << " contacts)";
+    }
+    rebuild_steps += rebuilt;
+    growth_steps += more_contacts;
+    after_rebuild = rebuilt;
+  }
+  std::printf("[measured] %d steps between rebuilds made %ld allocations; %d steps rebuilt the pair list, "
+              "%d had more contacts than before (up to %zu)\n",
+              quiet_steps, quiet_allocations, rebuild_steps, growth_steps, most_contacts);
+  EXPECT_GE(quiet_steps, 100) << "too few steps between rebuilds to say anything";
+  EXPECT_GE(rebuild_steps, 1) << "the run should also exercise rebuilds";
+}
