@@ -90,6 +90,7 @@ class BlockCholesky {
   std::vector<int> supernode_of_;  // block row → its supernode, −1 for a row eliminated by blocks
   std::vector<int> panel_rows_;    // the supernodes' rows, ascending
   std::vector<int> coupled_rows_;  // those and a separator's: the rows reduced by the other columns first
+  std::vector<int> separator_rows_;  // m_ … n_ − 1
   HugePageVector<double> panels_;
   std::vector<double> update_;
   std::vector<int> relative_;      // scratch: where an update's rows go (a panel's rows, Ŝ's unknowns)
@@ -108,6 +109,7 @@ class BlockCholesky {
   std::vector<double> work_;              // the numeric factorisation's scattered row (12 per block)
   std::vector<double> schur_;             // the separator's Schur complement (see separator_schur)
   std::vector<double> lanes_;             // independent rows' scattered rows, interleaved (12 per block per lane)
+  std::vector<int> lane_columns_;         // the columns those rows need (scratch of eliminate_independent_rows)
   mutable std::vector<double> columns_;   // right-hand sides interleaved unknown by unknown
   std::string failure_;
   int factorise_rows(const double* values);

@@ -95,6 +95,9 @@ class SpatialDomain : public Domain {
   // Ghost refresh: per rank, the owned local indices sent to it and the ghost slots filled
   // from it, in the same order on both sides.
   std::vector<std::vector<int>> send_, recv_;
+  // A refresh's buffers and requests, kept so that the step's refreshes allocate nothing.
+  mutable std::vector<double> refresh_out_, refresh_in_, ghost_fields_;
+  mutable std::vector<MPI_Request> refresh_requests_;
 
   int owner_of(const Box& box, const Vec2& r) const;
   double reach(const Particles& p) const;   // 2 a_max + range: largest centre distance of a pair
@@ -110,6 +113,8 @@ class SpatialDomain : public Domain {
   std::vector<std::vector<double>> exchange(const std::vector<std::vector<double>>& out) const;
   // After the ghosts of p are in place (their owners in `ghost_owner`): refresh lists, rows.
   void link_ghosts(Particles& p, const std::vector<int>& ghost_owner);
+  // The ghosts' `stride` values of data from their owners, point to point: the ghost lists
+  // fix what each pair of ranks sends and in what order.
   void refresh(double* data, int stride) const;
 };
 

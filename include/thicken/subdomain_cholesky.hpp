@@ -63,6 +63,7 @@ class SubdomainCholesky {
   std::vector<int> gathered_counts_, gathered_offsets_, gathered_boundary_;
   std::vector<double> schur_;
   std::vector<double> packed_, gathered_;          // exchange buffers
+  std::vector<int> part_sizes_, part_offsets_;     // of a gather's parts, on rank 0
   std::vector<double> work_, separator_rhs_;       // a solve's interleaved columns; x_S
   std::string failure_;
   void analyse(Mat A);
@@ -71,7 +72,7 @@ class SubdomainCholesky {
   std::string agree(const std::string& local);  // the first failing rank's text, on every rank
   // Every rank's `part`, per_rank(b) doubles for b separator blocks (gathered_counts_), into
   // gathered_ on rank 0; returns where each rank's part starts there (rank 0 only).
-  std::vector<int> gather_separator_parts(const double* part, const std::function<int(int)>& per_rank);
+  const std::vector<int>& gather_separator_parts(const double* part, const std::function<int(int)>& per_rank);
 };
 
 // Makes pc a shell whose set-up factorises its operator with f and whose application solves

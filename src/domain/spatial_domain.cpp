@@ -352,18 +352,43 @@ void SpatialDomain::link_ghosts(Particles& p, const std::vector<int>& ghost_owne
 
 void SpatialDomain::refresh(double* data, int stride) const {
   if (size_ == 1) return;
-  std::vector<std::vector<double>> out(size_);
+  StageScope stage(Stage::comm);
+  constexpr int kTag = 7301;  // no other point-to-point message travels on comm_
+  std::size_t out_total = 0, in_total = 0;
+  for (int r = 0; r < size_; ++r) out_total += send_[r].size(), in_total += recv_[r].size();
+  refresh_out_.resize(stride * out_total);
+  refresh_in_.resize(stride * in_total);
+  refresh_requests_.clear();
+  refresh_requests_.reserve(2 * static_cast<std::size_t>(size_));
+  double* in = refresh_in_.data();
+  for (int r = 0; r < size_; ++r) {
+    const int count = stride * static_cast<int>(recv_[r].size());
+    if (count == 0) continue;
+    refresh_requests_.emplace_back();
+    MPI_Irecv(in, count, MPI_DOUBLE, r, kTag, comm_, &refresh_requests_.back());
+    in += count;
+  }
+  double* out = refresh_out_.data();
+  for (int r = 0; r < size_; ++r) {
+    if (send_[r].empty()) continue;
+    double* const start = out;
+    for (int i : send_[r]) out = std::copy(data + stride * i, data + stride * (i + 1), out);
+    refresh_requests_.emplace_back();
+    MPI_Isend(start, static_cast<int>(out - start), MPI_DOUBLE, r, kTag, comm_, &refresh_requests_.back());
+  }
+  MPI_Waitall(static_cast<int>(refresh_requests_.size()), refresh_requests_.data(), MPI_STATUSES_IGNORE);
+  in = refresh_in_.data();
   for (int r = 0; r < size_; ++r)
-    for (int i : send_[r]) out[r].insert(out[r].end(), data + stride * i, data + stride * (i + 1));
-  const auto in = exchange(out);
-  for (int r = 0; r < size_; ++r)
-    for (std::size_t k = 0; k < recv_[r].size(); ++k)
-      std::copy(in[r].begin() + stride * k, in[r].begin() + stride * (k + 1), data + stride * recv_[r][k]);
+    for (int slot : recv_[r]) {
+      std::copy(in, in + stride, data + stride * slot);
+      in += stride;
+    }
 }
 
 void SpatialDomain::refresh_ghosts(Particles& p) const {
   if (size_ == 1) return;  // no ghosts: nothing to pack or exchange every step
-  std::vector<double> b(3 * p.size());
+  std::vector<double>& b = ghost_fields_;
+  b.resize(3 * static_cast<std::size_t>(p.size()));
   for (int i = 0; i < p.size(); ++i) {
     b[3 * i] = p.pos[i].x();
     b[3 * i + 1] = p.pos[i].y();

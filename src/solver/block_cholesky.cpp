@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <numeric>
 #include <type_traits>
 
 namespace thicken {
@@ -111,6 +112,8 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int i
     }
   column_of_ = std::move(row_column);
   find_supernodes(parent, m);
+  separator_rows_.resize(n - m);
+  std::iota(separator_rows_.begin(), separator_rows_.end(), m);
   lower_.assign(9 * row_.size(), 0.0);
   diagonal_inverse_.assign(9 * static_cast<std::size_t>(n), 0.0);
   work_.assign(12 * static_cast<std::size_t>(n), 0.0);
@@ -398,7 +401,7 @@ void BlockCholesky::eliminate_independent_rows(const double* values, const std::
   };
   auto store = [](double* p, const W& v) { std::memcpy(p, &v, sizeof v); };
   double* X = lanes_.data();
-  std::vector<int> columns;
+  std::vector<int>& columns = lane_columns_;
   const int count = static_cast<int>(rows.size());
   for (int first = 0; first < count; first += Lanes) {
     const int lanes = std::min(Lanes, count - first), last = rows[first + lanes - 1];
@@ -470,14 +473,12 @@ void BlockCholesky::store_schur_column(int lane, int k, const double* X) {
 void BlockCholesky::factorise_separator_rows(const double* values) {
   constexpr int kWidth = 4 * kLanes, kBlock = 3 * kWidth;
   const int s0 = m_;
-  std::vector<int> rows(n_ - s0);
-  for (int k = s0; k < n_; ++k) rows[k - s0] = k;
   auto interior = [s0](int i) { return i < s0; };
   auto into_schur = [this](int lane, int k, const double* X) { store_schur_column<kLanes>(lane, k, X); };
   auto clear = [s0](const int*, int, int last, const std::vector<int>&, double* X) {
     std::fill(X + static_cast<std::size_t>(kBlock) * s0, X + static_cast<std::size_t>(kBlock) * (last + 1), 0.0);
   };
-  eliminate_independent_rows<kLanes>(values, rows, interior, into_schur, clear);
+  eliminate_independent_rows<kLanes>(values, separator_rows_, interior, into_schur, clear);
 }
 
 // One column, scalar: unknown u at x[S u] (S = 2: one column of two interleaved ones).

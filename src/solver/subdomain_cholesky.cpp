@@ -36,10 +36,10 @@ struct DiagonalPattern {
   DiagonalPattern& operator=(const DiagonalPattern&) = delete;
 };
 
-std::vector<int> offsets_of(const std::vector<int>& counts) {
-  std::vector<int> offsets(counts.size() + 1, 0);
+// offsets[q] = Σ_{p<q} counts[p], for q = 0 … counts.size().
+void offsets_of(const std::vector<int>& counts, std::vector<int>& offsets) {
+  offsets.assign(counts.size() + 1, 0);
   for (std::size_t q = 0; q < counts.size(); ++q) offsets[q + 1] = offsets[q] + counts[q];
-  return offsets;
 }
 
 }  // namespace
@@ -100,7 +100,9 @@ void SubdomainCholesky::analyse(Mat A) {
   int count = static_cast<int>(mine.size());
   std::vector<int> counts(size_);
   MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
-  std::vector<int> offsets = offsets_of(counts), separator(offsets.back());
+  std::vector<int> offsets;
+  offsets_of(counts, offsets);
+  std::vector<int> separator(offsets.back());
   MPI_Allgatherv(mine.data(), count, MPI_INT, separator.data(), counts.data(), offsets.data(), MPI_INT, comm_);
   std::sort(separator.begin(), separator.end());
   separator.erase(std::unique(separator.begin(), separator.end()), separator.end());
@@ -206,7 +208,7 @@ void SubdomainCholesky::analyse(Mat A) {
   count = boundary;
   gathered_counts_.assign(rank_ == 0 ? size_ : 0, 0);
   MPI_Gather(&count, 1, MPI_INT, gathered_counts_.data(), 1, MPI_INT, 0, comm_);
-  gathered_offsets_ = rank_ == 0 ? offsets_of(gathered_counts_) : std::vector<int>();
+  offsets_of(gathered_counts_, gathered_offsets_);  // [0] on the other ranks
   gathered_boundary_.assign(rank_ == 0 ? gathered_offsets_.back() : 0, 0);
   MPI_Gatherv(boundary_.data(), count, MPI_INT, gathered_boundary_.data(), gathered_counts_.data(),
               gathered_offsets_.data(), MPI_INT, 0, comm_);
@@ -215,16 +217,18 @@ void SubdomainCholesky::analyse(Mat A) {
   analysed_ = true;
 }
 
-std::vector<int> SubdomainCholesky::gather_separator_parts(const double* part, const std::function<int(int)>& per_rank) {
-  std::vector<int> sizes, at;
+const std::vector<int>& SubdomainCholesky::gather_separator_parts(const double* part,
+                                                                  const std::function<int(int)>& per_rank) {
+  part_sizes_.clear();
+  part_offsets_.clear();
   if (rank_ == 0) {
-    for (int blocks : gathered_counts_) sizes.push_back(per_rank(blocks));
-    at = offsets_of(sizes);
-    gathered_.resize(at.back());
+    for (int blocks : gathered_counts_) part_sizes_.push_back(per_rank(blocks));
+    offsets_of(part_sizes_, part_offsets_);
+    gathered_.resize(part_offsets_.back());
   }
-  MPI_Gatherv(part, per_rank(local_.blocks() - interior_), MPI_DOUBLE, gathered_.data(), sizes.data(), at.data(),
-              MPI_DOUBLE, 0, comm_);
-  return at;
+  MPI_Gatherv(part, per_rank(local_.blocks() - interior_), MPI_DOUBLE, gathered_.data(), part_sizes_.data(),
+              part_offsets_.data(), MPI_DOUBLE, 0, comm_);
+  return part_offsets_;
 }
 
 std::string SubdomainCholesky::factorise(Mat A) {
@@ -288,7 +292,7 @@ std::string SubdomainCholesky::factorise(Mat A) {
   packed_.clear();
   for (int j = 0; j < ld; ++j) packed_.insert(packed_.end(), part.begin() + static_cast<std::size_t>(ld) * j,
                                                part.begin() + static_cast<std::size_t>(ld) * j + j + 1);
-  const std::vector<int> at =
+  const std::vector<int>& at =
       gather_separator_parts(packed_.data(), [](int blocks) { return 3 * blocks * (3 * blocks + 1) / 2; });
   std::string root_failure;
   if (rank_ == 0 && separator_ > 0) {
@@ -360,7 +364,7 @@ void SubdomainCholesky::solve_work(int M) {
   local_.forward(w, M);
   // The separator's right-hand side b_S − Σ_p L_{S I_p} y_{I_p} on rank 0; x_S to all.
   double* wb = w + 3 * static_cast<std::size_t>(M) * interior_;
-  const std::vector<int> at = gather_separator_parts(wb, [M](int blocks) { return 3 * M * blocks; });
+  const std::vector<int>& at = gather_separator_parts(wb, [M](int blocks) { return 3 * M * blocks; });
   const std::size_t L = 3 * static_cast<std::size_t>(separator_);
   separator_rhs_.assign(L * M, 0.0);
   if (rank_ == 0 && separator_ > 0) {
