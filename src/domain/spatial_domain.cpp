@@ -218,7 +218,7 @@ void SpatialDomain::metis_cells(const Box& box, const Particles& p, double reach
   std::vector<idx_t> part(n, 0);
   int status;
   {
-    const HeldSignals held{SIGTERM};  // METIS would catch it (held_signals.hpp)
+    const MetisCallSignals guard;  // METIS would catch SIGTERM and leave its handler one-shot (held_signals.hpp)
     status = METIS_PartGraphKway(&vertices, &constraints, xadj.data(), adjncy.data(), weight.data(), nullptr, nullptr,
                                  &parts, nullptr, nullptr, options, &cut, part.data());
   }

@@ -40,7 +40,7 @@ std::vector<int> nested_dissection(int n, const std::vector<PairIndex>& pattern)
   std::vector<idx_t> perm(n), iperm(n);
   int status;
   {
-    const HeldSignals held{SIGTERM};  // METIS would catch it (held_signals.hpp)
+    const MetisCallSignals guard;  // METIS would catch SIGTERM and leave its handler one-shot (held_signals.hpp)
     status = METIS_NodeND(&vertices, xadj.data(), adjncy.data(), nullptr, options, perm.data(), iperm.data());
   }
   if (status != METIS_OK) throw SolveError("METIS could not order the resistance matrix");

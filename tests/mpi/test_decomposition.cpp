@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 #include <petscsys.h>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <map>
 #include <set>
@@ -83,6 +84,23 @@ TEST_P(Decomposition, ParallelPairsEqualSerialPairsAcrossLeesEdwards) {
   EXPECT_GT(across, 5) << "the test needs pairs across the Lees–Edwards boundary";
   EXPECT_EQ(id_pairs(g.state), serial);
   EXPECT_EQ(g.state.pairs.pairs().size(), brute.size()) << "a pair counted twice or missed";
+}
+
+// A METIS partition (-partition metis, on 2 and 4 ranks) leaves the stop handler as it was:
+// GKlib would reinstall it one-shot (held_signals.hpp), so that a second SIGTERM killed the run.
+void keep_sigterm(int) {}
+TEST_P(Decomposition, PartitioningLeavesTheSigtermHandlerAsItWas) {
+  const Params prm = params();
+  struct sigaction mine = {}, previous, after;
+  mine.sa_handler = keep_sigterm;
+  sigemptyset(&mine.sa_mask);
+  sigaction(SIGTERM, &mine, &previous);
+  SpatialDomain domain(PETSC_COMM_WORLD, prm);
+  State local(prm);
+  domain.distribute(packed(prm, 300, 0.74, 3, 0.0), local);
+  sigaction(SIGTERM, &previous, &after);
+  EXPECT_TRUE(after.sa_handler == keep_sigterm);
+  EXPECT_EQ(after.sa_flags & (SA_RESETHAND | SA_NODEFER), 0) << std::hex << after.sa_flags;
 }
 
 TEST_P(Decomposition, SpringsFollowParticlesAcrossEveryBoundary) {

@@ -601,8 +601,10 @@ TEST(NestedDissection, IsAPermutationOfTheGraphWithoutRepeatsThatReducesFill) {
 
 // SIGTERM (SLURM's, before a time limit) sent again and again during an ordering: METIS (its
 // GKlib) would catch one and fail the ordering, so a run stopped with exit 3 instead of a
-// checkpoint. Now the ordering completes, gives the same order, and the signals reach the
-// process's own handler afterwards (held_signals.hpp).
+// checkpoint; and it left the handler one-shot, so that a second SIGTERM killed the process
+// (this test then died in about 1 run of 7). Now the ordering completes, gives the same order,
+// and the signals reach the process's own handler afterwards, as often as they come
+// (held_signals.hpp).
 TEST(NestedDissection, ASigtermDuringTheOrderingWaitsForItsEnd) {
   const int side = 200, n = side * side;
   const std::vector<PairIndex> bonds = lattice_bonds(side);
@@ -628,7 +630,13 @@ TEST(NestedDissection, ASigtermDuringTheOrderingWaitsForItsEnd) {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   done = true;
   sender.join();
+  // METIS left the handler as it was, not one-shot (GKlib reinstalls it with sysv_signal): a
+  // later SIGTERM reaches it too.
+  struct sigaction after;
+  sigaction(SIGTERM, nullptr, &after);
   sigaction(SIGTERM, &previous, nullptr);
+  EXPECT_TRUE(after.sa_handler == count_sigterm);
+  EXPECT_EQ(after.sa_flags & (SA_RESETHAND | SA_NODEFER), 0) << std::hex << after.sa_flags;
   std::printf("[measured] ordering of %d vertices under SIGTERM every 0.5 ms: %.3f s, %d signals handled\n", n,
               seconds, static_cast<int>(sigterms));
   EXPECT_EQ(order, quiet);
