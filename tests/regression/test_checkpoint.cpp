@@ -156,6 +156,23 @@ TEST_F(Checkpoints, RestartThroughTheAdaptiveLagIsBitForBit) {
   FAIL() << "no split landed inside a reuse cycle";
 }
 
+// A second SIGTERM soon after the first (a wrapper and SLURM, or scancel twice) is handled
+// like the first: the run still checkpoints and exits 75. Before, METIS had left the handler
+// one-shot after the first ordering, and the second SIGTERM killed the process (exit 143, no
+// checkpoint, 3 runs of 3; held_signals.hpp).
+TEST_F(Checkpoints, ASecondSigtermStillEndsWithTheCheckpoint) {
+  const pid_t pid = start_in(dir, "run " + kArgs + " -strain 0.2 -output k2", "k2.log");
+  ASSERT_TRUE(wait_until(pid, [&] { return slurp(dir + "/k2.log").find("strain  0.02") != std::string::npos; }))
+      << slurp(dir + "/k2.log");
+  kill(pid, SIGTERM);
+  usleep(2000);
+  kill(pid, SIGTERM);
+  ASSERT_EQ(wait_for(pid), 75) << slurp(dir + "/k2.log");
+  const Checkpoint c = thicken::read_checkpoint_file(dir + "/k2.chk.h5");  // complete and intact
+  EXPECT_EQ(read_run(dir + "/k2.h5").state, "interrupted");
+  EXPECT_LT(c.box.strain, kStrain);
+}
+
 // (b) SIGTERM: the step finishes, a checkpoint is written, status 75; the restart completes
 // the run exactly as if it had not been interrupted.
 TEST_F(Checkpoints, SigtermCheckpointsExits75AndRestartsExactly) {
