@@ -16,7 +16,6 @@
 // resistance solver uses MUMPS instead (docs/performance.md).
 #pragma once
 #include "thicken/block_cholesky.hpp"
-#include "thicken/huge_pages.hpp"
 #include <petscksp.h>
 #include <functional>
 #include <string>
@@ -62,7 +61,7 @@ class SubdomainCholesky {
   std::vector<double> values_;         // local_'s matrix
   // Rank 0: every rank's separator blocks (S indices), the dense Ŝ and its factor.
   std::vector<int> gathered_counts_, gathered_offsets_, gathered_boundary_;
-  HugePageVector<double> schur_;  // each pass streams its factor (8.8 MB for 1047 unknowns)
+  std::vector<double> schur_;
   std::vector<double> packed_, gathered_;          // exchange buffers
   std::vector<int> part_sizes_, part_offsets_;     // of a gather's parts, on rank 0
   std::vector<double> work_, separator_rhs_;       // a solve's interleaved columns; x_S
