@@ -7,8 +7,8 @@
 // during an ordering or a partition then failed the run (exit 3) instead of stopping it with a
 // checkpoint. So every METIS call holds SIGTERM back (MetisCallSignals below). And so that a
 // SIGTERM for the process cannot go to another thread meanwhile (where GKlib's handler would
-// unwind a call that is not there), main() holds the stop signals while PetscInitialize starts MPI's threads, which keep
-// that mask: the stop signals reach the main thread only.
+// unwind a call that is not there), main() holds the stop signals while PetscInitialize starts
+// MPI's threads, which keep that mask: the stop signals reach the main thread only.
 #pragma once
 #include <csignal>
 #include <initializer_list>
