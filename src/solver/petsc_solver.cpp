@@ -836,7 +836,6 @@ void PetscResistanceSolver::multiply(const std::vector<double>* const x[2], std:
 namespace {
 
 PetscLogStage stage_ids[kStageCount];
-bool stages_registered = false;
 
 void petsc_stage(Stage s, bool begin) {
   if (begin) PetscLogStagePush(stage_ids[static_cast<int>(s)]);
@@ -846,10 +845,11 @@ void petsc_stage(Stage s, bool begin) {
 }  // namespace
 
 void install_petsc_stage_hook() {
-  if (!stages_registered) {
+  static bool registered = false;
+  if (!registered) {
     for (int k = 0; k < kStageCount; ++k)
       PetscLogStageRegister(stage_name(static_cast<Stage>(k)), &stage_ids[k]);
-    stages_registered = true;
+    registered = true;
   }
   set_stage_hook(petsc_stage);
 }
