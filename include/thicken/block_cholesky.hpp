@@ -26,8 +26,8 @@ class BlockCholesky {
   // backward() (SubdomainCholesky, across ranks).
   void analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior = -1);
   // Supernodes (for the next analyse): when the interior's longest chain of the elimination
-  // tree (parent(j) = j + 1, the nested dissection's top separator) has at least `root` block
-  // rows (0: never), the chains of at least `chain` block rows and every interior row above
+  // tree (parent(j) = j + 1, the nested dissection's top separator) or the separator has at
+  // least `root` block rows (0: never), the chains of at least `chain` block rows and every interior row above
   // them are factorised as dense panels by LAPACK and BLAS (potrf, trsm, syrk, gemm); the
   // result is written into L's blocks, so this is invisible to the caller.
   void set_supernodes(int chain, int root) { supernode_chain_ = chain, supernodal_root_ = root; }

@@ -9,7 +9,8 @@
 // its interior) in parallel, leaving its part of Ŝ dense over the separator particles it
 // touches; rank 0 sums the parts and factorises Ŝ densely (LAPACK). A solve is the ranks'
 // forward sweeps, the separator's solve on rank 0, and the ranks' backward sweeps, with one
-// gather and one broadcast of separator vectors.
+// gather and one broadcast of separator vectors. Ŝ's solves are dense triangular sweeps on the
+// columns interleaved, as the ranks' sweeps hold them.
 //
 // The separator grows with the rank count (on slabs about one particle layer per slab
 // boundary), so the dense Ŝ pays for few ranks; beyond -pc_subdomain_max_separator unknowns the
@@ -59,19 +60,21 @@ class SubdomainCholesky {
   std::vector<int> coupled_start_, coupled_slots_;  // their local_ slots in column order, −1 − slot
                                                     // where the transpose is stored
   std::vector<double> values_;         // local_'s matrix
-  // Rank 0: every rank's separator blocks (S indices), the dense Ŝ and its factor.
+  std::vector<int> ascending_;          // local_'s separator blocks (k for boundary_[k]) by ascending S index
+  // Rank 0: every rank's separator blocks (S indices, ascending), the dense Ŝ and its factor.
   std::vector<int> gathered_counts_, gathered_offsets_, gathered_boundary_;
   std::vector<double> schur_;
-  std::vector<double> packed_, gathered_;          // exchange buffers
+  std::vector<double> packed_, gathered_;          // exchange buffers (a part in ascending S order)
   std::vector<int> part_sizes_, part_offsets_;     // of a gather's parts, on rank 0
-  std::vector<double> work_, separator_rhs_;       // a solve's interleaved columns; x_S
+  std::vector<double> work_, separator_rhs_;       // a solve's interleaved columns; x_S, interleaved too
   std::string failure_;
   void analyse(Mat A);
   void solve_work(int M);  // the solve of work_'s M interleaved columns, in local_'s order
   std::string factorise(Mat A);
   std::string agree(const std::string& local);  // the first failing rank's text, on every rank
-  // Every rank's `part`, per_rank(b) doubles for b separator blocks (gathered_counts_), into
-  // gathered_ on rank 0; returns where each rank's part starts there (rank 0 only).
+  // Every other rank's `part`, per_rank(b) doubles for b separator blocks (gathered_counts_),
+  // into gathered_ on rank 0, which adds its own from where it lies; returns where each rank's
+  // part starts there (rank 0 only).
   const std::vector<int>& gather_separator_parts(const double* part, const std::function<int(int)>& per_rank);
 };
 

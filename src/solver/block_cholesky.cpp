@@ -125,9 +125,10 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int i
   n_ = n;
 }
 
-// Supernodes, for a factorisation large enough that dense kernels pay (its longest chain in the
-// interior's elimination tree, the nested dissection's top separator, has supernodal_root_
-// rows): the chains with at least supernode_chain_ rows, and all the interior rows
+// Supernodes, for a factorisation large enough that dense kernels pay (its top has
+// supernodal_root_ rows: the longest chain in the interior's elimination tree, the nested
+// dissection's top separator, or a separator, which is the dense top of a rank's part across
+// ranks): the chains with at least supernode_chain_ rows, and all the interior rows
 // above them (closed towards the root), cut into fundamental supernodes, whose columns have the
 // same rows below the supernode (struct(L_*j) = {j + 1} ∪ struct(L_*,j+1), Davis §4.1): their
 // panels hold exactly the blocks of L, with no zeros.
@@ -148,7 +149,7 @@ void BlockCholesky::find_supernodes(const std::vector<int>& parent, int m) {
     if (threshold > 0 && end - j >= threshold) std::fill(in_panels.begin() + j, in_panels.begin() + end, 1);
     j = end;
   }
-  if (threshold <= 0 || supernodal_root_ <= 0 || longest < supernodal_root_) return;
+  if (threshold <= 0 || supernodal_root_ <= 0 || std::max(longest, n - m) < supernodal_root_) return;
   for (int j = 0; j < m; ++j)
     if (in_panels[j] && parent[j] >= 0 && parent[j] < m) in_panels[parent[j]] = 1;
   auto rows_below = [&](int j) { return column_start_[j + 1] - column_start_[j]; };  // of column j of L

@@ -42,6 +42,49 @@ void offsets_of(const std::vector<int>& counts, std::vector<int>& offsets) {
   for (std::size_t q = 0; q < counts.size(); ++q) offsets[q + 1] = offsets[q] + counts[q];
 }
 
+// x ← Ŝ⁻¹ x for M interleaved columns (unknown u of column c at x[M u + c]), where Ŝ = UᵀU and
+// U is upper triangular, column-major with leading dimension n (LAPACK potrf's "U"): Uᵀ y = x
+// by dot products with U's columns, then U x = y by updates along them. This is potrs's
+// arithmetic without its separate columns; the dot products run in K partial sums so that they
+// vectorise (at n = 1047 and M = 2, 0.38 against 0.62 ms; docs/performance.md).
+template <int M>
+void solve_with_dense_factor(std::size_t n, const double* __restrict U, double* __restrict x) {
+  constexpr int K = M == 4 ? 2 : 8;
+  for (std::size_t j = 0; j < n; ++j) {
+    const double* u = U + n * j;
+    double s[K][M] = {};
+    std::size_t i = 0;
+    for (; i + K <= j; i += K)
+      for (int k = 0; k < K; ++k)
+        for (int c = 0; c < M; ++c) s[k][c] += u[i + k] * x[M * (i + k) + c];
+    for (; i < j; ++i)
+      for (int c = 0; c < M; ++c) s[0][c] += u[i] * x[M * i + c];
+    for (int c = 0; c < M; ++c) {
+      double sum = 0;
+      for (int k = 0; k < K; ++k) sum += s[k][c];
+      x[M * j + c] = (x[M * j + c] - sum) / u[j];
+    }
+  }
+  typedef double V __attribute__((vector_size(32)));  // the four columns of one unknown (M = 4)
+  for (std::size_t j = n; j-- > 0;) {
+    const double* u = U + n * j;
+    double y[M];
+    for (int c = 0; c < M; ++c) y[c] = x[M * j + c] /= u[j];
+    if constexpr (M == 4) {  // GCC vectorises the other widths along i, this one along c
+      V yv, xi;
+      std::memcpy(&yv, y, sizeof yv);
+      for (std::size_t i = 0; i < j; ++i) {
+        std::memcpy(&xi, x + 4 * i, sizeof xi);
+        xi -= u[i] * yv;
+        std::memcpy(x + 4 * i, &xi, sizeof xi);
+      }
+    } else {
+      for (std::size_t i = 0; i < j; ++i)
+        for (int c = 0; c < M; ++c) x[M * i + c] -= u[i] * y[c];
+    }
+  }
+}
+
 }  // namespace
 
 SubdomainCholesky::SubdomainCholesky(MPI_Comm comm) : comm_(comm) {
@@ -204,13 +247,20 @@ void SubdomainCholesky::analyse(Mat A) {
   for (int r = 0; r < n; ++r) local_ia[r + 1] += local_ia[r];
   local_.analyse(n, local_ia.data(), local_ja.data(), interior_);
   values_.assign(9 * entries.size(), 0.0);
-  // Rank 0 learns every rank's separator blocks, to sum their parts of Ŝ and of x_S.
+  // Rank 0 learns every rank's separator blocks, to sum their parts of Ŝ and of x_S. Each rank
+  // hands its parts over in ascending S order (ascending_), so that rank 0 adds a part's
+  // columns in Ŝ's own order, each from its top down.
+  ascending_.resize(boundary);
+  for (int k = 0; k < boundary; ++k) ascending_[k] = k;
+  std::sort(ascending_.begin(), ascending_.end(), [&](int a, int b) { return boundary_[a] < boundary_[b]; });
+  std::vector<int> sorted(boundary);
+  for (int k = 0; k < boundary; ++k) sorted[k] = boundary_[ascending_[k]];
   count = boundary;
   gathered_counts_.assign(rank_ == 0 ? size_ : 0, 0);
   MPI_Gather(&count, 1, MPI_INT, gathered_counts_.data(), 1, MPI_INT, 0, comm_);
   offsets_of(gathered_counts_, gathered_offsets_);  // [0] on the other ranks
   gathered_boundary_.assign(rank_ == 0 ? gathered_offsets_.back() : 0, 0);
-  MPI_Gatherv(boundary_.data(), count, MPI_INT, gathered_boundary_.data(), gathered_counts_.data(),
+  MPI_Gatherv(sorted.data(), count, MPI_INT, gathered_boundary_.data(), gathered_counts_.data(),
               gathered_offsets_.data(), MPI_INT, 0, comm_);
   const std::size_t unknowns = 3 * static_cast<std::size_t>(separator_);
   schur_.assign(rank_ == 0 ? unknowns * unknowns : 0, 0.0);
@@ -223,11 +273,12 @@ const std::vector<int>& SubdomainCholesky::gather_separator_parts(const double* 
   part_offsets_.clear();
   if (rank_ == 0) {
     for (int blocks : gathered_counts_) part_sizes_.push_back(per_rank(blocks));
+    part_sizes_[0] = 0;  // rank 0 adds its own part where it lies
     offsets_of(part_sizes_, part_offsets_);
     gathered_.resize(part_offsets_.back());
   }
-  MPI_Gatherv(part, per_rank(local_.blocks() - interior_), MPI_DOUBLE, gathered_.data(), part_sizes_.data(),
-              part_offsets_.data(), MPI_DOUBLE, 0, comm_);
+  MPI_Gatherv(part, rank_ == 0 ? 0 : per_rank(local_.blocks() - interior_), MPI_DOUBLE, gathered_.data(),
+              part_sizes_.data(), part_offsets_.data(), MPI_DOUBLE, 0, comm_);
   return part_offsets_;
 }
 
@@ -285,30 +336,45 @@ std::string SubdomainCholesky::factorise(Mat A) {
   const int failed = local_.factorise(values_.data());
   std::string why = agree(failed < 0 ? "" : "on rank " + std::to_string(rank_) + " (interior), " + local_.failure());
   if (!why.empty()) return why;
-  // Ŝ = Σ over ranks of their parts, on rank 0: each part's upper triangle, column by column
-  // (a rank's separator order is its own: an entry lands in Ŝ's upper triangle, Ŝ symmetric).
+  // Ŝ = Σ over ranks of their parts, on rank 0. A rank's part is the upper triangle of Ŝ over
+  // the separator blocks it touches, in its own order; it is taken in ascending S order
+  // (ascending_), column by column from the top, where sorted unknowns i ≤ j land at Ŝ's rows
+  // I ≤ J. Rank 0 adds its own directly while the other ranks pack theirs for the gather.
   const std::vector<double>& part = local_.separator_schur();
-  const int ld = 3 * (local_.blocks() - interior_);
-  packed_.clear();
-  for (int j = 0; j < ld; ++j) packed_.insert(packed_.end(), part.begin() + static_cast<std::size_t>(ld) * j,
-                                               part.begin() + static_cast<std::size_t>(ld) * j + j + 1);
+  const std::size_t ld = 3 * static_cast<std::size_t>(local_.blocks() - interior_);
+  const std::size_t L = 3 * static_cast<std::size_t>(separator_);
+  auto for_each_sorted_entry = [&](auto&& take) {  // take(i, j, value) for sorted unknowns i ≤ j
+    for (std::size_t j = 0; j < ld; ++j) {
+      const std::size_t jl = 3 * static_cast<std::size_t>(ascending_[j / 3]) + j % 3;
+      for (std::size_t i = 0; i <= j; ++i) {
+        const std::size_t il = 3 * static_cast<std::size_t>(ascending_[i / 3]) + i % 3;
+        take(i, j, part[std::min(il, jl) + ld * std::max(il, jl)]);
+      }
+    }
+  };
+  // Ŝ's unknown of sorted unknown u of a part whose S indices (ascending) are S.
+  auto unknown_of = [](const int* S, std::size_t u) { return 3 * static_cast<std::size_t>(S[u / 3]) + u % 3; };
+  if (rank_ == 0 && separator_ > 0) {
+    PetscLogEventBegin(events().factor, 0, 0, 0, 0);
+    std::fill(schur_.begin(), schur_.end(), 0.0);
+    const int* S = gathered_boundary_.data();  // rank 0's own, first
+    for_each_sorted_entry([&](std::size_t i, std::size_t j, double v) { schur_[unknown_of(S, i) + L * unknown_of(S, j)] += v; });
+  } else if (rank_ != 0) {
+    packed_.resize(ld * (ld + 1) / 2);
+    double* p = packed_.data();
+    for_each_sorted_entry([&](std::size_t, std::size_t, double v) { *p++ = v; });
+  }
   const std::vector<int>& at =
       gather_separator_parts(packed_.data(), [](int blocks) { return 3 * blocks * (3 * blocks + 1) / 2; });
   std::string root_failure;
   if (rank_ == 0 && separator_ > 0) {
-    PetscLogEventBegin(events().factor, 0, 0, 0, 0);
-    const std::size_t L = 3 * static_cast<std::size_t>(separator_);
-    std::fill(schur_.begin(), schur_.end(), 0.0);
-    for (int q = 0; q < size_; ++q) {
+    for (int q = 1; q < size_; ++q) {
       const int* S = gathered_boundary_.data() + gathered_offsets_[q];
-      const int m = 3 * gathered_counts_[q];
+      const std::size_t m = 3 * static_cast<std::size_t>(gathered_counts_[q]);
       const double* p = gathered_.data() + at[q];
-      for (int j = 0; j < m; ++j) {
-        const std::size_t J = 3 * static_cast<std::size_t>(S[j / 3]) + j % 3;
-        for (int i = 0; i <= j; ++i) {
-          const std::size_t I = 3 * static_cast<std::size_t>(S[i / 3]) + i % 3;
-          schur_[std::min(I, J) + L * std::max(I, J)] += *p++;
-        }
+      for (std::size_t j = 0; j < m; ++j) {
+        double* column = schur_.data() + L * unknown_of(S, j);
+        for (std::size_t i = 0; i <= j; ++i) column[unknown_of(S, i)] += *p++;
       }
     }
     PetscBLASInt n = static_cast<PetscBLASInt>(L), info = 0;
@@ -362,27 +428,38 @@ void SubdomainCholesky::solve_work(int M) {
   const int n = local_.blocks(), boundary = n - interior_;
   double* w = work_.data();
   local_.forward(w, M);
-  // The separator's right-hand side b_S − Σ_p L_{S I_p} y_{I_p} on rank 0; x_S to all.
+  // The separator's right-hand side b_S − Σ_p L_{S I_p} y_{I_p} on rank 0, its M columns
+  // interleaved as the sweeps' (3M doubles per block); x_S to all. The other ranks hand their
+  // parts over in ascending S order, as the factorisation's.
   double* wb = w + 3 * static_cast<std::size_t>(M) * interior_;
-  const std::vector<int>& at = gather_separator_parts(wb, [M](int blocks) { return 3 * M * blocks; });
+  const std::size_t per_block = 3 * static_cast<std::size_t>(M);
+  if (rank_ != 0) {
+    packed_.resize(per_block * boundary);
+    for (int k = 0; k < boundary; ++k)
+      std::memcpy(packed_.data() + per_block * k, wb + per_block * ascending_[k], per_block * sizeof(double));
+  }
+  const std::vector<int>& at = gather_separator_parts(packed_.data(), [M](int blocks) { return 3 * M * blocks; });
   const std::size_t L = 3 * static_cast<std::size_t>(separator_);
   separator_rhs_.assign(L * M, 0.0);
+  auto add_block = [&](int s, const double* from) {
+    double* to = separator_rhs_.data() + per_block * s;
+    for (std::size_t e = 0; e < per_block; ++e) to[e] += from[e];
+  };
   if (rank_ == 0 && separator_ > 0) {
     PetscLogEventBegin(events().solve, 0, 0, 0, 0);
-    for (int q = 0; q < size_; ++q) {
+    for (int k = 0; k < boundary; ++k) add_block(boundary_[k], wb + per_block * k);
+    for (int q = 1; q < size_; ++q) {
       const int* S = gathered_boundary_.data() + gathered_offsets_[q];
-      const double* p = gathered_.data() + at[q];
-      for (int u = 0; u < 3 * gathered_counts_[q]; ++u)
-        for (int c = 0; c < M; ++c) separator_rhs_[3 * static_cast<std::size_t>(S[u / 3]) + u % 3 + L * c] += *p++;
+      for (int k = 0; k < gathered_counts_[q]; ++k) add_block(S[k], gathered_.data() + at[q] + per_block * k);
     }
-    PetscBLASInt n_s = static_cast<PetscBLASInt>(L), rhs = M, info = 0;
-    LAPACKpotrs_("U", &n_s, &rhs, schur_.data(), &n_s, separator_rhs_.data(), &n_s, &info);
+    if (M == 1) solve_with_dense_factor<1>(L, schur_.data(), separator_rhs_.data());
+    else if (M == 2) solve_with_dense_factor<2>(L, schur_.data(), separator_rhs_.data());
+    else solve_with_dense_factor<4>(L, schur_.data(), separator_rhs_.data());
     PetscLogEventEnd(events().solve, 0, 0, 0, 0);
   }
   MPI_Bcast(separator_rhs_.data(), static_cast<int>(L * M), MPI_DOUBLE, 0, comm_);
   for (int k = 0; k < boundary; ++k)
-    for (int a = 0; a < 3; ++a)
-      for (int c = 0; c < M; ++c) wb[M * (3 * k + a) + c] = separator_rhs_[3 * static_cast<std::size_t>(boundary_[k]) + a + L * c];
+    std::memcpy(wb + per_block * k, separator_rhs_.data() + per_block * boundary_[k], per_block * sizeof(double));
   local_.backward(w, M);
 }
 

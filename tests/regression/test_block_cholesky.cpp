@@ -152,6 +152,21 @@ TEST(BlockCholesky, WithASeparatorLeavesItsSchurComplementAndSolvesInTwoHalves) 
   }
 }
 
+// A separator is the dense top of a rank's factor, so its rows count towards the supernodes'
+// threshold like the interior's longest chain: 20 separator rows turn them on from 20, not
+// from 21 (the sparse interior's chains are shorter).
+TEST(BlockCholesky, ASeparatorCountsAsTheTopForTheSupernodes) {
+  const BlockMatrix m = random_matrix(40, 30, 4);
+  const int interior = 20;
+  for (const int root : {20, 21}) {
+    BlockCholesky f;
+    f.set_supernodes(1, root);
+    f.analyse(m.n, m.ia.data(), m.ja.data(), interior);
+    if (root == 21) EXPECT_EQ(f.supernodes(), 0) << "the interior alone has a chain of 21 rows";
+    else EXPECT_GE(f.supernodes(), 1);
+  }
+}
+
 TEST(BlockCholesky, FillIsThatOfADenseEliminationAndTheSolveThatOfADenseCholesky) {
   for (unsigned seed : {1u, 2u, 3u}) {
     const BlockMatrix m = random_matrix(40, 70, seed);
