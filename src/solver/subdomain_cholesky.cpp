@@ -46,7 +46,7 @@ void offsets_of(const std::vector<int>& counts, std::vector<int>& offsets) {
 // U is upper triangular, column-major with leading dimension n (LAPACK potrf's "U"): Uᵀ y = x
 // by dot products with U's columns, then U x = y by updates along them. This is potrs's
 // arithmetic without its separate columns; the dot products run in K partial sums so that they
-// vectorise (at n = 1047 and M = 2, 0.38 against 0.62 ms; docs/performance.md).
+// vectorise (at n = 1047 and M = 2, in cache, 0.38 against 0.62 ms; docs/performance.md).
 template <int M>
 void solve_with_dense_factor(std::size_t n, const double* __restrict U, double* __restrict x) {
   constexpr int K = M == 4 ? 2 : 8;

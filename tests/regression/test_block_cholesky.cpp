@@ -162,7 +162,7 @@ TEST(BlockCholesky, ASeparatorCountsAsTheTopForTheSupernodes) {
     BlockCholesky f;
     f.set_supernodes(1, root);
     f.analyse(m.n, m.ia.data(), m.ja.data(), interior);
-    if (root == 21) EXPECT_EQ(f.supernodes(), 0) << "the interior alone has a chain of 21 rows";
+    if (root == 21) EXPECT_EQ(f.supernodes(), 0) << "the interior alone has a chain of 21 rows or more";
     else EXPECT_GE(f.supernodes(), 1);
   }
 }
