@@ -8,6 +8,7 @@
 // pattern. Its triangular solves take several right-hand sides in one pass, each block of L loaded once for all of them (two columns cost
 // about 1.1× one), which the lockstep CG of the resistance solver uses.
 #pragma once
+#include "thicken/dense_cholesky.hpp"
 #include "thicken/huge_pages.hpp"
 #include <petscksp.h>
 #include <string>
@@ -92,6 +93,7 @@ class BlockCholesky {
   std::vector<int> coupled_rows_;  // those and a separator's: the rows reduced by the other columns first
   std::vector<int> separator_rows_;  // m_ … n_ − 1
   HugePageVector<double> panels_;
+  DenseCholesky dense_;            // a supernode's diagonal block and the rows below it
   std::vector<double> update_;
   std::vector<int> relative_;      // scratch: where an update's rows go (a panel's rows, Ŝ's unknowns)
   // Upper triangle of A by columns: for block column k the rows r < k at upper_rows_ and the

@@ -7,7 +7,7 @@
 //   Ŝ = A_SS − Σ_p A_{S I_p} A_{I_p I_p}⁻¹ A_{I_p S},
 // and each rank eliminates its interior with the block Cholesky (nested-dissection order of
 // its interior) in parallel, leaving its part of Ŝ dense over the separator particles it
-// touches; rank 0 sums the parts and factorises Ŝ densely (LAPACK). A solve is the ranks'
+// touches; rank 0 sums the parts and factorises Ŝ densely (dense_cholesky.hpp). A solve is the ranks'
 // forward sweeps, the separator's solve on rank 0, and the ranks' backward sweeps, with one
 // gather and one broadcast of separator vectors. Ŝ's solves are dense triangular sweeps on the
 // columns interleaved, as the ranks' sweeps hold them.
@@ -17,6 +17,7 @@
 // resistance solver uses MUMPS instead (docs/performance.md).
 #pragma once
 #include "thicken/block_cholesky.hpp"
+#include "thicken/dense_cholesky.hpp"
 #include <petscksp.h>
 #include <functional>
 #include <string>
@@ -64,6 +65,7 @@ class SubdomainCholesky {
   // Rank 0: every rank's separator blocks (S indices, ascending), the dense Ŝ and its factor.
   std::vector<int> gathered_counts_, gathered_offsets_, gathered_boundary_;
   std::vector<double> schur_;
+  DenseCholesky schur_factor_;          // factorises schur_ in place
   std::vector<double> packed_, gathered_;          // exchange buffers (a part in ascending S order)
   std::vector<int> part_sizes_, part_offsets_;     // of a gather's parts, on rank 0
   std::vector<double> work_, separator_rhs_;       // a solve's interleaved columns; x_S, interleaved too

@@ -301,7 +301,8 @@ int BlockCholesky::factorise_supernodes(const double* values) {
   };
   eliminate_independent_rows<kCoupled>(values, coupled_rows_, by_blocks, into_panels, clear);
   // 2. Each supernode J in turn, its panel F = [F_JJ; F_PJ] stored by rows (so the column-major
-  //    U = Fᵀ for LAPACK): F_JJ = L_JJ L_JJᵀ (potrf), L_PJ = F_PJ L_JJ⁻ᵀ (trsm), and the update
+  //    U = Fᵀ for LAPACK): F_JJ = L_JJ L_JJᵀ and L_PJ = F_PJ L_JJ⁻ᵀ (DenseCholesky's blocked
+  //    factorisation and triangular solve, dense_cholesky.hpp), and the update
   //    L_PJ L_PJᵀ subtracted from the panels of the supernodes above, one supernode A at a time:
   //    A's columns Q = P ∩ A are contiguous in P, and the rows R, the rest of P from Q on, are
   //    all among A's rows. Of the update only the lower triangle is formed (syrk for Q × Q,
@@ -309,19 +310,16 @@ int BlockCholesky::factorise_supernodes(const double* values) {
   for (Supernode& s : supernodes_) {
     double* U = panels_.data() + s.panel;
     const PetscBLASInt w = s.columns(), below = s.rows() - w;
-    PetscBLASInt info = 0;
-    LAPACKpotrf_("U", &w, U, &w, &info);
-    for (int d = 0; d < w && info == 0; ++d)  // OpenBLAS's potrf lets a NaN through
-      if (!std::isfinite(U[d + static_cast<std::size_t>(w) * d])) info = d + 1;
+    const int info = dense_.factorise(w, U, w);
     if (info != 0) {  // every entry of a panel is rewritten by the next factorisation (step 1)
-      const int k = s.first + (info > 0 ? static_cast<int>(info - 1) / 3 : 0);
+      const int k = s.first + (info - 1) / 3;
       failure_ = pivot_failure(k, n_);
       return k;
     }
     if (below == 0) continue;
     const double one = 1, zero = 0;
     double* UP = U + static_cast<std::size_t>(w) * w;  // L_PJᵀ, column t for row t of P
-    BLAStrsm_("L", "U", "T", "N", &w, &below, &one, U, &w, UP, &w);
+    dense_.solve_transposed(w, below, U, w, UP, w);
     const int rows = static_cast<int>(s.below.size());
     for (int i = 0; i < rows;) {
       if (s.below[i] >= m_) {  // the separator's rows, the last: Ŝ −= L_SJ L_SJᵀ, its upper triangle

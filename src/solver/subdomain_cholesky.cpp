@@ -1,7 +1,6 @@
 #include "thicken/subdomain_cholesky.hpp"
 #include "petsc_check.hpp"
 #include "thicken/ordering.hpp"
-#include <petscblaslapack.h>
 #include <algorithm>
 #include <cstring>
 #include <functional>
@@ -40,49 +39,6 @@ struct DiagonalPattern {
 void offsets_of(const std::vector<int>& counts, std::vector<int>& offsets) {
   offsets.assign(counts.size() + 1, 0);
   for (std::size_t q = 0; q < counts.size(); ++q) offsets[q + 1] = offsets[q] + counts[q];
-}
-
-// x ← Ŝ⁻¹ x for M interleaved columns (unknown u of column c at x[M u + c]), where Ŝ = UᵀU and
-// U is upper triangular, column-major with leading dimension n (LAPACK potrf's "U"): Uᵀ y = x
-// by dot products with U's columns, then U x = y by updates along them. This is potrs's
-// arithmetic without its separate columns; the dot products run in K partial sums so that they
-// vectorise (at n = 1047 and M = 2, in cache, 0.38 against 0.62 ms; docs/performance.md).
-template <int M>
-void solve_with_dense_factor(std::size_t n, const double* __restrict U, double* __restrict x) {
-  constexpr int K = M == 4 ? 2 : 8;
-  for (std::size_t j = 0; j < n; ++j) {
-    const double* u = U + n * j;
-    double s[K][M] = {};
-    std::size_t i = 0;
-    for (; i + K <= j; i += K)
-      for (int k = 0; k < K; ++k)
-        for (int c = 0; c < M; ++c) s[k][c] += u[i + k] * x[M * (i + k) + c];
-    for (; i < j; ++i)
-      for (int c = 0; c < M; ++c) s[0][c] += u[i] * x[M * i + c];
-    for (int c = 0; c < M; ++c) {
-      double sum = 0;
-      for (int k = 0; k < K; ++k) sum += s[k][c];
-      x[M * j + c] = (x[M * j + c] - sum) / u[j];
-    }
-  }
-  typedef double V __attribute__((vector_size(32)));  // the four columns of one unknown (M = 4)
-  for (std::size_t j = n; j-- > 0;) {
-    const double* u = U + n * j;
-    double y[M];
-    for (int c = 0; c < M; ++c) y[c] = x[M * j + c] /= u[j];
-    if constexpr (M == 4) {  // GCC vectorises the other widths along i, this one along c
-      V yv, xi;
-      std::memcpy(&yv, y, sizeof yv);
-      for (std::size_t i = 0; i < j; ++i) {
-        std::memcpy(&xi, x + 4 * i, sizeof xi);
-        xi -= u[i] * yv;
-        std::memcpy(x + 4 * i, &xi, sizeof xi);
-      }
-    } else {
-      for (std::size_t i = 0; i < j; ++i)
-        for (int c = 0; c < M; ++c) x[M * i + c] -= u[i] * y[c];
-    }
-  }
 }
 
 }  // namespace
@@ -377,14 +333,11 @@ std::string SubdomainCholesky::factorise(Mat A) {
         for (std::size_t i = 0; i <= j; ++i) column[unknown_of(S, i)] += *p++;
       }
     }
-    PetscBLASInt n = static_cast<PetscBLASInt>(L), info = 0;
-    LAPACKpotrf_("U", &n, schur_.data(), &n, &info);
+    const int failed = schur_factor_.factorise(static_cast<int>(L), schur_.data(), static_cast<int>(L));
     PetscLogEventEnd(events().factor, 0, 0, 0, 0);
-    if (info > 0)
+    if (failed > 0)
       root_failure = "the separator's Schur complement (" + std::to_string(L) + " unknowns) is not positive definite at unknown " +
-                     std::to_string(info - 1) + " (a NaN or a negative drag)";
-    else if (info < 0)
-      root_failure = "LAPACK potrf rejected argument " + std::to_string(-info);
+                     std::to_string(failed - 1) + " (a NaN or a negative drag)";
   }
   return agree(root_failure);
 }
@@ -452,9 +405,7 @@ void SubdomainCholesky::solve_work(int M) {
       const int* S = gathered_boundary_.data() + gathered_offsets_[q];
       for (int k = 0; k < gathered_counts_[q]; ++k) add_block(S[k], gathered_.data() + at[q] + per_block * k);
     }
-    if (M == 1) solve_with_dense_factor<1>(L, schur_.data(), separator_rhs_.data());
-    else if (M == 2) solve_with_dense_factor<2>(L, schur_.data(), separator_rhs_.data());
-    else solve_with_dense_factor<4>(L, schur_.data(), separator_rhs_.data());
+    solve_dense_interleaved(L, schur_.data(), separator_rhs_.data(), M);
     PetscLogEventEnd(events().solve, 0, 0, 0, 0);
   }
   MPI_Bcast(separator_rhs_.data(), static_cast<int>(L * M), MPI_DOUBLE, 0, comm_);
