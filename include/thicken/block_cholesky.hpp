@@ -29,8 +29,8 @@ class BlockCholesky {
   // Supernodes (for the next analyse): when the interior's longest chain of the elimination
   // tree (parent(j) = j + 1, the nested dissection's top separator) or the separator has at
   // least `root` block rows (0: never), the chains of at least `chain` block rows and every
-  // interior row above them are factorised as dense panels by LAPACK and BLAS (potrf, trsm,
-  // syrk, gemm); the result is written into L's blocks, so this is invisible to the caller.
+  // interior row above them are factorised as dense panels (dense_cholesky.hpp, syrk, gemm);
+  // the result is written into L's blocks, so this is invisible to the caller.
   void set_supernodes(int chain, int root) { supernode_chain_ = chain, supernodal_root_ = root; }
   // At N = 10⁴ (top separator under 300 rows) the block elimination was faster, from 4·10⁴ on
   // the supernodes; 32 rows and 48 were alike at 10⁵, 16 and 64 slower (docs/performance.md).
