@@ -7,10 +7,10 @@
 //   Ŝ = A_SS − Σ_p A_{S I_p} A_{I_p I_p}⁻¹ A_{I_p S},
 // and each rank eliminates its interior with the block Cholesky (nested-dissection order of
 // its interior) in parallel, leaving its part of Ŝ dense over the separator particles it
-// touches; rank 0 sums the parts and factorises Ŝ densely (dense_cholesky.hpp). A solve is the ranks'
-// forward sweeps, the separator's solve on rank 0, and the ranks' backward sweeps, with one
-// gather and one broadcast of separator vectors. Ŝ's solves are dense triangular sweeps on the
-// columns interleaved, as the ranks' sweeps hold them.
+// touches; rank 0 sums the parts and factorises Ŝ densely (dense_cholesky.hpp). A solve is
+// the ranks' forward sweeps, the separator's solve on rank 0, and the ranks' backward sweeps,
+// with one gather and one broadcast of separator vectors. Ŝ's solves are dense triangular
+// sweeps on the columns interleaved, as the ranks' sweeps hold them.
 //
 // The separator grows with the rank count (on slabs about one particle layer per slab
 // boundary), so the dense Ŝ pays for few ranks; beyond -pc_subdomain_max_separator unknowns the
@@ -61,11 +61,11 @@ class SubdomainCholesky {
   std::vector<int> coupled_start_, coupled_slots_;  // their local_ slots in column order, −1 − slot
                                                     // where the transpose is stored
   std::vector<double> values_;         // local_'s matrix
-  std::vector<int> ascending_;          // local_'s separator blocks (k for boundary_[k]) by ascending S index
+  std::vector<int> ascending_;         // local_'s separator blocks (k of boundary_[k]), S ascending
   // Rank 0: every rank's separator blocks (S indices, ascending), the dense Ŝ and its factor.
   std::vector<int> gathered_counts_, gathered_offsets_, gathered_boundary_;
   std::vector<double> schur_;
-  DenseCholesky schur_factor_;          // factorises schur_ in place
+  DenseCholesky schur_factor_;         // factorises schur_ in place
   std::vector<double> packed_, gathered_;          // exchange buffers (a part in ascending S order)
   std::vector<int> part_sizes_, part_offsets_;     // of a gather's parts, on rank 0
   std::vector<double> work_, separator_rhs_;       // a solve's interleaved columns; x_S, interleaved too

@@ -29,7 +29,8 @@ int DenseCholesky::factorise(int n, double* A, int lda) {
     for (int d = 0; d < kb; ++d)
       if (!std::isfinite(Akk[d + static_cast<std::size_t>(lda) * d])) return k + d + 1;
     double* inverse = inverses_.data() + static_cast<std::size_t>(b) * kBlock * kBlock;
-    for (int j = 0; j < kb; ++j) std::memcpy(inverse + kBlock * j, Akk + static_cast<std::size_t>(lda) * j, (j + 1) * sizeof(double));
+    for (int j = 0; j < kb; ++j)
+      std::memcpy(inverse + kBlock * j, Akk + static_cast<std::size_t>(lda) * j, (j + 1) * sizeof(double));
     THICKEN_LAPACK_TRTRI("U", "N", &kb, inverse, &nb, &info);
     if (info != 0) return k + static_cast<int>(info);  // a zero pivot (not after a successful potrf)
     if (rest == 0) break;

@@ -314,7 +314,8 @@ std::string SubdomainCholesky::factorise(Mat A) {
     PetscLogEventBegin(events().factor, 0, 0, 0, 0);
     std::fill(schur_.begin(), schur_.end(), 0.0);
     const int* S = gathered_boundary_.data();  // rank 0's own, first
-    for_each_sorted_entry([&](std::size_t i, std::size_t j, double v) { schur_[unknown_of(S, i) + L * unknown_of(S, j)] += v; });
+    for_each_sorted_entry(
+        [&](std::size_t i, std::size_t j, double v) { schur_[unknown_of(S, i) + L * unknown_of(S, j)] += v; });
   } else if (rank_ != 0) {
     packed_.resize(ld * (ld + 1) / 2);
     double* p = packed_.data();
