@@ -346,12 +346,20 @@ int BlockCholesky::factorise_supernodes(const double* values) {
       BLASsyrk_("U", "T", &q, &w, &one, Ui, &w, &zero, W, &q);
       if (rest > 0) BLASgemm_("T", "N", &q, &rest, &w, &one, Ui, &w, Ui + static_cast<std::size_t>(w) * q, &w, &zero, W + q * q, &q);
       for (int t = i, p = 0; t < rows; ++t) relative_[t] = a.position(s.below[t], p);  // rows of a's panel
+      const bool contiguous = s.below[end - 1] - s.below[i] == end - 1 - i;  // Q adjacent columns of A
       const std::size_t wa = a.columns();
       for (int t = i; t < rows; ++t)
         for (int e = 0; e < 3; ++e) {
           double* ua = panels_.data() + a.panel + wa * (3 * relative_[t] + e);  // row 3 rel + e of A's panel
           const double* wt = W + static_cast<std::size_t>(q) * (3 * (t - i) + e);
-          for (int c = 0; c < std::min(t, end - 1) - i + 1; ++c) {  // the lower triangle's blocks
+          const int blocks = std::min(t, end - 1) - i + 1;  // of the lower triangle
+          if (contiguous) {  // one run of the row: 3 per block, the last one up to the diagonal
+            const int count = 3 * (blocks - 1) + (t < end ? e + 1 : 3);
+            double* target = ua + 3 * (s.below[i] - a.first);
+            for (int x = 0; x < count; ++x) target[x] -= wt[x];
+            continue;
+          }
+          for (int c = 0; c < blocks; ++c) {
             double* target = ua + 3 * (s.below[i + c] - a.first);
             const int columns = i + c == t ? e + 1 : 3;  // within a diagonal block, its lower triangle
             for (int cc = 0; cc < columns; ++cc) target[cc] -= wt[3 * c + cc];
