@@ -54,6 +54,8 @@ struct BenchResult {
   std::size_t pairs = 0, contacts = 0;
   std::string solver;  // PetscResistanceSolver::description()
   long supernode_rows = 0, supernode_root = 0;  // all ranks' block rows in supernodes, and -pc_supernode_rows
+  long factor_blocks = 0, single_blocks = -1;     // all ranks' blocks of L in thicken's Cholesky, -pc_single_precision_blocks
+  int single_ranks = 0;                           // ranks whose lagged passes read L in single precision
   long separator = 0, max_separator = 0;  // across ranks: unknowns coupled to a lower rank's, and the limit
 };
 
@@ -109,6 +111,9 @@ BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bo
   r.max_separator = solver.max_separator_unknowns();
   r.supernode_rows = static_cast<long>(domain.sum(double(solver.supernode_rows())));
   r.supernode_root = solver.supernode_root_rows();
+  r.factor_blocks = static_cast<long>(domain.sum(double(solver.factor_blocks())));
+  r.single_blocks = solver.single_precision_blocks();
+  r.single_ranks = static_cast<int>(domain.sum(solver.single_precision_passes() ? 1.0 : 0.0));
   r.contacts = static_cast<std::size_t>(domain.sum(double(dyn.begin_step(s).forces.contacts.size())));
   return r;
 }
@@ -124,6 +129,10 @@ void print_result(const Params& p, const BenchOptions& b, const BenchResult& r) 
   if (r.supernode_rows > 0)
     std::printf("  supernodes         %10ld block rows of the factor in dense panels (-pc_supernode_rows %ld)\n",
                 r.supernode_rows, r.supernode_root);
+  if (r.factor_blocks > 0)
+    std::printf("  factor             %10ld blocks of L (%.1f MB; lagged passes in single precision on %d of %d ranks, "
+                "-pc_single_precision_blocks %ld)\n",
+                r.factor_blocks, 72e-6 * r.factor_blocks, r.single_ranks, r.ranks, r.single_blocks);
   std::printf("  build              %s (%s)\n", code_build().c_str(), used_instruction_sets().c_str());
   std::printf("  time per step      %10.4f ms (CPU %.4f ms)\n", 1e3 * r.per_step, 1e3 * r.cpu_per_step);
   std::printf("  steps per strain   %10.0f\n", r.steps_per_strain);

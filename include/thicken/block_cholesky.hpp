@@ -42,17 +42,26 @@ class BlockCholesky {
   // block row whose pivot block is not positive definite (the factor is then unusable).
   int factorise(const double* values);
   const std::string& failure() const { return failure_; }  // why the last factorisation failed ("" if it did not)
+  // The passes' precision. With set_single_precision_from(blocks), a factor of at least that
+  // many strictly lower blocks (−1: none) is also stored in single precision, and a pass asked
+  // for Precision::single reads that copy: half the bytes of the double one, which the passes
+  // stream from memory once L outgrows the caches. It is for a preconditioner (a Krylov
+  // method corrects it): its entries are L's to a relative 6·10⁻⁸, while a lagged factor's
+  // error is far larger. A pass without the copy reads the double factor.
+  enum class Precision { full, single };
+  void set_single_precision_from(long blocks) { single_from_ = blocks; }
+  bool has_single_precision() const { return single_; }  // after analyse
   // x ← A⁻¹ x for `columns` (1, 2 or 4) right-hand sides stored unknown by unknown: unknown u
   // of column c at x[columns·u + c] (one column: the natural layout).
-  void solve(double* x, int columns) const;
+  void solve(double* x, int columns, Precision p = Precision::full) const;
   // x ← A⁻¹ x for column `column` (0 or 1) of two interleaved ones (unknown u at x[2u + column]),
   // the other left as it is: a one-column pass.
-  void solve_one_of_two(double* x, int column) const;
+  void solve_one_of_two(double* x, int column, Precision p = Precision::full) const;
   // With a separator, the two halves of a solve, same layout. forward: the interior's
   // x_I ← L_II⁻¹ x_I, and x_S ← x_S − L_SI x_I. backward (x_S the separator's solution):
   // x_I ← L_IIᵀ⁻¹ (x_I − L_SIᵀ x_S).
-  void forward(double* x, int columns) const { sweep(x, columns, true, false); }
-  void backward(double* x, int columns) const { sweep(x, columns, false, true); }
+  void forward(double* x, int columns, Precision p = Precision::full) const { sweep(x, columns, true, false, p); }
+  void backward(double* x, int columns, Precision p = Precision::full) const { sweep(x, columns, false, true, p); }
   // The separator's Schur complement after factorise: dense, column-major, 3(n − m) unknowns
   // square, the upper triangle (rows ≤ columns) set.
   const std::vector<double>& separator_schur() const { return schur_; }
@@ -104,6 +113,9 @@ class BlockCholesky {
   std::vector<int> column_start_;
   HugePageVector<int> row_;
   HugePageVector<double> lower_;
+  long single_from_ = -1;
+  bool single_ = false;              // lower_single_ holds L's blocks too (set_single_precision_from)
+  HugePageVector<float> lower_single_;
   // Row k of L, entries t from row_start_[k], columns ascending: column column_of_[t], block
   // at position row_position_[t] of the column storage.
   std::vector<int> row_start_, row_position_, column_of_;
@@ -130,11 +142,15 @@ class BlockCholesky {
   void store_schur_column(int lane, int k, const double* X);
   // Throws unless factorised; `whole`: and without a separator (solved by forward and backward).
   void require_factor(bool whole) const;
-  void sweep(double* x, int columns, bool forward, bool backward) const;
-  template <int S>
-  void solve_column(double* __restrict x, bool forward, bool backward) const;
-  template <int M>
-  void solve_columns(double* __restrict x, bool forward, bool backward) const;
+  void sweep(double* x, int columns, bool forward, bool backward, Precision p) const;
+  template <int S, class T>
+  void solve_column(const T* __restrict L, double* __restrict x, bool forward, bool backward) const;
+  template <int M, class T>
+  void solve_columns(const T* __restrict L, double* __restrict x, bool forward, bool backward) const;
+  // Block q of L (row-major) into the single-precision copy, if kept.
+  void keep_single(std::size_t q, const double* l) {
+    if (single_) std::copy(l, l + 9, lower_single_.data() + 9 * q);
+  }
 };
 
 // y = A x for `columns` (1 or 2) interleaved columns (unknown u of column c at [2u + c]) in

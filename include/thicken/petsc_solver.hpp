@@ -88,6 +88,12 @@ class PetscResistanceSolver : public ResistanceSolver {
   // factorisation, or below -pc_supernode_rows); supernode_root_rows() is that threshold.
   long supernode_rows() const;
   long supernode_root_rows() const { return supernode_root_rows_; }
+  // This rank's factor in thicken's own Cholesky (0 and false with another factorisation): its
+  // strictly lower 3×3 blocks, and whether the lagged passes read its single-precision copy
+  // (from -pc_single_precision_blocks, single_precision_blocks(), on).
+  long factor_blocks() const;
+  bool single_precision_passes() const;
+  long single_precision_blocks() const { return single_precision_blocks_; }
 
   SolverLag lag_state() const;
   // Applied by the next begin_assembly that keeps the pattern (a new pattern refactorises
@@ -104,6 +110,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   // Cholesky 9 and 14 were equal at N = 10³, and below 14 the rule stopped lagging at 10⁴ (1.4×
   // slower); for the subdomain Cholesky on 2 ranks at 4·10⁴, 8 never lagged and 24 was no faster.
   static constexpr double kFactorCost = 14, kMumpsFactorCost = 5;
+  static constexpr long kSinglePrecisionBlocks = 70000;  // -pc_single_precision_blocks (about 5 MB of L)
   LagCounts lag_;
   long factorisations_ = 0;
   static constexpr long kProbeCycles = 8, kMaxProbeCycles = 128;
@@ -156,6 +163,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   std::optional<bool> distributed_is_mumps_;
   long separator_unknowns_ = 0;
   long supernode_root_rows_ = 0;
+  long single_precision_blocks_ = -1;  // -pc_single_precision_blocks (−1 with -ksp_type preonly)
   bool factor_cost_given_ = false;
   void choose_distributed_factor(const std::vector<PairIndex>& pattern);
   bool uses_mumps() const;  // the preconditioner in use is the MUMPS shell

@@ -37,13 +37,18 @@ class SubdomainCholesky {
   // x[c] = A⁻¹ b[c] for c < columns (at most 4): this rank's unknowns, in A's local order.
   // Collective.
   void solve(const double* const* b, double* const* x, int columns);
-  // The same for two columns interleaved (unknown u of column c at [2u + c]).
-  void solve_interleaved(const double* b, double* x);
+  // The same for two columns interleaved (unknown u of column c at [2u + c]), the interior's
+  // passes in precision p (BlockCholesky::Precision; the separator's always in double).
+  void solve_interleaved(const double* b, double* x, BlockCholesky::Precision p = BlockCholesky::Precision::full);
   const std::string& failure() const { return failure_; }
   int separator_unknowns() const { return 3 * separator_; }  // of the whole separator, after factor()
   int interior_blocks() const { return interior_; }          // this rank's interior particles
   // The interior's supernodes (BlockCholesky::set_supernodes), for the next analysis.
   void set_supernodes(int chain, int root) { local_.set_supernodes(chain, root); }
+  // The interior's single-precision copy (BlockCholesky::set_single_precision_from).
+  void set_single_precision_from(long blocks) { local_.set_single_precision_from(blocks); }
+  bool has_single_precision() const { return local_.has_single_precision(); }
+  long factor_blocks() const { return local_.factor_blocks(); }  // this rank's strictly lower blocks of L
   int supernodes() const { return local_.supernodes(); }  // this rank's, after factor()
   int supernode_rows() const { return local_.supernode_rows(); }
 
@@ -71,7 +76,7 @@ class SubdomainCholesky {
   std::vector<double> work_, separator_rhs_;       // a solve's interleaved columns; x_S, interleaved too
   std::string failure_;
   void analyse(Mat A);
-  void solve_work(int M);  // the solve of work_'s M interleaved columns, in local_'s order
+  void solve_work(int M, BlockCholesky::Precision p);  // the solve of work_'s M interleaved columns, in local_'s order
   std::string factorise(Mat A);
   std::string agree(const std::string& local);  // the first failing rank's text, on every rank
   // Every other rank's `part`, per_rank(b) doubles for b separator blocks (gathered_counts_),

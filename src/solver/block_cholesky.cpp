@@ -115,6 +115,8 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int i
   separator_rows_.resize(n - m);
   std::iota(separator_rows_.begin(), separator_rows_.end(), m);
   lower_.assign(9 * row_.size(), 0.0);
+  single_ = single_from_ >= 0 && static_cast<long>(row_.size()) >= single_from_;
+  lower_single_.assign(single_ ? 9 * row_.size() : 0, 0.0f);
   diagonal_inverse_.assign(9 * static_cast<std::size_t>(n), 0.0);
   work_.assign(12 * static_cast<std::size_t>(n), 0.0);
   const std::size_t separator = 3 * static_cast<std::size_t>(n - m);
@@ -235,6 +237,7 @@ int BlockCholesky::factorise_rows(const double* values) {
         lki[3 * r] = w0[r], lki[3 * r + 1] = w1[r], lki[3 * r + 2] = w2[r];
         D[r] -= w0[r] * w0 + w1[r] * w1 + w2[r] * w2;
       }
+      keep_single(p, lki);
       // The rows r (i < r < k) of column i computed so far: X_r −= L_ri L_kiᵀ.
       for (int q = column_start_[i]; q < p; ++q) {
         const double* l = lower_.data() + 9 * static_cast<std::size_t>(q);
@@ -383,6 +386,7 @@ int BlockCholesky::factorise_supernodes(const double* values) {
         double* l = lower_.data() + 9 * static_cast<std::size_t>(q);  // row-major L_rj
         for (int a = 0; a < 3; ++a)
           for (int b = 0; b < 3; ++b) l[3 * a + b] = L(3 * position + a, b);
+        keep_single(q, l);
       }
     }
   }
@@ -446,6 +450,7 @@ void BlockCholesky::eliminate_independent_rows(const double* values, const std::
         if (next[j] == end || column_of_[next[j]] != i) continue;
         double* lki = lower_.data() + 9 * static_cast<std::size_t>(row_position_[next[j]++]);
         for (int c = 0; c < 3; ++c) lki[3 * c] = l0[4 * j + c], lki[3 * c + 1] = l1[4 * j + c], lki[3 * c + 2] = l2[4 * j + c];
+        keep_single(row_position_[next[j] - 1], lki);
       }
       // X_r −= L_ri L_{k_j i}ᵀ for the rows r ≤ last of column i (rows beyond a lane's own
       // are not read).
@@ -489,10 +494,10 @@ void BlockCholesky::factorise_separator_rows(const double* values) {
 }
 
 // One column, scalar: unknown u at x[S u] (S = 2: one column of two interleaved ones).
-template <int S>
-void BlockCholesky::solve_column(double* __restrict x, bool forward, bool backward) const {
+// T: L's blocks in double or single precision.
+template <int S, class T>
+void BlockCholesky::solve_column(const T* __restrict L, double* __restrict x, bool forward, bool backward) const {
   const double* __restrict m = diagonal_inverse_.data();
-  const double* __restrict L = lower_.data();
   const int* __restrict row = row_.data();
   const int* __restrict start = column_start_.data();
   for (int i = 0; forward && i < m_; ++i) {  // forward, as below
@@ -501,7 +506,7 @@ void BlockCholesky::solve_column(double* __restrict x, bool forward, bool backwa
     const double y0 = d[0] * xi[0], y1 = d[3] * xi[0] + d[4] * xi[S], y2 = d[6] * xi[0] + d[7] * xi[S] + d[8] * xi[2 * S];
     xi[0] = y0, xi[S] = y1, xi[2 * S] = y2;
     for (int q = start[i]; q < start[i + 1]; ++q) {
-      const double* l = L + 9 * static_cast<std::size_t>(q);
+      const T* l = L + 9 * static_cast<std::size_t>(q);
       double* xr = x + 3 * S * row[q];
       xr[0] -= l[0] * y0 + l[1] * y1 + l[2] * y2;
       xr[S] -= l[3] * y0 + l[4] * y1 + l[5] * y2;
@@ -514,7 +519,7 @@ void BlockCholesky::solve_column(double* __restrict x, bool forward, bool backwa
     double* xi = x + 3 * S * i;
     double s0 = xi[0], s1 = xi[S], s2 = xi[2 * S];
     for (int q = start[i + 1] - 1; q >= start[i]; --q) {
-      const double* l = L + 9 * static_cast<std::size_t>(q);
+      const T* l = L + 9 * static_cast<std::size_t>(q);
       const double* xr = x + 3 * S * row[q];
       s0 -= l[0] * xr[0] + l[3] * xr[S] + l[6] * xr[2 * S];
       s1 -= l[1] * xr[0] + l[4] * xr[S] + l[7] * xr[2 * S];
@@ -529,11 +534,10 @@ void BlockCholesky::solve_column(double* __restrict x, bool forward, bool backwa
 
 // M columns (2 or 4), unknown u of all of them together (x[M u + c]): GCC/Clang vector
 // extensions make each operation on the M columns one vector operation.
-template <int M>
-void BlockCholesky::solve_columns(double* __restrict x, bool forward, bool backward) const {
+template <int M, class T>
+void BlockCholesky::solve_columns(const T* __restrict L, double* __restrict x, bool forward, bool backward) const {
   typedef double V __attribute__((vector_size(8 * M)));
   const double* __restrict m = diagonal_inverse_.data();
-  const double* __restrict L = lower_.data();
   const int* __restrict row = row_.data();
   const int* __restrict start = column_start_.data();
   // Unknown a of block b in all columns (memcpy: unaligned vector loads and stores).
@@ -551,7 +555,7 @@ void BlockCholesky::solve_columns(double* __restrict x, bool forward, bool backw
     const V y0 = d[0] * b0, y1 = d[3] * b0 + d[4] * b1, y2 = d[6] * b0 + d[7] * b1 + d[8] * b2;
     store(i, 0, y0), store(i, 1, y1), store(i, 2, y2);
     for (int q = start[i]; q < start[i + 1]; ++q) {
-      const double* l = L + 9 * static_cast<std::size_t>(q);
+      const T* l = L + 9 * static_cast<std::size_t>(q);
       const int r = row[q];
       store(r, 0, load(r, 0) - (l[0] * y0 + l[1] * y1 + l[2] * y2));
       store(r, 1, load(r, 1) - (l[3] * y0 + l[4] * y1 + l[5] * y2));
@@ -563,7 +567,7 @@ void BlockCholesky::solve_columns(double* __restrict x, bool forward, bool backw
   for (int i = m_ - 1; backward && i >= 0; --i) {
     V s0 = load(i, 0), s1 = load(i, 1), s2 = load(i, 2);
     for (int q = start[i + 1] - 1; q >= start[i]; --q) {
-      const double* l = L + 9 * static_cast<std::size_t>(q);
+      const T* l = L + 9 * static_cast<std::size_t>(q);
       const int r = row[q];
       const V r0 = load(r, 0), r1 = load(r, 1), r2 = load(r, 2);
       s0 -= l[0] * r0 + l[3] * r1 + l[6] * r2;
@@ -582,27 +586,32 @@ void BlockCholesky::require_factor(bool whole) const {
   if (whole && m_ != n_) throw SolveError("block Cholesky: a factor with a separator is solved by forward and backward");
 }
 
-void BlockCholesky::solve(double* x, int columns) const {
+void BlockCholesky::solve(double* x, int columns, Precision p) const {
   require_factor(true);
-  sweep(x, columns, true, true);
+  sweep(x, columns, true, true, p);
 }
 
-void BlockCholesky::sweep(double* x, int columns, bool forward, bool backward) const {
+void BlockCholesky::sweep(double* x, int columns, bool forward, bool backward, Precision p) const {
   require_factor(false);
   if (columns != 1 && columns != 2 && columns != 4)
     throw SolveError("block Cholesky: 1, 2 or 4 interleaved right-hand sides");
   PetscLogEventBegin(events().solve, 0, 0, 0, 0);
-  if (columns == 1) solve_column<1>(x, forward, backward);
-  else if (columns == 2) solve_columns<2>(x, forward, backward);
-  else solve_columns<4>(x, forward, backward);
+  auto pass = [&](const auto* L) {
+    if (columns == 1) solve_column<1>(L, x, forward, backward);
+    else if (columns == 2) solve_columns<2>(L, x, forward, backward);
+    else solve_columns<4>(L, x, forward, backward);
+  };
+  if (p == Precision::single && single_) pass(lower_single_.data());
+  else pass(lower_.data());
   PetscLogEventEnd(events().solve, 0, 0, 0, 0);
 }
 
-void BlockCholesky::solve_one_of_two(double* x, int column) const {
+void BlockCholesky::solve_one_of_two(double* x, int column, Precision p) const {
   require_factor(true);
   if (column != 0 && column != 1) throw SolveError("block Cholesky: column 0 or 1 of two");
   PetscLogEventBegin(events().solve, 0, 0, 0, 0);
-  solve_column<2>(x + column, true, true);
+  if (p == Precision::single && single_) solve_column<2>(lower_single_.data(), x + column, true, true);
+  else solve_column<2>(lower_.data(), x + column, true, true);
   PetscLogEventEnd(events().solve, 0, 0, 0, 0);
 }
 

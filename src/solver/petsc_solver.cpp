@@ -171,6 +171,20 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   correction_ = !direct_ && norm == KSP_NORM_UNPRECONDITIONED;
   check(KSPSetInitialGuessNonzero(ksp_, direct_ || correction_ ? PETSC_FALSE : PETSC_TRUE),
         "KSPSetInitialGuessNonzero");
+  // The lockstep CG's passes over a factor of at least -pc_single_precision_blocks strictly
+  // lower blocks read its single-precision copy (BlockCholesky::Precision); a fresh factor's
+  // own solve stays in double. Never without a Krylov method to correct it.
+  PetscInt single_from = kSinglePrecisionBlocks;
+  check(PetscOptionsGetInt(nullptr, nullptr, "-pc_single_precision_blocks", &single_from, nullptr),
+        "PetscOptionsGetInt");
+  if (single_from < -1)
+    throw SolveError("option -pc_single_precision_blocks: " + std::to_string(single_from) +
+                     " is outside the allowed range [-1, inf) (strictly lower blocks of the factor from which the "
+                     "lagged solves read it in single precision; -1: never)");
+  if (direct_) single_from = -1;
+  single_precision_blocks_ = single_from;
+  if (block_) block_->set_single_precision_from(single_from);
+  if (subdomain_) subdomain_->set_single_precision_from(single_from);
   install_petsc_stage_hook();
   guard.ksp = nullptr;
 }
@@ -665,13 +679,13 @@ class PetscResistanceSolver::LockstepOperator : public TwoColumnOperator {
     if (s_.block_) {
       if (use[0] && use[1]) {
         std::copy(r, r + 2 * unknowns, z);
-        return s_.block_->solve(z, 2);
+        return s_.block_->solve(z, 2, kSingle);
       }
       const int c = use[0] ? 0 : 1;
       for (std::size_t u = 0; u < unknowns; ++u) z[2 * u + c] = r[2 * u + c];
-      return s_.block_->solve_one_of_two(z, c);
+      return s_.block_->solve_one_of_two(z, c, kSingle);
     }
-    if (use[0] && use[1] && s_.subdomain_ && !s_.uses_mumps()) return s_.subdomain_->solve_interleaved(r, z);
+    if (use[0] && use[1] && s_.subdomain_ && !s_.uses_mumps()) return s_.subdomain_->solve_interleaved(r, z, kSingle);
     PC pc;
     check(KSPGetPC(s_.ksp_, &pc), "KSPGetPC");
     if (use[0] && use[1]) {
@@ -697,6 +711,7 @@ class PetscResistanceSolver::LockstepOperator : public TwoColumnOperator {
 
  private:
   PetscResistanceSolver& s_;
+  static constexpr BlockCholesky::Precision kSingle = BlockCholesky::Precision::single;  // where a copy is kept
 };
 
 void PetscResistanceSolver::interleave(const std::vector<double>* const in[2], std::vector<double>& out) const {
@@ -753,6 +768,18 @@ long PetscResistanceSolver::supernode_rows() const {
   if (block_) return block_->supernode_rows();
   if (subdomain_ && distributed_is_mumps_ && !*distributed_is_mumps_) return subdomain_->supernode_rows();
   return 0;
+}
+
+long PetscResistanceSolver::factor_blocks() const {
+  if (block_) return block_->factor_blocks();
+  if (subdomain_ && distributed_is_mumps_ && !*distributed_is_mumps_) return subdomain_->factor_blocks();
+  return 0;
+}
+
+bool PetscResistanceSolver::single_precision_passes() const {
+  if (block_) return block_->has_single_precision();
+  if (subdomain_ && distributed_is_mumps_ && !*distributed_is_mumps_) return subdomain_->has_single_precision();
+  return false;
 }
 
 void PetscResistanceSolver::choose_distributed_factor(const std::vector<PairIndex>& pattern) {

@@ -363,25 +363,25 @@ void SubdomainCholesky::solve(const double* const* b, double* const* x, int colu
   for (int r = 0; r < owned_; ++r)
     for (int a = 0; a < 3; ++a)
       for (int c = 0; c < columns; ++c) w[M * (3 * position_[r] + a) + c] = b[c][3 * r + a];
-  solve_work(M);
+  solve_work(M, BlockCholesky::Precision::full);
   for (int r = 0; r < owned_; ++r)
     for (int a = 0; a < 3; ++a)
       for (int c = 0; c < columns; ++c) x[c][3 * r + a] = w[M * (3 * position_[r] + a) + c];
 }
 
-void SubdomainCholesky::solve_interleaved(const double* b, double* x) {
+void SubdomainCholesky::solve_interleaved(const double* b, double* x, BlockCholesky::Precision p) {
   if (!analysed_) throw SolveError("subdomain Cholesky: solve before factor");
   work_.assign(6 * static_cast<std::size_t>(local_.blocks()), 0.0);
   double* w = work_.data();
   for (int r = 0; r < owned_; ++r) std::memcpy(w + 6 * position_[r], b + 6 * r, 6 * sizeof(double));
-  solve_work(2);
+  solve_work(2, p);
   for (int r = 0; r < owned_; ++r) std::memcpy(x + 6 * r, w + 6 * position_[r], 6 * sizeof(double));
 }
 
-void SubdomainCholesky::solve_work(int M) {
+void SubdomainCholesky::solve_work(int M, BlockCholesky::Precision p) {
   const int n = local_.blocks(), boundary = n - interior_;
   double* w = work_.data();
-  local_.forward(w, M);
+  local_.forward(w, M, p);
   // The separator's right-hand side b_S − Σ_p L_{S I_p} y_{I_p} on rank 0, its M columns
   // interleaved as the sweeps' (3M doubles per block); x_S to all. The other ranks hand their
   // parts over in ascending S order, as the factorisation's.
@@ -412,7 +412,7 @@ void SubdomainCholesky::solve_work(int M) {
   MPI_Bcast(separator_rhs_.data(), static_cast<int>(L * M), MPI_DOUBLE, 0, comm_);
   for (int k = 0; k < boundary; ++k)
     std::memcpy(wb + per_block * k, separator_rhs_.data() + per_block * boundary_[k], per_block * sizeof(double));
-  local_.backward(w, M);
+  local_.backward(w, M, p);
 }
 
 namespace {

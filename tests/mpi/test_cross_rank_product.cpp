@@ -3,7 +3,9 @@
 // single products (PETSc's MatMult) to round-off, after a new pattern and after a reassembly
 // on the same pattern, and a full-storage matrix falls back to MatMult; and the lockstep CG
 // that uses it (with the subdomain Cholesky's interleaved solves) takes the iterations of two
-// separate KSP solves and gives their solutions.
+// separate KSP solves and gives their solutions; with -pc_single_precision_blocks 0 its passes
+// read the factor's single-precision copy and still meet the tolerance, a fresh factor's solve
+// staying in double.
 #include "thicken/petsc_solver.hpp"
 #include "systems.hpp"
 #include "mpi_world.hpp"
@@ -12,6 +14,7 @@
 #include <petscsys.h>
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 using namespace thicken;
@@ -98,4 +101,82 @@ TEST(CrossRankProduct, TwoLaggedSolvesInLockstepAreThoseOfTwoSeparateSolves) {
                 world_size(), c.lockstep[0].iterations, c.lockstep[1].iterations, c.difference[0], c.difference[1]);
   EXPECT_LT(c.difference[0], 1e-12);
   EXPECT_LT(c.difference[1], 1e-12);
+}
+
+TEST(CrossRankProduct, LaggedSolvesInSinglePrecisionMeetTheTolerance) {
+  PetscOptionsSetValue(nullptr, "-pc_single_precision_blocks", "0");
+  PetscResistanceSolver single(PETSC_COMM_WORLD, 1000);
+  PetscOptionsClearValue(nullptr, "-pc_single_precision_blocks");
+  PetscResistanceSolver plain(PETSC_COMM_WORLD, 1000);  // the default: a factor this small has no copy
+  const int unknowns = 12, rank = world_rank();
+  std::vector<double> b1(unknowns), b2(unknowns), x1, x2, y1, y2;
+  for (int u = 0; u < unknowns; ++u) {
+    const double g = unknowns * rank + u;
+    b1[u] = std::cos(0.3 * g), b2[u] = std::sin(0.7 * g) + 0.2;
+  }
+  for (PetscResistanceSolver* s : {&single, &plain}) assemble_chain(*s, 1.0, 2);
+  EXPECT_EQ(single.single_precision_blocks(), 0);
+  EXPECT_EQ(plain.single_precision_blocks(), 70000);
+  single.solve_two(b1, x1, "first", b2, x2, "second");
+  plain.solve_two(b1, y1, "first", b2, y2, "second");
+  EXPECT_TRUE(single.single_precision_passes());
+  EXPECT_FALSE(plain.single_precision_passes());
+  EXPECT_EQ(x1, y1) << "a fresh factor's solve is in double";
+  EXPECT_EQ(x2, y2);
+  for (PetscResistanceSolver* s : {&single, &plain}) assemble_chain(*s, 1.0, 2, 0.8, false);
+  for (int u = 0; u < unknowns; ++u) b1[u] += 3 * std::cos(1.1 * (unknowns * rank + u));
+  const auto [s1, s2] = single.solve_two(b1, x1, "first", b2, x2, "second");
+  const auto [p1, p2] = plain.solve_two(b1, y1, "first", b2, y2, "second");
+  EXPECT_EQ(single.lockstep_counts().solved, 1);
+  EXPECT_GE(std::min(p1.iterations, p2.iterations), 2) << "both iterate with the lagged factor";
+  EXPECT_LE(std::abs(s1.iterations - p1.iterations), 1);
+  EXPECT_LE(std::abs(s2.iterations - p2.iterations), 1);
+  // Both meet the tolerance on the true residual. The solutions differ by the preconditioner's
+  // round-off, under the tolerance (this small system converges far below it; the same
+  // code on the same numbers in double would give the same bits).
+  double d[6] = {0, 0, 0, 0, 0, 0};  // |x − y|², |y|², |R x − b|², |b|² (first system); the second's |R x − b|², |b|²
+  std::vector<double> r1, r2;
+  single.multiply(x1, r1);
+  single.multiply(x2, r2);
+  for (int u = 0; u < unknowns; ++u) {
+    d[0] += std::pow(x1[u] - y1[u], 2) + std::pow(x2[u] - y2[u], 2), d[1] += y1[u] * y1[u] + y2[u] * y2[u];
+    d[2] += std::pow(r1[u] - b1[u], 2), d[3] += b1[u] * b1[u];
+    d[4] += std::pow(r2[u] - b2[u], 2), d[5] += b2[u] * b2[u];
+  }
+  MPI_Allreduce(MPI_IN_PLACE, d, 6, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+  const double difference = std::sqrt(d[0] / d[1]);
+  if (rank == 0)
+    std::printf("[measured] %d ranks: single-precision passes %d and %d iterations (double %d and %d), solutions %.1e "
+                "apart, residuals %.1e and %.1e\n",
+                world_size(), s1.iterations, s2.iterations, p1.iterations, p2.iterations, difference,
+                std::sqrt(d[2] / d[3]), std::sqrt(d[4] / d[5]));
+  EXPECT_GT(difference, 0) << "the lagged passes read the double factor";
+  EXPECT_LT(difference, 1e-6);
+  EXPECT_LT(std::sqrt(d[2] / d[3]), 2e-7);
+  EXPECT_LT(std::sqrt(d[4] / d[5]), 2e-7);
+}
+
+// The option's range, and never without a Krylov method (-ksp_type preonly).
+TEST(CrossRankProduct, SinglePrecisionPassesNeedAKrylovMethod) {
+  PetscOptionsSetValue(nullptr, "-pc_single_precision_blocks", "-2");
+  try {
+    PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
+    ADD_FAILURE() << "-pc_single_precision_blocks -2 was accepted";
+  } catch (const SolveError& e) {
+    EXPECT_NE(std::string(e.what()).find("-pc_single_precision_blocks: -2 is outside the allowed range [-1, inf)"),
+              std::string::npos)
+        << e.what();
+  }
+  PetscOptionsSetValue(nullptr, "-pc_single_precision_blocks", "0");
+  PetscOptionsSetValue(nullptr, "-ksp_type", "preonly");
+  {
+    PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
+    assemble_chain(solver, 1.0, 2);
+    std::vector<double> b(12, 1.0), x;
+    solver.solve(b, x, "only");
+    EXPECT_EQ(solver.single_precision_blocks(), -1);
+    EXPECT_FALSE(solver.single_precision_passes());
+  }
+  PetscOptionsClearValue(nullptr, "-ksp_type");
+  PetscOptionsClearValue(nullptr, "-pc_single_precision_blocks");
 }

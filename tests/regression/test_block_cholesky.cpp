@@ -7,7 +7,7 @@
 // preconditioner it
 // solves an SBAIJ matrix, refactorises a changed pattern when told, and fails KSP cleanly; with
 // a lagged factor the resistance solver's lockstep CG for two systems gives the iterates of two
-// separate CG solves.
+// separate CG solves; a single-precision copy of L serves the passes that ask for it.
 #include "thicken/block_cholesky.hpp"
 #include "thicken/drag.hpp"
 #include "thicken/lubrication.hpp"
@@ -150,6 +150,92 @@ TEST(BlockCholesky, WithASeparatorLeavesItsSchurComplementAndSolvesInTwoHalves) 
       EXPECT_THROW(f.solve_one_of_two(two.data(), 0), SolveError);
     }
   }
+}
+
+// The single-precision copy of L (set_single_precision_from): a pass asked for it reads
+// it, so its solution differs from the double one by float round-off (above 10⁻¹², under
+// 10⁻⁵), and is as accurate; a full pass, or one without the copy, is the double factor's,
+// bit for bit. The copy is written wherever L is (blocks, the supernodes' panels, a
+// separator's rows) and again at each factorisation.
+TEST(BlockCholesky, ASinglePrecisionCopyServesThePassesThatAskForIt) {
+  using P = BlockCholesky::Precision;
+  BlockMatrix m = random_matrix(40, 90, 4);
+  const int interior = 31, s = 3 * (m.n - interior), i = 3 * interior;
+  for (const bool separator : {false, true})
+    for (const int supernode : {0, 3}) {
+      const std::string what = std::string(separator ? "with" : "without") + " a separator, supernodes from " +
+                               std::to_string(supernode);
+      BlockCholesky single, plain;
+      single.set_single_precision_from(0);
+      for (BlockCholesky* f : {&single, &plain}) {
+        f->set_supernodes(supernode, 3);
+        f->analyse(m.n, m.ia.data(), m.ja.data(), separator ? interior : -1);
+      }
+      ASSERT_TRUE(single.has_single_precision());
+      ASSERT_FALSE(plain.has_single_precision());
+      if (supernode > 0) {
+        ASSERT_GE(single.supernodes(), 1) << what;
+      }
+      for (const double shift : {0.0, 0.7}) {  // a second factorisation refreshes the copy
+        for (int r = 0; r < m.n; ++r) m.values[9 * m.ia[r]] += shift, m.dense(3 * r, 3 * r) += shift;
+        ASSERT_EQ(single.factorise(m.values.data()), -1);
+        ASSERT_EQ(plain.factorise(m.values.data()), -1);
+        const Eigen::VectorXd b = right_hand_side(3 * m.n, 1 + shift), exact = m.dense.llt().solve(b);
+        Eigen::MatrixXd schur;
+        if (separator) {
+          const Eigen::MatrixXd A_II = m.dense.topLeftCorner(i, i), A_IS = m.dense.topRightCorner(i, s);
+          schur = m.dense.bottomRightCorner(s, s) - A_IS.transpose() * A_II.llt().solve(A_IS);
+        }
+        // Two interleaved columns, b and 2b, as the lockstep CG's.
+        auto solve = [&](const BlockCholesky& f, P p) {
+          std::vector<double> x(6 * m.n);
+          for (int u = 0; u < 3 * m.n; ++u) x[2 * u] = b[u], x[2 * u + 1] = 2 * b[u];
+          if (!separator) {
+            f.solve(x.data(), 2, p);
+            return x;
+          }
+          f.forward(x.data(), 2, p);
+          for (int c = 0; c < 2; ++c) {
+            Eigen::VectorXd xs(s);
+            for (int u = 0; u < s; ++u) xs[u] = x[2 * (i + u) + c];
+            xs = schur.llt().solve(xs);
+            for (int u = 0; u < s; ++u) x[2 * (i + u) + c] = xs[u];
+          }
+          f.backward(x.data(), 2, p);
+          return x;
+        };
+        auto distance = [&](const std::vector<double>& x, int c, const Eigen::VectorXd& y) {
+          double d = 0;
+          for (int u = 0; u < 3 * m.n; ++u) d += std::pow(x[2 * u + c] - (c + 1) * y[u], 2);
+          return std::sqrt(d) / ((c + 1) * y.norm());
+        };
+        const std::vector<double> full = solve(plain, P::full), in_single = solve(single, P::single);
+        EXPECT_EQ(solve(single, P::full), full) << what;
+        EXPECT_EQ(solve(plain, P::single), full) << what;
+        for (int c = 0; c < 2; ++c) {
+          EXPECT_LT(distance(full, c, exact), 1e-12) << what;
+          const double d = distance(in_single, c, exact);
+          EXPECT_GT(d, 1e-12) << what << ": the pass read the double factor";
+          EXPECT_LT(d, 1e-5) << what << ", shift " << shift;
+        }
+        if (!separator) {  // one column of two
+          std::vector<double> x(6 * m.n, 0.0);
+          for (int u = 0; u < 3 * m.n; ++u) x[2 * u + 1] = b[u];
+          single.solve_one_of_two(x.data(), 1, P::single);
+          Eigen::VectorXd y(3 * m.n);
+          for (int u = 0; u < 3 * m.n; ++u) y[u] = x[2 * u + 1];
+          EXPECT_GT((y - exact).norm(), 1e-12 * exact.norm());
+          EXPECT_LT((y - exact).norm(), 1e-5 * exact.norm());
+        }
+      }
+      BlockCholesky above;  // a threshold above the factor's size keeps no copy
+      above.set_single_precision_from(plain.factor_blocks() + 1);
+      above.analyse(m.n, m.ia.data(), m.ja.data(), separator ? interior : -1);
+      EXPECT_FALSE(above.has_single_precision());
+      above.set_single_precision_from(plain.factor_blocks());
+      above.analyse(m.n, m.ia.data(), m.ja.data(), separator ? interior : -1);
+      EXPECT_TRUE(above.has_single_precision());
+    }
 }
 
 // A separator is the dense top of a rank's factor, so its rows count towards the supernodes'
