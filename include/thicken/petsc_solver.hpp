@@ -43,7 +43,7 @@ struct SolverLag {
 class PetscResistanceSolver : public ResistanceSolver {
  public:
   // pc_lag: refactorise every pc_lag assemblies, or 0 for the adaptive lag, which counts a
-  // factorisation as factor_cost CG iterations (-pc_lag_factor_cost; 0: 14, or 5 for MUMPS).
+  // factorisation as factor_cost CG iterations (-pc_lag_factor_cost; 0: the default, factor_cost()).
   PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost = 0);
   ~PetscResistanceSolver() override;
   PetscResistanceSolver(const PetscResistanceSolver&) = delete;
@@ -94,6 +94,9 @@ class PetscResistanceSolver : public ResistanceSolver {
   long factor_blocks() const;
   bool single_precision_passes() const;
   long single_precision_blocks() const { return single_precision_blocks_; }
+  // The adaptive lag's price of a factorisation in CG iterations: -pc_lag_factor_cost, or the
+  // default for the factorisation in use (14; 20 with single-precision passes; 5 for MUMPS).
+  double factor_cost() const;
 
   SolverLag lag_state() const;
   // Applied by the next begin_assembly that keeps the pattern (a new pattern refactorises
@@ -109,7 +112,10 @@ class PetscResistanceSolver : public ResistanceSolver {
   // measured (docs/performance.md): 9–15 for PETSc's on one rank, 6–8 for MUMPS. For the block
   // Cholesky 9 and 14 were equal at N = 10³, and below 14 the rule stopped lagging at 10⁴ (1.4×
   // slower); for the subdomain Cholesky on 2 ranks at 4·10⁴, 8 never lagged and 24 was no faster.
-  static constexpr double kFactorCost = 14, kMumpsFactorCost = 5;
+  // With the single-precision passes an iteration costs less, so a factorisation is worth
+  // more of them: 20 was 7 % faster than 14 at N = 10⁴, as fast at 4·10⁴ and 14 % faster at
+  // 10⁵ (docs/performance.md).
+  static constexpr double kFactorCost = 14, kMumpsFactorCost = 5, kSingleFactorCost = 20;
   static constexpr long kSinglePrecisionBlocks = 70000;  // -pc_single_precision_blocks (about 5 MB of L)
   LagCounts lag_;
   long factorisations_ = 0;

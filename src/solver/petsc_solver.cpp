@@ -382,9 +382,14 @@ bool PetscResistanceSolver::reuse_factor_next() const {
   // predicts whether lagging pays at all (with MUMPS across ranks it often does not); it is
   // tried again after probe_interval cycles (8, doubled after each try that did not pay).
   if (lag_.since_factor == 1)
-    return lag_.first_lag_extra < factor_cost_ || lag_.cycles_unlagged >= lag_.probe_interval;
+    return lag_.first_lag_extra < factor_cost() || lag_.cycles_unlagged >= lag_.probe_interval;
   const long extra = extra_iterations();
-  return extra * lag_.since_factor < factor_cost_ + lag_.lag_iterations + extra;
+  return extra * lag_.since_factor < factor_cost() + lag_.lag_iterations + extra;
+}
+
+double PetscResistanceSolver::factor_cost() const {
+  if (factor_cost_given_ || factor_cost_ != kFactorCost) return factor_cost_;  // given, or MUMPS's
+  return single_precision_passes() ? kSingleFactorCost : kFactorCost;
 }
 
 void PetscResistanceSolver::keep_factored_matrix() {
@@ -507,7 +512,7 @@ void PetscResistanceSolver::end_assembly() {
     lag_.first_lag_extra = extra;
     // A try that did not pay waits twice as long for the next (with MUMPS across ranks each
     // costs several slow triangular solves); one that paid resets the wait.
-    lag_.probe_interval = extra < factor_cost_ ? kProbeCycles : std::min(2 * lag_.probe_interval, kMaxProbeCycles);
+    lag_.probe_interval = extra < factor_cost() ? kProbeCycles : std::min(2 * lag_.probe_interval, kMaxProbeCycles);
   }
   lagged_ = reuse_factor_next();
   if (lag_.since_factor == 1) lag_.cycles_unlagged = lagged_ ? 0 : lag_.cycles_unlagged + 1;

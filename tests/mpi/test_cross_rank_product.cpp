@@ -121,6 +121,8 @@ TEST(CrossRankProduct, LaggedSolvesInSinglePrecisionMeetTheTolerance) {
   plain.solve_two(b1, y1, "first", b2, y2, "second");
   EXPECT_TRUE(single.single_precision_passes());
   EXPECT_FALSE(plain.single_precision_passes());
+  EXPECT_EQ(single.factor_cost(), 20) << "the lag's factorisation is worth more of the cheaper iterations";
+  EXPECT_EQ(plain.factor_cost(), 14);
   EXPECT_EQ(x1, y1) << "a fresh factor's solve is in double";
   EXPECT_EQ(x2, y2);
   for (PetscResistanceSolver* s : {&single, &plain}) assemble_chain(*s, 1.0, 2, 0.8, false);
@@ -156,7 +158,8 @@ TEST(CrossRankProduct, LaggedSolvesInSinglePrecisionMeetTheTolerance) {
   EXPECT_LT(std::sqrt(d[4] / d[5]), 2e-7);
 }
 
-// The option's range, and never without a Krylov method (-ksp_type preonly).
+// The option's range; a given -pc_lag_factor_cost stays; never without a Krylov method
+// (-ksp_type preonly).
 TEST(CrossRankProduct, SinglePrecisionPassesNeedAKrylovMethod) {
   PetscOptionsSetValue(nullptr, "-pc_single_precision_blocks", "-2");
   try {
@@ -168,6 +171,14 @@ TEST(CrossRankProduct, SinglePrecisionPassesNeedAKrylovMethod) {
         << e.what();
   }
   PetscOptionsSetValue(nullptr, "-pc_single_precision_blocks", "0");
+  {
+    PetscResistanceSolver given(PETSC_COMM_WORLD, 0, 9);  // -pc_lag_factor_cost 9
+    assemble_chain(given, 1.0, 2);
+    std::vector<double> b(12, 1.0), x;
+    given.solve(b, x, "only");
+    EXPECT_TRUE(given.single_precision_passes());
+    EXPECT_EQ(given.factor_cost(), 9);
+  }
   PetscOptionsSetValue(nullptr, "-ksp_type", "preonly");
   {
     PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
