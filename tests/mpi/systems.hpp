@@ -1,17 +1,19 @@
 // Test systems for the factorisations across ranks (MUMPS, subdomain Cholesky): an m × m
 // lattice of particles with 3 unknowns each, in SBAIJ with 3×3 blocks, with helpers for its
-// right-hand sides and residuals; and a chain of lubricated particles assembled through the
-// resistance solver.
+// right-hand sides and residuals; a chain of lubricated particles assembled through the
+// resistance solver; and the check that the solver refuses an option's value.
 #pragma once
 #include "thicken/drag.hpp"
 #include "thicken/lubrication.hpp"
 #include "thicken/petsc_solver.hpp"
 #include "mpi_world.hpp"
+#include <gtest/gtest.h>
 #include <petscmat.h>
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -128,6 +130,19 @@ inline double chain_residual(thicken::PetscResistanceSolver& solver, const std::
   MPI_Allreduce(MPI_IN_PLACE, &r, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
   MPI_Allreduce(MPI_IN_PLACE, &bn, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
   return std::sqrt(r / bn);
+}
+
+// Constructing a resistance solver with `option value` set throws a SolveError whose text
+// holds `says` (the option is cleared again).
+inline void expect_solver_refuses(const char* option, const char* value, const std::string& says) {
+  PetscOptionsSetValue(nullptr, option, value);
+  try {
+    thicken::PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
+    ADD_FAILURE() << option << " " << value << " was accepted";
+  } catch (const thicken::SolveError& e) {
+    EXPECT_NE(std::string(e.what()).find(says), std::string::npos) << e.what();
+  }
+  PetscOptionsClearValue(nullptr, option);
 }
 
 }  // namespace thicken_test

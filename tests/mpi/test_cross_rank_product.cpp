@@ -20,6 +20,7 @@
 using namespace thicken;
 
 using thicken_test::assemble_chain;
+using thicken_test::expect_solver_refuses;
 using thicken_test::world_rank;
 using thicken_test::world_size;
 
@@ -161,15 +162,8 @@ TEST(CrossRankProduct, LaggedSolvesInSinglePrecisionMeetTheTolerance) {
 // The option's range; a given -pc_lag_factor_cost stays; never without a Krylov method
 // (-ksp_type preonly).
 TEST(CrossRankProduct, SinglePrecisionPassesNeedAKrylovMethod) {
-  PetscOptionsSetValue(nullptr, "-pc_single_precision_blocks", "-2");
-  try {
-    PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
-    ADD_FAILURE() << "-pc_single_precision_blocks -2 was accepted";
-  } catch (const SolveError& e) {
-    EXPECT_NE(std::string(e.what()).find("-pc_single_precision_blocks: -2 is outside the allowed range [-1, inf)"),
-              std::string::npos)
-        << e.what();
-  }
+  expect_solver_refuses("-pc_single_precision_blocks", "-2",
+                        "-pc_single_precision_blocks: -2 is outside the allowed range [-1, inf)");
   PetscOptionsSetValue(nullptr, "-pc_single_precision_blocks", "0");
   {
     PetscResistanceSolver given(PETSC_COMM_WORLD, 0, 9);  // -pc_lag_factor_cost 9

@@ -21,6 +21,7 @@
 using namespace thicken;
 using thicken_test::assemble_chain;
 using thicken_test::chain_residual;
+using thicken_test::expect_solver_refuses;
 using thicken_test::fill;
 using thicken_test::lattice;
 using thicken_test::relative_residual;
@@ -244,28 +245,11 @@ TEST(SubdomainCholesky, TheResistanceSolverUsesItAcrossRanks) {
     PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
     EXPECT_EQ(solver.description(), std::string("cg + ") + kSubdomainCholeskyName + ", adaptive lag");
   }
-  PetscOptionsSetValue(nullptr, "-pc_subdomain_max_separator", "-1");
-  if (world_size() > 1) {
-    try {
-      PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
-      ADD_FAILURE() << "a negative -pc_subdomain_max_separator was accepted";
-    } catch (const SolveError& e) {
-      EXPECT_NE(std::string(e.what()).find("-pc_subdomain_max_separator"), std::string::npos) << e.what();
-      EXPECT_NE(std::string(e.what()).find("[0, inf)"), std::string::npos) << e.what();
-    }
-  }
-  PetscOptionsClearValue(nullptr, "-pc_subdomain_max_separator");
+  if (world_size() > 1)
+    expect_solver_refuses("-pc_subdomain_max_separator", "-1",
+                          "-pc_subdomain_max_separator: -1 is outside the allowed range [0, inf)");
   // The block Cholesky's -pc_supernode_rows, on one rank and across ranks.
-  PetscOptionsSetValue(nullptr, "-pc_supernode_rows", "-1");
-  try {
-    PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
-    ADD_FAILURE() << "a negative -pc_supernode_rows was accepted";
-  } catch (const SolveError& e) {
-    EXPECT_NE(std::string(e.what()).find("-pc_supernode_rows: -1 is outside the allowed range [0, inf)"),
-              std::string::npos)
-        << e.what();
-  }
-  PetscOptionsClearValue(nullptr, "-pc_supernode_rows");
+  expect_solver_refuses("-pc_supernode_rows", "-1", "-pc_supernode_rows: -1 is outside the allowed range [0, inf)");
 }
 
 // The choice is made again at every new pattern: with the limit at 3 unknowns per rank
