@@ -424,7 +424,8 @@ TEST(BlockCholesky, SupernodesGiveTheFactorOfTheBlockElimination) {
 
 // Timing only (run with --gtest_also_run_disabled_tests): square lattices (side 100, 200, 320)
 // with diagonal bonds in nested-dissection order, factorised by blocks and with the default
-// supernodes, alternately.
+// supernodes, alternately; then the passes with the double factor and its single-precision
+// copy, alternately.
 TEST(BlockCholesky, DISABLED_SupernodeTiming) {
   for (const int side : {100, 200, 320}) {
   const int n = side * side;
@@ -453,6 +454,7 @@ TEST(BlockCholesky, DISABLED_SupernodeTiming) {
   }
   BlockCholesky blocks, panels;
   blocks.set_supernodes(0, 0);
+  panels.set_single_precision_from(0);
   blocks.analyse(n, ia.data(), ja.data());
   panels.analyse(n, ia.data(), ja.data());
   double best[2] = {1e9, 1e9};
@@ -462,19 +464,25 @@ TEST(BlockCholesky, DISABLED_SupernodeTiming) {
       ASSERT_EQ((k ? panels : blocks).factorise(values.data()), -1);
       best[k] = std::min(best[k], std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     }
-  // A two-column pass (forward and backward sweeps), as the lockstep CG makes it.
+  // A two-column pass (forward and backward sweeps), as the lockstep CG makes it, and one
+  // column of two, reading the double factor and its single-precision copy in turn.
   std::vector<double> x(6 * static_cast<std::size_t>(n));
-  double pass = 1e9;
-  for (int rep = 0; rep < 20; ++rep) {
-    std::fill(x.begin(), x.end(), 1.0);
-    const auto t0 = std::chrono::steady_clock::now();
-    panels.solve(x.data(), 2);
-    pass = std::min(pass, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-  }
+  double pass[2][2] = {{1e9, 1e9}, {1e9, 1e9}};  // [single][one column]
+  using P = BlockCholesky::Precision;
+  for (int rep = 0; rep < 20; ++rep)
+    for (int k = 0; k < 4; ++k) {
+      const bool single = k & 1, one = k & 2;
+      std::fill(x.begin(), x.end(), 1.0);
+      const auto t0 = std::chrono::steady_clock::now();
+      if (one) panels.solve_one_of_two(x.data(), 1, single ? P::single : P::full);
+      else panels.solve(x.data(), 2, single ? P::single : P::full);
+      double& t = pass[single][one ? 1 : 0];
+      t = std::min(t, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    }
   std::printf("[ timing   ] %d-block lattice: factorisation %.1f ms by blocks, %.1f ms with %d supernodes (%d rows); "
-              "a two-column pass over its %ld blocks %.2f ms\n",
+              "over its %ld blocks a two-column pass %.2f ms (single precision %.2f), one column of two %.2f (%.2f)\n",
               n, 1e3 * best[0], 1e3 * best[1], panels.supernodes(), panels.supernode_rows(), panels.factor_blocks(),
-              1e3 * pass);
+              1e3 * pass[0][0], 1e3 * pass[1][0], 1e3 * pass[0][1], 1e3 * pass[1][1]);
   }
 }
 
