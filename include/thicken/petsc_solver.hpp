@@ -107,7 +107,7 @@ class PetscResistanceSolver : public ResistanceSolver {
  private:
   MPI_Comm comm_;
   int pc_lag_;               // 0: adaptive
-  double factor_cost_;       // a factorisation in CG iterations, for the adaptive lag
+  double factor_cost_;       // -pc_lag_factor_cost (when factor_cost_given_; else factor_cost() chooses)
   // Its defaults: a factorisation against one CG iteration (triangular solves + product),
   // measured (docs/performance.md): 9–15 for PETSc's on one rank, 6–8 for MUMPS. For the block
   // Cholesky 9 and 14 were equal at N = 10³, and below 14 the rule stopped lagging at 10⁴ (1.4×
@@ -171,6 +171,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   long supernode_root_rows_ = 0;
   long single_precision_blocks_ = -1;  // -pc_single_precision_blocks (−1 with -ksp_type preonly)
   bool factor_cost_given_ = false;
+  bool mumps_factor_ = false;  // the factorisation in use is MUMPS's (the lag's cost: kMumpsFactorCost)
   void choose_distributed_factor(const std::vector<PairIndex>& pattern);
   bool uses_mumps() const;  // the preconditioner in use is the MUMPS shell
   Mat factored_ = nullptr;  // copy of the matrix of the current factor (pc_lag > 1)

@@ -152,8 +152,7 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   MatSolverType solver_type = nullptr;
   if (factor_pc && !mumps_ && !block_ && !subdomain_)
     check(PCFactorGetMatSolverType(pc, &solver_type), "PCFactorGetMatSolverType");
-  const bool mumps = uses_mumps() || (solver_type && std::strcmp(solver_type, MATSOLVERMUMPS) == 0);
-  if (!factor_cost_given_) factor_cost_ = mumps ? kMumpsFactorCost : kFactorCost;
+  mumps_factor_ = uses_mumps() || (solver_type && std::strcmp(solver_type, MATSOLVERMUMPS) == 0);
   tolerance_ = rtol_;
   KSPType type;
   check(KSPGetType(ksp_, &type), "KSPGetType");
@@ -388,7 +387,8 @@ bool PetscResistanceSolver::reuse_factor_next() const {
 }
 
 double PetscResistanceSolver::factor_cost() const {
-  if (factor_cost_given_ || factor_cost_ != kFactorCost) return factor_cost_;  // given, or MUMPS's
+  if (factor_cost_given_) return factor_cost_;
+  if (mumps_factor_) return kMumpsFactorCost;
   return single_precision_passes() ? kSingleFactorCost : kFactorCost;
 }
 
@@ -805,7 +805,7 @@ void PetscResistanceSolver::choose_distributed_factor(const std::vector<PairInde
   if (mumps) use_mumps_cholesky(pc, mumps_.get());
   else use_subdomain_cholesky(pc, subdomain_.get());
   distributed_is_mumps_ = mumps;
-  if (!factor_cost_given_) factor_cost_ = mumps ? kMumpsFactorCost : kFactorCost;
+  mumps_factor_ = mumps;
 }
 
 bool PetscResistanceSolver::uses_mumps() const { return mumps_ && (!subdomain_ || distributed_is_mumps_.value_or(false)); }

@@ -159,8 +159,8 @@ TEST(CrossRankProduct, LaggedSolvesInSinglePrecisionMeetTheTolerance) {
   EXPECT_LT(std::sqrt(d[4] / d[5]), 2e-7);
 }
 
-// The option's range; a given -pc_lag_factor_cost stays; never without a Krylov method
-// (-ksp_type preonly).
+// The option's range; a given -pc_lag_factor_cost stays, and MUMPS's is 5; never without a
+// Krylov method (-ksp_type preonly).
 TEST(CrossRankProduct, SinglePrecisionPassesNeedAKrylovMethod) {
   expect_solver_refuses("-pc_single_precision_blocks", "-2",
                         "-pc_single_precision_blocks: -2 is outside the allowed range [-1, inf)");
@@ -173,6 +173,16 @@ TEST(CrossRankProduct, SinglePrecisionPassesNeedAKrylovMethod) {
     EXPECT_TRUE(given.single_precision_passes());
     EXPECT_EQ(given.factor_cost(), 9);
   }
+  PetscOptionsSetValue(nullptr, "-pc_factor_mat_solver_type", "mumps");
+  {
+    PetscResistanceSolver mumps(PETSC_COMM_WORLD, 0);  // PETSc's MUMPS: no copy, the lag's cost 5
+    assemble_chain(mumps, 1.0, 2);
+    std::vector<double> b(12, 1.0), x;
+    mumps.solve(b, x, "only");
+    EXPECT_FALSE(mumps.single_precision_passes());
+    EXPECT_EQ(mumps.factor_cost(), 5);
+  }
+  PetscOptionsClearValue(nullptr, "-pc_factor_mat_solver_type");
   PetscOptionsSetValue(nullptr, "-ksp_type", "preonly");
   {
     PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
