@@ -174,6 +174,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   bool mumps_factor_ = false;  // the factorisation in use is MUMPS's (the lag's cost: kMumpsFactorCost)
   void choose_distributed_factor(const std::vector<PairIndex>& pattern);
   bool uses_mumps() const;  // the preconditioner in use is the MUMPS shell
+  bool subdomain_in_use() const;  // across ranks, the subdomain Cholesky factorises (not MUMPS)
   Mat factored_ = nullptr;  // copy of the matrix of the current factor (pc_lag > 1)
   std::optional<SolverLag> pending_lag_;
   // SBAIJ: blocks are added straight into PETSc's value array, at slots found once per

@@ -769,21 +769,25 @@ bool PetscResistanceSolver::lockstep_cg(const std::vector<double>& rhs1, std::ve
   return true;
 }
 
+bool PetscResistanceSolver::subdomain_in_use() const {
+  return subdomain_ && distributed_is_mumps_ && !*distributed_is_mumps_;
+}
+
 long PetscResistanceSolver::supernode_rows() const {
   if (block_) return block_->supernode_rows();
-  if (subdomain_ && distributed_is_mumps_ && !*distributed_is_mumps_) return subdomain_->supernode_rows();
+  if (subdomain_in_use()) return subdomain_->supernode_rows();
   return 0;
 }
 
 long PetscResistanceSolver::factor_blocks() const {
   if (block_) return block_->factor_blocks();
-  if (subdomain_ && distributed_is_mumps_ && !*distributed_is_mumps_) return subdomain_->factor_blocks();
+  if (subdomain_in_use()) return subdomain_->factor_blocks();
   return 0;
 }
 
 bool PetscResistanceSolver::single_precision_passes() const {
   if (block_) return block_->has_single_precision();
-  if (subdomain_ && distributed_is_mumps_ && !*distributed_is_mumps_) return subdomain_->has_single_precision();
+  if (subdomain_in_use()) return subdomain_->has_single_precision();
   return false;
 }
 
