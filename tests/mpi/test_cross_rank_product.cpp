@@ -164,21 +164,22 @@ TEST(CrossRankProduct, LaggedSolvesInSinglePrecisionMeetTheTolerance) {
 TEST(CrossRankProduct, SinglePrecisionPassesNeedAKrylovMethod) {
   expect_solver_refuses("-pc_single_precision_blocks", "-2",
                         "-pc_single_precision_blocks: -2 is outside the allowed range [-1, inf)");
+  auto factorised = [](PetscResistanceSolver& solver) {  // one assembly and solve
+    assemble_chain(solver, 1.0, 2);
+    std::vector<double> b(12, 1.0), x;
+    solver.solve(b, x, "only");
+  };
   PetscOptionsSetValue(nullptr, "-pc_single_precision_blocks", "0");
   {
     PetscResistanceSolver given(PETSC_COMM_WORLD, 0, 9);  // -pc_lag_factor_cost 9
-    assemble_chain(given, 1.0, 2);
-    std::vector<double> b(12, 1.0), x;
-    given.solve(b, x, "only");
+    factorised(given);
     EXPECT_TRUE(given.single_precision_passes());
     EXPECT_EQ(given.factor_cost(), 9);
   }
   PetscOptionsSetValue(nullptr, "-pc_factor_mat_solver_type", "mumps");
   {
     PetscResistanceSolver mumps(PETSC_COMM_WORLD, 0);  // PETSc's MUMPS: no copy, the lag's cost 5
-    assemble_chain(mumps, 1.0, 2);
-    std::vector<double> b(12, 1.0), x;
-    mumps.solve(b, x, "only");
+    factorised(mumps);
     EXPECT_FALSE(mumps.single_precision_passes());
     EXPECT_EQ(mumps.factor_cost(), 5);
   }
@@ -186,9 +187,7 @@ TEST(CrossRankProduct, SinglePrecisionPassesNeedAKrylovMethod) {
   PetscOptionsSetValue(nullptr, "-ksp_type", "preonly");
   {
     PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
-    assemble_chain(solver, 1.0, 2);
-    std::vector<double> b(12, 1.0), x;
-    solver.solve(b, x, "only");
+    factorised(solver);
     EXPECT_EQ(solver.single_precision_blocks(), -1);
     EXPECT_FALSE(solver.single_precision_passes());
   }
