@@ -147,6 +147,7 @@ class BlockCholesky {
   void solve_column(const T* __restrict L, double* __restrict x, bool forward, bool backward) const;
   template <int M, class T>
   void solve_columns(const T* __restrict L, double* __restrict x, bool forward, bool backward) const;
+  bool reads_single(Precision p) const { return p == Precision::single && single_; }  // a pass's copy
   // Block q of L (row-major) into the single-precision copy, if kept.
   void keep_single(std::size_t q, const double* l) {
     if (single_) std::copy(l, l + 9, lower_single_.data() + 9 * q);

@@ -601,7 +601,7 @@ void BlockCholesky::sweep(double* x, int columns, bool forward, bool backward, P
     else if (columns == 2) solve_columns<2>(L, x, forward, backward);
     else solve_columns<4>(L, x, forward, backward);
   };
-  if (p == Precision::single && single_) pass(lower_single_.data());
+  if (reads_single(p)) pass(lower_single_.data());
   else pass(lower_.data());
   PetscLogEventEnd(events().solve, 0, 0, 0, 0);
 }
@@ -610,7 +610,7 @@ void BlockCholesky::solve_one_of_two(double* x, int column, Precision p) const {
   require_factor(true);
   if (column != 0 && column != 1) throw SolveError("block Cholesky: column 0 or 1 of two");
   PetscLogEventBegin(events().solve, 0, 0, 0, 0);
-  if (p == Precision::single && single_) solve_column<2>(lower_single_.data(), x + column, true, true);
+  if (reads_single(p)) solve_column<2>(lower_single_.data(), x + column, true, true);
   else solve_column<2>(lower_.data(), x + column, true, true);
   PetscLogEventEnd(events().solve, 0, 0, 0, 0);
 }
