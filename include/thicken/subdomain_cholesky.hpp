@@ -40,6 +40,10 @@ class SubdomainCholesky {
   // The same for two columns interleaved (unknown u of column c at [2u + c]), the interior's
   // passes in precision p (BlockCholesky::Precision; the separator's always in double).
   void solve_interleaved(const double* b, double* x, BlockCholesky::Precision p = BlockCholesky::Precision::full);
+  // Column `column` (0 or 1) of two interleaved ones alone, the other column of x left as it
+  // is: the lockstep CG's passes once one of its systems has converged.
+  void solve_one_of_two(const double* b, double* x, int column,
+                        BlockCholesky::Precision p = BlockCholesky::Precision::full);
   const std::string& failure() const { return failure_; }
   int separator_unknowns() const { return 3 * separator_; }  // of the whole separator, after factor()
   int interior_blocks() const { return interior_; }          // this rank's interior particles

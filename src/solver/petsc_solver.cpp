@@ -690,7 +690,10 @@ class PetscResistanceSolver::LockstepOperator : public TwoColumnOperator {
       for (std::size_t u = 0; u < unknowns; ++u) z[2 * u + c] = r[2 * u + c];
       return s_.block_->solve_one_of_two(z, c, kSingle);
     }
-    if (use[0] && use[1] && s_.subdomain_ && !s_.uses_mumps()) return s_.subdomain_->solve_interleaved(r, z, kSingle);
+    if (s_.subdomain_in_use()) {
+      if (use[0] && use[1]) return s_.subdomain_->solve_interleaved(r, z, kSingle);
+      return s_.subdomain_->solve_one_of_two(r, z, use[0] ? 0 : 1, kSingle);
+    }
     PC pc;
     check(KSPGetPC(s_.ksp_, &pc), "KSPGetPC");
     if (use[0] && use[1]) {

@@ -378,6 +378,18 @@ void SubdomainCholesky::solve_interleaved(const double* b, double* x, BlockChole
   for (int r = 0; r < owned_; ++r) std::memcpy(x + 6 * r, w + 6 * position_[r], 6 * sizeof(double));
 }
 
+void SubdomainCholesky::solve_one_of_two(const double* b, double* x, int column, BlockCholesky::Precision p) {
+  if (!analysed_) throw SolveError("subdomain Cholesky: solve before factor");
+  if (column != 0 && column != 1) throw SolveError("subdomain Cholesky: column 0 or 1 of two");
+  work_.assign(3 * static_cast<std::size_t>(local_.blocks()), 0.0);
+  double* w = work_.data();
+  for (int r = 0; r < owned_; ++r)
+    for (int a = 0; a < 3; ++a) w[3 * position_[r] + a] = b[2 * (3 * r + a) + column];
+  solve_work(1, p);
+  for (int r = 0; r < owned_; ++r)
+    for (int a = 0; a < 3; ++a) x[2 * (3 * r + a) + column] = w[3 * position_[r] + a];
+}
+
 void SubdomainCholesky::solve_work(int M, BlockCholesky::Precision p) {
   const int n = local_.blocks(), boundary = n - interior_;
   double* w = work_.data();

@@ -2,7 +2,8 @@
 // rank's interior by the block Cholesky, the separator (particles coupled to a lower rank)
 // dense on rank 0. It solves an SPD lattice to round-off and gives one rank's solution to
 // round-off on any rank count (with the interiors by blocks or in supernodes), its separator
-// is the rows next to the lower ranks, several columns (also two interleaved) equal single solves, a new pattern is
+// is the rows next to the lower ranks, several columns (also two interleaved, or one of two, from
+// the single-precision copy too) equal single solves, a new pattern is
 // analysed after forget_pattern, a matrix that is not positive definite names the rank or the
 // separator (the same text on every rank) and makes KSP stop with DIVERGED_PC_FAILED, and the
 // resistance solver uses it across ranks, switching to MUMPS for a separator above its limit;
@@ -156,6 +157,31 @@ TEST(SubdomainCholesky, SeveralColumnsInOnePassEqualSingleSolves) {
     MPI_Allreduce(MPI_IN_PLACE, &difference, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
     MPI_Allreduce(MPI_IN_PLACE, &scale, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
     EXPECT_LT(std::sqrt(difference), 1e-14 * std::sqrt(scale)) << "interleaved, column " << c;
+  }
+  // One column of the two alone, the other left as it was (a sentinel): in double the single
+  // solve's result; from the single-precision copy within its round-off, but not the same.
+  SubdomainCholesky copied(PETSC_COMM_WORLD);
+  copied.set_single_precision_from(0);
+  ASSERT_EQ(copied.factor(A), "");
+  ASSERT_TRUE(copied.has_single_precision());
+  for (int c = 0; c < 2; ++c) {
+    const auto alone = solve_columns(f, {columns[c]})[0];
+    double d[3] = {0, 0, 0};  // |x − alone|² in double, in single; |alone|²
+    for (const bool single : {false, true}) {
+      const double sentinel = -7.5;
+      std::vector<double> one(2 * unknowns, sentinel);
+      const auto p = single ? BlockCholesky::Precision::single : BlockCholesky::Precision::full;
+      (single ? copied : f).solve_one_of_two(pair.data(), one.data(), c, p);
+      for (std::size_t u = 0; u < unknowns; ++u) {
+        ASSERT_EQ(one[2 * u + 1 - c], sentinel) << "the other column was written";
+        d[single] += (one[2 * u + c] - alone[u]) * (one[2 * u + c] - alone[u]);
+      }
+    }
+    for (std::size_t u = 0; u < unknowns; ++u) d[2] += alone[u] * alone[u];
+    MPI_Allreduce(MPI_IN_PLACE, d, 3, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD);
+    EXPECT_LT(std::sqrt(d[0]), 1e-14 * std::sqrt(d[2])) << "one of two, column " << c;
+    EXPECT_GT(std::sqrt(d[1]), 1e-12 * std::sqrt(d[2])) << "one of two in single precision, column " << c;
+    EXPECT_LT(std::sqrt(d[1]), 1e-5 * std::sqrt(d[2])) << "one of two in single precision, column " << c;
   }
   VecDestroy(&b);
   MatDestroy(&A);
