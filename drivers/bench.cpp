@@ -56,6 +56,7 @@ struct BenchResult {
   long supernode_rows = 0, supernode_root = 0;  // all ranks' block rows in supernodes, and -pc_supernode_rows
   long factor_blocks = 0, single_blocks = -1;     // all ranks' blocks of L in thicken's Cholesky, -pc_single_precision_blocks
   int single_ranks = 0;                           // ranks whose lagged passes read L in single precision
+  double factor_cost = 0, factor_work = 0;        // the adaptive lag's price of a factorisation, and its basis
   long separator = 0, max_separator = 0;  // across ranks: unknowns coupled to a lower rank's, and the limit
 };
 
@@ -114,6 +115,7 @@ BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bo
   r.factor_blocks = static_cast<long>(domain.sum(double(solver.factor_blocks())));
   r.single_blocks = solver.single_precision_blocks();
   r.single_ranks = static_cast<int>(domain.sum(solver.single_precision_passes() ? 1.0 : 0.0));
+  if (p.pc_lag == 0) r.factor_cost = solver.factor_cost(), r.factor_work = solver.factor_work_per_block();
   r.contacts = static_cast<std::size_t>(domain.sum(double(dyn.begin_step(s).forces.contacts.size())));
   return r;
 }
@@ -133,6 +135,10 @@ void print_result(const Params& p, const BenchOptions& b, const BenchResult& r) 
     std::printf("  factor             %10ld blocks of L (%.1f MB; lagged passes in single precision on %d of %d ranks, "
                 "-pc_single_precision_blocks %ld)\n",
                 r.factor_blocks, 72e-6 * r.factor_blocks, r.single_ranks, r.ranks, r.single_blocks);
+  if (r.factor_cost > 0)
+    std::printf("  lag                adaptive, a factorisation priced at %.1f CG iterations (-pc_lag_factor_cost; "
+                "factorisation work per block of L %.1f)\n",
+                r.factor_cost, r.factor_work);
   std::printf("  build              %s (%s)\n", code_build().c_str(), used_instruction_sets().c_str());
   std::printf("  time per step      %10.4f ms (CPU %.4f ms)\n", 1e3 * r.per_step, 1e3 * r.cpu_per_step);
   std::printf("  steps per strain   %10.0f\n", r.steps_per_strain);

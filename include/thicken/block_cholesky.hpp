@@ -73,6 +73,11 @@ class BlockCholesky {
 
   int blocks() const { return n_; }
   long factor_blocks() const { return static_cast<long>(row_.size()); }  // strictly lower blocks of L
+  // Σ_j c_j² / Σ_j c_j over the eliminated block columns j, c_j the blocks of L's column j with
+  // its diagonal: a factorisation's block multiply-adds per block that a pass reads, the
+  // factorisation's price in passes up to a factor (PetscResistanceSolver::factor_cost). After
+  // analyse.
+  double factor_work_per_block() const { return factor_work_per_block_; }
 
  private:
   int n_ = -1;
@@ -113,6 +118,7 @@ class BlockCholesky {
   std::vector<int> column_start_;
   HugePageVector<int> row_;
   HugePageVector<double> lower_;
+  double factor_work_per_block_ = 0;
   long single_from_ = -1;
   bool single_ = false;              // lower_single_ holds L's blocks too (set_single_precision_from)
   HugePageVector<float> lower_single_;

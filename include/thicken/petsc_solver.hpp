@@ -92,10 +92,13 @@ class PetscResistanceSolver : public ResistanceSolver {
   // strictly lower 3×3 blocks, and whether the lagged passes read its single-precision copy
   // (from -pc_single_precision_blocks, single_precision_blocks(), on).
   long factor_blocks() const;
+  double factor_work_per_block() const;  // BlockCholesky::factor_work_per_block (across ranks the largest); 0 without
   bool single_precision_passes() const;
   long single_precision_blocks() const { return single_precision_blocks_; }
   // The adaptive lag's price of a factorisation in CG iterations: -pc_lag_factor_cost, or the
-  // default for the factorisation in use (14; 20 with single-precision passes; 5 for MUMPS).
+  // default for the factorisation in use: 5 for MUMPS; for thicken's block Cholesky
+  // max(14, 0.28 w), or max(20, 0.4 w) with single-precision passes, w its
+  // factor_work_per_block() (a factorisation's work grows faster with N than a pass's).
   double factor_cost() const;
 
   SolverLag lag_state() const;
@@ -114,8 +117,12 @@ class PetscResistanceSolver : public ResistanceSolver {
   // slower); for the subdomain Cholesky on 2 ranks at 4·10⁴, 8 never lagged and 24 was no faster.
   // With the single-precision passes an iteration costs less, so a factorisation is worth
   // more of them: 20 was 7 % faster than 14 at N = 10⁴, as fast at 4·10⁴ and 14 % faster at
-  // 10⁵ (docs/performance.md).
+  // 10⁵ (docs/performance.md). Those are floors for larger factors, whose price in passes
+  // grows with the work per block w: on the 2026-12-24 AMD EPYC VM the fastest price was 28–36
+  // at N = 10⁴ (w = 54), 36 at 4·10⁴ (w = 87) and 48 at 10⁵ (w = 125) on one rank, and 36,
+  // 48 and 64 on two (w = 74, 119, 175): about 0.4 w (docs/performance.md).
   static constexpr double kFactorCost = 14, kMumpsFactorCost = 5, kSingleFactorCost = 20;
+  static constexpr double kCostPerWork = 0.28, kSingleCostPerWork = 0.4;
   static constexpr long kSinglePrecisionBlocks = 70000;  // -pc_single_precision_blocks (about 5 MB of L)
   LagCounts lag_;
   long factorisations_ = 0;

@@ -53,6 +53,9 @@ class SubdomainCholesky {
   void set_single_precision_from(long blocks) { local_.set_single_precision_from(blocks); }
   bool has_single_precision() const { return local_.has_single_precision(); }
   long factor_blocks() const { return local_.factor_blocks(); }  // this rank's strictly lower blocks of L
+  // The largest of the ranks' interior factorisations' BlockCholesky::factor_work_per_block
+  // (their Schur complements included; the same on every rank), after factor().
+  double factor_work_per_block() const { return factor_work_per_block_; }
   int supernodes() const { return local_.supernodes(); }  // this rank's, after factor()
   int supernode_rows() const { return local_.supernode_rows(); }
 
@@ -62,6 +65,7 @@ class SubdomainCholesky {
   bool analysed_ = false;
   BlockCholesky local_;  // this rank's interior, then its separator particles
   int owned_ = 0, interior_ = 0, separator_ = 0;  // owned blocks; this rank's interior; |S|
+  double factor_work_per_block_ = 0;
   std::vector<int> position_;          // of each owned block in local_'s order
   std::vector<int> boundary_;          // S index of each of local_'s separator blocks
   std::vector<int> diagonal_source_;   // local_ slot of each stored block of A's diagonal part,

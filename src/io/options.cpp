@@ -78,7 +78,7 @@ std::vector<RealOption> real_options(Params& p) {
       {"-pair_skin", "pair-list skin beyond h_cut (a_s)", &p.pair_skin, 0, kInf, true, true},
       {"-predictor_rtol", "relative tolerance of the CG solves of the Heun predictor if looser than -ksp_rtol (0: 10 x -ksp_rtol; the solves at the start of a step keep -ksp_rtol)",
        &p.predictor_rtol, 0, 1, false, true},
-      {"-pc_lag_factor_cost", "adaptive -pc_lag 0: the cost of one factorisation in CG iterations, 0: 14, 20 where the lagged passes read the factor in single precision, 5 for MUMPS (a lagged factor is kept while it saves more than it costs)",
+      {"-pc_lag_factor_cost", "adaptive -pc_lag 0: the cost of one factorisation in CG iterations, 0: 5 for MUMPS, for thicken's Cholesky max(14, 0.28 w), or max(20, 0.4 w) where the lagged passes read the factor in single precision, w the factorisation's work per block of L (a lagged factor is kept while it saves more than it costs)",
        &p.pc_lag_factor_cost, 0, kInf, false, true},
       {"-balance_tolerance", "MPI: recut the slabs when the largest rank holds more than (1 + this) x the mean",
        &p.balance_tolerance, 0, kInf, false, true},

@@ -111,6 +111,12 @@ void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int i
       row_position_[t] = q;
     }
   column_of_ = std::move(row_column);
+  double blocks = 0, work = 0;
+  for (int j = 0; j < m; ++j) {
+    const double c = column_start_[j + 1] - column_start_[j] + 1;
+    blocks += c, work += c * c;
+  }
+  factor_work_per_block_ = m > 0 ? work / blocks : 0;
   find_supernodes(parent, m);
   separator_rows_.resize(n - m);
   std::iota(separator_rows_.begin(), separator_rows_.end(), m);

@@ -389,7 +389,9 @@ bool PetscResistanceSolver::reuse_factor_next() const {
 double PetscResistanceSolver::factor_cost() const {
   if (factor_cost_given_) return factor_cost_;
   if (mumps_factor_) return kMumpsFactorCost;
-  return single_precision_passes() ? kSingleFactorCost : kFactorCost;
+  const double work = factor_work_per_block();
+  return single_precision_passes() ? std::max(kSingleFactorCost, kSingleCostPerWork * work)
+                                   : std::max(kFactorCost, kCostPerWork * work);
 }
 
 void PetscResistanceSolver::keep_factored_matrix() {
@@ -785,6 +787,12 @@ long PetscResistanceSolver::supernode_rows() const {
 long PetscResistanceSolver::factor_blocks() const {
   if (block_) return block_->factor_blocks();
   if (subdomain_in_use()) return subdomain_->factor_blocks();
+  return 0;
+}
+
+double PetscResistanceSolver::factor_work_per_block() const {
+  if (block_) return block_->factor_work_per_block();
+  if (subdomain_in_use()) return subdomain_->factor_work_per_block();
   return 0;
 }
 

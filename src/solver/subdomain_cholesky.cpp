@@ -202,6 +202,8 @@ void SubdomainCholesky::analyse(Mat A) {
   }
   for (int r = 0; r < n; ++r) local_ia[r + 1] += local_ia[r];
   local_.analyse(n, local_ia.data(), local_ja.data(), interior_);
+  factor_work_per_block_ = local_.factor_work_per_block();
+  MPI_Allreduce(MPI_IN_PLACE, &factor_work_per_block_, 1, MPI_DOUBLE, MPI_MAX, comm_);
   values_.assign(9 * entries.size(), 0.0);
   // Rank 0 learns every rank's separator blocks, to sum their parts of Ŝ and of x_S. Each rank
   // hands its parts over in ascending S order (ascending_), so that rank 0 adds a part's

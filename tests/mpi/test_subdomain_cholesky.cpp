@@ -87,6 +87,11 @@ TEST(SubdomainCholesky, SolvesToRoundOffAndGivesTheOneRankSolution) {
     // below by the vertical and diagonal bonds); the rest is interior.
     EXPECT_EQ(f.separator_unknowns(), 3 * m * (world_size() - 1));
     EXPECT_EQ(f.interior_blocks(), m * m / world_size() - (world_rank() > 0 ? m : 0));
+    // The work per block of L that prices a factorisation: the largest rank's, on every rank.
+    double work[2] = {-f.factor_work_per_block(), f.factor_work_per_block()};
+    MPI_Allreduce(MPI_IN_PLACE, work, 2, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD);
+    EXPECT_EQ(-work[0], work[1]);
+    EXPECT_GT(work[1], 2.0);
     Vec x;
     EXPECT_LT(solve_residual(f, A, 0.3, &x), 1e-12);
 

@@ -24,6 +24,7 @@
 #include <atomic>
 #include <cmath>
 #include <cstdint>
+#include <numeric>
 #include <random>
 #include <set>
 #include <vector>
@@ -74,16 +75,16 @@ BlockMatrix random_matrix(int n, int pairs, unsigned seed, double drag = 0.5) {
   return m;
 }
 
-// Strictly lower blocks of L by symbolic elimination of the dense block graph.
-long dense_fill(const BlockMatrix& m) {
+// Strictly lower blocks of each column of L by symbolic elimination of the dense block graph.
+std::vector<long> dense_column_fill(const BlockMatrix& m) {
   std::vector<std::vector<bool>> nz(m.n, std::vector<bool>(m.n, false));
   for (int r = 0; r < m.n; ++r)
     for (PetscInt s = m.ia[r]; s < m.ia[r + 1]; ++s) nz[m.ja[s]][r] = nz[r][m.ja[s]] = true;
-  long count = 0;
+  std::vector<long> count(m.n, 0);
   for (int k = 0; k < m.n; ++k)
     for (int i = k + 1; i < m.n; ++i) {
       if (!nz[i][k]) continue;
-      ++count;
+      ++count[k];
       for (int j = k + 1; j < i; ++j)
         if (nz[j][k]) nz[i][j] = nz[j][i] = true;
     }
@@ -258,7 +259,13 @@ TEST(BlockCholesky, FillIsThatOfADenseEliminationAndTheSolveThatOfADenseCholesky
     const BlockMatrix m = random_matrix(40, 70, seed);
     BlockCholesky f;
     f.analyse(m.n, m.ia.data(), m.ja.data());
-    EXPECT_EQ(f.factor_blocks(), dense_fill(m)) << "seed " << seed;
+    const std::vector<long> fill = dense_column_fill(m);
+    EXPECT_EQ(f.factor_blocks(), std::accumulate(fill.begin(), fill.end(), 0L)) << "seed " << seed;
+    // The factorisation's work per block of L: Σ c² / Σ c, c a column's blocks with its diagonal.
+    double blocks = 0, work = 0;
+    for (long c : fill) blocks += c + 1, work += (c + 1.0) * (c + 1.0);
+    EXPECT_NEAR(f.factor_work_per_block(), work / blocks, 1e-12 * work / blocks) << "seed " << seed;
+    EXPECT_GT(f.factor_work_per_block(), 2.0) << "seed " << seed;
     ASSERT_EQ(f.factorise(m.values.data()), -1);
     const Eigen::VectorXd b = right_hand_side(3 * m.n, seed);
     Eigen::VectorXd x = b;
@@ -623,6 +630,39 @@ TEST(BlockCholesky, TwoLaggedSolvesInLockstepAreThoseOfTwoSeparateSolves) {
     for (int k = 0; k < 3 * n; ++k) rr += (r[k] - (*b)[k]) * (r[k] - (*b)[k]), bb += (*b)[k] * (*b)[k];
     EXPECT_LT(std::sqrt(rr / bb), 2e-7);
   }
+}
+
+// The adaptive lag prices a factorisation by its work per block of L, from a floor (14, or 20
+// with single-precision passes) up: 0.28 or 0.4 times that work.
+TEST(BlockCholesky, TheLagPricesALargerFactorisationHigher) {
+  auto factorised = [](PetscResistanceSolver& solver, int m) {  // an m × m lattice, one solve
+    assemble_lattice(solver, m, 0.0);
+    std::vector<double> b(3 * m * m, 1.0), x;
+    solver.solve(b, x, "only");
+  };
+  PetscResistanceSolver small(PETSC_COMM_SELF, 0), large(PETSC_COMM_SELF, 0);
+  factorised(small, 12);
+  factorised(large, 100);  // 10⁴ particles: a factor above -pc_single_precision_blocks
+  EXPECT_FALSE(small.single_precision_passes());
+  EXPECT_TRUE(large.single_precision_passes());
+  const double w_small = small.factor_work_per_block(), w = large.factor_work_per_block();
+  std::printf("[measured] work per block of L: %.2f (144 particles), %.2f (10⁴)\n", w_small, w);
+  EXPECT_GT(w_small, 2.0);
+  EXPECT_LT(w_small, 14 / 0.28) << "the floor applies";
+  EXPECT_EQ(small.factor_cost(), 14);
+  EXPECT_GT(w, 3 * w_small) << "the work per block grows with the factor";
+  EXPECT_GT(0.4 * w, 20) << "above the floor";
+  EXPECT_DOUBLE_EQ(large.factor_cost(), 0.4 * w);
+  PetscOptionsSetValue(nullptr, "-pc_single_precision_blocks", "-1");
+  PetscResistanceSolver in_double(PETSC_COMM_SELF, 0);
+  PetscOptionsClearValue(nullptr, "-pc_single_precision_blocks");
+  factorised(in_double, 100);
+  EXPECT_FALSE(in_double.single_precision_passes());
+  EXPECT_DOUBLE_EQ(in_double.factor_work_per_block(), w);
+  EXPECT_DOUBLE_EQ(in_double.factor_cost(), std::max(14.0, 0.28 * w));
+  PetscResistanceSolver given(PETSC_COMM_SELF, 0, 9);  // -pc_lag_factor_cost 9
+  factorised(given, 100);
+  EXPECT_EQ(given.factor_cost(), 9);
 }
 
 // The factor's storage (huge_pages.hpp): plain memory below 2 MiB, aligned to 2 MiB from there
