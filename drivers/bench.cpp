@@ -115,7 +115,7 @@ BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bo
   r.factor_blocks = static_cast<long>(domain.sum(double(solver.factor_blocks())));
   r.single_blocks = solver.single_precision_blocks();
   r.single_ranks = static_cast<int>(domain.sum(solver.single_precision_passes() ? 1.0 : 0.0));
-  if (p.pc_lag == 0) r.factor_cost = solver.factor_cost(), r.factor_work = solver.factor_work_per_block();
+  if (solver.adaptive_lag()) r.factor_cost = solver.factor_cost(), r.factor_work = solver.factor_work_per_block();
   r.contacts = static_cast<std::size_t>(domain.sum(double(dyn.begin_step(s).forces.contacts.size())));
   return r;
 }

@@ -100,6 +100,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   // max(14, 0.28 w), or max(20, 0.4 w) with single-precision passes, w its
   // factor_work_per_block() (a factorisation's work grows faster with N than a pass's).
   double factor_cost() const;
+  bool adaptive_lag() const { return pc_lag_ == 0; }  // -pc_lag 0 with a Krylov method (preonly factorises every solve)
 
   SolverLag lag_state() const;
   // Applied by the next begin_assembly that keeps the pattern (a new pattern refactorises

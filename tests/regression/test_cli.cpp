@@ -121,6 +121,11 @@ TEST_F(Cli, BenchReportsTheSolverTheBuildAndItsBenchLine) {
   EXPECT_NE(r.output.find(std::string("  build              ") + THICKEN_BUILD + " ("), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("BENCH N=30 ranks=1 ms_per_step="), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("  supernodes "), std::string::npos) << r.output;  // too small for them
+  // The adaptive lag's price of a factorisation: the floor at this size; no lag under preonly.
+  EXPECT_NE(r.output.find("  lag                adaptive, a factorisation priced at 14.0 CG iterations"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(run("bench -N 30 -bench_steps 1 -bench_warmup_strain 0 -ksp_type preonly").output.find("  lag "),
+            std::string::npos);
   // The iterations per solve are the mean of V^E's and V^P's (two solves per step under stress control).
   const std::size_t its_at = r.output.find("  KSP its per solve ");
   ASSERT_NE(its_at, std::string::npos) << r.output;
