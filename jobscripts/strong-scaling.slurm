@@ -25,7 +25,7 @@ LAUNCH=${LAUNCH:-srun -n $RANKS}           # or "mpiexec -n $RANKS"
 NAME=${NAME:-strong-scaling}
 MODE=${MODE:-strong}
 ARGS=${ARGS:--N 40000 -phi 0.76 -stress 50 -mu_r 0.3}
-STEPS=${STEPS:-10}
+STEPS=${STEPS:-36}   # several cycles of the adaptive lag (docs/performance.md)
 WARMUP=${WARMUP:-0.0005}
 
 cd "${SLURM_SUBMIT_DIR:-.}" || exit 1
