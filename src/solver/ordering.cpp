@@ -34,8 +34,9 @@ std::vector<int> nested_dissection(int n, const std::vector<PairIndex>& pattern)
   METIS_SetDefaultOptions(options);
   options[METIS_OPTION_SEED] = 1;
   // The best of 4 separators at each level: at N = 4·10⁴ 14 % fewer factor flops than METIS's
-  // default single one (2.11·10⁹ against 2.44·10⁹), for 0.4 s instead of 0.16 s per new pattern
-  // (a few per thousand steps); no change at N = 10³ (docs/performance.md).
+  // default single one (2.11·10⁹ against 2.44·10⁹), for 0.38 s instead of 0.15 s per new
+  // pattern. New patterns come every ~50 steps at φ = 0.76, and over such runs the two cost
+  // the same per step at 10⁴ and 4·10⁴ (docs/performance.md, ninth session).
   options[METIS_OPTION_NSEPS] = 4;
   std::vector<idx_t> perm(n), iperm(n);
   int status;
