@@ -183,6 +183,9 @@ class PetscResistanceSolver : public ResistanceSolver {
   void choose_distributed_factor(const std::vector<PairIndex>& pattern);
   bool uses_mumps() const;  // the preconditioner in use is the MUMPS shell
   bool subdomain_in_use() const;  // across ranks, the subdomain Cholesky factorises (not MUMPS)
+  // f(the block or subdomain Cholesky in use), or `otherwise` with another factorisation.
+  template <class R, class F>
+  R of_own_cholesky(F f, R otherwise) const;
   Mat factored_ = nullptr;  // copy of the matrix of the current factor (pc_lag > 1)
   std::optional<SolverLag> pending_lag_;
   // SBAIJ: blocks are added straight into PETSc's value array, at slots found once per

@@ -778,28 +778,27 @@ bool PetscResistanceSolver::subdomain_in_use() const {
   return subdomain_ && distributed_is_mumps_ && !*distributed_is_mumps_;
 }
 
+template <class R, class F>
+R PetscResistanceSolver::of_own_cholesky(F f, R otherwise) const {
+  if (block_) return f(*block_);
+  if (subdomain_in_use()) return f(*subdomain_);
+  return otherwise;
+}
+
 long PetscResistanceSolver::supernode_rows() const {
-  if (block_) return block_->supernode_rows();
-  if (subdomain_in_use()) return subdomain_->supernode_rows();
-  return 0;
+  return of_own_cholesky([](const auto& c) -> long { return c.supernode_rows(); }, 0L);
 }
 
 long PetscResistanceSolver::factor_blocks() const {
-  if (block_) return block_->factor_blocks();
-  if (subdomain_in_use()) return subdomain_->factor_blocks();
-  return 0;
+  return of_own_cholesky([](const auto& c) { return c.factor_blocks(); }, 0L);
 }
 
 double PetscResistanceSolver::factor_work_per_block() const {
-  if (block_) return block_->factor_work_per_block();
-  if (subdomain_in_use()) return subdomain_->factor_work_per_block();
-  return 0;
+  return of_own_cholesky([](const auto& c) { return c.factor_work_per_block(); }, 0.0);
 }
 
 bool PetscResistanceSolver::single_precision_passes() const {
-  if (block_) return block_->has_single_precision();
-  if (subdomain_in_use()) return subdomain_->has_single_precision();
-  return false;
+  return of_own_cholesky([](const auto& c) { return c.has_single_precision(); }, false);
 }
 
 void PetscResistanceSolver::choose_distributed_factor(const std::vector<PairIndex>& pattern) {
