@@ -12,6 +12,10 @@ run file and writes, beside the run file or in outdir, each in every requested f
     <run>.contact_friction.*  PDF of mu_r^ij (and mu_s^ij when textured) with the
                               random-pairing prediction
 
+The file is read with share/python/thicken_reader.py, so stresses are in units of
+sigma0 = F0/(6 pi a_s) (eta_r = sigma~/gamma-dot~) also for files written before thicken
+stored them in that unit.
+
 Needs numpy, h5py and matplotlib: use Debian's /usr/bin/python3 (packages python3-numpy,
 python3-h5py, python3-matplotlib). Definitions: docs/analysis.md; units: docs/file-format.md.
 Exit status: 0 when figures were written, 2 for a missing or unreadable file or one without
@@ -22,11 +26,13 @@ import math
 import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+sys.path.insert(0, os.path.join(os.path.dirname(HERE), "python"))  # share/python: the reader
 
 try:
-    import h5py
     import numpy as np
+    import thicken_reader
     import thicken_style as ts
     from matplotlib import pyplot as plt
     from matplotlib.patches import Patch
@@ -51,30 +57,37 @@ class InputError(Exception):
 
 
 def load(path):
-    """Everything the figures need from a run file, as plain dicts of numbers and arrays."""
+    """Everything the figures need from a run file, as plain dicts of numbers and arrays.
+
+    Read through share/python/thicken_reader.py, so stresses are in sigma0 = F0/(6 pi a_s)
+    whatever the unit the file stores them in.
+    """
     if not os.path.exists(path):
         raise InputError(f"{path}: no such file")
     try:
-        f = h5py.File(path, "r")
+        f = thicken_reader.open_run(path)
     except OSError as err:
         raise InputError(f"{path}: not a readable HDF5 file ({err})")
     with f:
-        if "analysis" not in f:
+        an = f.analysis()
+        if an is None:
             raise InputError(
                 f"{path} has no /analysis: run thicken analyze first "
                 f"(thicken analyze {path} -from_strain <steady strain>)"
             )
-        run = {"path": path}
-        run["params"] = ts.attrs(f["parameters"]) if "parameters" in f else {}
-        run["root"] = ts.attrs(f)
-        an = f["analysis"]
-        run["analysis"] = ts.attrs(an)
-        run["timeseries"] = ts.read_group(f["timeseries"]) if "timeseries" in f else {}
+        run = {"path": path, "stress_unit": f.stress_unit}
+        run["params"] = f.parameters
+        run["root"] = f.attrs
+        run["analysis"] = an.attrs
+        run["timeseries"] = f.timeseries()
 
         def group(name):
-            if name in an:
-                return ts.read_group(an[name]), ts.attrs(an[name])
-            return {}, {}
+            g = an.get(name)
+            if not isinstance(g, thicken_reader.Group):
+                return {}, {}
+            data = {k: np.asarray(v, dtype=float) for k, v in g.items()
+                    if not isinstance(v, (thicken_reader.Group, list, str))}
+            return data, g.attrs
 
         run["blocks"], _ = group("rheology")
         run["omega"], run["omega_attrs"] = group("omega_pdf")
@@ -163,12 +176,12 @@ def fig_timeseries(run):
                             label="block means (error bar)" if first else None, zorder=3)
                 first = False
     mean_line(ax_eta, a, a.get("eta_r"), a.get("eta_r_err"), C["vermillion"],
-              r"$\eta_r = \langle\sigma_{xy}\rangle/(\eta_0\ell_z\langle\dot\gamma\rangle) = $"
+              r"$\eta_r = \langle\tilde\sigma_{xy}\rangle/\langle\tilde{\dot\gamma}\rangle = $"
               + ts.fmt_pm(a.get("eta_r"), a.get("eta_r_err")))
     if has_values(eta):
         ax_eta.set_yscale("log")
         ts.plain_log_ticks(ax_eta)
-    ax_eta.set_ylabel(r"$\eta_r = \sigma_{xy}/(\eta_0\,\ell_z\,\dot\gamma)$")
+    ax_eta.set_ylabel(r"$\eta_r = \tilde\sigma_{xy}/\tilde{\dot\gamma}$")
 
     # contacts
     shade_steady(ax_z, a)
@@ -193,7 +206,8 @@ def fig_timeseries(run):
         ax.legend(handles, labels, loc="best", ncol=1)
     ax_rate.set_title(ts.state_title(run["params"], a), fontsize=9.5)
     blocks = int(a["blocks"]) if ts.finite(a.get("blocks")) else "the"
-    note = [r"time in $t_0 = 6\pi\eta_0 a_s^2/F_0$, stress in $F_0/a_s$; "
+    note = [r"time in $t_0 = 6\pi\eta_0 a_s^2/F_0$ ($\tilde{\dot\gamma} = \dot\gamma t_0$), "
+            r"stress in $\sigma_0 = F_0/(6\pi a_s)$ ($\tilde\sigma = \sigma/\sigma_0$)",
             f"bands: error bar of the mean ({blocks} blocks of equal strain), "
             r"for $\dot\gamma$ on a linear axis its std over time"]
     if ts.finite(a.get("mu_macro")):

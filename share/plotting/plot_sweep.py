@@ -51,9 +51,9 @@ CLASS_STYLE = {  # marker, colour, legend text
     "DST": ("D", C["vermillion"], "DST"),
     "undetermined": ("o", C["grey"], "flowing, unclassified"),
 }
-RATE_LABEL = r"$\dot\gamma\,t_0$"
-STRESS_LABEL = r"$\tilde\sigma = \sigma a_s/F_0$"
-ETA_LABEL = r"$\eta_r = \sigma_{xy}/(\eta_0 \ell_z \dot\gamma)$"
+RATE_LABEL = r"$\tilde{\dot\gamma} = \dot\gamma\,t_0$"
+STRESS_LABEL = r"$\tilde\sigma = \sigma/\sigma_0$,  $\sigma_0 = F_0/(6\pi a_s)$"
+ETA_LABEL = r"$\eta_r = \tilde\sigma/\tilde{\dot\gamma}$"
 DPHI_LABEL = r"$\Delta\phi = \phi - \phi_m(\tilde\sigma)$"
 
 

@@ -5,8 +5,10 @@ Run the plotting scripts with Debian's /usr/bin/python3 (numpy, h5py and matplot
 the python3-numpy, python3-h5py and python3-matplotlib packages); another python3 first on
 PATH may lack them. Importing this module selects matplotlib's Agg backend (no display).
 
-Units are the code units of docs/file-format.md: length a_s, time t0 = 6 pi eta0 a_s^2/F0,
-stresses per length in F0/a_s (sigma~), viscosities in eta0 l_z.
+Units are those of docs/file-format.md: length a_s, time t0 = 6 pi eta0 a_s^2/F0, stresses
+(per length) in sigma0 = F0/(6 pi a_s) (sigma~ = sigma/sigma0, so eta_r = sigma~/gamma-dot~),
+viscosities in eta0 l_z. Run files are read with share/python/thicken_reader.py, which
+converts the stresses of files written before that unit (in F0/a_s).
 """
 
 import logging

@@ -34,10 +34,13 @@ THICKEN = None
 
 
 def write_run(path, phi, stress, seed, jammed=False, phi_m=None):
-    """A stress-controlled run file: rows every 0.01 strain to strain 3, noisy rate."""
+    """A stress-controlled run file: rows every 0.01 strain to strain 3, noisy rate.
+
+    Stresses in sigma0 = F0/(6 pi a_s) (the /parameters sigma0 attribute says so), in which
+    eta_r = stress/shear_rate."""
     rng = np.random.default_rng(int(seed * 1000 + phi * 1000 + stress))
     eta = (1 - phi / phi_m) ** -2 * (1.02 if seed == 1 else 1 / 1.02)
-    rate0 = 1e-8 if jammed else stress / (ETA0 * eta)
+    rate0 = 1e-8 if jammed else stress / eta
     rate = rate0 * (1 + 0.03 * rng.standard_normal(300))
     dt = np.full(300, 0.01) if jammed else 0.01 / rate
     time = np.concatenate([[0], np.cumsum(dt)[:-1]])
@@ -48,11 +51,11 @@ def write_run(path, phi, stress, seed, jammed=False, phi_m=None):
         p = f.create_group("parameters")
         for k, v in {"N": 100.0, "phi": phi, "stress": stress, "seed": float(seed),
                      "mu_s": 1.0, "mu_r": 0.3, "texture_peak": 1.0, "steady_from": 0.5,
-                     "eta0": ETA0, "l_z": 1.0, "a_small": 1.0, "a_large": 1.4,
+                     "eta0": ETA0, "l_z": 1.0, "sigma0": ETA0, "a_small": 1.0, "a_large": 1.4,
                      "h_r": 0.005, "jam_rate": 1e-5}.items():
             p.attrs[k] = v
         for k, v in {"control": "stress", "mu_r_texture": "none", "mu_s_texture": "none",
-                     "friction_rule": "min"}.items():
+                     "friction_rule": "min", "stress_unit": "sigma0 = F0/(6 pi a_s)"}.items():
             p.attrs[k] = v
         t = f.create_group("timeseries")
         for k, v in {"time": time, "strain": strain, "dt": dt, "shear_rate": rate,
