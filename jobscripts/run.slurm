@@ -3,6 +3,16 @@
 # limit, thicken finishes its step, writes <NAME>.chk.h5 and exits with status 75, and this
 # script resubmits itself; the next job continues with -restart and appends to <NAME>.h5.
 #
+# Resubmission keeps the options given on the sbatch command line: the job requeues itself
+# (`scontrol requeue $SLURM_JOB_ID`: same job id, every option and the original
+# environment) when SLURM allows it (Requeue=1 in `scontrol show job`, e.g. sbatch
+# --requeue or JobRequeue=1 in slurm.conf). Otherwise it is submitted again with the
+# job name, partition, account, QOS, time limit, task and CPU counts and memory read from
+# `scontrol show job`, and --export=ALL, which passes on this job's environment (the
+# variables of the original --export, RESUBMITS counted up). Other command-line options
+# are then lost; put them in the #SBATCH lines. Without scontrol it is a plain `sbatch
+# run.slurm`. REQUEUE=no never requeues. Details: thicken-job.sh, docs/user-guide.md.
+#
 # Submit from the directory where the output should go, e.g.
 #   sbatch --export=ALL,NAME=r50,ARGS="-init pk.h5 -stress 50 -mu_r 0.3 -strain 12" run.slurm
 # Pass the same ARGS every time: a restart checks them against the checkpoint (only -strain
@@ -14,6 +24,7 @@
 #SBATCH --time=24:00:00
 #SBATCH --signal=B:USR1@300
 #SBATCH --output=%x-%j.out
+#SBATCH --open-mode=append
 
 set -u
 

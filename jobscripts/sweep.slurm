@@ -7,7 +7,11 @@
 # '-' is a run of a campaign table (written by `thicken campaign FILE slurm`):
 #   NAME  -option value ...    (thicken run options; the run is called NAME) Each task restarts itself like
 # run.slurm: on SIGUSR1 before the time limit thicken checkpoints and exits 75, and that one
-# task is resubmitted (as a one-element array with the same index).
+# task is resubmitted (as a one-element array with the same index). Like run.slurm the task
+# requeues itself when SLURM allows it, keeping every sbatch option, or else is submitted
+# again with the options recovered from `scontrol show job` (job name, partition, account,
+# QOS, time limit, tasks, CPUs, memory; the environment with --export=ALL) and
+# --array=<index>: see run.slurm and thicken-job.sh.
 #
 # Submit from the directory where the output should go, e.g.
 #   sbatch --array=1-$(grep -cEv '^[[:space:]]*(#|$)' table.txt) \
@@ -19,6 +23,7 @@
 #SBATCH --time=24:00:00
 #SBATCH --signal=B:USR1@300
 #SBATCH --output=%x-%A_%a.out
+#SBATCH --open-mode=append
 
 set -u
 
