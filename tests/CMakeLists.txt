@@ -77,6 +77,16 @@ if(_thicken_plot_python)
                    $<TARGET_FILE_DIR:thicken>)
   set_tests_properties(test_plot_sweep PROPERTIES LABELS "regression" TIMEOUT 300
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;MPLBACKEND=Agg")
+  # The Python reader of run files (share/python/thicken_reader.py) on files of the built binary.
+  add_test(NAME test_reader
+           COMMAND "${_thicken_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/regression/test_reader.py
+                   $<TARGET_FILE_DIR:thicken>)
+  set_tests_properties(test_reader PROPERTIES LABELS "regression" TIMEOUT 300
+                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;MPLBACKEND=Agg")
+  # Resubmission by jobscripts/run.slurm and sweep.slurm, with stand-in sbatch and scontrol.
+  add_test(NAME test_jobscripts
+           COMMAND "${_thicken_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/regression/test_jobscripts.py)
+  set_tests_properties(test_jobscripts PROPERTIES LABELS "regression" TIMEOUT 120)
   # A short soak (scripts/soak, docs/reliability.md): SIGKILLs at random moments and during
   # checkpoint writes, restarts, the result compared bit for bit (the same Python: h5py, numpy).
   add_test(NAME test_soak
