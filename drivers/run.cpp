@@ -101,11 +101,14 @@ std::string string_option(const char* name) {
 }
 
 // The parameters of a restart: the checkpoint's, with the options given now on top. Only the
-// target strain (to extend the run) and options that affect nothing but output may change.
+// target strain (to extend the run), options that affect nothing but output, the
+// decomposition's (results agree across decompositions to round-off) and the overlap fault
+// bound (to continue past a fault) may change.
 Params restart_params(const Checkpoint& ck, const std::string& path) {
   Params p = read_params(ck.params);
   static const char* may_change[] = {"strain", "progress_every", "snapshot_every",
-                                     "checkpoint_every_strain", "checkpoint_every_minutes", "output"};
+                                     "checkpoint_every_strain", "checkpoint_every_minutes", "output",
+                                     "partition", "balance_tolerance", "overlap_max"};
   std::string bad;
   for (const ParameterDifference& d : differing_parameters(p, ck.params)) {
     bool ok = false;
@@ -117,7 +120,8 @@ Params restart_params(const Checkpoint& ck, const std::string& path) {
   if (!bad.empty())
     throw OptionError("option(s) contradicting the checkpoint '" + path + "':" + bad +
                       ". A restart continues the same run: only -strain (to extend it) and the "
-                      "output options -progress_every, -snapshot_every, -checkpoint_every_* may change");
+                      "output options -progress_every, -snapshot_every, -checkpoint_every_*, the decomposition's "
+                      "-partition, -balance_tolerance and the fault bound -overlap_max may change");
   const std::string output = output_of_checkpoint(path);
   if (p.output != ck.params.output && p.output != output)
     throw OptionError("option -output " + p.output + " contradicts the checkpoint '" + path +
@@ -245,10 +249,11 @@ int command_run() {
                 resumed->path.c_str(), s.box.strain, static_cast<long long>(s.step), p.strain,
                 run_path.c_str());
   else if (root)
-    std::printf("thicken run: N = %d, phi = %.4f, %s = %g, mu_s = %g%s, mu_r = %s, strain %g -> %s.h5\n",
+    std::printf("thicken run: N = %d, phi = %.4f, %s = %g%s, mu_s = %g%s, mu_r = %s, strain %g -> %s.h5\n",
                 N, phi_now,
                 p.control == Control::stress ? "stress" : "shear_rate",
-                p.control == Control::stress ? p.stress : p.shear_rate, p.mu_s,
+                p.control == Control::stress ? p.stress : p.shear_rate,
+                p.control == Control::stress ? " sigma0 (sigma0 = F0/(6 pi a_s))" : " /t0", p.mu_s,
                 p.mu_s_texture == Texture::sin4 ? " (sin4 texture)" : "",
                 p.mu_r_texture == Texture::sin4
                     ? ("sin4 texture, " + std::string(to_string(p.friction_rule)) + " rule").c_str()
@@ -261,7 +266,7 @@ int command_run() {
                 domain.uses_cells() ? "METIS partition of cells one pair reach wide" : "slabs along y",
                 100 * (imbalance - 1), s.particles.ghosts);
 
-  JamDetector jam(p.jam_rate, p.jam_steps);
+  JamDetector jam(jam_rate(p), p.jam_steps);
   jam.restore(book.jam_slow_steps);
   double next_snapshot = book.next_snapshot, next_progress = book.next_progress;
   if (resumed && p.strain != resumed->checkpoint.params.strain)  // progress is a fraction of -strain
@@ -379,8 +384,8 @@ int command_run() {
       if (jammed) {
         state = "jammed";
         std::ostringstream m;
-        m << "|shear rate| < " << p.jam_rate << " for " << p.jam_steps << " steps at strain "
-          << s.box.strain;
+        m << "|shear rate| < stress/jam_viscosity = " << jam_rate(p) << " (eta_r > " << p.jam_viscosity
+          << ") for " << p.jam_steps << " steps at strain " << s.box.strain;
         message = m.str();
       }
       if (root && s.box.strain >= next_progress * p.strain) {
@@ -446,7 +451,7 @@ int command_run() {
                 static_cast<long long>(steps), s.box.strain, wall, 1e3 * wall / std::max<std::int64_t>(steps, 1),
                 s.box.strain > 0 ? steps / s.box.strain : 0.0);
     if (time_steady > 0 && state != "interrupted")
-      // ⟨γ̇⟩ = strain/time over the window; η_r = ⟨σ_xy⟩/(η0 ℓ_z ⟨γ̇⟩) (observables.md).
+      // ⟨γ̇⟩ = strain/time over the window; η_r = ⟨σ_xy⟩/(η0 ℓ_z ⟨γ̇⟩) = ⟨σ̃⟩/⟨γ̇̃⟩.
       std::printf("steady state (strain >= %g): <shear_rate> = %.5g, eta_r = %.5g\n", p.steady_from,
                   strain_sum_rate / time_steady,
                   relative_viscosity(stress_sum / time_steady, strain_sum_rate / time_steady));

@@ -74,9 +74,9 @@ struct Rheology {
 };
 
 // The window is the rows with strain ≥ from_strain; sample k is the interval from row k to
-// row k+1 (weight t_{k+1} − t_k), carrying the values of row k.
-Rheology steady_rheology(const TimeSeries& ts, double from_strain, double eta0, double l_z,
-                         int blocks);
+// row k+1 (weight t_{k+1} − t_k), carrying the values of row k. Stresses in σ0, so that
+// η_r = ⟨σ̃⟩/⟨γ̇̃⟩.
+Rheology steady_rheology(const TimeSeries& ts, double from_strain, int blocks);
 
 // ---------------------------------------------------------------------------------------
 // Flow state.
@@ -212,8 +212,8 @@ struct AnalysisOptions {
 // What the run file tells the analysis about the run (/parameters, root attributes).
 struct RunInfo {
   std::string state, state_message;
-  double eta0 = 1.0 / (6.0 * kPi), l_z = 1.0, a_small = 1.0, a_large = 1.4, h_r = 0.005;
-  double jam_rate = 1e-5, mu_r = 0, mu_s = 1, texture_peak = 1;
+  double a_small = 1.0, a_large = 1.4, h_r = 0.005;
+  double jam_rate = 1e-5, mu_r = 0, mu_s = 1, texture_peak = 1;  // jam_rate: γ̇̃ of a jammed run
   Texture mu_r_texture = Texture::none, mu_s_texture = Texture::none;
   FrictionRule friction_rule = FrictionRule::min;
 };

@@ -16,9 +16,12 @@ struct AnalysisIOError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// Root attributes and /parameters of a run file, as numbers or strings.
+// Root attributes and /parameters of a run file, as numbers or strings. The stress is in σ0:
+// a file written before that unit (no /parameters `sigma0`, stresses in F0/a_s) is converted
+// on reading (legacy_stress_unit, docs/file-format.md).
 struct RunMetadata {
   std::string state, state_message;
+  bool legacy_stress_unit = false;
   std::map<std::string, double> numbers;
   std::map<std::string, std::string> strings;
   double number(const std::string& key, double fallback) const;
@@ -44,7 +47,7 @@ class RunFileReader {
 
   RunMetadata metadata() const;
   // /timeseries: time and strain are required (empty series if there is no row); every other
-  // column is empty when missing.
+  // column is empty when missing. Stresses in σ0, converted from F0/a_s in a legacy file.
   TimeSeries timeseries() const;
   std::vector<SnapshotInfo> snapshots() const;  // in index order
   Snapshot snapshot(int index) const;
@@ -54,6 +57,8 @@ class RunFileReader {
  private:
   std::string path_;
   std::int64_t file_ = -1;  // hid_t
+  // The factor that takes the file's stresses to σ0: 1, or 6π for a file in F0/a_s.
+  double to_stress_unit() const;
 };
 
 // The scalar results, in output order: numbers (NaN where undefined) and strings.

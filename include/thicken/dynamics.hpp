@@ -18,9 +18,10 @@ struct State {
   State(const Params& prm) : pairs(prm.h_cut, prm.pair_skin) {}
 };
 
-// The particle stress split into its parts (model.md §7, observables.md), per unit area.
+// The stress split into its parts (model.md §7), per unit area, in the stress unit σ0
+// (types.hpp, kStressUnit).
 struct StressParts {
-  double solvent_xy = 0;                     // η0 ℓ_z γ̇
+  double solvent_xy = 0;                     // η0 ℓ_z γ̇ = γ̇ t0 σ0
   Stress3 hydrodynamic = Stress3::Zero();    // stresslets (isolated + lubrication)
   Stress3 contact = Stress3::Zero();         // Σ sym(F ⊗ d) of normal + sliding forces
   Stress3 repulsion = Stress3::Zero();
@@ -37,8 +38,8 @@ struct Evaluation {
   StressletOperator stresslets;
   std::vector<double> VE, VP, V;  // Ṽ per unit γ̇, force-driven part, total
   double rate = 0;                // γ̇
-  double eta_E = 0;               // η^E: dσ_xy/dγ̇ (solvent + hydrodynamic, per area)
-  double sigma_P = 0;             // σ^P_xy (per area)
+  double eta_E = 0;               // η^E: dσ_xy/dγ̇ (solvent + hydrodynamic, per area; σ0 t0)
+  double sigma_P = 0;             // σ^P_xy (per area; σ0)
   StressParts stress;
   SolveStats solve_E, solve_P;
   // Power identity of model.md §7, σ_xy γ̇ A = D_H − P_P (solvent excluded), relative to the

@@ -1,4 +1,5 @@
-// Every run parameter with its default (model.md), in code units (a_s = F0 = t0 = 1).
+// Every run parameter with its default (model.md), in code units (a_s = F0 = t0 = 1), except
+// stresses, which are in σ0 = F0/(6π a_s) (types.hpp, kStressUnit).
 // A plain value type: io/options fills it from the PETSc options database and validates it.
 #pragma once
 #include "thicken/contact.hpp"
@@ -23,14 +24,14 @@ struct Params {
   unsigned seed = 1;
   std::string init;                // packing file (run file of `pack`, or text); empty: pack
 
-  // Driving (model.md §7): imposed σ̃ (stress control) or imposed γ̇̃ (rate control)
+  // Driving (model.md §7): imposed σ̃ = σ/σ0 (stress control) or imposed γ̇̃ (rate control)
   Control control = Control::stress;
   double stress = 10.0;
   double shear_rate = 0.0;
 
   // Interactions (model.md §3–6)
   double h_r = 0.005, h_cut = 0.3, h_min = 1e-5, lambda_D = 0.05;
-  double kn = 0.0;                 // 0: default k_n(σ̃), see default_kn()
+  double kn = 0.0;                 // 0: default_kn(σ̃)
   double mu_s = 1.0, mu_r = 0.0;
   Texture mu_r_texture = Texture::none, mu_s_texture = Texture::none;
   double texture_peak = 1.0;       // μ_peak of the sin4 texture
@@ -42,8 +43,8 @@ struct Params {
   double disp_max = 1e-3;          // max non-affine displacement / gap change per step (a_s)
   double dstrain_max = 1e-3;       // max strain increment per step
   double pair_skin = 0.1;          // pair list range beyond h_cut (fastest measured, docs/performance.md)
-  double dt_max = 1.0;             // upper bound on dt (t0), for nearly arrested states
-  double jam_rate = 1e-5;          // |γ̇̃| below this ...
+  double dt_max = 0.0;             // upper bound on dt (t0), for nearly arrested states; 0: default_dt_max(σ̃)
+  double jam_viscosity = 1e6;      // σ̃/|γ̇̃| above this ...
   int jam_steps = 200;             // ... for this many consecutive steps: shear jammed
   int pc_lag = 0;                  // refactorise every pc_lag assemblies; 0: adaptive
   double pc_lag_factor_cost = 0;   // adaptive lag: a factorisation's cost in CG iterations (0: per solver)
@@ -70,8 +71,21 @@ struct Params {
   RepulsionParams repulsion() const { return {1.0, lambda_D, h_cut, h_min}; }
 };
 
-// Default Hertz stiffness for an imposed stress: contact forces scale with σ̃ a_s, and
-// δ_n = (F/k_n)^{2/3} must stay a small fraction of h_r (docs/numerics.md).
+// The force scale of an imposed stress σ̃ (σ0): the larger of the repulsion F0 and σ a_s,
+// in F0. Contact forces scale with it (docs/numerics.md, "Defaults that follow the stress").
+double contact_force_scale(double stress);
+// Default Hertz stiffness: k_n ∝ the force scale keeps δ_n = (F/k_n)^{2/3} the same fraction
+// of h_r at every stress.
 double default_kn(double stress);
+// Default largest step (t0): ∝ 1/k_n, the same fraction of a contact's relaxation time at every
+// stress.
+double default_dt_max(double stress);
+// The stress that sets these defaults: the imposed σ̃, or under rate control a typical dense
+// suspension's σ̃ = η_r γ̇̃ with η_r = 50·6π.
+double defaults_stress(const Params& p);
+// -dt_max, or its default where it is 0.
+double largest_step(const Params& p);
+// The shear rate below which a step counts towards shear jamming: σ̃/jam_viscosity.
+double jam_rate(const Params& p);
 
 }  // namespace thicken

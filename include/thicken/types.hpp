@@ -15,6 +15,13 @@ using Vec6 = Eigen::Matrix<double, 6, 1>;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kSixPiEta0 = 1.0;
 constexpr double kEta0 = kSixPiEta0 / (6.0 * kPi);
+// The stress unit σ0 = η0 ℓ_z/t0 = F0/(6π a_s) (ℓ_z = a_s), in which η_r = σ̃/γ̇̃ exactly: the
+// study's unit, and the one of every stress thicken reads or writes. In code units (F0/a_s)
+// σ0 = 1/(6π); a force moment per area (F0/a_s) is a stress in σ0 once divided by it.
+constexpr double kStressUnit = kEta0;
+constexpr const char* kStressUnitName = "sigma0 = F0/(6 pi a_s)";
+constexpr const char* kUnitSystem =
+    "length a_s, force F0, time t0 = 6 pi eta0 a_s^2/F0, stress sigma0 = F0/(6 pi a_s) = eta0 l_z/t0 (l_z = a_s)";
 
 // z-component of the cross product of two in-plane vectors.
 inline double cross(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }

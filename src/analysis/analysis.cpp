@@ -169,7 +169,7 @@ AnalysisResults finish_analysis(const AnalysisSetup& setup, const TimeSeries& ts
   r.setup = setup;
   const RunInfo& run = setup.run;
   r.flow = classify_flow(run.state, run.state_message, ts, run.jam_rate);
-  r.rheology = steady_rheology(ts, setup.options.from_strain, run.eta0, run.l_z, setup.options.blocks);
+  r.rheology = steady_rheology(ts, setup.options.from_strain, setup.options.blocks);
   r.snapshots_total = snapshots_total;
 
   SnapshotStatistics total = empty_statistics(setup);

@@ -21,12 +21,6 @@ double weighted_mean(const std::vector<double>& w, const std::vector<double>& x)
   return sw > 0 ? s / sw : kNaN;
 }
 
-void scale(BlockEstimate& b, double f) {
-  b.value *= f;
-  b.error *= f;
-  for (double& v : b.block_value) v *= f;
-}
-
 }  // namespace
 
 BlockEstimate block_ratio(const std::vector<double>& c, const std::vector<double>& w,
@@ -70,8 +64,7 @@ BlockEstimate block_ratio(const std::vector<double>& c, const std::vector<double
   return out;
 }
 
-Rheology steady_rheology(const TimeSeries& ts, double from_strain, double eta0, double l_z,
-                         int blocks) {
+Rheology steady_rheology(const TimeSeries& ts, double from_strain, int blocks) {
   Rheology r;
   const std::size_t n = ts.rows();
   if (ts.time.size() != n || n < 2) return r;
@@ -124,10 +117,9 @@ Rheology steady_rheology(const TimeSeries& ts, double from_strain, double eta0, 
     r.std_rate = std::sqrt(ss / sw);
   }
 
-  // η_r = ⟨σ_xy⟩/(η0 ℓ_z ⟨γ̇⟩) = Σ w σ / (η0 ℓ_z Σ Δγ), per block the same.
+  // η_r = ⟨σ_xy⟩/(η0 ℓ_z ⟨γ̇⟩) = Σ w σ̃ / Σ Δγ (σ in σ0 = η0 ℓ_z/t0), per block the same.
   r.stress_xy = weighted_mean(w, sig);
   r.eta_blocks = block_ratio(c, w, sig, rate, blocks);
-  scale(r.eta_blocks, 1.0 / (eta0 * l_z));
   r.eta_r = r.eta_blocks.value;
   r.eta_r_err = r.eta_blocks.error;
 

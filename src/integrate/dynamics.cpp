@@ -66,11 +66,12 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
     domain_.refresh_field(e.VP);
     const Stress3 SE = global_sum(domain_, hydrodynamic_stresslet(e.stresslets, e.VE, 1.0));
     const Stress3 SP = global_sum(domain_, hydrodynamic_stresslet(e.stresslets, e.VP, 0.0));
-    e.eta_E = kEta0 + SE.y() / A;
-    e.sigma_P = (SP.y() + moments.y()) / A;
+    e.eta_E = (kEta0 + SE.y() / A) / kStressUnit;
+    e.sigma_P = (SP.y() + moments.y()) / (A * kStressUnit);
     e.rate = (prm_.stress - e.sigma_P) / e.eta_E;
     combine(e.VE, e.rate, e.VP, e.V);
-    e.stress.hydrodynamic = (e.rate * SE + SP) / A;  // the stresslets are linear in (V, γ̇)
+    // The stresslets are linear in (V, γ̇).
+    e.stress.hydrodynamic = (e.rate * SE + SP) / (A * kStressUnit);
   } else {
     // Rate control: one solve with the combined right-hand side.
     e.rate = prm_.shear_rate;
@@ -81,13 +82,14 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
     e.solve_E = {};
     std::fill(e.VP.begin(), e.VP.end(), 0.0);
     e.stress.hydrodynamic =
-        global_sum(domain_, hydrodynamic_stresslet(e.stresslets, e.V, e.rate)) / A;
+        global_sum(domain_, hydrodynamic_stresslet(e.stresslets, e.V, e.rate)) / (A * kStressUnit);
   }
 
+  // Stresses in σ0 (types.hpp): the solvent's η0 ℓ_z γ̇ is γ̇ t0 σ0.
   StressParts& st = e.stress;
-  st.solvent_xy = kEta0 * e.rate;
-  st.contact = e.forces.contact_moment / A;
-  st.repulsion = e.forces.repulsion_moment / A;
+  st.solvent_xy = e.rate;
+  st.contact = e.forces.contact_moment / (A * kStressUnit);
+  st.repulsion = e.forces.repulsion_moment / (A * kStressUnit);
   if (prm_.control == Control::rate) {
     e.eta_E = 0;  // not separated under rate control
     e.sigma_P = st.particle().y();
@@ -117,7 +119,7 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
     e.dissipation = terms[0] + e.rate * e.rate * terms[1];
     e.interaction_power = terms[2];
     e.lever_arm_power = terms[3];
-    const double lhs = st.particle().y() * e.rate * A;
+    const double lhs = st.particle().y() * kStressUnit * e.rate * A;  // in code units
     const double rhs = e.dissipation - e.interaction_power + e.lever_arm_power;
     const double scale = std::max({std::abs(lhs), std::abs(e.dissipation),
                                    std::abs(e.interaction_power), 1e-300});
@@ -143,7 +145,7 @@ double Dynamics::choose_dt(const State& s, const Evaluation& e) const {
   for (int i = 0; i < p.owned(); ++i)
     v = std::max({v, p.U[i].norm(), p.radius[i] * std::abs(p.W[i])});
   v = domain_.max(std::max(v, max_gap_rate(s.pairs, e.forces, e.V, e.rate, prm_.h_cut)));
-  double dt = prm_.dt_max;
+  double dt = largest_step(prm_);
   if (v > 0) dt = std::min(dt, prm_.disp_max / v);
   if (e.rate != 0) dt = std::min(dt, prm_.dstrain_max / std::abs(e.rate));
   return dt;

@@ -35,7 +35,7 @@ ContactCounts count_contacts(const State& s, const Evaluation& e, double h_r, co
   return c;
 }
 
-double relative_viscosity(double stress_xy, double rate) { return stress_xy / (kEta0 * rate); }
+double relative_viscosity(double stress_xy, double rate) { return stress_xy / rate; }
 
 Row timeseries_row(const State& s, const Evaluation& e, double dt, double h_r, double wall,
                    const Domain& d) {
@@ -72,6 +72,22 @@ Row timeseries_row(const State& s, const Evaluation& e, double dt, double h_r, d
           {"lever_arm_power", e.lever_arm_power},
           {"step_rejections", 0.0},
           {"wall_time", wall}};
+}
+
+const char* timeseries_unit(const std::string& c) {
+  static const std::pair<const char*, const char*> units[] = {
+      {"time", "t0"}, {"dt", "t0"}, {"shear_rate", "1/t0"}, {"stress_xy", "sigma0"},
+      {"stress_solvent", "sigma0"}, {"stress_hydro", "sigma0"}, {"stress_contact", "sigma0"},
+      {"stress_repulsion", "sigma0"}, {"sigma_xx", "sigma0"}, {"sigma_yy", "sigma0"}, {"pressure", "sigma0"},
+      {"overlap_mean", "h_r"}, {"overlap_max", "h_r"}, {"lever_arm_power", "F0 a_s/t0"}, {"wall_time", "s"}};
+  static const char* numbers[] = {"step", "strain", "eta_r", "contacts", "z", "z_net", "sliding_capped",
+                                  "rolling_capped", "ksp_iterations_E", "ksp_iterations_P", "ksp_iterations",
+                                  "ksp_residual_E", "ksp_residual_P", "power_residual", "step_rejections"};
+  for (const auto& [name, unit] : units)
+    if (c == name) return unit;
+  for (const char* name : numbers)
+    if (c == name) return "1";
+  return "";
 }
 
 }  // namespace thicken

@@ -224,12 +224,12 @@ RunInfo run_info(const RunMetadata& m) {
   RunInfo r;
   r.state = m.state;
   r.state_message = m.state_message;
-  r.eta0 = m.number("eta0", r.eta0);
-  r.l_z = m.number("l_z", r.l_z);
   r.a_small = m.number("a_small", r.a_small);
   r.a_large = m.number("a_large", r.a_large);
   r.h_r = m.number("h_r", r.h_r);
-  r.jam_rate = m.number("jam_rate", r.jam_rate);
+  // A jammed run's γ̇̃ bound: σ̃/jam_viscosity, or the absolute jam_rate of older files.
+  const double jam_viscosity = m.number("jam_viscosity", kNaN), stress = m.number("stress", kNaN);
+  r.jam_rate = std::isfinite(jam_viscosity) && stress > 0 ? stress / jam_viscosity : m.number("jam_rate", r.jam_rate);
   r.mu_r = m.number("mu_r", r.mu_r);
   r.mu_s = m.number("mu_s", r.mu_s);
   r.texture_peak = m.number("texture_peak", r.texture_peak);
@@ -266,7 +266,18 @@ RunMetadata RunFileReader::metadata() const {
   hsize_t idx = 0;
   H5Aiterate2(g, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_attribute, &m);
   H5Gclose(g);
+  if (!m.numbers.count("sigma0")) {
+    m.legacy_stress_unit = true;
+    if (m.numbers.count("stress")) m.numbers["stress"] *= to_stress_unit();
+    m.numbers["sigma0"] = kStressUnit;
+    m.strings["stress_unit"] = std::string(kStressUnitName) + " (converted from F0/a_s)";
+  }
   return m;
+}
+
+double RunFileReader::to_stress_unit() const {
+  const bool in_sigma0 = H5Aexists_by_name(file_, "parameters", "sigma0", H5P_DEFAULT) > 0;
+  return in_sigma0 ? 1.0 : 1.0 / kStressUnit;
 }
 
 bool RunFileReader::analysis_attributes(RunMetadata& out) const {
@@ -313,6 +324,9 @@ TimeSeries RunFileReader::timeseries() const {
     throw AnalysisIOError(path_ + ": /timeseries: " + e.what());
   }
   H5Gclose(g);
+  const double to_sigma0 = to_stress_unit();
+  for (auto* c : {&ts.stress_xy, &ts.particle_xy, &ts.sigma_xx, &ts.sigma_yy})
+    for (double& v : *c) v *= to_sigma0;
   const std::size_t n = ts.rows();
   for (const auto* c : {&ts.time, &ts.dt, &ts.shear_rate, &ts.stress_xy, &ts.particle_xy, &ts.sigma_xx,
                         &ts.sigma_yy, &ts.contacts, &ts.z, &ts.z_net, &ts.overlap_mean, &ts.overlap_max,
@@ -456,7 +470,8 @@ std::vector<std::pair<std::string, std::string>> summary_strings(const AnalysisR
           {"jam_reason", r.flow.jammed ? r.flow.reason : std::string()},
           {"mu_r_texture", to_string(r.setup.run.mu_r_texture)},
           {"mu_s_texture", to_string(r.setup.run.mu_s_texture)},
-          {"friction_rule", to_string(r.setup.run.friction_rule)}};
+          {"friction_rule", to_string(r.setup.run.friction_rule)},
+          {"stress_unit", kStressUnitName}};
 }
 
 void write_analysis_h5(const std::string& run_path, const AnalysisResults& r) {

@@ -3,9 +3,11 @@
 #include "h5.hpp"
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
+#include <sstream>
 #include <fcntl.h>
 #include <hdf5.h>
 #include <sys/stat.h>
@@ -17,7 +19,9 @@ namespace thicken {
 namespace {
 
 constexpr const char* kFormat = "thicken checkpoint";
-constexpr std::int64_t kFormatVersion = 2;  // 2: owner ranks and slab cuts (MPI decomposition)
+// 2: owner ranks and slab cuts (MPI decomposition); 3: stresses in σ0 = F0/(6π a_s)
+constexpr std::int64_t kFormatVersion = 3;
+constexpr std::int64_t kLastVersionInF0 = 2;  // stresses (and -stress) in F0/a_s up to this version
 
 // 64-bit FNV-1a over everything the checkpoint stores, in the order it is stored.
 struct Fnv1a {
@@ -241,6 +245,24 @@ void visit(Io& io, C& c) {
   io.integer("jam_slow_steps", c.run.jam_slow_steps);
   io.integer("timeseries_rows", c.run.timeseries_rows);
   io.integer("snapshots", c.run.snapshots);
+}
+
+// A checkpoint whose stresses are in F0/a_s: it cannot continue under σ0, whose σ̃ for the same
+// physical stress is 6π times larger (and whose default k_n, dt_max and jam test follow it).
+CheckpointError legacy_stress_unit(hid_t f) {
+  double stress = NAN;
+  if (H5Aexists_by_name(f, "parameters/", "stress", H5P_DEFAULT) > 0) {
+    const hid_t a = H5Aopen_by_name(f, "parameters/", "stress", H5P_DEFAULT, H5P_DEFAULT);
+    if (a < 0 || H5Aread(a, H5T_NATIVE_DOUBLE, &stress) < 0) stress = NAN;
+    if (a >= 0) H5Aclose(a);
+  }
+  std::ostringstream m;
+  m << "written by a thicken whose stress unit was F0/a_s; stresses are now in sigma0 = F0/(6 pi a_s), "
+       "sigma~ = 6 pi x the old value";
+  if (std::isfinite(stress))
+    m << " (its -stress " << stress << " is -stress " << stress / kStressUnit << " now)";
+  m << ", and it cannot be continued: start a new run (the old run file can still be analysed)";
+  return CheckpointError(m.str());
 }
 
 void hash_parameters(Fnv1a& h, const Params& p) {
@@ -560,12 +582,14 @@ Checkpoint read_checkpoint_file(const std::string& path) {
     if (complete != 1) throw CheckpointError("incomplete (no completeness marker): the write was cut short");
     if (read_text_attr(f, "format") != kFormat) throw CheckpointError("not a thicken checkpoint");
     read_attr(f, "format_version", H5T_NATIVE_INT64, &version);
-    if (version != kFormatVersion)
+    const bool legacy = version <= kLastVersionInF0 && version >= 2;  // the same layout, stresses in F0/a_s
+    if (version != kFormatVersion && !legacy)
       throw CheckpointError("format version " + std::to_string(version) + ", this thicken reads " +
                             std::to_string(kFormatVersion));
     struct stat st;
     Reader r(f, stat(path.c_str(), &st) == 0 ? static_cast<std::uint64_t>(st.st_size) : 0);
     visit(r, c);
+    if (legacy) throw legacy_stress_unit(f);
     hid_t g = H5Gopen2(f, "parameters", H5P_DEFAULT);
     if (g < 0) throw CheckpointError("group /parameters missing");
     try {

@@ -61,20 +61,20 @@ std::vector<RealOption> real_options(Params& p) {
       {"-a_large", "radius of the large species", &p.a_large, 0, kInf, true, true},
       {"-large_fraction", "fraction of large particles (by number or area, -mixture)", &p.large_fraction, 0, 1, false, false},
       {"-aspect", "box aspect ratio Ly/Lx", &p.aspect, 0, kInf, true, true},
-      {"-stress", "imposed shear stress σ̃ = σ a_s/F0 (stress control)", &p.stress, 0, kInf, true, true},
+      {"-stress", "imposed shear stress σ̃ = σ/σ0, σ0 = F0/(6π a_s), so that η_r = σ̃/γ̇̃ (stress control; -stress_unit F0/a_s reads it as σ a_s/F0)", &p.stress, 0, kInf, true, true},
       {"-shear_rate", "imposed shear rate γ̇ t0 (rate control; replaces -stress)", &p.shear_rate, 0, kInf, false, true},
       {"-h_r", "roughness length: contact when the gap h < h_r (a_s)", &p.h_r, 0, kInf, true, true},
       {"-h_cut", "lubrication and repulsion cut-off gap (a_s)", &p.h_cut, 0, kInf, true, true},
       {"-h_min", "gap floor of the resistance and force laws (a_s)", &p.h_min, 0, kInf, true, true},
       {"-lambda_D", "repulsion decay length λ_D (a_s)", &p.lambda_D, 0, kInf, true, true},
-      {"-kn", "Hertz stiffness k_n (F0/a_s^1.5); 0 = default 2e5·max(σ̃,1)", &p.kn, 0, kInf, false, true},
+      {"-kn", "Hertz stiffness k_n (F0/a_s^1.5); 0 = default 2e5·max(σ̃/(6π), 1)", &p.kn, 0, kInf, false, true},
       {"-mu_s", "sliding friction coefficient μ_s", &p.mu_s, 0, kInf, false, true},
       {"-mu_r", "rolling friction coefficient μ_r", &p.mu_r, 0, kInf, false, true},
       {"-texture_peak", "peak coefficient of the sin4 texture: μ(θ) = peak·½[sin4θ+1]", &p.texture_peak, 0, kInf, false, true},
       {"-strain", "total strain of the run", &p.strain, 0, kInf, true, true},
       {"-disp_max", "largest non-affine displacement or gap change per step (a_s)", &p.disp_max, 0, kInf, true, true},
       {"-dstrain_max", "largest strain increment per step", &p.dstrain_max, 0, kInf, true, true},
-      {"-dt_max", "largest time step (t0)", &p.dt_max, 0, kInf, true, true},
+      {"-dt_max", "largest time step (t0); 0 = default 1/max(σ̃/(6π), 1)", &p.dt_max, 0, kInf, false, true},
       {"-pair_skin", "pair-list skin beyond h_cut (a_s)", &p.pair_skin, 0, kInf, true, true},
       {"-predictor_rtol", "relative tolerance of the CG solves of the Heun predictor if looser than -ksp_rtol (0: 10 x -ksp_rtol; the solves at the start of a step keep -ksp_rtol)",
        &p.predictor_rtol, 0, 1, false, true},
@@ -82,7 +82,7 @@ std::vector<RealOption> real_options(Params& p) {
        &p.pc_lag_factor_cost, 0, kInf, false, true},
       {"-balance_tolerance", "MPI: recut the slabs when the largest rank holds more than (1 + this) x the mean",
        &p.balance_tolerance, 0, kInf, false, true},
-      {"-jam_rate", "shear jamming: |γ̇ t0| below this ...", &p.jam_rate, 0, kInf, false, true},
+      {"-jam_viscosity", "shear jamming: σ̃/|γ̇̃| (the step's η_r) above this ...", &p.jam_viscosity, 1, kInf, true, true},
       {"-overlap_max", "fault: stop the run when a contact overlap exceeds this many h_r", &p.overlap_max, 0, kInf, true, true},
       {"-snapshot_every", "strain between snapshots", &p.snapshot_every, 0, kInf, true, true},
       {"-steady_from", "strain where steady-state statistics start", &p.steady_from, 0, kInf, false, true},
@@ -117,8 +117,8 @@ Integrator parse_integrator(const std::string& s) {
 }
 
 PetscErrorCode read_into(Params& p, std::string& mix, std::string& tex_r, std::string& tex_s,
-                         std::string& rule, std::string& integ, PetscBool& rate_set,
-                         PetscBool& stress_set) {
+                         std::string& rule, std::string& integ, std::string& stress_unit,
+                         PetscBool& rate_set, PetscBool& stress_set) {
   auto reals = real_options(p);
   auto ints = int_options(p);
   char buf[PETSC_MAX_PATH_LEN];
@@ -131,7 +131,8 @@ PetscErrorCode read_into(Params& p, std::string& mix, std::string& tex_r, std::s
     PetscFunctionReturn(0);
   };
   PetscFunctionBeginUser;
-  PetscOptionsBegin(PETSC_COMM_WORLD, nullptr, "thicken options (code units: a_s = F0 = t0 = 1)", nullptr);
+  PetscOptionsBegin(PETSC_COMM_WORLD, nullptr,
+                    "thicken options (units: a_s, F0, t0 = 6π η0 a_s²/F0; stresses in σ0 = F0/(6π a_s))", nullptr);
   for (auto& o : ints) PetscCall(PetscOptionsInt(o.name, o.help, "", *o.value, o.value, nullptr));
   for (auto& o : reals) {
     PetscBool set = PETSC_FALSE;
@@ -147,6 +148,8 @@ PetscErrorCode read_into(Params& p, std::string& mix, std::string& tex_r, std::s
   PetscCall(str("-mu_s_texture", "sliding friction texture: none | sin4", tex_s, PetscOptionsObject));
   PetscCall(str("-friction_rule", "two-surface rule: min | geometric | arithmetic", rule, PetscOptionsObject));
   PetscCall(str("-integrator", "time integrator: heun | euler", integ, PetscOptionsObject));
+  PetscCall(str("-stress_unit", "unit of -stress: sigma0 (σ0 = F0/(6π a_s), default) | F0/a_s (then σ̃ = 6π × the value)",
+                stress_unit, PetscOptionsObject));
   PetscCall(str("-init", "initial configuration: a run/pack .h5 file or a text file", p.init, PetscOptionsObject));
   PetscCall(str("-output", "run name: writes <name>.h5", p.output, PetscOptionsObject));
   PetscCall(str("-partition", "MPI decomposition: auto | slabs | metis (cells; auto: slabs unless thinner than the pair reach)",
@@ -189,7 +192,7 @@ OptionKind check_option_value(const std::string& name, const std::string& value)
     return OptionKind::integer;
   }
   for (const char* t : {"mixture", "mu_r_texture", "mu_s_texture", "friction_rule", "integrator", "init",
-                        "output", "restart", "partition"})
+                        "output", "restart", "partition", "stress_unit"})
     if (name == t) return OptionKind::text;
   if (name == "force") return OptionKind::flag;
   return OptionKind::unknown;
@@ -199,9 +202,9 @@ Params read_params(const Params& defaults) {
   Params p = defaults;
   std::string mix = p.mixture, tex_r = to_string(p.mu_r_texture), tex_s = to_string(p.mu_s_texture),
               rule = to_string(p.friction_rule),
-              integ = p.integrator == Integrator::heun ? "heun" : "euler";
+              integ = p.integrator == Integrator::heun ? "heun" : "euler", stress_unit = "sigma0";
   PetscBool rate_set = PETSC_FALSE, stress_set = PETSC_FALSE;
-  if (read_into(p, mix, tex_r, tex_s, rule, integ, rate_set, stress_set))
+  if (read_into(p, mix, tex_r, tex_s, rule, integ, stress_unit, rate_set, stress_set))
     throw OptionError("could not read the options (see PETSc's message above)");
   if (mix != "number" && mix != "area")
     throw OptionError("option -mixture: '" + mix + "' is not a mixture; allowed: number, area");
@@ -214,13 +217,20 @@ Params read_params(const Params& defaults) {
   p.integrator = parse_choice("-integrator", integ, parse_integrator);
   if (rate_set && stress_set)
     throw OptionError("options -stress and -shear_rate exclude each other: give one");
+  if (stress_unit == "F0/a_s") {
+    if (!stress_set) throw OptionError("option -stress_unit F0/a_s converts -stress, which is not given");
+    p.stress /= kStressUnit;
+  } else if (stress_unit != "sigma0") {
+    throw OptionError("option -stress_unit: '" + stress_unit + "' is not a stress unit; allowed: sigma0 "
+                      "(σ0 = F0/(6π a_s), the default), F0/a_s (σ̃ = 6π × -stress)");
+  }
   if (rate_set) {
     p.control = Control::rate;
     if (p.shear_rate <= 0) throw OptionError("option -shear_rate must be > 0");
   }
   validate(p);
-  if (p.kn == 0)
-    p.kn = default_kn(p.control == Control::stress ? p.stress : 50 * p.shear_rate);
+  if (p.kn == 0) p.kn = default_kn(defaults_stress(p));
+  p.dt_max = largest_step(p);
   return p;
 }
 

@@ -1,5 +1,6 @@
 #include "thicken/runfile.hpp"
 #include "thicken/info.hpp"
+#include "thicken/observables.hpp"
 #include "thicken/packing.hpp"
 #include "h5.hpp"
 #include <cmath>
@@ -52,8 +53,10 @@ std::vector<std::pair<const char*, ParamRef>> parameter_fields(Params& p) {
           {"h_min", &p.h_min}, {"lambda_D", &p.lambda_D}, {"kn", &p.kn}, {"mu_s", &p.mu_s},
           {"mu_r", &p.mu_r}, {"texture_peak", &p.texture_peak}, {"strain", &p.strain},
           {"disp_max", &p.disp_max}, {"dstrain_max", &p.dstrain_max}, {"dt_max", &p.dt_max},
-          {"pair_skin", &p.pair_skin}, {"jam_rate", &p.jam_rate}, {"jam_steps", &p.jam_steps},
-          {"pc_lag", &p.pc_lag}, {"snapshot_every", &p.snapshot_every},
+          {"pair_skin", &p.pair_skin}, {"jam_viscosity", &p.jam_viscosity}, {"jam_steps", &p.jam_steps},
+          {"pc_lag", &p.pc_lag}, {"pc_lag_factor_cost", &p.pc_lag_factor_cost},
+          {"predictor_rtol", &p.predictor_rtol}, {"overlap_max", &p.overlap_max},
+          {"balance_tolerance", &p.balance_tolerance}, {"partition", &p.partition}, {"snapshot_every", &p.snapshot_every},
           {"timeseries_every", &p.timeseries_every}, {"steady_from", &p.steady_from},
           {"progress_every", &p.progress_every},
           {"checkpoint_every_strain", &p.checkpoint_every_strain},
@@ -115,6 +118,8 @@ hid_t create_column(hid_t group, const char* name) {
   const hid_t d = H5Dcreate2(group, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, pl, H5P_DEFAULT);
   H5Pclose(pl);
   H5Sclose(sp);
+  const char* unit = timeseries_unit(name);
+  if (d >= 0 && *unit) attr(d, "units", std::string(unit));
   return d;
 }
 
@@ -201,6 +206,9 @@ void write_parameter_attributes(hid_t g, const Params& prm, int ranks) {
   attr(g, "ranks", double(ranks));
   attr(g, "eta0", kEta0);
   attr(g, "l_z", 1.0);
+  // The unit of `stress` and of every stress in the file; files without it are in F0/a_s.
+  attr(g, "sigma0", kStressUnit);
+  attr(g, "stress_unit", std::string(kStressUnitName));
   attr(g, "code_version", code_version());
   attr(g, "code_build", code_build());
 }
@@ -245,10 +253,13 @@ RunFile::RunFile(const std::string& path, bool overwrite) {
     const std::string os = h5::os_error();
     throw RunFileError("cannot create '" + path + "' (" + (os.empty() ? "directory missing or not writable?" : os) + ")");
   }
-  H5Gclose(ensure_id(H5Gcreate2(file_, "timeseries", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group timeseries"));
+  const hid_t ts = ensure_id(H5Gcreate2(file_, "timeseries", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group timeseries");
+  attr(ts, "stress_unit", std::string(kStressUnitName));
+  H5Gclose(ts);
   H5Gclose(ensure_id(H5Gcreate2(file_, "snapshots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group snapshots"));
   run_id_ = new_run_id();
   attr(file_, "run_id", run_id_);
+  attr(file_, "unit_system", std::string(kUnitSystem));
   path_ = path;
   set_state("running");
 }

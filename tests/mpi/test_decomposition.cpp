@@ -157,7 +157,7 @@ TEST_P(Decomposition, SpringsFollowParticlesAcrossEveryBoundary) {
 TEST_P(Decomposition, StepsEqualTheOneRankRunToRoundOff) {
   Params prm = params();
   prm.mu_r = 0.3;
-  prm.stress = 10;
+  prm.stress = 60 * kPi;  // σ a_s = 10 F0: frictional contacts
   // Larger steps and a thin skin: rebuilds and migrations within a few dozen steps.
   prm.disp_max = 4e-3;
   prm.pair_skin = 0.05;

@@ -37,7 +37,7 @@ using namespace thicken;
 TEST(HeapChurn, AStepBetweenPairListRebuildsAllocatesNothing) {
   Params prm;
   prm.control = Control::stress;
-  prm.stress = 10.0;
+  prm.stress = 60 * kPi;  // σ a_s = 10 F0: frictional contacts
   prm.mu_s = 1.0;
   prm.mu_r = 0.3;
   prm.kn = default_kn(prm.stress);  // the driver's stiffness for this stress

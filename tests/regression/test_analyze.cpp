@@ -25,7 +25,8 @@ using thicken_test::Result;
 using thicken_test::slurp;
 using thicken_test::thicken_exe;
 
-const double kEta0 = 1.0 / (6.0 * M_PI);
+// The stress unit σ0 = F0/(6π a_s), in F0/a_s.
+const double kSigma0 = 1.0 / (6.0 * M_PI);
 
 // ---- HDF5 reading helpers --------------------------------------------------------------
 
@@ -125,6 +126,36 @@ std::size_t csv_rows(const std::string& path) {
   return n;
 }
 
+// Turns a run file into one as written before the stress unit σ0: no /parameters sigma0 and
+// stress_unit, and every stress (the parameter and the time-series columns) in F0/a_s.
+void make_legacy_stress_unit(const std::string& path) {
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(f, 0) << path;
+  const hid_t g = H5Gopen2(f, "parameters", H5P_DEFAULT);
+  ASSERT_GE(H5Adelete(g, "sigma0"), 0);
+  ASSERT_GE(H5Adelete(g, "stress_unit"), 0);
+  double stress = 0;
+  const hid_t a = H5Aopen(g, "stress", H5P_DEFAULT);
+  H5Aread(a, H5T_NATIVE_DOUBLE, &stress);
+  stress *= kSigma0;
+  H5Awrite(a, H5T_NATIVE_DOUBLE, &stress);
+  H5Aclose(a);
+  H5Gclose(g);
+  for (const char* c : {"stress_xy", "stress_solvent", "stress_hydro", "stress_contact", "stress_repulsion",
+                        "sigma_xx", "sigma_yy", "pressure"}) {
+    const hid_t d = H5Dopen2(f, (std::string("timeseries/") + c).c_str(), H5P_DEFAULT);
+    ASSERT_GE(d, 0) << c;
+    const hid_t sp = H5Dget_space(d);
+    std::vector<double> v(H5Sget_simple_extent_npoints(sp));
+    H5Sclose(sp);
+    H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+    for (double& x : v) x *= kSigma0;
+    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+    H5Dclose(d);
+  }
+  H5Fclose(f);
+}
+
 // ---- fixture: one short sheared run shared by the tests -------------------------------
 
 class Analyze : public ::testing::Test {
@@ -194,7 +225,7 @@ TEST_F(Analyze, OutputsAreWrittenAndConsistentWithTheRunFile) {
   double sw = 0;
   for (std::size_t k = k0; k + 1 < n; ++k) sw += stress[k] * (time[k + 1] - time[k]);
   const double dt = time[n - 1] - time[k0], rate = (strain[n - 1] - strain[k0]) / dt;
-  const double eta = (sw / dt) / (kEta0 * rate);
+  const double eta = (sw / dt) / rate;  // stresses in σ0: η_r = σ̃/γ̇̃
   EXPECT_NEAR(h.attr("/analysis", "mean_shear_rate"), rate, 1e-12 * rate);
   EXPECT_NEAR(h.attr("/analysis", "eta_r"), eta, 1e-10 * eta);
   EXPECT_GT(h.attr("/analysis", "eta_r_err"), 0);
@@ -347,6 +378,26 @@ TEST_F(Analyze, TexturedFrictionComesWithTheRandomPairingPrediction) {
               h.attr("/analysis", "mu_r_contacts"), m, 0.5 - 2 / (M_PI * M_PI));
 }
 
+// A file from before the stress unit σ0 (stresses in F0/a_s) is analysed in σ0: the same η_r,
+// ⟨σ_xy⟩ and imposed stress as the file it was made from, and the conversion is recorded.
+TEST_F(Analyze, LegacyStressUnitIsConvertedToSigma0) {
+  copy("R.h5", "N.h5");
+  copy("R.h5", "L.h5");
+  make_legacy_stress_unit(dir + "/L.h5");
+  for (const char* f : {"N.h5", "L.h5"}) ASSERT_EQ(run(std::string("analyze ") + f + " -from_strain 0.1").status, 0);
+  const H5 n(dir + "/N.h5"), l(dir + "/L.h5");
+  const double eta = n.attr("/analysis", "eta_r"), sigma = n.attr("/analysis", "stress_xy");
+  ASSERT_TRUE(std::isfinite(eta) && std::isfinite(sigma));
+  EXPECT_NEAR(l.attr("/analysis", "eta_r"), eta, 1e-10 * eta);
+  EXPECT_NEAR(l.attr("/analysis", "stress_xy"), sigma, 1e-10 * sigma);
+  EXPECT_NEAR(sigma, 10.0, 0.01);  // the fixture's default -stress 10, in σ0
+  const std::string json_n = slurp(dir + "/N.analysis.json"), json_l = slurp(dir + "/L.analysis.json");
+  EXPECT_NEAR(json_number(json_l, "stress"), 10.0, 1e-12);
+  EXPECT_NEAR(json_number(json_n, "stress"), 10.0, 1e-12);
+  EXPECT_NE(json_l.find("converted from F0/a_s"), std::string::npos) << json_l;
+  EXPECT_EQ(json_n.find("converted from F0/a_s"), std::string::npos);
+}
+
 TEST_F(Analyze, NonFlowingFilesAreRecordedAsStates) {
   // A packing: no time series rows, one snapshot without velocities.
   copy("pk.h5", "P.h5");
@@ -360,7 +411,7 @@ TEST_F(Analyze, NonFlowingFilesAreRecordedAsStates) {
   }
   EXPECT_TRUE(std::isnan(json_number(slurp(dir + "/P.analysis.json"), "eta_r")));
   // A run stopped as jammed (threshold far above the actual rate).
-  r = run("run -init pk.h5 -strain 0.1 -jam_rate 1e3 -jam_steps 5 -output J");
+  r = run("run -init pk.h5 -strain 0.1 -jam_viscosity 1.001 -jam_steps 5 -output J");
   ASSERT_EQ(r.status, 0) << r.output;
   r = run("analyze J.h5 -from_strain 0");
   ASSERT_EQ(r.status, 0) << r.output;

@@ -119,20 +119,24 @@ TEST_F(Checkpoints, ExtendedRunEqualsUninterruptedBitForBit) {
 // The continuation also reproduces a step whose factor is reused from before the checkpoint:
 // with -pc_lag 3 (two assemblies per step) the restart point reuses a lagged factor, whose
 // matrix the checkpoint carries.
+// The first split that lands on a lagged factor is used.
 TEST_F(Checkpoints, RestartThroughALaggedFactorIsBitForBit) {
   const std::string args = "run " + kArgs + " -pc_lag 3";
   ASSERT_EQ(run(args + " -strain 0.1 -output ref3").status, 0);
-  ASSERT_EQ(run(args + " -strain 0.05 -output b3").status, 0);
-  const Checkpoint c = thicken::read_checkpoint_file(dir + "/b3.chk.h5");
-  EXPECT_NE(c.solver.counts.since_factor % 3, 0) << "this split no longer lands on a lagged factor: the test "
-                                             "needs another -strain for the first part";
-  EXPECT_FALSE(c.solver.values.empty());
-  const Result r = run(args + " -strain 0.1 -restart b3.chk.h5");
-  ASSERT_EQ(r.status, 0) << r.output;
-  const RunData ref = read_run(dir + "/ref3.h5");
-  expect_identical(ref, read_run(dir + "/b3.h5"));
-  std::printf("[measured] pc_lag 3: restart %ld assemblies after the factorisation, %zu saved matrix entries\n",
-              c.solver.counts.since_factor, c.solver.values.size());
+  for (const char* split : {"0.05", "0.052", "0.054", "0.056", "0.058", "0.06"}) {
+    ASSERT_EQ(run(args + " -strain " + split + " -output b3 -force").status, 0);
+    const Checkpoint c = thicken::read_checkpoint_file(dir + "/b3.chk.h5");
+    if (c.solver.counts.since_factor % 3 == 0) continue;
+    EXPECT_FALSE(c.solver.values.empty());
+    const Result r = run(args + " -strain 0.1 -restart b3.chk.h5");
+    ASSERT_EQ(r.status, 0) << r.output;
+    const RunData ref = read_run(dir + "/ref3.h5");
+    expect_identical(ref, read_run(dir + "/b3.h5"));
+    std::printf("[measured] pc_lag 3: restart at strain %s, %ld assemblies after the factorisation, %zu saved "
+                "matrix entries\n", split, c.solver.counts.since_factor, c.solver.values.size());
+    return;
+  }
+  FAIL() << "no split landed on a lagged factor";
 }
 
 // The same with the adaptive lag (the default): a checkpoint taken in the middle of a reuse
@@ -311,6 +315,40 @@ TEST_F(Checkpoints, CheckpointWithoutTrailerIsRefusedAndTheRestartFallsBack) {
   EXPECT_NE(r.output.find("no checksum trailer"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("continuing from the previous checkpoint"), std::string::npos) << r.output;
   expect_identical(reference_, read_run(dir + "/t.h5"));
+}
+
+// A checkpoint of a thicken whose stresses were in F0/a_s (format version 2) is refused with
+// the conversion to σ0 named, and no file changes.
+TEST_F(Checkpoints, CheckpointInTheOldStressUnitIsRefusedWithTheConversion) {
+  copy_half("o");
+  const std::string path = dir + "/o.chk.h5";
+  struct stat st;
+  ASSERT_EQ(stat(path.c_str(), &st), 0);
+  ASSERT_EQ(truncate(path.c_str(), st.st_size - 16), 0);  // drop the trailer, edit, write it again
+  {
+    const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+    ASSERT_GE(f, 0);
+    const std::int64_t version = 2;
+    const hid_t a = H5Aopen(f, "format_version", H5P_DEFAULT);
+    ASSERT_GE(H5Awrite(a, H5T_NATIVE_INT64, &version), 0);
+    H5Aclose(a);
+    const double old_stress = 10 / (6 * M_PI);  // -stress 10 written in F0/a_s
+    const hid_t g = H5Gopen2(f, "parameters", H5P_DEFAULT);
+    const hid_t s = H5Aopen(g, "stress", H5P_DEFAULT);
+    ASSERT_GE(H5Awrite(s, H5T_NATIVE_DOUBLE, &old_stress), 0);
+    H5Aclose(s);
+    H5Gclose(g);
+    H5Fclose(f);
+  }
+  thicken::append_checksum_trailer(path);
+  std::remove((dir + "/o.chk.prev.h5").c_str());  // no fallback: this one must be refused
+  const RunData before = read_run(dir + "/o.h5");
+  const Result r = run("run " + kArgs + " -strain 0.2 -restart o.chk.h5");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("F0/a_s"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("6 pi"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("-stress 10 now"), std::string::npos) << r.output;  // 0.5305 F0/a_s = 10 σ0
+  EXPECT_EQ(read_run(dir + "/o.h5").series.at("step").size(), before.series.at("step").size());
 }
 
 // (e) A restart continues the same run: options that contradict the checkpoint are refused by

@@ -197,11 +197,44 @@ TEST_F(Cli, PackThenRunWritesTheDocumentedLayout) {
   for (std::size_t k = 0; k < stress.size(); ++k) {
     // Default stress control at σ̃ = 10: the total stress equals it to solver precision.
     EXPECT_NEAR(stress[k], 10.0, 1e-8) << "row " << k;
-    // η_r = σ_xy/(η0 γ̇), η0 = 1/(6π).
-    EXPECT_NEAR(eta[k], stress[k] * 6 * M_PI / rate[k], 1e-9 * std::abs(eta[k])) << "row " << k;
+    // η_r = σ_xy/(η0 ℓ_z γ̇) = σ̃/γ̇̃ in σ0 = η0 ℓ_z/t0.
+    EXPECT_NEAR(eta[k], stress[k] / rate[k], 1e-9 * std::abs(eta[k])) << "row " << k;
   }
   std::printf("[measured] pack+run N=50 phi=0.8: %zu rows, final strain %.5f, eta_r %.4g\n", strain.size(),
               strain.back(), eta.back());
+}
+
+// -stress is σ̃ in σ0 = F0/(6π a_s); -stress_unit F0/a_s reads it as σ a_s/F0 (σ̃ = 6π × it).
+// The run file stores σ̃ and its unit, and its time series holds the imposed stress in σ0.
+TEST_F(Cli, StressUnitIsStoredAndTheF0UnitIsConverted) {
+  ASSERT_EQ(run("pack -N 40 -phi 0.5 -output P").status, 0);
+  Result r = run("run -init P.h5 -strain 0.002 -stress 1 -output S");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("stress = 1 sigma0 (sigma0 = F0/(6 pi a_s))"), std::string::npos) << r.output;
+  r = run("run -init P.h5 -strain 0.002 -stress_unit F0/a_s -stress 1 -output F");
+  ASSERT_EQ(r.status, 0) << r.output;
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  for (const auto& [name, stress] : {std::pair{"S", 1.0}, std::pair{"F", 6 * M_PI}}) {
+    const hid_t f = H5Fopen((dir + "/" + name + ".h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    ASSERT_GE(f, 0) << name;
+    double stored = NAN, sigma0 = NAN;
+    for (auto [attr, v] : {std::pair{"stress", &stored}, std::pair{"sigma0", &sigma0}}) {
+      const hid_t a = H5Aopen_by_name(f, "/parameters", attr, H5P_DEFAULT, H5P_DEFAULT);
+      ASSERT_GE(a, 0) << attr;
+      H5Aread(a, H5T_NATIVE_DOUBLE, v);
+      H5Aclose(a);
+    }
+    EXPECT_NEAR(stored, stress, 1e-12 * stress) << name;
+    EXPECT_NEAR(sigma0, 1 / (6 * M_PI), 1e-15);  // in F0/a_s
+    EXPECT_EQ(thicken_test::h5_text(f, "/parameters", "stress_unit"), "sigma0 = F0/(6 pi a_s)");
+    for (double v : h5_read(f, "/timeseries/stress_xy")) EXPECT_NEAR(v, stress, 1e-8 * stress) << name;
+    H5Fclose(f);
+  }
+  r = run("run -init P.h5 -strain 0.002 -stress_unit kPa -output K");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("-stress_unit"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("F0/a_s"), std::string::npos) << r.output;
+  EXPECT_FALSE(exists(dir + "/K.h5"));
 }
 
 TEST_F(Cli, RunRefusesToOverwriteWithoutForce) {

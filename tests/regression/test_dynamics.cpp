@@ -3,7 +3,8 @@
 // invariance, jamming, rate control and PETSc-vs-dense agreement.
 //
 // Code units: a_s = F0 = 1, 6πη0 = 1 (kEta0 = 1/(6π)); t0 = 1; stresses are per unit area
-// (force per length); η_r = σ_xy/(η0 ℓ_z γ̇) with ℓ_z = 1.
+// (force per length), in σ0 = F0/(6π a_s) where the code reports them (kStressUnit);
+// η_r = σ_xy/(η0 ℓ_z γ̇) with ℓ_z = 1.
 //
 // Every identity is recomputed here from the primitives (pair geometry from the box,
 // repulsion exp(−h/λ_D), Hertz k_n δ^{3/2}, lubrication_pair blocks, drag closed forms), not
@@ -51,7 +52,10 @@ double max_abs_diff(const std::vector<double>& a, const std::vector<double>& b) 
   return m;
 }
 
-// Parameters of a stress-controlled run with the driver's default stiffness.
+// σ̃ = 60π (σ a_s = 10 F0): contacts pressed well past the repulsion, dense and frictional.
+constexpr double kFrictionalStress = 60 * kPi;
+
+// Parameters of a stress-controlled run (σ̃ in σ0) with the driver's default stiffness.
 Params stress_params(double stress, double mu_s, double mu_r) {
   Params p;
   p.control = Control::stress;
@@ -209,7 +213,7 @@ constexpr unsigned kDenseSeed = 3;
 
 // 1. Stress identity under stress control (model.md §7).
 TEST(StressControl, TotalStressEqualsImposedEveryStep) {
-  const Params prm = stress_params(10.0, 1.0, 0.3);
+  const Params prm = stress_params(kFrictionalStress, 1.0, 0.3);
   PetscResistanceSolver solver(PETSC_COMM_WORLD, prm.pc_lag);
   Dynamics dyn(prm, solver);
   State s = packed_state(prm, kDenseN, kDensePhi, kDenseSeed);
@@ -219,17 +223,18 @@ TEST(StressControl, TotalStressEqualsImposedEveryStep) {
   run(dyn, s, 100, [&](int k, const Evaluation& e, double dt) {
     const Recomputed r = recompute(s, e, prm);
     const double hydro = hydrodynamic_stresslet(s.particles, s.pairs, e.forces, prm, e.V, e.rate).y();
+    // In code units (F0/a_s); the imposed σ̃ is in σ0 = F0/(6π a_s).
     const double total = kEta0 * e.rate + (hydro + r.contact.y() + r.repulsion.y()) / A;
     // σ_xy = γ̇ η^E + σ^P is linear and γ̇ solves it exactly, so only round-off (and the KSP
     // residual, rtol 1e-10 with an exact Cholesky preconditioner) separates σ_xy from σ̃.
-    // A wrong sign or factor 2 in any part moves it by O(1).
-    EXPECT_NEAR(total, prm.stress, 1e-8 * prm.stress) << "step " << k;
-    worst = std::max(worst, std::abs(total / prm.stress - 1));
-    // The evaluation's own parts agree with the recomputed ones (same round-off argument).
-    EXPECT_NEAR(e.stress.contact.y(), r.contact.y() / A, 1e-10 * prm.stress) << "step " << k;
-    EXPECT_NEAR(e.stress.repulsion.y(), r.repulsion.y() / A, 1e-10 * prm.stress) << "step " << k;
-    EXPECT_NEAR(e.stress.solvent_xy, kEta0 * e.rate, 1e-14 * prm.stress);
-    // The time-series row reports the same total stress and η_r = σ̃/(η0 γ̇).
+    // A wrong sign or factor 2 in any part moves it by O(1), a lost 6π by a factor 19.
+    EXPECT_NEAR(total / (6 * kPi * kEta0), prm.stress / (6 * kPi), 1e-8 * prm.stress) << "step " << k;
+    worst = std::max(worst, std::abs(total / (prm.stress * kStressUnit) - 1));
+    // The evaluation's own parts, in σ0, agree with the recomputed ones (same round-off argument).
+    EXPECT_NEAR(e.stress.contact.y(), 6 * kPi * r.contact.y() / A, 1e-10 * prm.stress) << "step " << k;
+    EXPECT_NEAR(e.stress.repulsion.y(), 6 * kPi * r.repulsion.y() / A, 1e-10 * prm.stress) << "step " << k;
+    EXPECT_NEAR(e.stress.solvent_xy, e.rate, 1e-14 * prm.stress);  // η0 ℓ_z γ̇ = γ̇ t0 σ0
+    // The time-series row reports the same total stress and η_r = σ̃/γ̇̃.
     const Row row = timeseries_row(s, e, dt, prm.h_r, 0.0);
     for (const auto& [name, v] : row) {
       const std::string c = name;
@@ -238,7 +243,7 @@ TEST(StressControl, TotalStressEqualsImposedEveryStep) {
         worst_row = std::max(worst_row, std::abs(v / prm.stress - 1));
       }
       if (c == "shear_rate") { EXPECT_EQ(v, e.rate); }
-      if (c == "eta_r") { EXPECT_NEAR(v, prm.stress / (kEta0 * e.rate), 1e-8 * v); }
+      if (c == "eta_r") { EXPECT_NEAR(v, prm.stress / e.rate, 1e-8 * v); }
       if (c == "contacts") { EXPECT_EQ(v, double(r.contacts)); }
       if (c == "dt") { EXPECT_EQ(v, dt); }
     }
@@ -282,7 +287,7 @@ void check_power(const Params& prm, bool friction) {
     EXPECT_NEAR(e.dissipation, D, 1e-9 * scale);
     EXPECT_NEAR(e.interaction_power, P, 1e-9 * scale);
     EXPECT_NEAR(e.lever_arm_power, r.lever_arm, 1e-12 * scale);
-    EXPECT_NEAR(e.stress.particle().y() * A * e.rate, lhs, 1e-9 * scale);
+    EXPECT_NEAR(e.stress.particle().y() * kStressUnit * A * e.rate, lhs, 1e-9 * scale);  // σ0 → F0/a_s
     max_lever = std::max(max_lever, std::abs(r.lever_arm) / scale);
     if (!friction) { EXPECT_EQ(e.lever_arm_power, 0.0) << "no sliding force without friction"; }
     contacts = std::max(contacts, r.contacts);
@@ -296,12 +301,12 @@ void check_power(const Params& prm, bool friction) {
 }
 }  // namespace
 
-TEST(PowerIdentity, WithFriction) { check_power(stress_params(10.0, 1.0, 0.3), true); }
-TEST(PowerIdentity, Frictionless) { check_power(stress_params(10.0, 0.0, 0.0), false); }
+TEST(PowerIdentity, WithFriction) { check_power(stress_params(kFrictionalStress, 1.0, 0.3), true); }
+TEST(PowerIdentity, Frictionless) { check_power(stress_params(kFrictionalStress, 0.0, 0.0), false); }
 
 // 3. Force balance R_FU·Ṽ − γ̇ R_FE:Ê − F^P = 0 per particle; Σ_i F^P_i = 0.
 TEST(ForceBalance, PerParticleAndNetForce) {
-  const Params prm = stress_params(10.0, 1.0, 0.3);
+  const Params prm = stress_params(kFrictionalStress, 1.0, 0.3);
   PetscResistanceSolver solver(PETSC_COMM_WORLD, prm.pc_lag);
   Dynamics dyn(prm, solver);
   State s = packed_state(prm, kDenseN, kDensePhi, kDenseSeed);
@@ -598,7 +603,7 @@ struct JamRun {
 JamRun run_until_jammed(const Params& prm, ResistanceSolver& solver, State& s, int max_steps,
                         int window_from) {
   Dynamics dyn(prm, solver);
-  JamDetector jam(prm.jam_rate, prm.jam_steps);
+  JamDetector jam(jam_rate(prm), prm.jam_steps);
   JamRun r;
   const double t0 = wall();
   double strain_at_window = 0;
@@ -636,7 +641,7 @@ void expect_rate_consistent(const JamRun& r) {
 // With the step bounded below the contact network's relaxation time, the crystal arrests:
 // γ̇ decays geometrically and the detector fires, with the whole stress carried by contacts.
 TEST(Jamming, CrystalJamsWithStableStep) {
-  Params prm = stress_params(10.0, 1.0, 0.5);
+  Params prm = stress_params(kFrictionalStress, 1.0, 0.5);
   prm.dt_max = 1e-5;  // below 2τ of the stiffest mode (τ ≈ 1e-5, measured: no oscillation)
   DenseResistanceSolver solver;
   State s = crystal(prm, 4, 4, 0.0025);
@@ -645,7 +650,7 @@ TEST(Jamming, CrystalJamsWithStableStep) {
               "rate %.3e -> %.3e, contact stress %.4f of imposed\n",
               r.jammed, r.steps, r.wall, s.box.strain, r.rate_first, r.rate_last, r.contact_fraction);
   EXPECT_TRUE(r.jammed);
-  EXPECT_LT(std::abs(r.rate_last), prm.jam_rate);
+  EXPECT_LT(std::abs(r.rate_last), jam_rate(prm));
   EXPECT_LT(s.box.strain, 1e-3);  // elastic strain only, σ̃/G ~ 1e-4
   EXPECT_GT(r.contact_fraction, 0.99);
   expect_rate_consistent(r);
@@ -658,7 +663,7 @@ TEST(Jamming, CrystalJamsWithStableStep) {
 // of the start γ̇, the state stops changing, and the reported γ̇ stays at ~1.3e-4 forever
 // (measured: constant over thousands of steps, strain frozen at 1.6e-4). A run would spin.
 TEST(Jamming, CrystalJamsWithDefaultStep) {
-  const Params prm = stress_params(10.0, 1.0, 0.5);
+  const Params prm = stress_params(kFrictionalStress, 1.0, 0.5);
   DenseResistanceSolver solver;
   State s = crystal(prm, 4, 4, 0.0025);
   const JamRun r = run_until_jammed(prm, solver, s, 3000, 1000);
@@ -675,7 +680,7 @@ TEST(Jamming, CrystalJamsWithDefaultStep) {
 // reported γ̇ ≈ −0.14 (negative under a positive stress; scales with disp_max: −0.034 at
 // disp_max/4; Euler alternates sign every step) while the strain stays at 5.9e-3.
 TEST(Jamming, DensePackingReportsTheRateTheStrainAdvancesAt) {
-  const Params prm = stress_params(100.0, 1.0, 0.5);
+  const Params prm = stress_params(10 * kFrictionalStress, 1.0, 0.5);
   PetscResistanceSolver solver(PETSC_COMM_WORLD, prm.pc_lag);
   State s = packed_state(prm, 60, 0.82, 5);
   const JamRun r = run_until_jammed(prm, solver, s, 800, 400);
@@ -696,14 +701,14 @@ TEST(RateControl, ImposedRateAndStressParts) {
   run(dyn, s, 40, [&](int k, const Evaluation& e, double dt) {
     const Recomputed r = recompute(s, e, prm);
     const double hydro = hydrodynamic_stresslet(s.particles, s.pairs, e.forces, prm, e.V, e.rate).y();
-    const double particle = (hydro + r.contact.y() + r.repulsion.y()) / A;
+    const double particle = (hydro + r.contact.y() + r.repulsion.y()) / A;  // F0/a_s
     const Row row = timeseries_row(s, e, dt, prm.h_r, 0.0);
     for (const auto& [name, v] : row) {
       const std::string c = name;
       if (c == "shear_rate") { EXPECT_EQ(v, 1.0); }
-      // Round-off of the stress sums only.
-      if (c == "stress_xy") { EXPECT_NEAR(v, kEta0 * 1.0 + particle, 1e-10 * std::abs(v)) << "step " << k; }
-      if (c == "stress_solvent") { EXPECT_NEAR(v, kEta0, 1e-15); }
+      // Round-off of the stress sums only; the row's stresses are in σ0 = F0/(6π a_s).
+      if (c == "stress_xy") { EXPECT_NEAR(v, 1.0 + 6 * kPi * particle, 1e-10 * std::abs(v)) << "step " << k; }
+      if (c == "stress_solvent") { EXPECT_NEAR(v, 1.0, 1e-15); }
       if (c == "eta_r") { EXPECT_NEAR(v, (kEta0 + particle) / kEta0, 1e-10 * v); }
     }
     // Force balance holds under rate control too.
@@ -720,7 +725,7 @@ TEST(RateControl, ImposedRateAndStressParts) {
 }
 
 TEST(RateControl, SameConfigurationSameStress) {
-  const Params ps = stress_params(10.0, 1.0, 0.3);
+  const Params ps = stress_params(kFrictionalStress, 1.0, 0.3);
   PetscResistanceSolver solver(PETSC_COMM_WORLD, ps.pc_lag);
   Dynamics dyn(ps, solver);
   State s = packed_state(ps, kDenseN, kDensePhi, kDenseSeed);
@@ -737,7 +742,7 @@ TEST(RateControl, SameConfigurationSameStress) {
   // Same configuration and rate: σ_xy is σ̃ up to the two KSP solves (rtol 1e-10) and round-off.
   EXPECT_NEAR(er.stress.total_xy(), ps.stress, 1e-8 * ps.stress);
   EXPECT_NEAR(relative_viscosity(er.stress.total_xy(), er.rate),
-              relative_viscosity(es.stress.total_xy(), es.rate), 1e-8 * ps.stress / (kEta0 * es.rate));
+              relative_viscosity(es.stress.total_xy(), es.rate), 1e-8 * ps.stress / es.rate);
   EXPECT_LT(max_abs_diff(er.V, es.V), 1e-9 * max_abs(es.V));
   EXPECT_EQ(er.forces.contacts.size(), es.forces.contacts.size());
   std::printf("[measured] rate control at stress-control rate %.6g: sigma_xy = %.12g (imposed %g)\n",
@@ -749,7 +754,7 @@ TEST(RateControl, SameConfigurationSameStress) {
 namespace {
 
 struct LEPair {
-  Params prm = stress_params(10.0, 1.0, 0.3);
+  Params prm = stress_params(kFrictionalStress, 1.0, 0.3);
   double L = 12, strain = 0.37;
   double ai = 1.0, aj = 1.4, h = 0.003, theta = 50 * kPi / 180;
   Vec2 d() const { return (ai + aj + h) * Vec2(std::cos(theta), std::sin(theta)); }
@@ -848,7 +853,7 @@ TEST(LeesEdwards, PairAcrossBoundaryEqualsPairInside) {
 
 // 10. PETSc and dense solvers agree on the same configuration.
 TEST(Solvers, PetscEqualsDense) {
-  const Params prm = stress_params(10.0, 1.0, 0.3);
+  const Params prm = stress_params(kFrictionalStress, 1.0, 0.3);
   PetscResistanceSolver petsc(PETSC_COMM_WORLD, prm.pc_lag);
   Dynamics dyn(prm, petsc);
   State s = packed_state(prm, kDenseN, kDensePhi, kDenseSeed);
@@ -998,7 +1003,7 @@ TEST(Solvers, ThePredictorSolvesAtTenTimesTheConfiguredTolerance) {
     void set_relative_tolerance(double rtol, double looser) override { calls.emplace_back(rtol, looser); }
   };
   for (const double given : {0.0, 3e-5}) {
-    Params prm = stress_params(10.0, 1.0, 0.3);
+    Params prm = stress_params(kFrictionalStress, 1.0, 0.3);
     prm.predictor_rtol = given;
     Recording solver;
     Dynamics dyn(prm, solver);
@@ -1063,7 +1068,7 @@ TEST(Solvers, PetscWarmStartWithSmallRightHandSide) {
 
   // In a run: the symmetric crystal (R_FE:Ê cancels to round-off) with disp_max = 2.5e-4
   // aborts in the second step's strain-driven solve (measured: DIVERGED_DTOL, 0 iterations).
-  Params prm = stress_params(10.0, 1.0, 0.5);
+  Params prm = stress_params(kFrictionalStress, 1.0, 0.5);
   prm.disp_max = 2.5e-4;
   PetscResistanceSolver solver(PETSC_COMM_WORLD, prm.pc_lag);
   Dynamics dyn(prm, solver);

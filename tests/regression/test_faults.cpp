@@ -103,14 +103,14 @@ TEST_F(Faults, FailedSolveStopsWithStatus3AndTheLastCheckpointContinues) {
 
 // 1b. A contact overlap beyond -overlap_max h_r is a numerical fault naming the pair and
 // δ_n/h_r; rows recorded before it stay below the bound, the checkpoint before it is kept, and the restart with the default
-// bound (50 h_r, far above the ≈ 0.4 h_r of this run) continues to the reference.
+// bound given again (50 h_r, far above the ≈ 0.25 h_r of this run) continues to the reference.
 TEST_F(Faults, RunawayOverlapStopsTheRunNamingThePair) {
-  const double bound = 0.33;  // reached at strain ≈ 0.018, after the first checkpoint
-  Result r = run("run " + kArgs + " -strain 0.04 -overlap_max 0.33 -output o");
+  const double bound = 0.21;  // reached at strain ≈ 0.018, after the first checkpoint
+  Result r = run("run " + kArgs + " -strain 0.04 -overlap_max 0.21 -output o");
   EXPECT_EQ(r.status, 3) << r.output;
   std::smatch m;
   ASSERT_TRUE(std::regex_search(r.output, m, std::regex("runaway overlap of particles ([0-9]+) and ([0-9]+): "
-                                                        "delta_n/h_r = ([0-9.eE+-]+) > -overlap_max 0.33")))
+                                                        "delta_n/h_r = ([0-9.eE+-]+) > -overlap_max 0.21")))
       << r.output;
   const std::string i = m[1], j = m[2], overlap = m[3];  // m points into r.output
   EXPECT_LT(std::stoi(i), 50);
@@ -122,7 +122,10 @@ TEST_F(Faults, RunawayOverlapStopsTheRunNamingThePair) {
   for (double v : stopped.series.at("overlap_max")) EXPECT_LE(v, bound);
   const thicken::Checkpoint c = thicken::read_checkpoint_file(dir + "/o.chk.h5");
   EXPECT_LT(c.box.strain, 0.04);
+  // The bound is the run's (stored in the checkpoint) and may be raised on restart.
   r = run("run " + kArgs + " -strain 0.04 -restart o.chk.h5");
+  EXPECT_EQ(r.status, 3) << r.output;
+  r = run("run " + kArgs + " -strain 0.04 -overlap_max 50 -restart o.chk.h5");
   ASSERT_EQ(r.status, 0) << r.output;
   expect_identical(reference_, read_run(dir + "/o.h5"));
   double largest = 0;

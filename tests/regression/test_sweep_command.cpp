@@ -49,7 +49,7 @@ void write_run(const std::string& path, double phi, double stress, unsigned seed
   std::mt19937_64 rng(seed * 1000 + static_cast<unsigned>(phi * 1000) + static_cast<unsigned>(stress));
   std::normal_distribution<double> z(0, 1);
   const double eta = 1.5 * std::pow(1 - phi / phi_m_of(stress), -2.0) * (seed == 1 ? 1.02 : 1 / 1.02);
-  const double rate0 = jammed ? 1e-8 : stress / (kEta0 * eta);
+  const double rate0 = jammed ? 1e-8 : stress / eta;
   double t = 0, strain = 0;
   for (int k = 0; k < 300; ++k) {
     const double rate = rate0 * (1 + 0.03 * z(rng));

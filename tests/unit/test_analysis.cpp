@@ -349,13 +349,12 @@ TEST(Rheology, SteadyWindowGivesStrainOverTimeAndStressOverRate) {
     t += dt;
     g += rate * dt;
   }
-  const double eta0 = 1 / (6 * kPi);
-  const Rheology r = steady_rheology(ts, 1.0, eta0, 1.0, 8);
+  const Rheology r = steady_rheology(ts, 1.0, 8);
   std::size_t k0 = 0;
   while (ts.strain[k0] < 1.0) ++k0;
   const double rate = (ts.strain.back() - ts.strain[k0]) / (ts.time.back() - ts.time[k0]);
   EXPECT_NEAR(r.mean_rate, rate, 1e-12);
-  EXPECT_NEAR(r.eta_r, 10.0 / (eta0 * rate), 1e-9 * r.eta_r);
+  EXPECT_NEAR(r.eta_r, 10.0 / rate, 1e-9 * r.eta_r);  // stresses in σ0: η_r = σ̃/γ̇̃
   EXPECT_NEAR(r.mu, 1.0, 1e-14);          // Σ_xy / P = 3 / 3
   EXPECT_NEAR(r.pressure, 3.0, 1e-14);
   EXPECT_NEAR(r.mu_err, 0.0, 1e-14);
@@ -366,7 +365,7 @@ TEST(Rheology, SteadyWindowGivesStrainOverTimeAndStressOverRate) {
   EXPECT_LT(r.std_rate, 0.25);
   EXPECT_EQ(r.intervals, static_cast<int>(ts.rows() - k0 - 1));
   // An empty window gives NaNs, not a crash.
-  const Rheology none = steady_rheology(ts, 1e9, eta0, 1.0, 8);
+  const Rheology none = steady_rheology(ts, 1e9, 8);
   EXPECT_EQ(none.intervals, 0);
   EXPECT_TRUE(std::isnan(none.eta_r));
 }

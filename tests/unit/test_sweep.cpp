@@ -39,10 +39,10 @@ SweepRun make_run(const std::string& surface, double stress, double phi, double 
   r.state = jammed ? "jammed" : "flowing";
   if (!jammed) {
     r.q["eta_r"] = {eta, eta_err};
-    r.q["shear_rate"] = {stress / (kEta0 * eta), kNaN};
+    r.q["shear_rate"] = {stress / eta, kNaN};
     r.q["z_net"] = {2 + 10 * phi, 0.01};  // linear in φ: exact under interpolation
     r.q["mu_macro"] = {0.1 + phi, 0.01};
-    r.rate_std = 0.1 * stress / (kEta0 * eta);
+    r.rate_std = 0.1 * stress / eta;
   }
   return r;
 }
