@@ -4,6 +4,7 @@
 #include "commands.hpp"
 #include "thicken/dynamics.hpp"
 #include "thicken/info.hpp"
+#include "thicken/jamming.hpp"
 #include "thicken/options.hpp"
 #include "thicken/petsc_solver.hpp"
 #include "thicken/spatial_domain.hpp"
@@ -73,8 +74,13 @@ BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bo
   set_stage_logging(false);  // -log_view: the timed steps only
   dyn.begin_step(s);
   if (check_options) reject_unused_options();
+  // A state that shear-jams has no steps per strain to time: stop instead of spinning.
+  JamDetector jam(jam_rate(p), p.jam_steps);
   while (s.box.strain < b.warmup_strain) {
-    dyn.finish_step(s);
+    const double before = s.box.strain, dt = dyn.finish_step(s);
+    if (p.control == Control::stress && jam.update((s.box.strain - before) / dt))
+      throw OptionError("the state shear-jammed during the warm-up, at strain " + std::to_string(s.box.strain) +
+                        " (eta_r above -jam_viscosity): nothing to time; choose a lower -phi or -stress");
     dyn.begin_step(s);
   }
   reset_stage_clock();

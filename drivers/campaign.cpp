@@ -34,7 +34,8 @@ const char* kCampaignHelp =
     "thicken campaign <file.yaml> [run|status|slurm] [options]: the runs of a campaign file\n"
     "  run     start the runs not finished yet (continuing those with a checkpoint) in a pool of\n"
     "          local `thicken run` processes, one log <run>.log each; SIGINT/SIGTERM stop them with\n"
-    "          checkpoints (exit 75) and a later `run` resumes\n"
+    "          checkpoints (exit 75) and a later `run` resumes; with refine: in the file, then the\n"
+    "          runs it adds near each jamming point once their grid runs have finished\n"
     "  status  table of the runs: done, jammed, running, partial (strain reached), failed, pending\n"
     "          (the default action)\n"
     "  slurm   write <dir>/slurm-table.txt of the unfinished runs and print the sbatch command\n"
@@ -92,6 +93,14 @@ void make_directories(const std::string& path) {
 
 std::string output_of(const Settings& s, const CampaignRun& r) { return s.dir + "/" + r.name; }
 
+// The campaign with the runs its `refine:` rule adds given the runs' state on disk now.
+Campaign with_refinement(const Campaign& c, const Settings& s) {
+  Campaign out = c;
+  for (CampaignRun& r : refinement_runs(c, [&](const CampaignRun& g) { return run_status(output_of(s, g), g.strain).state; }))
+    out.runs.push_back(std::move(r));
+  return out;
+}
+
 std::string strain_text(double strain) {
   if (strain < 0) return "-";
   char buf[32];
@@ -145,6 +154,9 @@ Counts print_status(const Campaign& c, const Settings& s) {
   for (RunState st : {RunState::done, RunState::jammed, RunState::running, RunState::partial, RunState::failed,
                       RunState::pending})
     std::printf(" %d %s%s", n.by_state[static_cast<int>(st)], to_string(st), st == RunState::pending ? "\n" : ",");
+  if (c.refine.enabled)
+    std::printf("refine: %zd runs near jamming so far; a (surface, stress) gets its own once its grid runs finish\n",
+                std::count_if(c.runs.begin(), c.runs.end(), [](const CampaignRun& r) { return r.refined; }));
   for (const auto& [name, tail] : failures) {
     std::printf("--- %s failed; end of its log:\n", name.c_str());
     std::fputs(tail.empty() ? "(no log)\n" : tail.c_str(), stdout);
@@ -346,41 +358,46 @@ class Pool {
   std::sig_atomic_t signalled_ = 0;
 };
 
-int campaign_run(const Campaign& c, const Settings& s) {
+// Runs the unfinished runs in passes: the grid (and extras), then the runs the `refine:` rule
+// adds once the grid runs it depends on have finished, until a pass adds none.
+int campaign_run(const Campaign& file, const Settings& s) {
   make_directories(s.dir);
   const RunLock lock(s.dir + "/campaign");  // one `campaign run` per directory
-  std::vector<std::size_t> queue;
-  int skipped_done = 0, skipped_failed = 0, skipped_running = 0;
-  for (std::size_t k = 0; k < c.runs.size(); ++k) {
-    const CampaignRun& r = c.runs[k];
-    const RunStatus st = run_status(output_of(s, r), r.strain);
-    if (st.state == RunState::done || st.state == RunState::jammed) ++skipped_done;
-    else if (st.state == RunState::running) ++skipped_running;
-    else if (st.state == RunState::failed && !s.retry_failed) ++skipped_failed;
-    else {
-      make_directories(output_of(s, r).substr(0, output_of(s, r).find_last_of('/')));
-      queue.push_back(k);
-    }
-  }
-  std::printf("campaign %s: %zu runs in %s/: %d finished, %zu to run (%d at a time%s)", c.file.c_str(),
-              c.runs.size(), s.dir.c_str(), skipped_done, queue.size(), s.jobs,
-              s.ranks > 1 ? (", " + std::to_string(s.ranks) + " ranks each").c_str() : "");
-  if (skipped_running) std::printf(", %d running elsewhere", skipped_running);
-  if (skipped_failed) std::printf(", %d failed (-campaign_retry_failed starts them again)", skipped_failed);
-  std::printf("\n");
-  std::fflush(stdout);
-
   struct sigaction sa = {};
   sa.sa_handler = on_stop;
   sigemptyset(&sa.sa_mask);
   for (int sig : {SIGINT, SIGTERM, SIGUSR1}) sigaction(sig, &sa, nullptr);
-  const bool completed = Pool(c, s).run(queue);
-  const Counts n = print_status(c, s);
-  if (!completed) {
-    std::printf("campaign: interrupted; run `thicken campaign %s run` again to continue\n", c.file.c_str());
-    return kExitInterrupted;
+  for (std::size_t known = 0;;) {
+    const Campaign c = with_refinement(file, s);
+    if (c.runs.size() == known) break;  // the last pass added no run
+    known = c.runs.size();
+    std::vector<std::size_t> queue;
+    int skipped_done = 0, skipped_failed = 0, skipped_running = 0;
+    for (std::size_t k = 0; k < c.runs.size(); ++k) {
+      const CampaignRun& r = c.runs[k];
+      const RunStatus st = run_status(output_of(s, r), r.strain);
+      if (st.state == RunState::done || st.state == RunState::jammed) ++skipped_done;
+      else if (st.state == RunState::running) ++skipped_running;
+      else if (st.state == RunState::failed && !s.retry_failed) ++skipped_failed;
+      else {
+        make_directories(output_of(s, r).substr(0, output_of(s, r).find_last_of('/')));
+        queue.push_back(k);
+      }
+    }
+    std::printf("campaign %s: %zu runs in %s/: %d finished, %zu to run (%d at a time%s)", c.file.c_str(),
+                c.runs.size(), s.dir.c_str(), skipped_done, queue.size(), s.jobs,
+                s.ranks > 1 ? (", " + std::to_string(s.ranks) + " ranks each").c_str() : "");
+    if (skipped_running) std::printf(", %d running elsewhere", skipped_running);
+    if (skipped_failed) std::printf(", %d failed (-campaign_retry_failed starts them again)", skipped_failed);
+    std::printf("\n");
+    std::fflush(stdout);
+    if (!Pool(c, s).run(queue)) {
+      print_status(with_refinement(file, s), s);
+      std::printf("campaign: interrupted; run `thicken campaign %s run` again to continue\n", c.file.c_str());
+      return kExitInterrupted;
+    }
   }
-  return n.finished() ? 0 : 1;
+  return print_status(with_refinement(file, s), s).finished() ? 0 : 1;
 }
 
 // ---- slurm ----------------------------------------------------------------------------------
@@ -451,8 +468,8 @@ int command_campaign(int argc, char** argv) {
   if (s.dir.empty()) s.dir = c.dir;
   while (s.dir.size() > 1 && s.dir.back() == '/') s.dir.pop_back();
   if (s.action == "run") return campaign_run(c, s);
-  if (s.action == "slurm") return campaign_slurm(c, s);
-  print_status(c, s);
+  if (s.action == "slurm") return campaign_slurm(with_refinement(c, s), s);
+  print_status(with_refinement(c, s), s);
   return 0;
 }
 

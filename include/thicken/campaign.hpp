@@ -3,6 +3,7 @@
 // deterministic names, and the state of each run read back from its files. The command that
 // launches, follows and submits them is drivers/campaign.cpp.
 #pragma once
+#include <functional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -25,6 +26,22 @@ struct CampaignRun {
   OptionList options;   // every `thicken run` option of the run except -output
   double strain = 0;    // the target strain (-strain)
   bool extra = false;   // one of the `extra:` runs
+  bool refined = false; // added near a jamming point by the `refine:` rule
+};
+
+// `refine:` — a finer φ grid and more seeds near each (surface, σ̃)'s jamming point φ_J, the
+// lowest grid φ whose run jammed (above the grid when none did: its top φ plus its last step).
+// Decided once every grid run of that (surface, σ̃), first seed, has finished.
+struct Refinement {
+  bool enabled = false;
+  double below = 0.04;          // φ_J − below ≤ φ < φ_J ...
+  double step = 0.01;           // ... at multiples of step below φ_J
+  double seeds_within = 0.03;   // the extra seeds for φ_J − seeds_within ≤ φ ≤ φ_J
+  std::vector<std::string> seeds;
+  // Finite size: the `size_points` φ just below φ_J (φ_J − k·step, k = 1 ...), first seed, at
+  // N = size_N, for the σ̃ = size_stress of each surface (size_N 0: none).
+  std::string size_N, size_stress;
+  int size_points = 3;
 };
 
 struct Campaign {
@@ -32,6 +49,7 @@ struct Campaign {
   std::string dir;                    // output directory (`dir:`, default: the file's stem)
   std::vector<std::string> surfaces;  // in file order
   std::vector<CampaignRun> runs;      // grid runs (surface, φ, σ̃, seed order), then extras
+  Refinement refine;
 };
 
 // Parses and expands a campaign; `file` names it in error messages. Throws CampaignError.
@@ -45,6 +63,13 @@ std::vector<std::string> run_arguments(const CampaignRun& run, const std::string
 
 enum class RunState { pending, running, partial, done, jammed, failed };
 const char* to_string(RunState s);
+
+// The runs the `refine:` rule adds, given the state of each run: for each (surface, σ̃) whose
+// grid runs (first seed) are all done, jammed or failed, the φ between φ_J − below and φ_J not
+// on the grid, then the extra seeds of every φ within seeds_within of φ_J; φ stays below the
+// largest -phi allowed. Names as the grid's (<surface>/phi<φ>_s<σ̃>_seed<seed>).
+std::vector<CampaignRun> refinement_runs(const Campaign& c, const std::function<RunState(const CampaignRun&)>& state);
+
 
 // What the campaign remembers of a run: <output>.campaign, written after each attempt.
 struct RunRecord {

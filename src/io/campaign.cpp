@@ -6,6 +6,7 @@
 #include "thicken/params.hpp"
 #include "thicken/run_lock.hpp"
 #include <yaml.h>
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -153,6 +154,7 @@ class CampaignParser {
       else if (key == "stress") stress = value;
       else if (key == "seeds") seeds = value;
       else if (key == "extra") extra = value;
+      else if (key == "refine") read_refine(value);
       else if (key == "dir") c_.dir = path_value(value, key);
       else add_option(common_, keys[k], value, key);
     }
@@ -205,7 +207,7 @@ class CampaignParser {
     if (!solver) checked_value(value, key, key, &kind);
     if (kind == OptionKind::unknown)
       y_.fail(key_node, key, "not an option of thicken run (see 'thicken run -help'), and not a campaign "
-                             "key (surfaces, phi, stress, seeds, extra, dir)");
+                             "key (surfaces, phi, stress, seeds, extra, refine, dir)");
     set_option(list, key, v);
   }
 
@@ -291,6 +293,38 @@ class CampaignParser {
   static constexpr std::size_t kMaxRuns = 100000;
   std::set<std::string> names_;
 
+  // refine: {below: 0.04, step: 0.01, seeds: [2], seeds_within: 0.03,
+  //          finite_size: {N: 1024, stress: 100, points: 3}}   (all optional)
+  void read_refine(yaml_node_t* n) {
+    Refinement& r = c_.refine;
+    r.enabled = true;
+    for (const auto& [key, value] : y_.pairs(n, "refine")) {
+      if (key == "finite_size") {
+        for (const auto& [k, v] : y_.pairs(value, "finite_size")) {
+          if (k == "N") r.size_N = checked_value(v, "finite_size: N", "N");
+          else if (k == "stress") r.size_stress = checked_value(v, "finite_size: stress", "stress");
+          else if (k == "points") r.size_points = std::atoi(checked_value(v, "finite_size: points", "N").c_str());
+          else y_.fail(v, k, "not a key of finite_size: (N, stress, points)");
+        }
+        if (r.size_N.empty() || r.size_stress.empty()) y_.fail(value, "finite_size", "needs N: and stress:");
+        continue;
+      }
+      if (key == "seeds") {
+        r.seeds.clear();
+        for (yaml_node_t* item : y_.items(value, "refine: seeds"))
+          r.seeds.push_back(std::to_string(std::strtol(checked_value(item, "refine: seeds", "seed").c_str(), nullptr, 10)));
+        continue;
+      }
+      double* target = key == "below" ? &r.below : key == "step" ? &r.step : key == "seeds_within" ? &r.seeds_within : nullptr;
+      if (!target) y_.fail(value, key, "not a key of refine: (below, step, seeds, seeds_within, finite_size)");
+      const std::string v = y_.scalar(value, key);
+      char* end = nullptr;
+      *target = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end || !(*target > 0) || *target > 1) y_.fail(value, key, "'" + v + "': expected a number in (0, 1]");
+    }
+    if (r.step > r.below) y_.fail(n, "refine", "step is larger than below: no φ would be added");
+  }
+
   // - {surface: mu_r0.3, phi: 0.76, stress: 10, N: 1600}   (seed, name optional)
   void read_extra(yaml_node_t* e, const std::string& default_seed) {
     std::vector<yaml_node_t*> keys;
@@ -364,6 +398,81 @@ std::string run_file_state(const std::string& path) {
 }
 
 }  // namespace
+
+std::vector<CampaignRun> refinement_runs(const Campaign& c, const std::function<RunState(const CampaignRun&)>& state) {
+  std::vector<CampaignRun> out;
+  if (!c.refine.enabled) return out;
+  const auto grid_run = [](const CampaignRun& r) { return !r.extra && !r.refined; };
+  const auto first = std::find_if(c.runs.begin(), c.runs.end(), grid_run);
+  if (first == c.runs.end()) return out;
+  const std::string seed = first->seed;
+  std::set<std::string> names;
+  for (const CampaignRun& r : c.runs) names.insert(r.name);
+  // The grid runs of the first seed by (surface, σ̃), in file order.
+  std::map<std::pair<std::string, std::string>, std::vector<const CampaignRun*>> groups;
+  std::vector<std::pair<std::string, std::string>> order;
+  for (const CampaignRun& r : c.runs)
+    if (grid_run(r) && r.seed == seed) {
+      auto& g = groups[{r.surface, r.stress}];
+      if (g.empty()) order.emplace_back(r.surface, r.stress);
+      g.push_back(&r);
+    }
+  constexpr double kTol = 1e-9;
+  for (const auto& key : order) {
+    const auto& runs = groups[key];
+    std::vector<double> grid_phi;
+    double phi_jam = HUGE_VAL;
+    bool finished = true;
+    for (const CampaignRun* r : runs) {
+      const RunState s = state(*r);
+      finished = finished && (s == RunState::done || s == RunState::jammed || s == RunState::failed);
+      grid_phi.push_back(to_number(r->phi));
+      if (s == RunState::jammed) phi_jam = std::min(phi_jam, grid_phi.back());
+    }
+    if (!finished) continue;
+    std::sort(grid_phi.begin(), grid_phi.end());
+    if (phi_jam == HUGE_VAL)  // none jammed: the jamming point lies above the grid
+      phi_jam = grid_phi.back() + (grid_phi.size() > 1 ? grid_phi.back() - grid_phi[grid_phi.size() - 2] : c.refine.step);
+    const auto on_grid = [&](double phi) {
+      return std::any_of(grid_phi.begin(), grid_phi.end(), [&](double g) { return std::fabs(g - phi) < kTol; });
+    };
+    const auto add = [&](double phi, const std::string& sd, const std::string& N = "") {
+      const std::string text = phi_text(std::round(phi * 1e6) / 1e6);
+      try {
+        check_option_value("phi", text);
+      } catch (const OptionError&) {
+        return;  // beyond the allowed φ
+      }
+      CampaignRun r = *runs.front();
+      r.phi = text;
+      r.seed = sd;
+      r.refined = true;
+      set_option(r.options, "phi", r.phi);
+      set_option(r.options, "seed", r.seed);
+      r.name = r.surface + "/phi" + text + "_s" + short_number(to_number(r.stress)) + "_seed" + sd;
+      if (!N.empty()) {
+        set_option(r.options, "N", N);
+        r.name += "_N" + N;
+      }
+      if (names.insert(r.name).second) out.push_back(std::move(r));
+    };
+    std::vector<double> phis = grid_phi;
+    for (int k = 1; phi_jam - k * c.refine.step >= phi_jam - c.refine.below - kTol; ++k) {
+      const double phi = phi_jam - k * c.refine.step;
+      if (!on_grid(phi)) {
+        add(phi, seed);
+        phis.push_back(phi);
+      }
+    }
+    std::sort(phis.begin(), phis.end());
+    for (const std::string& sd : c.refine.seeds)
+      for (double phi : phis)
+        if (phi >= phi_jam - c.refine.seeds_within - kTol && phi <= phi_jam + kTol) add(phi, sd);
+    if (!c.refine.size_N.empty() && std::fabs(to_number(key.second) - to_number(c.refine.size_stress)) < kTol)
+      for (int k = 1; k <= c.refine.size_points; ++k) add(phi_jam - k * c.refine.step, seed, c.refine.size_N);
+  }
+  return out;
+}
 
 Campaign parse_campaign(const std::string& text, const std::string& file) {
   return CampaignParser(text, file).parse();

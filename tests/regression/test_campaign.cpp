@@ -9,6 +9,7 @@
 #include "cli_support.hpp"
 #include "thicken/campaign.hpp"
 
+#include <cmath>
 #include <csignal>
 #include <fstream>
 #include <string>
@@ -141,6 +142,57 @@ TEST(CampaignFile, ErrorsNameTheFileLineAndKey) {
         EXPECT_NE(m.find(std::string("'") + c.key + "'"), std::string::npos) << c.what << ": " << m;
       }
     }
+  }
+}
+
+// refine: a φ step of 0.01 within 0.04 below the jamming point φ_J of each (surface, σ̃) and a
+// second seed within 0.03 of it, once that group's grid runs have finished.
+TEST(CampaignFile, RefinementAddsRunsNearEachJammingPointOnceItsGridHasFinished) {
+  const Campaign c = parse_campaign(
+      "surfaces: {a: {mu_r: 0}, b: {mu_r: 0.5}}\nphi: [0.70, 0.72, 0.74, 0.76, 0.78, 0.80, 0.82]\n"
+      "stress: [1, 100]\nrefine: {below: 0.04, step: 0.01, seeds: [2], seeds_within: 0.03,\n"
+      "         finite_size: {N: 1024, stress: 100, points: 2}}\n",
+      "r.yaml");
+  ASSERT_TRUE(c.refine.enabled);
+  // a, σ̃ 1: nothing jams (φ_J above the grid, 0.84); a, σ̃ 100: jams from 0.78;
+  // b, σ̃ 1: jams from 0.72 (not 0.76); b, σ̃ 100: one grid run still pending.
+  auto state = [](const thicken::CampaignRun& r) {
+    const double phi = std::stod(r.phi);
+    if (r.surface == "b" && r.stress == "100" && phi > 0.81) return thicken::RunState::pending;
+    const double jam = r.surface == "a" ? (r.stress == "1" ? 9.0 : 0.78) : (r.stress == "1" ? 0.72 : 0.70);
+    return (phi >= jam - 1e-9 && !(r.surface == "b" && r.stress == "1" && std::fabs(phi - 0.76) < 1e-9))
+               ? thicken::RunState::jammed
+               : thicken::RunState::done;
+  };
+  std::vector<std::string> names;
+  for (const thicken::CampaignRun& r : thicken::refinement_runs(c, state)) {
+    names.push_back(r.name);
+    EXPECT_TRUE(r.refined);
+    EXPECT_EQ(option(r, "phi"), r.phi);
+    EXPECT_EQ(option(r, "seed"), r.seed);
+    EXPECT_EQ(option(r, "mu_r"), r.surface == "a" ? "0" : "0.5");
+    EXPECT_EQ(option(r, "N"), r.name.find("_N1024") != std::string::npos ? "1024" : "<unset>");
+  }
+  const std::vector<std::string> expected = {
+      // a, 1: φ_J = 0.84, odd φ 0.81, 0.83 (0.80, 0.82 are on the grid); seed 2 at 0.81–0.83
+      "a/phi0.830_s1_seed1", "a/phi0.810_s1_seed1", "a/phi0.810_s1_seed2", "a/phi0.820_s1_seed2",
+      "a/phi0.830_s1_seed2",
+      // a, 100: φ_J = 0.78: 0.77, 0.75; seed 2 at 0.75–0.78
+      "a/phi0.770_s100_seed1", "a/phi0.750_s100_seed1", "a/phi0.750_s100_seed2", "a/phi0.760_s100_seed2",
+      "a/phi0.770_s100_seed2", "a/phi0.780_s100_seed2",
+      // a, 100 at N = 1024: the two φ just below φ_J
+      "a/phi0.770_s100_seed1_N1024", "a/phi0.760_s100_seed1_N1024",
+      // b, 1: φ_J = 0.72 (the lowest jammed φ): 0.71, 0.69, 0.68 (below the grid); seed 2 at 0.69–0.72
+      "b/phi0.710_s1_seed1", "b/phi0.690_s1_seed1", "b/phi0.680_s1_seed1", "b/phi0.690_s1_seed2", "b/phi0.700_s1_seed2",
+      "b/phi0.710_s1_seed2", "b/phi0.720_s1_seed2"};
+  EXPECT_EQ(names, expected);
+  // Without refine: nothing is added.
+  EXPECT_TRUE(thicken::refinement_runs(parse_campaign("surfaces: {a: {}}\nphi: [0.7]\nstress: [1]\n", "n.yaml"),
+                                       state).empty());
+  for (const char* bad : {"refine: {step: 0.05, below: 0.04}", "refine: {below: -1}", "refine: {step_size: 0.01}",
+                          "refine: {finite_size: {N: 1024}}", "refine: {finite_size: {N: 10.5, stress: 1}}"}) {
+    EXPECT_THROW(parse_campaign(std::string("surfaces: {a: {}}\nphi: [0.7]\nstress: [1]\n") + bad + "\n", "b.yaml"),
+                 CampaignError) << bad;
   }
 }
 
