@@ -4,7 +4,7 @@
 # BENCH line per k (time per step, stage split, KSP iterations, efficiency T1 / (k Tk)).
 # This script collects them into <NAME>.tsv. Weak scaling: MODE=weak (N per rank fixed).
 #
-#   sbatch --ntasks=16 --export=ALL,NAME=strong-4e4,ARGS="-N 40000 -phi 0.76 -stress 50 -mu_r 0.3" strong-scaling.slurm
+#   sbatch --ntasks=16 --export=ALL,NAME=strong-4e4,ARGS="-N 40000 -phi 0.76 -stress_unit F0/a_s -stress 50 -mu_r 0.3" strong-scaling.slurm
 #   DRY_RUN=1 bash strong-scaling.slurm     # prints the command instead of running it
 #
 #SBATCH --job-name=thicken-scaling
@@ -24,7 +24,7 @@ LAUNCH=${LAUNCH:-srun -n $RANKS}           # or "mpiexec -n $RANKS"
 # ---- the benchmark ------------------------------------------------------------------------
 NAME=${NAME:-strong-scaling}
 MODE=${MODE:-strong}
-ARGS=${ARGS:--N 40000 -phi 0.76 -stress 50 -mu_r 0.3}
+ARGS=${ARGS:--N 40000 -phi 0.76 -stress_unit F0/a_s -stress 50 -mu_r 0.3}
 STEPS=${STEPS:-36}   # several cycles of the adaptive lag (docs/performance.md)
 WARMUP=${WARMUP:-0.0005}
 

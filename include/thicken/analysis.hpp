@@ -1,4 +1,4 @@
-// Per-run steady-state analysis (observables.md, "Derived, per run"; docs/analysis.md):
+// Per-run steady-state analysis (docs/analysis.md):
 // rheology with block-averaged error bars, the flow state, non-affine velocities, P(ω'),
 // granular temperatures, gap-binned velocity correlations C(h), the pair correlation g(h)
 // and contact friction statistics. Pure functions on arrays: no HDF5, PETSc or MPI. The

@@ -1,4 +1,4 @@
-// How the dynamics see the spatial decomposition (architecture.md, "Decomposition"): the
+// How the dynamics see the spatial decomposition (docs/numerics.md, "Parallel decomposition"): the
 // particles this rank owns and the ghosts it holds, the reductions over ranks, and the
 // exchanges that keep ghosts equal to their owners. The base class is the one-rank case,
 // where every call is trivial; SpatialDomain (spatial_domain.hpp) decomposes across MPI ranks.

@@ -1,4 +1,4 @@
-// Per-step observables of observables.md computed from an evaluation: the time-series row.
+// Per-step observables computed from an evaluation: the time-series row (docs/file-format.md).
 #pragma once
 #include "thicken/dynamics.hpp"
 #include <utility>

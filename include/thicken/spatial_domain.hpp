@@ -1,4 +1,4 @@
-// The spatial decomposition across MPI ranks (architecture.md, "Decomposition"): slabs
+// The spatial decomposition across MPI ranks (docs/numerics.md, "Parallel decomposition"): slabs
 // stacked along y (the gradient direction), cut for equal particle counts, or — where slabs
 // would be thinner than the pair reach (-partition auto) or on request (-partition metis) —
 // a METIS partition of a grid of cells at least one pair reach wide, weighted by particle

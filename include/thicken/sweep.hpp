@@ -1,4 +1,4 @@
-// Cross-run analysis of a sweep (observables.md, "Derived, across runs"; docs/analysis.md
+// Cross-run analysis of a sweep (docs/analysis.md
 // §11–§16): runs grouped by surface condition, σ̃ and φ and averaged over seeds; η_r(φ) with
 // Maron–Pierce fits giving φ_m(σ̃); flow curves with their classification; quantities at
 // matched Δφ = φ − φ_m(σ̃); the (σ̃, φ) state diagram. Pure functions: no HDF5, PETSc or MPI.

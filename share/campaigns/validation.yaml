@@ -1,5 +1,6 @@
-# The validation campaign of issue 8: mu_s = 1 and four surface conditions (those of
-# share/examples/*.yaml), phi = 0.60 ... 0.82 in steps of 0.02, sigma~ = 1, 10, 100, one seed:
+# An earlier validation campaign: mu_s = 1 and four surface conditions (those of
+# share/examples/*.yaml), phi = 0.60 ... 0.82 in steps of 0.02, sigma a_s/F0 = 1, 10, 100
+# (stress_unit: F0/a_s below; sigma~ = 6 pi, 60 pi, 600 pi in sigma0), one seed:
 # 4 x 12 x 3 = 144 runs, plus a finite-size check. The first pass (2026-12-16) ran phi >= 0.70
 # only and found every rolling-friction surface jammed from phi = 0.70-0.72 at N = 128, so
 # phi = 0.60-0.68 were added to bracket their jamming points. Strain 2 (steady state from 0.5)
@@ -33,6 +34,7 @@ surfaces:
   textured: {mu_r_texture: sin4, friction_rule: min}
 phi: [0.60, 0.62, 0.64, 0.66, 0.68, 0.70, 0.72, 0.74, 0.76, 0.78, 0.80, 0.82]
 stress: [1, 10, 100]
+stress_unit: F0/a_s           # these stresses are sigma a_s/F0 (superseded by study.yaml)
 seeds: [1]
 N: 128
 mu_s: 1

@@ -1,5 +1,5 @@
 // Steady-state rheology from the time series, block averages and the flow state
-// (observables.md "Derived, per run"; docs/analysis.md §1–2).
+// (docs/analysis.md §1–2).
 #include "thicken/analysis.hpp"
 #include <algorithm>
 #include <cmath>

@@ -206,6 +206,15 @@ TEST(CampaignFile, ShippedCampaignsParse) {
   for (const auto& r : v.runs) extras += r.extra;
   EXPECT_GE(extras, 1) << "the finite-size check";
   std::printf("[measured] validation.yaml: %zu runs (%d extra)\n", v.runs.size(), extras);
+  EXPECT_EQ(option(v.runs.front(), "stress_unit"), "F0/a_s") << "its stresses are sigma a_s/F0";
+  // The study: 4 surfaces x 12 phi x 7 stresses on the grid, refined near jamming.
+  const Campaign study = thicken::read_campaign(src + "/share/campaigns/study.yaml");
+  EXPECT_EQ(study.runs.size(), 4u * 12u * 7u);
+  EXPECT_TRUE(study.refine.enabled);
+  EXPECT_EQ(study.refine.size_N, "1024");
+  EXPECT_EQ(option(study.runs.front(), "N"), "256");
+  const Campaign timestep = thicken::read_campaign(src + "/share/campaigns/timestep.yaml");
+  EXPECT_EQ(timestep.runs.size(), 40u);
 }
 
 // ---- end to end -----------------------------------------------------------------------------
