@@ -59,6 +59,8 @@ struct BenchResult {
   int single_ranks = 0;                           // ranks whose lagged passes read L in single precision
   double factor_cost = 0, factor_work = 0;        // the adaptive lag's price of a factorisation, and its basis
   long separator = 0, max_separator = 0;  // across ranks: unknowns coupled to a lower rank's, and the limit
+  double rule_fraction[kStepRules] = {};  // the timed steps whose dt each rule set
+  double rejections_per_step = 0;         // predictors redone with a halved dt
 };
 
 // Times b.steps steps of the state of p on the ranks of comm (after the warm-up strain).
@@ -85,11 +87,14 @@ BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bo
   }
   reset_stage_clock();
   set_stage_logging(true);
-  long iterations = 0, solves = 0, iterations_E = 0, iterations_P = 0;
+  long iterations = 0, solves = 0, iterations_E = 0, iterations_P = 0, rejections = 0;
+  long rules[kStepRules] = {};
   MPI_Barrier(comm);
   const double strain0 = s.box.strain, t0 = wall_seconds(), c0 = cpu_seconds();
   for (PetscInt k = 0; k < b.steps; ++k) {
     dyn.finish_step(s);
+    ++rules[static_cast<int>(dyn.step_rule())];
+    rejections += dyn.rejections();
     const Evaluation& e = dyn.begin_step(s);
     iterations += e.solve_E.iterations + e.solve_P.iterations;
     iterations_E += e.solve_E.iterations;
@@ -108,6 +113,8 @@ BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bo
   r.its_per_solve = solves ? double(iterations) / solves : 0.0;
   r.its_E = double(iterations_E) / b.steps;
   r.its_P = double(iterations_P) / b.steps;
+  for (int k = 0; k < kStepRules; ++k) r.rule_fraction[k] = double(rules[k]) / b.steps;
+  r.rejections_per_step = double(rejections) / b.steps;
   for (int k = 0; k < kStageCount; ++k) r.stage[k] = domain.max(stage_seconds(static_cast<Stage>(k))) / b.steps;
   struct rusage ru;
   getrusage(RUSAGE_SELF, &ru);
@@ -148,6 +155,10 @@ void print_result(const Params& p, const BenchOptions& b, const BenchResult& r) 
   std::printf("  build              %s (%s)\n", code_build().c_str(), used_instruction_sets().c_str());
   std::printf("  time per step      %10.4f ms (CPU %.4f ms)\n", 1e3 * r.per_step, 1e3 * r.cpu_per_step);
   std::printf("  steps per strain   %10.0f\n", r.steps_per_strain);
+  std::printf("  dt set by         ");
+  for (int k = 0; k < kStepRules; ++k)
+    std::printf(" %s %.0f %%%s", to_string(static_cast<StepRule>(k)), 100 * r.rule_fraction[k], k + 1 < kStepRules ? "," : "");
+  std::printf(" (%.3f rejected predictors per step)\n", r.rejections_per_step);
   std::printf("  time per strain    %10.2f s\n", r.per_step * r.steps_per_strain);
   std::printf("  KSP its per solve  %10.2f (V^E %.2f, V^P %.2f)\n", r.its_per_solve, r.its_E, r.its_P);
   std::printf("  peak memory        %10.2f kB per particle (all ranks)\n", r.kb_per_particle);
@@ -162,6 +173,8 @@ void print_bench_line(const BenchResult& r, double efficiency) {
               r.N, r.ranks, 1e3 * r.per_step, 1e3 * r.cpu_per_step, r.steps_per_strain,
               r.per_step * r.steps_per_strain, r.its_per_solve, r.kb_per_particle);
   for (int k = 0; k < kStageCount; ++k) std::printf(" %s_ms=%.4f", stage_name(static_cast<Stage>(k)), 1e3 * r.stage[k]);
+  for (int k = 0; k < kStepRules; ++k) std::printf(" dt_%s=%.3f", to_string(static_cast<StepRule>(k)), r.rule_fraction[k]);
+  std::printf(" rejections=%.3f", r.rejections_per_step);
   if (efficiency > 0) std::printf(" efficiency=%.3f", efficiency);
   std::printf("\n");
 }

@@ -364,6 +364,7 @@ int command_run() {
         if (std::string(k) == "dt") v = dt;
         if (std::string(k) == "wall_time") v = wall_seconds() - t0;
         if (std::string(k) == "step_rejections") v = dyn.rejections();
+        if (std::string(k) == "dt_rule") v = static_cast<double>(dyn.step_rule());
       }
       if (root && s.step % p.timeseries_every == 0) {
         StageScope io(Stage::io);

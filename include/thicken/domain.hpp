@@ -25,6 +25,7 @@ class Domain {
   virtual double sum(double x) const { return x; }
   virtual double max(double x) const { return x; }
   virtual void sum(double*, int) const {}
+  virtual void max(double*, int) const {}
   virtual bool any(bool x) const { return x; }
 
   // Rebuilds the pair list; under a decomposition first migrates the particles that left

@@ -60,6 +60,18 @@ struct DynamicsMemory {
   std::vector<double> start_VE, start_VP, start_V, predictor_VE, predictor_VP, predictor_V;
 };
 
+// The bound that set a step's dt (docs/numerics.md, "Time-step rule"): the largest non-affine
+// particle displacement (|Ũ| or a|W̃|), the largest change of an interacting gap (|dh/dt|), the
+// strain increment, dt_max, or the stability limit learnt from rejected predictors.
+enum class StepRule { displacement = 0, gap = 1, strain = 2, dt_max = 3, stability = 4 };
+constexpr int kStepRules = 5;
+const char* to_string(StepRule r);
+
+struct StepChoice {
+  double dt;
+  StepRule rule;
+};
+
 class Dynamics {
  public:
   // Without a domain the dynamics run on one rank (every particle owned).
@@ -75,10 +87,14 @@ class Dynamics {
   // Solves at a configuration (contacts formed/opened, springs capped) without stepping.
   void evaluate(State& s, bool pattern_changed, bool with_power, Evaluation& e);
 
-  // dt from the displacement rule (docs/numerics.md), before the stability limit.
-  double choose_dt(const State& s, const Evaluation& e) const;
+  // dt from the displacement rule (docs/numerics.md), before the stability limit, and the
+  // bound that set it.
+  StepChoice choose_step(const State& s, const Evaluation& e) const;
+  double choose_dt(const State& s, const Evaluation& e) const { return choose_step(s, e).dt; }
   // Predictor evaluations rejected as unstable in the last step (each halved dt).
   int rejections() const { return rejections_; }
+  // The bound that set the last step's dt (stability when a predictor was rejected).
+  StepRule step_rule() const { return rule_; }
   const Params& params() const { return prm_; }
   const Domain& domain() const { return domain_; }
 
@@ -100,6 +116,7 @@ class Dynamics {
   std::unique_ptr<State> pred_storage_;
   double dt_limit_ = HUGE_VAL;  // stability limit learnt from rejected predictors
   int rejections_ = 0;
+  StepRule rule_ = StepRule::displacement;
 
   // `to` = `from` advanced by dt with the start rates (to may be from itself).
   void euler_move(const State& from, State& to, double dt) const;

@@ -49,6 +49,7 @@ class SpatialDomain : public Domain {
   double sum(double x) const override;
   double max(double x) const override;
   void sum(double* x, int n) const override;
+  void max(double* x, int n) const override;
   bool any(bool x) const override;
 
   void rebuild(State& s, const std::vector<std::vector<double>*>& fields) override;

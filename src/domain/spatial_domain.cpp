@@ -119,6 +119,11 @@ void SpatialDomain::sum(double* x, int n) const {
   MPI_Allreduce(MPI_IN_PLACE, x, n, MPI_DOUBLE, MPI_SUM, comm_);
 }
 
+void SpatialDomain::max(double* x, int n) const {
+  StageScope stage(Stage::comm);
+  MPI_Allreduce(MPI_IN_PLACE, x, n, MPI_DOUBLE, MPI_MAX, comm_);
+}
+
 bool SpatialDomain::any(bool x) const {
   StageScope stage(Stage::comm);
   int v = x ? 1 : 0;

@@ -139,16 +139,25 @@ const Evaluation& Dynamics::begin_step(State& s) {
   return e0_;
 }
 
-double Dynamics::choose_dt(const State& s, const Evaluation& e) const {
+const char* to_string(StepRule r) {
+  static const char* names[kStepRules] = {"displacement", "gap", "strain", "dt_max", "stability"};
+  return names[static_cast<int>(r)];
+}
+
+StepChoice Dynamics::choose_step(const State& s, const Evaluation& e) const {
   const Particles& p = s.particles;
-  double v = 0;
+  double v[2] = {0, max_gap_rate(s.pairs, e.forces, e.V, e.rate, prm_.h_cut)};  // particles, gaps
   for (int i = 0; i < p.owned(); ++i)
-    v = std::max({v, p.U[i].norm(), p.radius[i] * std::abs(p.W[i])});
-  v = domain_.max(std::max(v, max_gap_rate(s.pairs, e.forces, e.V, e.rate, prm_.h_cut)));
-  double dt = largest_step(prm_);
-  if (v > 0) dt = std::min(dt, prm_.disp_max / v);
-  if (e.rate != 0) dt = std::min(dt, prm_.dstrain_max / std::abs(e.rate));
-  return dt;
+    v[0] = std::max({v[0], p.U[i].norm(), p.radius[i] * std::abs(p.W[i])});
+  domain_.max(v, 2);
+  StepChoice c{largest_step(prm_), StepRule::dt_max};
+  const auto bound = [&c](double dt, StepRule rule) {
+    if (dt < c.dt) c = {dt, rule};
+  };
+  if (v[0] > 0) bound(prm_.disp_max / v[0], StepRule::displacement);
+  if (v[1] > 0) bound(prm_.disp_max / v[1], StepRule::gap);
+  if (e.rate != 0) bound(prm_.dstrain_max / std::abs(e.rate), StepRule::strain);
+  return c;
 }
 
 void Dynamics::spring_rates_per_pair(const State& s, const Evaluation& e, std::vector<Vec2>& rt,
@@ -208,7 +217,9 @@ double Dynamics::predictor_change(const Particles& p, const Evaluation& a,
 
 double Dynamics::finish_step(State& s) {
   StageScope stage(Stage::update);
-  double dt = std::min(choose_dt(s, e0_), dt_limit_);
+  const StepChoice choice = choose_step(s, e0_);
+  double dt = std::min(choice.dt, dt_limit_);
+  rule_ = dt < choice.dt ? StepRule::stability : choice.rule;
   Particles& p = s.particles;
   const int n = p.owned();  // springs of every local pair advance identically on each rank holding them
   spring_rates_per_pair(s, e0_, rt0_, rr0_);
@@ -250,6 +261,7 @@ double Dynamics::finish_step(State& s) {
       previous = change;
       dt *= 0.5;
       ++rejections_;
+      rule_ = StepRule::stability;
     }
     solver_.set_relative_tolerance(0);
     dt_limit_ = unstable ? dt : 1.2 * dt_limit_;

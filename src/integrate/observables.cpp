@@ -71,6 +71,7 @@ Row timeseries_row(const State& s, const Evaluation& e, double dt, double h_r, d
           {"power_residual", e.power_residual},
           {"lever_arm_power", e.lever_arm_power},
           {"step_rejections", 0.0},
+          {"dt_rule", 0.0},
           {"wall_time", wall}};
 }
 
@@ -82,7 +83,8 @@ const char* timeseries_unit(const std::string& c) {
       {"overlap_mean", "h_r"}, {"overlap_max", "h_r"}, {"lever_arm_power", "F0 a_s/t0"}, {"wall_time", "s"}};
   static const char* numbers[] = {"step", "strain", "eta_r", "contacts", "z", "z_net", "sliding_capped",
                                   "rolling_capped", "ksp_iterations_E", "ksp_iterations_P", "ksp_iterations",
-                                  "ksp_residual_E", "ksp_residual_P", "power_residual", "step_rejections"};
+                                  "ksp_residual_E", "ksp_residual_P", "power_residual", "step_rejections",
+                                  "dt_rule"};
   for (const auto& [name, unit] : units)
     if (c == name) return unit;
   for (const char* name : numbers)

@@ -356,6 +356,52 @@ double dilute_eta(const Particles& p, double A) {
 }
 }  // namespace
 
+// The bound that sets dt is named (docs/numerics.md, "Time-step rule"): an isolated sphere
+// follows the flow, so only the strain increment (or dt_max) bounds its step; two equal
+// spheres pushed apart by the repulsion move at ±u, so their gap changes at 2u and the gap
+// rule, not the displacement rule, sets dt = disp_max/(2u).
+TEST(StepRule, TheBoundThatSetsDtIsNamed) {
+  Params prm = rate_params(1.0, 1.0, 0.0);
+  PetscResistanceSolver solver(PETSC_COMM_WORLD, prm.pc_lag);
+  {
+    Dynamics dyn(prm, solver);
+    State s(prm);
+    s.box.Lx = s.box.Ly = 10;
+    s.particles.resize(1);
+    s.particles.id[0] = 0;
+    s.particles.pos[0] = Vec2(3, 7);
+    s.particles.radius[0] = 1.0;
+    const StepChoice c = dyn.choose_step(s, dyn.begin_step(s));
+    EXPECT_EQ(c.rule, StepRule::strain);
+    EXPECT_DOUBLE_EQ(c.dt, prm.dstrain_max);  // γ̇ = 1
+    dyn.finish_step(s);
+    EXPECT_EQ(dyn.step_rule(), StepRule::strain);
+  }
+  prm.shear_rate = 1e-9;  // dt_max (1 t0 at this stress) is below dstrain_max/γ̇
+  Dynamics dyn(prm, solver);
+  State s(prm);
+  s.box.Lx = s.box.Ly = 20;
+  s.particles.resize(2);
+  for (int i : {0, 1}) {
+    s.particles.id[i] = i;
+    s.particles.radius[i] = 1.0;
+  }
+  s.particles.pos[0] = Vec2(5, 10);
+  s.particles.pos[1] = Vec2(7.02, 10);  // gap 0.02 along x: repulsion, no shear to speak of
+  const Evaluation& e = dyn.begin_step(s);
+  const StepChoice c = dyn.choose_step(s, e);
+  const double u = std::abs(e.V[0]);
+  ASSERT_GT(u, 0.0);
+  EXPECT_NEAR(std::abs(e.V[3]), u, 1e-9 * u);  // ±u
+  EXPECT_EQ(c.rule, StepRule::gap);
+  EXPECT_NEAR(c.dt, prm.disp_max / (2 * u), 1e-6 * c.dt);
+  s.particles.pos[1] = Vec2(15, 10);  // beyond h_cut: nothing moves, dt_max bounds the step
+  Dynamics far(prm, solver);
+  const StepChoice d = far.choose_step(s, far.begin_step(s));
+  EXPECT_EQ(d.rule, StepRule::dt_max);
+  EXPECT_DOUBLE_EQ(d.dt, largest_step(prm));
+}
+
 TEST(DiluteLimit, SingleParticleExact) {
   for (const Control control : {Control::rate, Control::stress}) {
     Params prm = control == Control::rate ? rate_params(1.0, 1.0, 0.0) : stress_params(1.0, 1.0, 0.0);
