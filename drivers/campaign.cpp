@@ -142,6 +142,8 @@ Counts print_status(const Campaign& c, const Settings& s) {
     if (st.state == RunState::failed) {
       note = "exit " + std::to_string(st.record.exit_status) + ", log " + out + ".log";
       failures.emplace_back(r.name, st.record.log_tail);
+    } else if (st.state == RunState::jammed) {
+      note = st.message;
     } else if (st.record.attempts > 1) {
       note = std::to_string(st.record.attempts) + " attempts";
     }

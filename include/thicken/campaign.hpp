@@ -89,6 +89,7 @@ struct RunStatus {
   double strain = -1;        // reached (newest readable checkpoint); < 0: unknown
   bool checkpoint = false;   // a checkpoint exists: continue with -restart
   bool run_file = false;     // <output>.h5 exists
+  std::string message;       // the run file's state_message: why it jammed or failed
   RunRecord record;
 };
 // The state of the run with output `output` and target strain `target`, from its lock, run

@@ -16,6 +16,7 @@
 #include <memory>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 namespace thicken {
 
@@ -383,18 +384,21 @@ double checkpoint_file_strain(const std::string& path) {
   return strain;
 }
 
-// The state attribute of a run file, or "" when it cannot be read (or is open elsewhere).
-std::string run_file_state(const std::string& path) {
+// The state and state_message attributes of a run file, "" where they cannot be read (or the
+// file is open elsewhere).
+std::pair<std::string, std::string> run_file_state(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) return "";
-  std::string state;
-  try {
-    state = h5::read_text_attr<CampaignError>(f, "state");
-  } catch (const CampaignError&) {
+  if (f < 0) return {};
+  std::pair<std::string, std::string> out;
+  for (auto [name, value] : {std::pair{"state", &out.first}, std::pair{"state_message", &out.second}}) {
+    try {
+      *value = h5::read_text_attr<CampaignError>(f, name);
+    } catch (const CampaignError&) {
+    }
   }
   H5Fclose(f);
-  return state;
+  return out;
 }
 
 }  // namespace
@@ -558,7 +562,8 @@ RunStatus run_status(const std::string& output, double target) {
     st.state = RunState::running;
     return st;
   }
-  const std::string file_state = st.run_file ? run_file_state(output + ".h5") : "";
+  std::string file_state;
+  if (st.run_file) std::tie(file_state, st.message) = run_file_state(output + ".h5");
   if (file_state == "jammed") st.state = RunState::jammed;
   else if (file_state == "completed" && st.strain >= target) st.state = RunState::done;
   else if (st.record.state == "failed") st.state = RunState::failed;

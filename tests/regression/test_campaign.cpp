@@ -266,6 +266,16 @@ class CampaignCli : public ::testing::Test {
 const char* kSmokeRuns[] = {"smoke/mu_r0/phi0.700_s10_seed1", "smoke/mu_r0/phi0.740_s10_seed1",
                             "smoke/textured/phi0.700_s10_seed1", "smoke/textured/phi0.740_s10_seed1"};
 
+// A run that shear-jams is finished, and `status` gives the reason its run file records.
+TEST_F(CampaignCli, AJammedRunIsListedWithItsReason) {
+  write("j.yaml", "dir: j\nsurfaces: {r0.5: {mu_r: 0.5}}\nphi: [0.82]\nstress: [100]\nN: 64\nstrain: 0.5\n");
+  ASSERT_EQ(campaign("j.yaml run -campaign_jobs 1").status, 0) << slurp(dir + "/campaign_output.txt");
+  const Result r = campaign("j.yaml status");
+  EXPECT_NE(r.output.find("r0.5/phi0.820_s100_seed1"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("jammed"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("eta_r > 1e+06"), std::string::npos) << "the reason is listed: " << r.output;
+}
+
 TEST_F(CampaignCli, RunFinishesEveryRunAndASecondRunStartsNothing) {
   write("smoke.yaml", slurp(src + "/share/campaigns/smoke.yaml"));
   Result r = campaign("smoke.yaml status");
