@@ -4,6 +4,7 @@
 #pragma once
 #include "thicken/domain.hpp"
 #include "thicken/interactions.hpp"
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -51,12 +52,39 @@ struct Evaluation {
   double interaction_power = 0;   // P_P
 };
 
+// The stability limit of dt learnt from the Heun predictor (docs/numerics.md, "Stability
+// control"). A rejected predictor at dt marks the instability; the step is redone at dt/2 and
+// the limit then grows by 20 % per accepted step up to 0.8 of the dt that failed, and creeps
+// on above it by 2 % per step, so that it follows a limit that moves up. An accepted step
+// beyond the failed dt forgets it.
+class StabilityLimit {
+ public:
+  static constexpr double kGrowth = 1.2, kBackoff = 0.8, kCreep = 1.02;
+  double cap() const { return cap_; }
+  double failed() const { return failed_; }
+  void rejected(double dt) { failed_ = dt; }
+  // After a step of dt; `redone`: after a rejection in this step.
+  void accepted(double dt, bool redone) {
+    if (redone) {
+      cap_ = dt;
+      return;
+    }
+    if (dt > failed_) failed_ = HUGE_VAL;
+    const double target = kBackoff * failed_;
+    cap_ = cap_ < target ? std::min(kGrowth * cap_, target) : kCreep * cap_;
+  }
+  void restore(double cap, double failed) { cap_ = cap, failed_ = failed; }
+
+ private:
+  double cap_ = HUGE_VAL, failed_ = HUGE_VAL;
+};
+
 // What the next steps depend on beyond the State, for checkpoints: the stability limit of
 // dt and the solutions the next solves start from (3 per local particle, in particle order;
 // empty before the first solve). `start_*` warm-start the next begin_step, `predictor_*` the next
 // predictor (V is an initial guess only under rate control).
 struct DynamicsMemory {
-  double dt_limit = HUGE_VAL;
+  double dt_limit = HUGE_VAL, dt_failed = HUGE_VAL;
   std::vector<double> start_VE, start_VP, start_V, predictor_VE, predictor_VP, predictor_V;
 };
 
@@ -114,7 +142,7 @@ class Dynamics {
   std::vector<PairIndex> pattern_;           // the pairs' (i, j), the matrix pattern
   std::vector<double> product_;              // R_FU·Ṽ for the dissipation
   std::unique_ptr<State> pred_storage_;
-  double dt_limit_ = HUGE_VAL;  // stability limit learnt from rejected predictors
+  StabilityLimit limit_;  // learnt from rejected predictors
   int rejections_ = 0;
   StepRule rule_ = StepRule::displacement;
 

@@ -218,7 +218,7 @@ double Dynamics::predictor_change(const Particles& p, const Evaluation& a,
 double Dynamics::finish_step(State& s) {
   StageScope stage(Stage::update);
   const StepChoice choice = choose_step(s, e0_);
-  double dt = std::min(choice.dt, dt_limit_);
+  double dt = std::min(choice.dt, limit_.cap());
   rule_ = dt < choice.dt ? StepRule::stability : choice.rule;
   Particles& p = s.particles;
   const int n = p.owned();  // springs of every local pair advance identically on each rank holding them
@@ -231,8 +231,7 @@ double Dynamics::finish_step(State& s) {
     for (int i = 0; i < n; ++i) s.pairs.add_displacement(i, dt * p.U[i]);
   } else {
     // Heun: predictor with the start rates, corrector with the mean of both. A predictor
-    // that reveals an unstable step halves dt and is redone; the limit then grows again
-    // by 20 % per accepted step.
+    // that reveals an unstable step halves dt and is redone (StabilityLimit).
     if (!pred_storage_) pred_storage_ = std::make_unique<State>(prm_);
     State& q = *pred_storage_;
     // The predictor's solves start from this step's start solutions (one dt away).
@@ -259,12 +258,13 @@ double Dynamics::finish_step(State& s) {
       if (change <= kTolerance || change > 0.75 * previous || rejections_ == kMaxHalvings) break;
       unstable = true;
       previous = change;
+      limit_.rejected(dt);
       dt *= 0.5;
       ++rejections_;
       rule_ = StepRule::stability;
     }
     solver_.set_relative_tolerance(0);
-    dt_limit_ = unstable ? dt : 1.2 * dt_limit_;
+    limit_.accepted(dt, unstable);
     spring_rates_per_pair(q, e1_, rt1_, rr1_);
     const auto& qp = q.pairs.pairs();
 
@@ -298,11 +298,11 @@ double Dynamics::finish_step(State& s) {
 }
 
 DynamicsMemory Dynamics::memory() const {
-  return {dt_limit_, e0_.VE, e0_.VP, e0_.V, e1_.VE, e1_.VP, e1_.V};
+  return {limit_.cap(), limit_.failed(), e0_.VE, e0_.VP, e0_.V, e1_.VE, e1_.VP, e1_.V};
 }
 
 void Dynamics::restore(const DynamicsMemory& m) {
-  dt_limit_ = m.dt_limit;
+  limit_.restore(m.dt_limit, m.dt_failed);
   e0_.VE = m.start_VE;
   e0_.VP = m.start_VP;
   e0_.V = m.start_V;

@@ -217,6 +217,7 @@ void visit(Io& io, C& c) {
 
   io.group("dynamics");
   io.number("dt_limit", c.dynamics.dt_limit);
+  io.number("dt_failed", c.dynamics.dt_failed);
   io.array("start_VE", c.dynamics.start_VE, 3);
   io.array("start_VP", c.dynamics.start_VP, 3);
   io.array("start_V", c.dynamics.start_V, 3);
@@ -405,6 +406,7 @@ Checkpoint capture_checkpoint(const Params& p, const std::string& run_id, const 
   c.strain_at_build = g.state.pairs.strain_at_build();
   c.rebuilds = g.state.pairs.rebuilds();
   c.dynamics.dt_limit = m.dt_limit;
+  c.dynamics.dt_failed = m.dt_failed;
   // Vectors that did not exist yet (before the first solve) stay empty.
   std::vector<double>* fields[] = {&c.dynamics.start_VE, &c.dynamics.start_VP, &c.dynamics.start_V,
                                    &c.dynamics.predictor_VE, &c.dynamics.predictor_VP, &c.dynamics.predictor_V};
