@@ -32,8 +32,10 @@ struct SweepRun {
 };
 
 // A label for the surface condition from the run's friction parameters, without commas:
-// "mu_s=1 mu_r=0.3", or with a texture "mu_s=1 mu_r=sin4 peak=1 rule=min" (the rule only
-// matters, and is only named, when a texture is on). Numbers in %g.
+// "mu_r=0.3" (μ_s = 1 is not named, another μ_s is: "mu_s=0.5 mu_r=0.3"), "textured" for the
+// study's texture (sin4 rolling friction, peak 1, min rule), otherwise with the texture named:
+// "mu_r=sin4 peak=1 rule=geometric" (the rule only matters, and is only named, when a texture
+// is on). Numbers in %g.
 std::string surface_label(double mu_s, const std::string& mu_s_texture, double mu_r,
                           const std::string& mu_r_texture, const std::string& friction_rule,
                           double texture_peak);

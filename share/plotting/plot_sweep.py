@@ -136,7 +136,7 @@ def stress_text(x):
 
 
 def surface_text(label):
-    """mu_s=1 mu_r=0.3 -> mathtext."""
+    """mu_r=0.3, mu_s=0.5 mu_r=0.3, textured -> mathtext."""
     parts = []
     for token in label.split():
         if "=" not in token:

@@ -196,8 +196,11 @@ std::string surface_label(double mu_s, const std::string& mu_s_texture, double m
                           double texture_peak) {
   const bool ts = !mu_s_texture.empty() && mu_s_texture != "none";
   const bool tr = !mu_r_texture.empty() && mu_r_texture != "none";
-  std::string label = "mu_s=" + (ts ? mu_s_texture : g_format(mu_s));
-  label += " mu_r=" + (tr ? mu_r_texture : g_format(mu_r));
+  // μ_s = 1 (the study's) is not named; the study's texture (sin4, peak 1, min rule) is "textured".
+  std::string label = ts ? "mu_s=" + mu_s_texture : mu_s != 1 ? "mu_s=" + g_format(mu_s) : "";
+  if (!ts && tr && mu_r_texture == "sin4" && texture_peak == 1 && friction_rule == "min")
+    return label + (label.empty() ? "" : " ") + "textured";
+  label += (label.empty() ? "mu_r=" : " mu_r=") + (tr ? mu_r_texture : g_format(mu_r));
   if (ts || tr) label += " peak=" + g_format(texture_peak) + " rule=" + friction_rule;
   return label;
 }

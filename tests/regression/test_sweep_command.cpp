@@ -142,7 +142,7 @@ TEST_F(SweepCommand, RecoversPhiMFromSyntheticRunsEndToEnd) {
   std::map<std::string, std::vector<std::string>> by;
   for (std::size_t k = 1; k < csv.size(); ++k) by[csv[k][0] + "|" + csv[k][1]] = csv[k];
   for (const auto& [stress, n] : std::vector<std::pair<std::string, int>>{{"1", 5}, {"100", 4}}) {
-    const auto it = by.find("mu_s=1 mu_r=0.3|" + stress);
+    const auto it = by.find("mu_r=0.3|" + stress);
     ASSERT_NE(it, by.end()) << stress;
     const double phi_m = std::stod(it->second[2]), err = std::stod(it->second[3]);
     const double truth = phi_m_of(std::stod(stress));
@@ -154,7 +154,7 @@ TEST_F(SweepCommand, RecoversPhiMFromSyntheticRunsEndToEnd) {
     std::printf("[measured] synthetic sweep stress %s: phi_m %.5f +- %.5f (true %.2f), %d points\n", stress.c_str(),
                 phi_m, err, truth, n);
   }
-  const auto tex = by.find("mu_s=1 mu_r=sin4 peak=1 rule=min|1");
+  const auto tex = by.find("textured|1");
   ASSERT_NE(tex, by.end());
   EXPECT_EQ(tex->second[4], "2");
   EXPECT_NE(slurp(dir + "/out/phi_m.csv").find("alpha=2"), std::string::npos);
@@ -163,7 +163,7 @@ TEST_F(SweepCommand, RecoversPhiMFromSyntheticRunsEndToEnd) {
   // φ = 0.75 flows at 1 and jams at 100 → DST; φ = 0.78 only jammed.
   std::map<std::string, std::string> cls;
   for (const auto& row : read_csv(dir + "/out/flow_class.csv"))
-    if (row.size() > 2 && row[0] == "mu_s=1 mu_r=0.3") cls[row[1]] = row[2];
+    if (row.size() > 2 && row[0] == "mu_r=0.3") cls[row[1]] = row[2];
   EXPECT_EQ(cls["0.72"], "CST");
   EXPECT_EQ(cls["0.75"], "DST");
   EXPECT_EQ(cls["0.78"], "jammed");

@@ -254,8 +254,12 @@ TEST(SeedAverage, MeanAndTheLargerOfScatterAndPropagatedError) {
 }
 
 TEST(SurfaceLabel, NamesTheFrictionWithoutCommas) {
-  EXPECT_EQ(surface_label(1, "none", 0.3, "none", "min", 1), "mu_s=1 mu_r=0.3");
-  EXPECT_EQ(surface_label(1, "none", 0, "sin4", "min", 1), "mu_s=1 mu_r=sin4 peak=1 rule=min");
+  EXPECT_EQ(surface_label(1, "none", 0.3, "none", "min", 1), "mu_r=0.3");
+  EXPECT_EQ(surface_label(1, "none", 0, "sin4", "min", 1), "textured");
+  EXPECT_EQ(surface_label(0.5, "none", 0, "sin4", "min", 1), "mu_s=0.5 textured");
+  EXPECT_EQ(surface_label(1, "none", 0, "sin4", "geometric", 1), "mu_r=sin4 peak=1 rule=geometric");
+  EXPECT_EQ(surface_label(0.5, "none", 0.3, "none", "min", 1), "mu_s=0.5 mu_r=0.3");
+  EXPECT_EQ(surface_label(1, "sin4", 0, "sin4", "min", 2), "mu_s=sin4 mu_r=sin4 peak=2 rule=min");
 }
 
 // ---------------------------------------------------------------------------------------
