@@ -173,7 +173,7 @@ void print_bench_line(const BenchResult& r, double efficiency) {
               r.N, r.ranks, 1e3 * r.per_step, 1e3 * r.cpu_per_step, r.steps_per_strain,
               r.per_step * r.steps_per_strain, r.its_per_solve, r.kb_per_particle);
   for (int k = 0; k < kStageCount; ++k) std::printf(" %s_ms=%.4f", stage_name(static_cast<Stage>(k)), 1e3 * r.stage[k]);
-  for (int k = 0; k < kStepRules; ++k) std::printf(" dt_%s=%.3f", to_string(static_cast<StepRule>(k)), r.rule_fraction[k]);
+  for (int k = 0; k < kStepRules; ++k) std::printf(" rule_%s=%.3f", to_string(static_cast<StepRule>(k)), r.rule_fraction[k]);
   std::printf(" rejections=%.3f", r.rejections_per_step);
   if (efficiency > 0) std::printf(" efficiency=%.3f", efficiency);
   std::printf("\n");

@@ -287,6 +287,7 @@ void write_h5(const std::string& path, const SweepResults& r, const Products& t,
     h5::write_attr<SweepIOError>(f, "code_version", code_version());
     h5::write_attr<SweepIOError>(f, "created_at", text::utc_now());
     h5::write_attr<SweepIOError>(f, "model", std::string("eta_r = C (1 - phi/phi_m)^(-alpha)"));
+    h5::write_attr<SweepIOError>(f, "stress_unit", std::string(kStressUnitName));
     for (const auto& [k, v] : settings) h5::write_attr<SweepIOError>(f, k.c_str(), v);
     write_strings(f, "surfaces", r.surfaces);
     write_columns(f, "points", t.h_points);
@@ -308,7 +309,8 @@ void write_json(const std::string& path, const SweepResults& r, const std::vecto
   std::ofstream out(path);
   if (!out) throw SweepIOError("cannot write '" + path + "'");
   out << "{\n  \"code_version\": " << json_str(code_version()) << ",\n  \"created_at\": "
-      << json_str(text::utc_now()) << ",\n  \"model\": \"eta_r = C (1 - phi/phi_m)^(-alpha)\",\n  \"settings\": {";
+      << json_str(text::utc_now()) << ",\n  \"model\": \"eta_r = C (1 - phi/phi_m)^(-alpha)\",\n  \"stress_unit\": "
+      << json_str(kStressUnitName) << ",\n  \"settings\": {";
   for (std::size_t k = 0; k < settings.size(); ++k)
     out << (k ? ", " : "") << json_str(settings[k].first) << ": " << json_str(settings[k].second);
   out << "},\n  \"surfaces\": [";

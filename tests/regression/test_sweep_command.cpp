@@ -171,6 +171,7 @@ TEST_F(SweepCommand, RecoversPhiMFromSyntheticRunsEndToEnd) {
   EXPECT_EQ(read_csv(dir + "/out/state_diagram.csv").size(), 1u + total);
   EXPECT_GT(read_csv(dir + "/out/matched.csv").size(), 5u);
   EXPECT_NE(slurp(dir + "/out/sweep.json").find("\"phi_used\": [0.6, 0.64, 0.68, 0.72, 0.75]"), std::string::npos);
+  EXPECT_NE(slurp(dir + "/out/sweep.json").find("\"stress_unit\": \"sigma0 = F0/(6 pi a_s)\""), std::string::npos);
 }
 
 TEST_F(SweepCommand, BadInvocationsAreNamed) {
