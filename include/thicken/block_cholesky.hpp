@@ -5,8 +5,9 @@
 // Sparse Linear Systems, SIAM 2006, §4.7, on blocks), except at the top of a large
 // dissection, whose separators are factorised as dense supernodes by LAPACK and BLAS; the
 // symbolic one (elimination tree, the pattern of every row of L) runs once per nonzero
-// pattern. Its triangular solves take several right-hand sides in one pass, each block of L loaded once for all of them (two columns cost
-// about 1.1× one), which the lockstep CG of the resistance solver uses.
+// pattern. Its triangular solves take several right-hand sides in one pass, each block of L
+// loaded once for all of them (the passes wait on memory, so a second column costs little
+// more than the first), which the lockstep CG of the resistance solver uses.
 #pragma once
 #include "thicken/dense_cholesky.hpp"
 #include "thicken/huge_pages.hpp"
@@ -32,8 +33,9 @@ class BlockCholesky {
   // interior row above them are factorised as dense panels (dense_cholesky.hpp, syrk, gemm);
   // the result is written into L's blocks, so this is invisible to the caller.
   void set_supernodes(int chain, int root) { supernode_chain_ = chain, supernodal_root_ = root; }
-  // At N = 10⁴ (top separator under 300 rows) the block elimination was faster, from 4·10⁴ on
-  // the supernodes; 32 rows and 48 were alike at 10⁵, 16 and 64 slower (docs/performance.md).
+  // Below a top separator of about 300 rows the block elimination is faster than dense panels;
+  // chains shorter or much longer than 32 rows made the factorisation slower
+  // (docs/performance.md, "Measurements behind the code").
   static constexpr int kSupernodeChain = 32, kSupernodalRoot = 300;
   bool analysed() const { return n_ >= 0; }
   void forget_pattern() { n_ = -1; }
@@ -168,8 +170,8 @@ void multiply_symmetric_blocks(int n, const PetscInt* ia, const PetscInt* ja, co
 // The same for a sequential SBAIJ matrix with 3×3 blocks (or the diagonal part of an MPISBAIJ
 // one).
 void multiply_symmetric_blocks(Mat A, const double* x, double* y, int columns = 2);
-// MatMult of such a matrix, as MATOP_MULT: in process no slower than PETSc's SBAIJ product, and
-// 18–38 % faster at N = 10³, 10⁴ and 10⁵ (docs/performance.md).
+// MatMult of such a matrix, as MATOP_MULT: no slower than PETSc's SBAIJ product at any size
+// measured, and faster at most (docs/performance.md, "Measurements behind the code").
 PetscErrorCode multiply_symmetric_blocks(Mat A, Vec x, Vec y);
 
 // Makes pc a shell whose set-up factorises its operator (sequential SBAIJ, block size 3) with f,

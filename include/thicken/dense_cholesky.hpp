@@ -4,10 +4,10 @@
 // The factorisation is LAPACK's blocked right-looking one (dpotrf's) by 64 columns: each
 // diagonal block by potrf, the block's row of U, and the trailing update by syrk. The block's
 // row is a triangular multiply with the block's inverse (trtri, trmm) instead of a triangular
-// solve. With OpenBLAS 0.3.21, whose serial trsm runs at
-// 9–20 Gflop/s where trmm runs at 41–61, this is 1.5× faster than its potrf at 1047 unknowns
-// (docs/performance.md). Only 64 × 64 diagonal blocks are inverted, so the inverse's error
-// grows with those blocks' condition, not the whole factor's.
+// solve: serial OpenBLAS (0.3.21, Debian 12) runs trsm several times slower than trmm, and its
+// potrf uses trsm, so this is faster than its potrf (docs/performance.md, "Measurements behind
+// the code"). Only 64 × 64 diagonal blocks are inverted, so the inverse's error grows with those
+// blocks' condition, not the whole factor's.
 #pragma once
 #include <cstddef>
 #include <vector>

@@ -2,8 +2,9 @@
 // blocks and row indices): from 2 MiB on, memory aligned to 2 MiB and advised for Linux's
 // transparent huge pages (madvise MADV_HUGEPAGE; granted where
 // /sys/kernel/mm/transparent_hugepage/enabled is "madvise" or "always", plain pages
-// elsewhere, and on systems without MADV_HUGEPAGE). With fewer TLB misses a sweep over the
-// 147 MB factor at N = 10⁵ was 7–8 % faster on the development VM (docs/performance.md).
+// elsewhere, and on systems without MADV_HUGEPAGE). A sweep over a factor of a hundred MB or
+// more then takes fewer TLB misses and runs faster (docs/performance.md, "Measurements behind
+// the code").
 #pragma once
 #include <cstddef>
 #include <cstdlib>

@@ -112,16 +112,14 @@ class PetscResistanceSolver : public ResistanceSolver {
   MPI_Comm comm_;
   int pc_lag_;               // 0: adaptive
   double factor_cost_;       // -pc_lag_factor_cost (when factor_cost_given_; else factor_cost() chooses)
-  // Its defaults: a factorisation against one CG iteration (triangular solves + product),
-  // measured (docs/performance.md): 9–15 for PETSc's on one rank, 6–8 for MUMPS. For the block
-  // Cholesky 9 and 14 were equal at N = 10³, and below 14 the rule stopped lagging at 10⁴ (1.4×
-  // slower); for the subdomain Cholesky on 2 ranks at 4·10⁴, 8 never lagged and 24 was no faster.
-  // With the single-precision passes an iteration costs less, so a factorisation is worth
-  // more of them: 20 was 7 % faster than 14 at N = 10⁴, as fast at 4·10⁴ and 14 % faster at
-  // 10⁵ (docs/performance.md). Those are floors for larger factors, whose price in passes
-  // grows with the work per block w: on the 2026-12-24 AMD EPYC VM the fastest price was 28–36
-  // at N = 10⁴ (w = 54), 36 at 4·10⁴ (w = 87) and 48 at 10⁵ (w = 125) on one rank, and 36,
-  // 48 and 64 on two (w = 74, 119, 175): about 0.4 w (docs/performance.md).
+  // Its defaults: a factorisation's time against one CG iteration's (a pass over the factor and
+  // a product with R). MUMPS's triangular solves are dear, so its factorisation is worth few
+  // iterations. A lower price for the block Cholesky makes the rule stop lagging at sizes where
+  // lagging still pays. With the single-precision passes an iteration costs less, so a
+  // factorisation is worth more of them. The floors hold for small factors; a larger factor's
+  // price grows with its work per block w, since a factorisation's work grows faster with N than
+  // a pass's. Floors and slopes are the fastest prices measured (docs/performance.md, "Solver
+  // configurations" and "Measurements behind the code").
   static constexpr double kFactorCost = 14, kMumpsFactorCost = 5, kSingleFactorCost = 20;
   static constexpr double kCostPerWork = 0.28, kSingleCostPerWork = 0.4;
   static constexpr long kSinglePrecisionBlocks = 70000;  // -pc_single_precision_blocks (about 5 MB of L)
@@ -170,9 +168,10 @@ class PetscResistanceSolver : public ResistanceSolver {
   std::unique_ptr<BlockCholesky> block_;  // or thicken's own (one rank)
   std::unique_ptr<SubdomainCholesky> subdomain_;  // or by subdomains (across ranks)
   // Across ranks: the subdomain Cholesky while the separator has at most max_separator_
-  // unknowns, else MUMPS; chosen at each new pattern (unset before the first). Rank 0's dense
-  // factorisation of 2500 unknowns takes about 0.12 s, a two-column solve 5 ms (LAPACK here:
-  // 1047 in 13.5 and 0.9 ms, 3000 in 193 and 8.7 ms; docs/performance.md).
+  // unknowns, else MUMPS; chosen at each new pattern (unset before the first). Rank 0 alone
+  // factorises and solves the dense separator, in time growing as the cube and the square of
+  // its size, while the other ranks wait: the limit keeps that a small part of a step
+  // (LAPACK timings in docs/performance.md).
   long max_separator_ = 2500;
   std::optional<bool> distributed_is_mumps_;
   long separator_unknowns_ = 0;

@@ -18,11 +18,11 @@ const FactorEvents& events() {
   return e;
 }
 
-// Independent rows eliminated together (eliminate_independent_rows). At N = 4·10⁴ on 2 ranks 4 and
-// 8 were alike, 16 slower (docs/performance.md).
+// Independent rows eliminated together (eliminate_independent_rows): wider groups than this
+// were not faster (docs/performance.md, "Measurements behind the code").
 constexpr int kLanes = 8;
-// A supernode's rows are reduced by the other columns one at a time: at N = 10⁵ two and eight
-// together were slower (these rows share few of those columns).
+// A supernode's rows are reduced by the other columns one at a time: these rows share few of
+// those columns, so reducing several together gains nothing.
 constexpr int kCoupled = 1;
 
 // m = L⁻¹ (row-major) of the lower triangular pivot block L = [l00; l10 l11; l20 l21 l22].
@@ -519,8 +519,8 @@ void BlockCholesky::solve_column(const T* __restrict L, double* __restrict x, bo
       xr[2 * S] -= l[6] * y0 + l[7] * y1 + l[8] * y2;
     }
   }
-  // Backward, L's blocks read in descending order: a stream the hardware prefetches (at
-  // N = 10⁵ a sweep took 18.2 ms instead of 22.0 reading each column upwards).
+  // Backward, L's blocks read in descending order: one descending stream, which the hardware
+  // prefetches, where reading each column upwards would jump back at every column.
   for (int i = m_ - 1; backward && i >= 0; --i) {
     double* xi = x + 3 * S * i;
     double s0 = xi[0], s1 = xi[S], s2 = xi[2 * S];

@@ -59,8 +59,8 @@ void DenseCholesky::solve_transposed(int n, int columns, const double* U, int ld
 
 namespace {
 
-// The dot products of the forward sweep run in K partial sums so that they vectorise (at
-// n = 1047 and M = 2, in cache, 0.38 against potrs's 0.62 ms; docs/performance.md).
+// The dot products of the forward sweep run in K partial sums so that they vectorise (faster
+// than potrs on separate columns; docs/performance.md, "Measurements behind the code").
 template <int M>
 void solve_interleaved(std::size_t n, const double* __restrict U, double* __restrict x) {
   constexpr int K = M == 4 ? 2 : 8;

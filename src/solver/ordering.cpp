@@ -33,10 +33,10 @@ std::vector<int> nested_dissection(int n, const std::vector<PairIndex>& pattern)
   idx_t options[METIS_NOPTIONS];
   METIS_SetDefaultOptions(options);
   options[METIS_OPTION_SEED] = 1;
-  // The best of 4 separators at each level: at N = 4·10⁴ 14 % fewer factor flops than METIS's
-  // default single one (2.11·10⁹ against 2.44·10⁹), for 0.38 s instead of 0.15 s per new
-  // pattern. New patterns come every ~50 steps at φ = 0.76, and over such runs the two cost
-  // the same per step at 10⁴ and 4·10⁴ (docs/performance.md, ninth session).
+  // The best of 4 separators at each level: about 14 % fewer factor flops than METIS's default
+  // single one on a dense packing, for an ordering that takes about twice as long. New patterns
+  // come every few tens of steps in dense states, where the two settings cost about the same
+  // per step (docs/performance.md, "Measurements behind the code").
   options[METIS_OPTION_NSEPS] = 4;
   std::vector<idx_t> perm(n), iperm(n);
   int status;

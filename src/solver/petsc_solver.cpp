@@ -93,9 +93,8 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
   check(KSPGetTolerances(ksp_, &rtol_, nullptr, nullptr, nullptr), "KSPGetTolerances");
   // Unless the options name a preconditioner, a factorisation package or ordering, or a matrix
   // type other than SBAIJ (which the block Cholesky reads): on one rank thicken's block
-  // Cholesky (docs/performance.md: at N = 10³ its factorisation is 2.8× and its triangular
-  // solve 1.3× faster than PETSc's on the same matrix, the step at 10⁴ 2.7×; at 4·10⁴ and 10⁵
-  // even its first, scalar version made the step 1.44× and 1.10× faster than MUMPS); across ranks
+  // Cholesky (faster than PETSc's factorisation of the same matrix and than MUMPS at every size
+  // measured, docs/performance.md, "Measurements behind the code"); across ranks
   // the subdomain Cholesky (each rank's interior by the block Cholesky, the separator dense)
   // while the separator has at most -pc_subdomain_max_separator unknowns, else MUMPS, called
   // directly to factorise in our nested-dissection order (its own, PORD or AMF without METIS,
