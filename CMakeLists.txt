@@ -77,6 +77,18 @@ if(THICKEN_HAVE_MARCH_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
 endif()
 target_link_libraries(thicken PRIVATE thicken_lib)
 
+# `cmake --install build --prefix P`: the executable in P/bin; the campaign files, example
+# inputs, plotting scripts, Python reader and SLURM job scripts in P/share/thicken; the
+# documentation in P/share/doc/thicken. An installed binary still looks for the plotting
+# scripts in the source tree unless THICKEN_PLOTTING_DIR names P/share/thicken/plotting.
+include(GNUInstallDirs)
+install(TARGETS thicken RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY share/campaigns share/examples share/plotting share/python
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/thicken USE_SOURCE_PERMISSIONS)
+install(DIRECTORY jobscripts DESTINATION ${CMAKE_INSTALL_DATADIR}/thicken USE_SOURCE_PERMISSIONS)
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES README.md CONTRIBUTING.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+
 if(THICKEN_TESTS)
   enable_testing()
   add_subdirectory(tests)
