@@ -61,6 +61,10 @@ struct BenchResult {
   long separator = 0, max_separator = 0;  // across ranks: unknowns coupled to a lower rank's, and the limit
   double rule_fraction[kStepRules] = {};  // the timed steps whose dt each rule set
   double rejections_per_step = 0;         // predictors redone with a halved dt
+  // Per rank and step: compute (every stage but Comm and IO) slowest, mean and fastest; what
+  // the busiest rank sent through the decomposition, and the collectives.
+  double compute_max = 0, compute_mean = 0, compute_min = 0;
+  double messages = 0, kbytes = 0, collectives = 0;
 };
 
 // Times b.steps steps of the state of p on the ranks of comm (after the warm-up strain).
@@ -86,6 +90,7 @@ BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bo
     dyn.begin_step(s);
   }
   reset_stage_clock();
+  domain.reset_comm_stats();
   set_stage_logging(true);
   long iterations = 0, solves = 0, iterations_E = 0, iterations_P = 0, rejections = 0;
   long rules[kStepRules] = {};
@@ -116,6 +121,15 @@ BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bo
   for (int k = 0; k < kStepRules; ++k) r.rule_fraction[k] = double(rules[k]) / b.steps;
   r.rejections_per_step = double(rejections) / b.steps;
   for (int k = 0; k < kStageCount; ++k) r.stage[k] = domain.max(stage_seconds(static_cast<Stage>(k))) / b.steps;
+  const Domain::CommStats sent = domain.comm_stats();  // before the reductions below add to it
+  double compute = 0;
+  for (Stage st : {Stage::pairs, Stage::assembly, Stage::solve, Stage::update}) compute += stage_seconds(st) / b.steps;
+  r.compute_max = domain.max(compute);
+  r.compute_min = -domain.max(-compute);
+  r.compute_mean = domain.sum(compute) / domain.ranks();
+  r.messages = domain.max(double(sent.messages)) / b.steps;
+  r.kbytes = domain.max(sent.bytes) / 1e3 / b.steps;
+  r.collectives = double(sent.collectives) / b.steps;
   struct rusage ru;
   getrusage(RUSAGE_SELF, &ru);
   r.kb_per_particle = domain.sum(double(ru.ru_maxrss)) / r.N;  // all ranks' peak memory per particle
@@ -162,6 +176,10 @@ void print_result(const Params& p, const BenchOptions& b, const BenchResult& r) 
   std::printf("  time per strain    %10.2f s\n", r.per_step * r.steps_per_strain);
   std::printf("  KSP its per solve  %10.2f (V^E %.2f, V^P %.2f)\n", r.its_per_solve, r.its_E, r.its_P);
   std::printf("  peak memory        %10.2f kB per particle (all ranks)\n", r.kb_per_particle);
+  if (r.ranks > 1)
+    std::printf("  per rank           compute %.4f / %.4f / %.4f ms per step (slowest / mean / fastest); the busiest "
+                "rank sends %.1f messages, %.1f kB per step through the decomposition; %.1f collectives per step\n",
+                1e3 * r.compute_max, 1e3 * r.compute_mean, 1e3 * r.compute_min, r.messages, r.kbytes, r.collectives);
   for (int k = 0; k < kStageCount; ++k)
     std::printf("  stage %-9s   %10.4f ms/step (%4.1f %%)\n", stage_name(static_cast<Stage>(k)),
                 1e3 * r.stage[k], 100 * r.stage[k] / r.per_step);
@@ -174,7 +192,9 @@ void print_bench_line(const BenchResult& r, double efficiency) {
               r.per_step * r.steps_per_strain, r.its_per_solve, r.kb_per_particle);
   for (int k = 0; k < kStageCount; ++k) std::printf(" %s_ms=%.4f", stage_name(static_cast<Stage>(k)), 1e3 * r.stage[k]);
   for (int k = 0; k < kStepRules; ++k) std::printf(" rule_%s=%.3f", to_string(static_cast<StepRule>(k)), r.rule_fraction[k]);
-  std::printf(" rejections=%.3f", r.rejections_per_step);
+  std::printf(" rejections=%.3f compute_max_ms=%.4f compute_mean_ms=%.4f compute_min_ms=%.4f messages=%.1f kB_sent=%.1f "
+              "collectives=%.1f", r.rejections_per_step, 1e3 * r.compute_max, 1e3 * r.compute_mean, 1e3 * r.compute_min,
+              r.messages, r.kbytes, r.collectives);
   if (efficiency > 0) std::printf(" efficiency=%.3f", efficiency);
   std::printf("\n");
 }

@@ -21,6 +21,16 @@ class Domain {
   virtual ~Domain() = default;
   virtual int ranks() const { return 1; }
 
+  // What this rank sent through the decomposition (ghost refreshes, migrations, the exchanges
+  // of a rebuild) and the collectives it took part in, since the last reset; the solver's own
+  // messages are PETSc's (-log_view) and the subdomain Cholesky's.
+  struct CommStats {
+    long messages = 0, collectives = 0;
+    double bytes = 0;
+  };
+  virtual CommStats comm_stats() const { return {}; }
+  virtual void reset_comm_stats() {}
+
   // Reductions over ranks (in place for arrays).
   virtual double sum(double x) const { return x; }
   virtual double max(double x) const { return x; }

@@ -50,6 +50,8 @@ class SpatialDomain : public Domain {
   double max(double x) const override;
   void sum(double* x, int n) const override;
   void max(double* x, int n) const override;
+  CommStats comm_stats() const override { return stats_; }
+  void reset_comm_stats() override { stats_ = {}; }
   bool any(bool x) const override;
 
   void rebuild(State& s, const std::vector<std::vector<double>*>& fields) override;
@@ -99,6 +101,7 @@ class SpatialDomain : public Domain {
   // A refresh's buffers and requests, kept so that the step's refreshes allocate nothing.
   mutable std::vector<double> refresh_out_, refresh_in_, ghost_fields_;
   mutable std::vector<MPI_Request> refresh_requests_;
+  mutable CommStats stats_;
 
   int owner_of(const Box& box, const Vec2& r) const;
   double reach(const Particles& p) const;   // 2 a_max + range: largest centre distance of a pair

@@ -104,29 +104,34 @@ SpatialDomain::SpatialDomain(MPI_Comm comm, const Params& prm)
 
 double SpatialDomain::sum(double x) const {
   StageScope stage(Stage::comm);
+  ++stats_.collectives;
   MPI_Allreduce(MPI_IN_PLACE, &x, 1, MPI_DOUBLE, MPI_SUM, comm_);
   return x;
 }
 
 double SpatialDomain::max(double x) const {
   StageScope stage(Stage::comm);
+  ++stats_.collectives;
   MPI_Allreduce(MPI_IN_PLACE, &x, 1, MPI_DOUBLE, MPI_MAX, comm_);
   return x;
 }
 
 void SpatialDomain::sum(double* x, int n) const {
   StageScope stage(Stage::comm);
+  ++stats_.collectives;
   MPI_Allreduce(MPI_IN_PLACE, x, n, MPI_DOUBLE, MPI_SUM, comm_);
 }
 
 void SpatialDomain::max(double* x, int n) const {
   StageScope stage(Stage::comm);
+  ++stats_.collectives;
   MPI_Allreduce(MPI_IN_PLACE, x, n, MPI_DOUBLE, MPI_MAX, comm_);
 }
 
 bool SpatialDomain::any(bool x) const {
   StageScope stage(Stage::comm);
   int v = x ? 1 : 0;
+  ++stats_.collectives;
   MPI_Allreduce(MPI_IN_PLACE, &v, 1, MPI_INT, MPI_MAX, comm_);
   return v != 0;
 }
@@ -197,6 +202,7 @@ void SpatialDomain::metis_cells(const Box& box, const Particles& p, double reach
   for (int i = 0; i < p.owned(); ++i) ++weight[cell_of(box, p.pos[i])];
   {
     StageScope stage(Stage::comm);
+    ++stats_.collectives;
     MPI_Allreduce(MPI_IN_PLACE, weight.data(), n, MPI_INT32_T, MPI_SUM, comm_);
   }
   for (idx_t& w : weight) w += 1;
@@ -278,6 +284,7 @@ void SpatialDomain::equal_count_cuts(const Particles& p, double Ly) {
   std::vector<int> counts(size_), offsets(size_, 0);
   {
     StageScope stage(Stage::comm);
+    ++stats_.collectives;
     MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
   }
   for (int r = 1; r < size_; ++r) offsets[r] = offsets[r - 1] + counts[r - 1];
@@ -286,6 +293,7 @@ void SpatialDomain::equal_count_cuts(const Particles& p, double Ly) {
   for (int i = 0; i < n; ++i) mine[i] = p.pos[i].y();
   {
     StageScope stage(Stage::comm);
+    ++stats_.collectives;
     MPI_Allgatherv(mine.data(), n, MPI_DOUBLE, all.data(), counts.data(), offsets.data(), MPI_DOUBLE, comm_);
   }
   std::sort(all.begin(), all.end());
@@ -300,7 +308,11 @@ void SpatialDomain::equal_count_cuts(const Particles& p, double Ly) {
 std::vector<std::vector<double>> SpatialDomain::exchange(const std::vector<std::vector<double>>& out) const {
   StageScope stage(Stage::comm);
   std::vector<int> send_counts(size_), recv_counts(size_), send_offsets(size_, 0), recv_offsets(size_, 0);
-  for (int r = 0; r < size_; ++r) send_counts[r] = static_cast<int>(out[r].size());
+  for (int r = 0; r < size_; ++r) {
+    send_counts[r] = static_cast<int>(out[r].size());
+    if (r != rank_ && send_counts[r] > 0) ++stats_.messages, stats_.bytes += sizeof(double) * send_counts[r];
+  }
+  stats_.collectives += 2;  // the counts, then the data
   MPI_Alltoall(send_counts.data(), 1, MPI_INT, recv_counts.data(), 1, MPI_INT, comm_);
   for (int r = 1; r < size_; ++r) {
     send_offsets[r] = send_offsets[r - 1] + send_counts[r - 1];
@@ -345,6 +357,7 @@ void SpatialDomain::link_ghosts(Particles& p, const std::vector<int>& ghost_owne
   long long n = owned, offset = 0;
   {
     StageScope stage(Stage::comm);
+    ++stats_.collectives;
     MPI_Exscan(&n, &offset, 1, MPI_LONG_LONG, MPI_SUM, comm_);
   }
   if (rank_ == 0) offset = 0;
@@ -379,6 +392,8 @@ void SpatialDomain::refresh(double* data, int stride) const {
     double* const start = out;
     for (int i : send_[r]) out = std::copy(data + stride * i, data + stride * (i + 1), out);
     refresh_requests_.emplace_back();
+    ++stats_.messages;
+    stats_.bytes += sizeof(double) * static_cast<double>(out - start);
     MPI_Isend(start, static_cast<int>(out - start), MPI_DOUBLE, r, kTag, comm_, &refresh_requests_.back());
   }
   MPI_Waitall(static_cast<int>(refresh_requests_.size()), refresh_requests_.data(), MPI_STATUSES_IGNORE);

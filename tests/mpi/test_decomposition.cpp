@@ -103,6 +103,34 @@ TEST_P(Decomposition, PartitioningLeavesTheSigtermHandlerAsItWas) {
   EXPECT_EQ(after.sa_flags & (SA_RESETHAND | SA_NODEFER), 0) << std::hex << after.sa_flags;
 }
 
+// The decomposition counts what it sends: one ghost refresh of a field of 3 doubles per
+// particle is one message to each rank that holds ghosts of this one's particles, of 24 bytes
+// per ghost sent; a sum is one collective. Nothing is sent on one rank.
+TEST_P(Decomposition, CountsTheMessagesAndBytesItSends) {
+  const Params prm = params();
+  SpatialDomain domain(PETSC_COMM_WORLD, prm);
+  State local(prm);
+  domain.distribute(packed(prm, 300, 0.74, 3, 0.0), local);
+  domain.rebuild(local, {});
+  domain.reset_comm_stats();
+  std::vector<double> field(3 * static_cast<std::size_t>(local.particles.size()), 1.0);
+  domain.refresh_field(field);
+  domain.sum(1.0);
+  const Domain::CommStats c = domain.comm_stats();
+  EXPECT_EQ(c.collectives, 1);
+  // Every ghost a rank holds was sent once by its owner: the sums over ranks agree.
+  const double ghosts = domain.sum(double(local.particles.ghosts)), bytes = domain.sum(c.bytes);
+  EXPECT_DOUBLE_EQ(bytes, 24.0 * ghosts);
+  if (world_size() == 1) {
+    EXPECT_EQ(c.messages, 0);
+    EXPECT_EQ(ghosts, 0);
+  } else {
+    EXPECT_GE(c.messages, 1);
+    EXPECT_LE(c.messages, world_size() - 1);
+    EXPECT_GT(ghosts, 0);
+  }
+}
+
 TEST_P(Decomposition, SpringsFollowParticlesAcrossEveryBoundary) {
   const Params prm = params();
   const State whole = packed(prm, 300, 0.74, 5, 0.21);

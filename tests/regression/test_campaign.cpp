@@ -214,7 +214,7 @@ TEST(CampaignFile, ShippedCampaignsParse) {
   EXPECT_EQ(study.refine.size_N, "1024");
   EXPECT_EQ(option(study.runs.front(), "N"), "256");
   const Campaign timestep = thicken::read_campaign(src + "/share/campaigns/timestep.yaml");
-  EXPECT_EQ(timestep.runs.size(), 40u);
+  EXPECT_EQ(timestep.runs.size(), 56u);
 }
 
 // ---- end to end -----------------------------------------------------------------------------
