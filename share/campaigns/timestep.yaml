@@ -1,6 +1,6 @@
 # Time-step and stiffness convergence at the study's top stress sigma~ = 100 (docs/numerics.md,
-# "Time-step and stiffness convergence"): two dense flowing states at phi = 0.70, mu_r = 0 and
-# mu_r = 0.5 (N = 256, mu_s = 1), each with the default step and stiffness
+# "Time-step and stiffness convergence"): a dense flowing state, phi = 0.70 and mu_r = 0 (N = 256,
+# mu_s = 1; share/campaigns/timestep_mu_r0.5.yaml has mu_r = 0.5), with the default step and stiffness
 # (disp_max 1e-3, k_n = 2e5 x max(sigma~/(6 pi), 1) = 1.061e6 at sigma~ = 100), twice and half
 # and a quarter of disp_max, and twice, half and a quarter of the stiffness; 4 seeds x strain 8
 # (steady from 1) each.
@@ -10,19 +10,12 @@
 dir: timestep
 surfaces:  # in the order they run: the quarter step, the costliest, last
   r0_base: {mu_r: 0}
-  r0.5_base: {mu_r: 0.5}
   r0_disp2x: {mu_r: 0, disp_max: 0.002}
-  r0.5_disp2x: {mu_r: 0.5, disp_max: 0.002}
   r0_disp0.5x: {mu_r: 0, disp_max: 0.0005}
-  r0.5_disp0.5x: {mu_r: 0.5, disp_max: 0.0005}
   r0_kn2x: {mu_r: 0, kn: 2122065.9}
-  r0.5_kn2x: {mu_r: 0.5, kn: 2122065.9}
   r0_kn0.5x: {mu_r: 0, kn: 530516.5}
-  r0.5_kn0.5x: {mu_r: 0.5, kn: 530516.5}
   r0_kn0.25x: {mu_r: 0, kn: 265258.2}
-  r0.5_kn0.25x: {mu_r: 0.5, kn: 265258.2}
   r0_disp0.25x: {mu_r: 0, disp_max: 0.00025}
-  r0.5_disp0.25x: {mu_r: 0.5, disp_max: 0.00025}
 phi: [0.70]
 stress: [100]
 seeds: [1, 2, 3, 4]

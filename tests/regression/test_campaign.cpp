@@ -214,7 +214,8 @@ TEST(CampaignFile, ShippedCampaignsParse) {
   EXPECT_EQ(study.refine.size_N, "1024");
   EXPECT_EQ(option(study.runs.front(), "N"), "256");
   const Campaign timestep = thicken::read_campaign(src + "/share/campaigns/timestep.yaml");
-  EXPECT_EQ(timestep.runs.size(), 56u);
+  EXPECT_EQ(timestep.runs.size(), 28u);
+  EXPECT_EQ(thicken::read_campaign(src + "/share/campaigns/timestep_mu_r0.5.yaml").runs.size(), 28u);
 }
 
 // ---- end to end -----------------------------------------------------------------------------
