@@ -356,6 +356,19 @@ double dilute_eta(const Particles& p, double A) {
 }
 }  // namespace
 
+namespace {
+// One sphere of radius a at (3, 7) in a 10 × 10 box.
+State single_particle(const Params& prm, double a) {
+  State s(prm);
+  s.box.Lx = s.box.Ly = 10;
+  s.particles.resize(1);
+  s.particles.id[0] = 0;
+  s.particles.pos[0] = Vec2(3, 7);
+  s.particles.radius[0] = a;
+  return s;
+}
+}  // namespace
+
 // The bound that sets dt is named (docs/numerics.md, "Time-step rule"): an isolated sphere
 // follows the flow, so only the strain increment (or dt_max) bounds its step; two equal
 // spheres pushed apart by the repulsion move at ±u, so their gap changes at 2u and the gap
@@ -365,12 +378,7 @@ TEST(StepRule, TheBoundThatSetsDtIsNamed) {
   PetscResistanceSolver solver(PETSC_COMM_WORLD, prm.pc_lag);
   {
     Dynamics dyn(prm, solver);
-    State s(prm);
-    s.box.Lx = s.box.Ly = 10;
-    s.particles.resize(1);
-    s.particles.id[0] = 0;
-    s.particles.pos[0] = Vec2(3, 7);
-    s.particles.radius[0] = 1.0;
+    State s = single_particle(prm, 1.0);
     const StepChoice c = dyn.choose_step(s, dyn.begin_step(s));
     EXPECT_EQ(c.rule, StepRule::strain);
     EXPECT_DOUBLE_EQ(c.dt, prm.dstrain_max);  // γ̇ = 1
@@ -407,12 +415,7 @@ TEST(DiluteLimit, SingleParticleExact) {
     Params prm = control == Control::rate ? rate_params(1.0, 1.0, 0.0) : stress_params(1.0, 1.0, 0.0);
     PetscResistanceSolver solver(PETSC_COMM_WORLD, prm.pc_lag);
     Dynamics dyn(prm, solver);
-    State s(prm);
-    s.box.Lx = s.box.Ly = 10;
-    s.particles.resize(1);
-    s.particles.id[0] = 0;
-    s.particles.pos[0] = Vec2(3, 7);
-    s.particles.radius[0] = 1.4;
+    State s = single_particle(prm, 1.4);
     for (int k = 0; k < 5; ++k) {
       const Evaluation& e = dyn.begin_step(s);
       const double eta = relative_viscosity(e.stress.total_xy(), e.rate);

@@ -85,27 +85,23 @@ def check_pdf_file(test, path, min_bytes=5_000):
     test.assertIn(b"%%EOF", data[-64:], f"{path}: truncated PDF")
 
 
-class PlotRunTest(unittest.TestCase):
+class ScratchDirTest(unittest.TestCase):
+    """Tests sharing one temporary directory (cls.tmp, made by `scratch`), removed on
+    success and kept, its path printed, when a test or a command failed."""
     tmp = None
     failed = False
 
     @classmethod
-    def setUpClass(cls):
-        cls.tmp = tempfile.mkdtemp(prefix="thicken_test_plot_")
+    def scratch(cls, prefix):
+        cls.tmp = tempfile.mkdtemp(prefix=prefix)
         cls.env = environment(cls.tmp)
-        cls.sh([THICKEN] + RUN_ARGS, "thicken run")
-        # a copy before analysis: the file without /analysis
-        shutil.copyfile(os.path.join(cls.tmp, "X.h5"), os.path.join(cls.tmp, "bare.h5"))
-        cls.sh([THICKEN, "analyze", "X.h5", "-from_strain", "0.02"], "thicken analyze")
-        # default formats, beside the run file
-        cls.plot = cls.plot_run(["X.h5"])
 
     @classmethod
     def tearDownClass(cls):
         if cls.tmp and not cls.failed:
             shutil.rmtree(cls.tmp, ignore_errors=True)
         elif cls.tmp:
-            print(f"test_plot: outputs kept in {cls.tmp}", file=sys.stderr)
+            print(f"{cls.__name__}: outputs kept in {cls.tmp}", file=sys.stderr)
 
     def run(self, result=None):  # remember a failure so the outputs are kept
         result = super().run(result)
@@ -114,14 +110,35 @@ class PlotRunTest(unittest.TestCase):
         return result
 
     @classmethod
-    def sh(cls, cmd, what, timeout=120):
-        p = subprocess.run(cmd, cwd=cls.tmp, env=cls.env, capture_output=True, text=True,
-                           timeout=timeout)
+    def path(cls, name):
+        return os.path.join(cls.tmp, name)
+
+    @classmethod
+    def run_cmd(cls, cmd, env=None, timeout=300):
+        return subprocess.run(cmd, cwd=cls.tmp, env=env or cls.env, capture_output=True,
+                              text=True, timeout=timeout)
+
+    @classmethod
+    def sh(cls, cmd, what, timeout=300):
+        """Runs cmd in cls.tmp; a non-zero exit fails the test with its output."""
+        p = cls.run_cmd(cmd, timeout=timeout)
         if p.returncode != 0:
             cls.failed = True
             raise AssertionError(f"{what} failed ({p.returncode}) in {cls.tmp}:\n"
                                  f"{p.stdout}\n{p.stderr}")
         return p
+
+
+class PlotRunTest(ScratchDirTest):
+    @classmethod
+    def setUpClass(cls):
+        cls.scratch("thicken_test_plot_")
+        cls.sh([THICKEN] + RUN_ARGS, "thicken run")
+        # a copy before analysis: the file without /analysis
+        shutil.copyfile(os.path.join(cls.tmp, "X.h5"), os.path.join(cls.tmp, "bare.h5"))
+        cls.sh([THICKEN, "analyze", "X.h5", "-from_strain", "0.02"], "thicken analyze")
+        # default formats, beside the run file
+        cls.plot = cls.plot_run(["X.h5"])
 
     @classmethod
     def plot_run(cls, args, timeout=120):

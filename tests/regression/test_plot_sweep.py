@@ -14,15 +14,12 @@ interpreter found at configure time (tests/CMakeLists.txt).
 
 import math
 import os
-import shutil
-import subprocess
 import sys
-import tempfile
 import unittest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
-from test_plot import (check_pdf_file, check_png_file, environment, run_unittests,  # noqa: E402
+from test_plot import (ScratchDirTest, check_pdf_file, check_png_file, run_unittests,  # noqa: E402
                        thicken_from_argv)
 
 import h5py  # noqa: E402
@@ -63,14 +60,10 @@ def write_run(path, phi, stress, seed, jammed=False, phi_m=None):
             t.create_dataset(k, data=v)
 
 
-class PlotSweepTest(unittest.TestCase):
-    tmp = None
-    failed = False
-
+class PlotSweepTest(ScratchDirTest):
     @classmethod
     def setUpClass(cls):
-        cls.tmp = tempfile.mkdtemp(prefix="thicken_test_plot_sweep_")
-        cls.env = environment(cls.tmp)
+        cls.scratch("thicken_test_plot_sweep_")
         runs = os.path.join(cls.tmp, "runs")
         os.makedirs(runs)
         for seed in (1, 2):
@@ -81,32 +74,6 @@ class PlotSweepTest(unittest.TestCase):
         write_run(os.path.join(runs, "jam.h5"), 0.78, 100.0, 1, jammed=True, phi_m=0.77)
         cls.sh([THICKEN, "sweep", "runs", "-sweep_output", "out", "-bootstrap", "20"], "sweep")
         cls.plot = cls.run_cmd([THICKEN, "plot", "out"])
-
-    @classmethod
-    def tearDownClass(cls):
-        if cls.tmp and not cls.failed:
-            shutil.rmtree(cls.tmp, ignore_errors=True)
-        elif cls.tmp:
-            print(f"test_plot_sweep: outputs kept in {cls.tmp}", file=sys.stderr)
-
-    def run(self, result=None):
-        result = super().run(result)
-        if result is not None and (result.failures or result.errors):
-            type(self).failed = True
-        return result
-
-    @classmethod
-    def run_cmd(cls, cmd, env=None, timeout=300):
-        return subprocess.run(cmd, cwd=cls.tmp, env=env or cls.env, capture_output=True,
-                              text=True, timeout=timeout)
-
-    @classmethod
-    def sh(cls, cmd, what):
-        p = cls.run_cmd(cmd)
-        if p.returncode != 0:
-            cls.failed = True
-            raise AssertionError(f"{what} failed ({p.returncode}) in {cls.tmp}:\n{p.stdout}\n{p.stderr}")
-        return p
 
     def test_every_sweep_figure_png_and_pdf(self):
         p = self.plot

@@ -21,16 +21,14 @@ import importlib.util
 import math
 import os
 import shutil
-import subprocess
 import sys
-import tempfile
 import unittest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SOURCE = os.path.normpath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, HERE)
 sys.path.insert(0, os.path.join(SOURCE, "share", "python"))
-from test_plot import environment, run_unittests, thicken_from_argv  # noqa: E402
+from test_plot import ScratchDirTest, run_unittests, thicken_from_argv  # noqa: E402
 
 import h5py  # noqa: E402
 import numpy as np  # noqa: E402
@@ -87,14 +85,10 @@ def plain(test, value, where):
     test.assertNotIsInstance(value, (bytes, np.generic), where)
 
 
-class ReaderTest(unittest.TestCase):
-    tmp = None
-    failed = False
-
+class ReaderTest(ScratchDirTest):
     @classmethod
     def setUpClass(cls):
-        cls.tmp = tempfile.mkdtemp(prefix="thicken_test_reader_")
-        cls.env = environment(cls.tmp)
+        cls.scratch("thicken_test_reader_")
         cls.sh([THICKEN] + RUN_ARGS, "thicken run")
         shutil.copyfile(cls.path("R.h5"), cls.path("bare.h5"))  # without /analysis
         cls.sh([THICKEN, "analyze", "R.h5", "-from_strain", "0.05"], "thicken analyze")
@@ -108,33 +102,6 @@ class ReaderTest(unittest.TestCase):
         else:
             shutil.copyfile(cls.path("R.h5"), cls.path("new.h5"))
             convert_copy(cls.path("R.h5"), cls.path("legacy.h5"), to_legacy=True)
-
-    @classmethod
-    def tearDownClass(cls):
-        if cls.tmp and not cls.failed:
-            shutil.rmtree(cls.tmp, ignore_errors=True)
-        elif cls.tmp:
-            print(f"test_reader: outputs kept in {cls.tmp}", file=sys.stderr)
-
-    def run(self, result=None):  # remember a failure so the outputs are kept
-        result = super().run(result)
-        if result is not None and (result.failures or result.errors):
-            type(self).failed = True
-        return result
-
-    @classmethod
-    def path(cls, name):
-        return os.path.join(cls.tmp, name)
-
-    @classmethod
-    def sh(cls, cmd, what, timeout=120):
-        p = subprocess.run(cmd, cwd=cls.tmp, env=cls.env, capture_output=True, text=True,
-                           timeout=timeout)
-        if p.returncode != 0:
-            cls.failed = True
-            raise AssertionError(f"{what} failed ({p.returncode}) in {cls.tmp}:\n"
-                                 f"{p.stdout}\n{p.stderr}")
-        return p
 
     # -- types ------------------------------------------------------------------------
 
