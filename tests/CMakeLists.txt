@@ -66,23 +66,19 @@ foreach(py IN LISTS _thicken_plot_candidates)
 endforeach()
 if(_thicken_plot_python)
   message(STATUS "test_plot: figures tested with ${_thicken_plot_python}")
-  add_test(NAME test_plot
-           COMMAND "${_thicken_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/regression/test_plot.py
-                   $<TARGET_FILE_DIR:thicken>)
-  set_tests_properties(test_plot PROPERTIES LABELS "regression" TIMEOUT 300
-                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;MPLBACKEND=Agg")
+  # A Python test of tests/regression/<name>.py against the built binary's directory.
+  function(thicken_python_test name)
+    add_test(NAME ${name}
+             COMMAND "${_thicken_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/regression/${name}.py
+                     $<TARGET_FILE_DIR:thicken>)
+    set_tests_properties(${name} PROPERTIES LABELS "regression" TIMEOUT 300
+                         ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;MPLBACKEND=Agg")
+  endfunction()
+  thicken_python_test(test_plot)
   # thicken sweep + thicken plot on synthetic run files (share/plotting/plot_sweep.py).
-  add_test(NAME test_plot_sweep
-           COMMAND "${_thicken_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/regression/test_plot_sweep.py
-                   $<TARGET_FILE_DIR:thicken>)
-  set_tests_properties(test_plot_sweep PROPERTIES LABELS "regression" TIMEOUT 300
-                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;MPLBACKEND=Agg")
+  thicken_python_test(test_plot_sweep)
   # The Python reader of run files (share/python/thicken_reader.py) on files of the built binary.
-  add_test(NAME test_reader
-           COMMAND "${_thicken_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/regression/test_reader.py
-                   $<TARGET_FILE_DIR:thicken>)
-  set_tests_properties(test_reader PROPERTIES LABELS "regression" TIMEOUT 300
-                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;MPLBACKEND=Agg")
+  thicken_python_test(test_reader)
   # Resubmission by jobscripts/run.slurm and sweep.slurm, with stand-in sbatch and scontrol.
   add_test(NAME test_jobscripts
            COMMAND "${_thicken_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/regression/test_jobscripts.py)
