@@ -39,7 +39,7 @@ struct Refinement {
   double seeds_within = 0.03;   // the extra seeds for φ_J − seeds_within ≤ φ ≤ φ_J
   std::vector<std::string> seeds;
   // Finite size: the `size_points` φ just below φ_J (φ_J − k·step, k = 1 ...), first seed, at
-  // N = size_N, for the σ̃ = size_stress of each surface (size_N 0: none).
+  // N = size_N, for the σ̃ = size_stress of each surface (size_N empty: none).
   std::string size_N, size_stress;
   int size_points = 3;
 };
@@ -66,10 +66,10 @@ const char* to_string(RunState s);
 
 // The runs the `refine:` rule adds, given the state of each run: for each (surface, σ̃) whose
 // grid runs (first seed) are all done, jammed or failed, the φ between φ_J − below and φ_J not
-// on the grid, then the extra seeds of every φ within seeds_within of φ_J; φ stays below the
-// largest -phi allowed. Names as the grid's (<surface>/phi<φ>_s<σ̃>_seed<seed>).
+// on the grid, then the extra seeds of every φ within seeds_within of φ_J, then the finite-size
+// runs; φ stays below the largest -phi allowed. Names as the grid's
+// (<surface>/phi<φ>_s<σ̃>_seed<seed>, with _N<N> for the finite-size runs).
 std::vector<CampaignRun> refinement_runs(const Campaign& c, const std::function<RunState(const CampaignRun&)>& state);
-
 
 // What the campaign remembers of a run: <output>.campaign, written after each attempt.
 struct RunRecord {
