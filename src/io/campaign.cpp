@@ -53,6 +53,11 @@ std::string short_number(double v) {
   return buf;
 }
 
+// A run's name below its surface: phi<φ>_s<σ̃>_seed<seed>.
+std::string grid_name(double phi, double stress, const std::string& seed) {
+  return "phi" + phi_text(phi) + "_s" + short_number(stress) + "_seed" + seed;
+}
+
 // Sets name = value, replacing an earlier value in place.
 void set_option(OptionList& list, const std::string& name, const std::string& value) {
   for (auto& [k, v] : list)
@@ -170,7 +175,7 @@ class CampaignParser {
         for (const auto& [st, st_node] : stresses)
           for (const auto& [sd, sd_node] : seed_list) {
             CampaignRun r = make_run(s, ph, st, sd);
-            r.name = s + "/phi" + phi_text(to_number(ph)) + "_s" + short_number(to_number(st)) + "_seed" + sd;
+            r.name = s + "/" + grid_name(to_number(ph), to_number(st), sd);
             add_run(std::move(r), ph_node);
           }
     if (extra)
@@ -352,7 +357,7 @@ class CampaignParser {
     r.extra = true;
     for (const auto& [k, v] : overrides) set_option(r.options, k, v);
     if (name.empty()) {
-      name = "phi" + phi_text(to_number(phi)) + "_s" + short_number(to_number(stress)) + "_seed" + seed;
+      name = grid_name(to_number(phi), to_number(stress), seed);
       for (const auto& [k, v] : overrides) name += "_" + k + v;
     }
     r.name = surface + "/" + name;
@@ -453,7 +458,7 @@ std::vector<CampaignRun> refinement_runs(const Campaign& c, const std::function<
       r.refined = true;
       set_option(r.options, "phi", r.phi);
       set_option(r.options, "seed", r.seed);
-      r.name = r.surface + "/phi" + text + "_s" + short_number(to_number(r.stress)) + "_seed" + sd;
+      r.name = r.surface + "/" + grid_name(to_number(text), to_number(r.stress), sd);
       if (!N.empty()) {
         set_option(r.options, "N", N);
         r.name += "_N" + N;
