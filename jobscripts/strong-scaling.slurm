@@ -2,7 +2,9 @@
 # Strong scaling of one state over 1, 2, 4, ..., P ranks in one job: `thicken bench
 # -bench_scaling strong` times the same packing on the first k ranks for each k and prints one
 # BENCH line per k (time per step, stage split, KSP iterations, efficiency T1 / (k Tk)).
-# This script collects them into <NAME>.tsv. Weak scaling: MODE=weak (N per rank fixed).
+# This script collects them into <NAME>.tsv (columns by the BENCH fields' names, with the memory
+# per particle, the slowest rank's compute and the busiest rank's traffic). Weak scaling: MODE=weak
+# (N per rank fixed), or jobscripts/weak-scaling.slurm.
 #
 #   sbatch --ntasks=16 --export=ALL,NAME=strong-4e4,ARGS="-N 40000 -phi 0.76 -stress_unit F0/a_s -stress 50 -mu_r 0.3" strong-scaling.slurm
 #   DRY_RUN=1 bash strong-scaling.slurm     # prints the command instead of running it
@@ -39,10 +41,13 @@ if [ -n "${DRY_RUN:-}" ]; then
 fi
 "${cmd[@]}" > "$NAME.log" 2>&1
 status=$?
-{
-  printf 'ranks\tN\tms_per_step\tcpu_ms_per_step\tsolve_ms\tassembly_ms\tcomm_ms\tksp_its\tefficiency\n'
-  grep '^BENCH' "$NAME.log" | sed 's/[A-Za-z_]*=/ /g' | awk '{printf "%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n", $3, $2, $4, $5, $12, $11, $15, $8, $16}'
-} > "$NAME.tsv"
+# The BENCH lines' fields by name (key=value), one row per rank count; efficiency is 1 on one rank.
+columns="ranks N ms_per_step cpu_ms_per_step Solve_ms Assembly_ms Comm_ms ksp_its kB_per_particle compute_max_ms messages kB_sent efficiency"
+grep '^BENCH' "$NAME.log" | awk -v columns="$columns" '
+  BEGIN { n = split(columns, c, " "); for (k = 1; k <= n; ++k) printf "%s%s", c[k], (k < n ? "\t" : "\n") }
+  { delete v; v["efficiency"] = 1
+    for (f = 2; f <= NF; ++f) { split($f, kv, "="); v[kv[1]] = kv[2] }
+    for (k = 1; k <= n; ++k) printf "%s%s", (c[k] in v ? v[c[k]] : "-"), (k < n ? "\t" : "\n") }' > "$NAME.tsv"
 echo "thicken bench ($MODE scaling, up to $RANKS ranks): status $status, table $NAME.tsv"
 cat "$NAME.tsv"
 exit $status

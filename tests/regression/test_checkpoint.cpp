@@ -412,7 +412,7 @@ TEST_F(Checkpoints, RunRefusesToOverwriteWithoutForce) {
 // passes -restart when a checkpoint exists. sbatch and thicken are stand-ins.
 TEST_F(Checkpoints, JobscriptsAreValidAndResubmitOnlyOnStatus75) {
   const std::string src = THICKEN_SOURCE_DIR;
-  for (const char* f : {"run.slurm", "sweep.slurm", "strong-scaling.slurm", "thicken-job.sh"})
+  for (const char* f : {"run.slurm", "sweep.slurm", "strong-scaling.slurm", "weak-scaling.slurm", "thicken-job.sh"})
     EXPECT_EQ(std::system(("bash -n '" + src + "/jobscripts/" + f + "'").c_str()), 0) << f;
   std::ofstream(dir + "/sbatch") << "#!/bin/bash\necho \"$* RESUBMITS=$RESUBMITS\" >> sbatch.log\n";
   // Stand-in thicken: with WAIT_FOR_USR1 set it waits for SIGUSR1, then leaves a checkpoint
@@ -648,6 +648,8 @@ TEST_F(ParallelRuns, StrongScalingJobscriptWritesItsTable) {
   std::string header, line;
   std::getline(table, header);
   EXPECT_EQ(header.rfind("ranks\tN\tms_per_step", 0), 0u) << header;
+  EXPECT_NE(header.find("\tkB_per_particle\t"), std::string::npos) << header;
+  EXPECT_EQ(header.substr(header.rfind('\t') + 1), "efficiency") << header;
   int rows = 0;
   while (std::getline(table, line)) {
     std::istringstream row(line);
@@ -657,10 +659,24 @@ TEST_F(ParallelRuns, StrongScalingJobscriptWritesItsTable) {
     EXPECT_EQ(ranks, rows == 0 ? 1 : 2) << line;
     EXPECT_EQ(N, 300) << line;
     EXPECT_GT(ms, 0) << line;
+    // The last column is the efficiency T1/(k Tk): 1 on one rank, a ratio on two.
+    const double efficiency = std::stod(line.substr(line.rfind('\t') + 1));
+    if (rows == 0) EXPECT_EQ(efficiency, 1.0) << line;
+    else EXPECT_TRUE(efficiency > 0 && efficiency < 4) << line;
     ++rows;
   }
   EXPECT_EQ(rows, 2) << slurp(dir + "/ss.tsv");
   EXPECT_NE(slurp(dir + "/ss.log").find("Summary of Stages"), std::string::npos) << "-log_view stages missing";
+  // The weak-scaling jobscript runs the same with -bench_scaling weak and 10^4 per rank.
+  const std::string dry = "cd '" + dir + "' && THICKEN='" + thicken_exe() + "' THICKEN_HOME='" + src +
+                          "' RANKS=64 LAUNCH='srun -n 64' DRY_RUN=1 bash '" + src +
+                          "/jobscripts/weak-scaling.slurm' > weak.out 2>&1";
+  ASSERT_EQ(std::system(dry.c_str()), 0) << slurp(dir + "/weak.out");
+  const std::string weak = slurp(dir + "/weak.out");
+  EXPECT_NE(weak.find("srun -n 64 "), std::string::npos) << weak;
+  EXPECT_NE(weak.find("-bench_scaling weak"), std::string::npos) << weak;
+  EXPECT_NE(weak.find("-N 10000"), std::string::npos) << weak;
+  EXPECT_NE(weak.find("weak-scaling.tsv"), std::string::npos) << weak;
 }
 
 TEST_F(ParallelRuns, TooManyRanksForTheBoxIsRefusedClearly) {
