@@ -251,6 +251,14 @@ RunFileReader::RunFileReader(const std::string& path) : path_(path) {
   file_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (file_ < 0)
     throw AnalysisIOError("cannot open '" + path + "' (is a run still writing it?)");
+  // A checkpoint is an HDF5 file too, but writing /analysis into it would break its checksum.
+  std::string format;
+  read_attribute(file_, "format", nullptr, &format);
+  if (format == "thicken checkpoint") {
+    H5Fclose(file_);
+    file_ = -1;
+    throw AnalysisIOError("'" + path + "' is a checkpoint, not a run file: give the run's <output>.h5");
+  }
 }
 
 RunFileReader::~RunFileReader() {

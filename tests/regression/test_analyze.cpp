@@ -440,4 +440,12 @@ TEST_F(Analyze, BadInvocationsAreNamed) {
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("h_r"), std::string::npos) << r.output;
   EXPECT_FALSE(exists(dir + "/nosuch.analysis.json"));
+  // A checkpoint is refused untouched: /analysis written into it would break its checksum.
+  copy("R.chk.h5", "C.chk.h5");
+  const std::string before = slurp(dir + "/C.chk.h5");
+  r = run("analyze C.chk.h5");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("is a checkpoint"), std::string::npos) << r.output;
+  EXPECT_TRUE(slurp(dir + "/C.chk.h5") == before) << "the checkpoint was modified";
+  EXPECT_FALSE(exists(dir + "/C.chk.analysis.json"));
 }
