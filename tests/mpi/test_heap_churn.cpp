@@ -1,4 +1,4 @@
-// Issue 7, item 3: no heap churn in the time step, on 1, 2 and 4 ranks. Every C++ allocation
+// No heap churn in the time step, on 1, 2 and 4 ranks. Every C++ allocation
 // of this test binary is counted (a replacement operator new). Between pair-list rebuilds the
 // evaluations, the solves, the ghost exchanges and the update reuse their storage, so the steps
 // there may allocate only where a buffer grows past its largest size so far: far fewer than one

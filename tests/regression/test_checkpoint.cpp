@@ -465,7 +465,7 @@ TEST_F(Checkpoints, JobscriptsAreValidAndResubmitOnlyOnStatus75) {
 }
 
 
-// ---- Runs decomposed over MPI ranks (issue 4/5) --------------------------------------------
+// ---- Runs decomposed over MPI ranks --------------------------------------------------------
 
 // The same short run under mpiexec -n P. N = 200 at φ = 0.72 leaves room for 4 slabs.
 const std::string kParallelArgs = "-N 200 -phi 0.72 -stress 10 -mu_r 0.3 -steady_from 0.002 -progress_every 0.5";
