@@ -163,14 +163,15 @@ void print_bench_line(const BenchResult& r, double efficiency) {
 }  // namespace
 
 int command_bench() {
+  if (help_requested() && is_root())
+    std::printf("\nbench:\n  -bench_steps <50>  [an integer, bench_steps >= 1]\n      steps timed\n"
+                "  -bench_warmup_strain <0.05>  [a real number, bench_warmup_strain >= 0]\n      strain sheared before timing\n"
+                "  -bench_scaling <none>  [strong | weak]\n      time on 1, 2, 4, ... of the ranks (weak: N per rank fixed at -N)\n");
+  if (help_requested() && !petsc_help_requested()) return 0;
   const Params p = read_params();
   const BenchOptions b = read_bench_options();
-  if (help_requested()) {
+  if (help_requested()) {  // -help_petsc: the solver prints PETSc's options
     PetscResistanceSolver solver(PETSC_COMM_WORLD, p.pc_lag);
-    if (is_root())
-      std::printf("  -bench_steps <%d>: steps timed\n  -bench_warmup_strain <%g>: strain sheared "
-                  "before timing\n  -bench_scaling <strong|weak>: time on 1, 2, 4, ... of the ranks "
-                  "(weak: N per rank fixed at -N)\n", static_cast<int>(b.steps), b.warmup_strain);
     return 0;
   }
   const int size = world_rank_count();

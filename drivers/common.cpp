@@ -45,10 +45,21 @@ std::string broadcast_text(std::string text, int from) {
   return text;
 }
 
-bool help_requested() {
-  PetscBool help = PETSC_FALSE;
-  PetscOptionsHasName(nullptr, nullptr, "-help", &help);
-  return help;
+namespace {
+bool help = false, petsc_help = false;
+}  // namespace
+
+void request_help(bool h, bool petsc) {
+  help = h;
+  petsc_help = petsc;
+}
+bool help_requested() { return help; }
+bool petsc_help_requested() { return petsc_help; }
+
+int command_version() {
+  reject_unused_options();
+  if (is_root()) std::cout << version_info();
+  return 0;
 }
 
 int command_info() {
@@ -74,6 +85,7 @@ int command_pack() {
   const Configuration c = initial_configuration(p);
   const std::string path = p.output + ".h5";
   if (is_root()) {
+    check_output_directory(p.output);
     write_packing(path, p.force, p, c.box, c.particles);
     std::cout << "packed N = " << c.particles.size() << " at phi = " << area_fraction(c.box, c.particles.radius)
               << " in " << c.box.Lx << " x " << c.box.Ly << " (min gap "

@@ -2,6 +2,7 @@
 // restart and the stop signals.
 #include "commands.hpp"
 #include "thicken/checkpoint.hpp"
+#include "thicken/invocation.hpp"
 #include "thicken/jamming.hpp"
 #include "thicken/observables.hpp"
 #include "thicken/options.hpp"
@@ -12,6 +13,7 @@
 #include "thicken/stages.hpp"
 #include <petscsys.h>
 #include <cmath>
+#include <cstdarg>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -19,6 +21,7 @@
 #include <optional>
 #include <sstream>
 #include <sys/stat.h>
+#include <unistd.h>
 
 namespace thicken {
 
@@ -75,23 +78,88 @@ std::string format_number(double v) {
   return buf;
 }
 
+// <output>.log beside the run file: what the run prints on rank 0 (a restart appends to it).
+FILE* run_log = nullptr;
+
+// Whether standard output or error already goes to `path` (thicken run -output x > x.log,
+// or a campaign's log): the log then needs no second writer.
+bool terminal_goes_to(const std::string& path) {
+  struct stat file, out;
+  if (stat(path.c_str(), &file) != 0) return false;
+  for (int fd : {STDOUT_FILENO, STDERR_FILENO})
+    if (fstat(fd, &out) == 0 && out.st_dev == file.st_dev && out.st_ino == file.st_ino) return true;
+  return false;
+}
+
+struct RunLogFile {
+  RunLogFile(const std::string& output, bool append) {
+    if (terminal_goes_to(output + ".log")) return;
+    run_log = std::fopen((output + ".log").c_str(), append ? "a" : "w");
+    if (run_log) std::fprintf(run_log, "$ %s\n", invocation_text().c_str());
+  }
+  ~RunLogFile() {
+    if (run_log) std::fclose(run_log);
+    run_log = nullptr;
+  }
+};
+
+// printf to `stream` and to the run's log.
+[[gnu::format(printf, 2, 3)]] void say(FILE* stream, const char* format, ...) {
+  va_list args, copy;
+  va_start(args, format);
+  va_copy(copy, args);
+  std::vfprintf(stream, format, args);
+  if (run_log) {
+    std::vfprintf(run_log, format, copy);
+    std::fflush(run_log);
+  }
+  va_end(copy);
+  va_end(args);
+}
+
 volatile std::sig_atomic_t stop_signal = 0;
+// What a second SIGINT needs, set before the handlers are installed: the lock to remove and
+// the checkpoint to name (plain C strings: a signal handler may use only async-signal-safe calls).
+char lock_file[4096] = "", restart_hint[4200] = "";
 
-void on_stop_signal(int sig) { stop_signal = sig; }
+void write_stderr(const char* text) {
+  std::size_t n = 0;
+  while (text[n]) ++n;
+  if (write(STDERR_FILENO, text, n) < 0) return;
+}
 
-// SIGTERM and SIGUSR1 (what SLURM sends before the time limit) ask the run to stop after the
-// current step with a checkpoint. Installed after PetscInitialize: they replace PETSc's.
-void install_stop_handlers() {
+void on_stop_signal(int sig) {
+  if (sig == SIGINT && stop_signal == SIGINT) {
+    // A second Ctrl-C: stop now. The last checkpoint (written by rename, never partial) is
+    // the restartable state; the lock goes so that the restart is not refused.
+    write_stderr("\nthicken: second SIGINT: stopped at once (exit status 130); ");
+    write_stderr(restart_hint);
+    if (*lock_file) unlink(lock_file);
+    _exit(kExitUserInterrupt);
+  }
+  stop_signal = sig;
+  if (sig == SIGINT)
+    write_stderr("\nthicken: SIGINT: finishing the step and writing a checkpoint (Ctrl-C again stops at once)\n");
+}
+
+// SIGTERM and SIGUSR1 (what SLURM sends before the time limit) and SIGINT (Ctrl-C) ask the run
+// to stop after the current step with a checkpoint. Installed after PetscInitialize: they
+// replace PETSc's.
+void install_stop_handlers(const std::string& output, const std::string& lock) {
+  std::snprintf(lock_file, sizeof lock_file, "%s", lock.c_str());
+  std::snprintf(restart_hint, sizeof restart_hint,
+                "continue from the last checkpoint, if any: thicken run -restart %s\n", checkpoint_path(output).c_str());
   struct sigaction sa = {};
   sa.sa_handler = on_stop_signal;
   sigemptyset(&sa.sa_mask);
   sa.sa_flags = SA_RESTART;
-  sigaction(SIGTERM, &sa, nullptr);
-  sigaction(SIGUSR1, &sa, nullptr);
+  for (int sig : {SIGTERM, SIGUSR1, SIGINT}) sigaction(sig, &sa, nullptr);
   // Beyond a file-size limit (ulimit -f) a write then fails with EFBIG and is reported like a
   // full disk, instead of SIGXFSZ ending the process without a word.
   std::signal(SIGXFSZ, SIG_IGN);
 }
+
+const char* signal_name(int sig) { return sig == SIGTERM ? "SIGTERM" : sig == SIGINT ? "SIGINT" : "SIGUSR1"; }
 
 std::string string_option(const char* name) {
   char buf[PETSC_MAX_PATH_LEN] = "";
@@ -100,28 +168,23 @@ std::string string_option(const char* name) {
   return set ? buf : "";
 }
 
-// The parameters of a restart: the checkpoint's, with the options given now on top. Only the
-// target strain (to extend the run), options that affect nothing but output, the
-// decomposition's (results agree across decompositions to round-off) and the overlap fault
-// bound (to continue past a fault) may change.
+// The parameters of a restart: the checkpoint's, with the options given now on top. Only those
+// the parameter table marks may_change_on_restart may differ: the target strain (to extend the
+// run), options that affect nothing but output, the decomposition's (results agree across
+// decompositions to round-off) and the overlap fault bound (to continue past a fault).
 Params restart_params(const Checkpoint& ck, const std::string& path) {
   Params p = read_params(ck.params);
-  static const char* may_change[] = {"strain", "progress_every", "snapshot_every",
-                                     "checkpoint_every_strain", "checkpoint_every_minutes", "output",
-                                     "partition", "balance_tolerance", "overlap_max"};
-  std::string bad;
+  std::string bad, may_change;
   for (const ParameterDifference& d : differing_parameters(p, ck.params)) {
-    bool ok = false;
-    for (const char* m : may_change) ok = ok || d.name == m;
-    if (ok) continue;
+    if (find_parameter(d.name)->may_change_on_restart) continue;
     bad += (d.name == "control" ? " stress/rate control (-stress, -shear_rate): " : " -" + d.name + " ") +
            d.a + " (checkpoint: " + d.b + ")";
   }
+  for (const ParamSpec& s : parameter_table())
+    if (s.stored && s.may_change_on_restart) may_change += std::string(may_change.empty() ? " -" : ", -") + s.name;
   if (!bad.empty())
     throw OptionError("option(s) contradicting the checkpoint '" + path + "':" + bad +
-                      ". A restart continues the same run: only -strain (to extend it) and the "
-                      "output options -progress_every, -snapshot_every, -checkpoint_every_*, the decomposition's "
-                      "-partition, -balance_tolerance and the fault bound -overlap_max may change");
+                      ". A restart continues the same run: only" + may_change + " may change");
   const std::string output = output_of_checkpoint(path);
   if (p.output != ck.params.output && p.output != output)
     throw OptionError("option -output " + p.output + " contradicts the checkpoint '" + path +
@@ -129,9 +192,58 @@ Params restart_params(const Checkpoint& ck, const std::string& path) {
   p.output = output;
   if (!(p.strain > ck.box.strain))
     throw OptionError("the checkpoint '" + path + "' is at strain " + format_number(ck.box.strain) +
-                      ", at or beyond -strain " + format_number(p.strain) +
-                      ": give a larger -strain to extend the run");
+                      ", at or beyond -strain " + format_number(p.strain) + ": give a larger -strain to extend the run");
   return p;
+}
+
+// Within this many -dstrain_max of -strain, the state before each step is kept: one of them is
+// the state before the last step (a step's strain is at most dstrain_max at its start rate;
+// the margin covers a rate that grows within the step).
+constexpr double kLastStepsStrain = 4;
+
+// The ETA of the progress lines, from the pace measured since the run's kWarmupSteps-th step:
+// the first steps (first factorisations, pair searches, warm-up of the adaptive lag) are not
+// representative of the rest.
+class Pace {
+ public:
+  static constexpr std::int64_t kWarmupSteps = 200;
+  void record(std::int64_t steps, double strain, double wall) {
+    if (steps == kWarmupSteps) strain_ = strain, wall_ = wall;
+  }
+  std::string eta_text(std::int64_t steps, double strain, double wall, double target) const {
+    if (steps <= kWarmupSteps || !(strain > strain_)) return "after " + std::to_string(kWarmupSteps) + " steps";
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.0f s", (wall - wall_) / (strain - strain_) * std::max(0.0, target - strain));
+    return buf;
+  }
+
+ private:
+  double strain_ = 0, wall_ = 0;
+};
+
+double strain_option() {
+  PetscReal v = 0;
+  PetscBool set = PETSC_FALSE;
+  PetscOptionsGetReal(nullptr, nullptr, "-strain", &v, &set);
+  return set ? v : 0;
+}
+
+// The checkpoint to continue from. A completed run's last checkpoint is its final state, which
+// its last step, shortened to end on -strain, reached; the previous one is the state before
+// that step. Extended to a larger -strain, the run continues from the latter, as a run
+// straight to that strain would have gone on (bit for bit).
+CheckpointRead restart_checkpoint(const std::string& path) {
+  CheckpointRead r = read_checkpoint(path);
+  const Checkpoint& last = r.checkpoint;
+  if (last.box.strain != last.params.strain || !(strain_option() > last.box.strain)) return r;
+  const std::string previous = previous_checkpoint_path(output_of_checkpoint(r.path));
+  try {
+    Checkpoint before = read_checkpoint_file(previous);
+    if (before.run_id != last.run_id || before.step + 1 != last.step) return r;
+    return {std::move(before), previous, ""};
+  } catch (const CheckpointError&) {
+    return r;  // continued from the final state: the same run to round-off, not bit for bit
+  }
 }
 
 bool file_exists(const std::string& path) {
@@ -149,7 +261,7 @@ int command_run() {
   const std::string restart = string_option("-restart");
   std::optional<CheckpointRead> resumed;
   if (!restart.empty()) {
-    resumed = read_checkpoint(restart);
+    resumed = restart_checkpoint(restart);
     if (!resumed->warning.empty() && is_root())
       std::fprintf(stderr, "thicken: warning: %s\n", resumed->warning.c_str());
   }
@@ -160,6 +272,7 @@ int command_run() {
   const std::string run_path = p.output + ".h5";
   std::unique_ptr<RunLock> lock;  // rank 0 holds it until the run returns, by success or by error
   on_root([&] {
+    check_output_directory(p.output);
     lock = std::make_unique<RunLock>(p.output);
     if (!resumed && !p.force && file_exists(run_path)) {
       // Said before any work; RunFile refuses too.
@@ -170,7 +283,9 @@ int command_run() {
                          "or another -output" + hint + ")");
     }
   });
-  install_stop_handlers();
+  std::optional<RunLogFile> log;
+  if (is_root()) log.emplace(p.output, resumed.has_value());
+  install_stop_handlers(p.output, lock ? lock->path() : "");
 
   const bool root = is_root();
   // Every rank holds the whole initial configuration (or checkpoint) and keeps its slab.
@@ -235,21 +350,23 @@ int command_run() {
     int k = root ? out->snapshots() : 0;
     MPI_Bcast(&k, 1, MPI_INT, 0, PETSC_COMM_WORLD);
     on_root([&] { out->suspend(); });
-    write_snapshot_collective(run_path, k, PETSC_COMM_WORLD, s, ev);
+    const long contacts = write_snapshot_collective(run_path, k, PETSC_COMM_WORLD, s, ev);
     on_root([&] {
       out->resume();
-      out->record_snapshot(N, s.box.strain);
+      XdmfSnapshot entry = xdmf_entry(s, contacts);
+      entry.n = N;
+      out->record_snapshot(entry);
     });
   };
   double covered = 0;
   for (int i = 0; i < s.particles.owned(); ++i) covered += kPi * s.particles.radius[i] * s.particles.radius[i];
   const double phi_now = domain.sum(covered) / s.box.area();
   if (root && resumed)
-    std::printf("thicken run: restart from %s at strain %.6g (step %lld) -> strain %g, appending to %s\n",
+    say(stdout, "thicken run: restart from %s at strain %.6g (step %lld) -> strain %g, appending to %s\n",
                 resumed->path.c_str(), s.box.strain, static_cast<long long>(s.step), p.strain,
                 run_path.c_str());
   else if (root)
-    std::printf("thicken run: N = %d, phi = %.4f, %s = %g%s, mu_s = %g%s, mu_r = %s, strain %g -> %s.h5\n",
+    say(stdout, "thicken run: N = %d, phi = %.4f, %s = %g%s, mu_s = %g%s, mu_r = %s, strain %g -> %s.h5\n",
                 N, phi_now,
                 p.control == Control::stress ? "stress" : "shear_rate",
                 p.control == Control::stress ? p.stress : p.shear_rate,
@@ -259,10 +376,10 @@ int command_run() {
                     ? ("sin4 texture, " + std::string(to_string(p.friction_rule)) + " rule").c_str()
                     : format_number(p.mu_r).c_str(),
                 p.strain, p.output.c_str());
-  if (root) std::printf("  solver: %s\n", solver.description().c_str());
+  if (root) say(stdout, "  solver: %s\n", solver.description().c_str());
   const double imbalance = domain.imbalance(s.particles);  // collective
   if (root && size > 1)
-    std::printf("  %d ranks: %s, %.0f%% above the mean particle count at most, %d ghosts on rank 0\n", size,
+    say(stdout, "  %d ranks: %s, %.0f%% above the mean particle count at most, %d ghosts on rank 0\n", size,
                 domain.uses_cells() ? "METIS partition of cells one pair reach wide" : "slabs along y",
                 100 * (imbalance - 1), s.particles.ghosts);
 
@@ -319,7 +436,7 @@ int command_run() {
   // other ranks wait in a collective, and HDF5 1.10 crashes when it closes such a file at
   // MPI_Finalize: say so, release the lock and end every rank now.
   auto output_fault = [&](const RunFileError& err) {
-    std::fprintf(stderr, "thicken: error: %s; run stopped at strain %g (step %lld), exit status %d: %s\n",
+    say(stderr, "thicken: error: %s; run stopped at strain %g (step %lld), exit status %d: %s\n",
                  err.what(), s.box.strain, static_cast<long long>(s.step), kExitOutput,
                  file_exists(checkpoint_path(p.output))
                      ? ("continue with -restart " + checkpoint_path(p.output) + " once the output can be written").c_str()
@@ -338,6 +455,16 @@ int command_run() {
       output_fault(err);
     }
   };
+  // The final state is a row of the time series too (no step starts from it: dt 0).
+  auto append_final_row = [&] {
+    Row row = timeseries_row(s, *e, 0.0, p.h_r, 0.0, domain);
+    for (auto& [k, v] : row)
+      if (std::string(k) == "dt" || std::string(k) == "wall_time" || std::string(k) == "step_rejections") v = 0;
+    if (root) out->append_row(row);
+  };
+  std::optional<Checkpoint> before_last;  // the whole state on rank 0 only (capture_checkpoint)
+  double before_last_strain = NAN;
+  Pace pace;
   auto check_finite = [&] {
     if (const std::string bad = first_message(non_finite(s, *e, p)); !bad.empty())
       throw SolveError(bad + " at step " + std::to_string(s.step));
@@ -357,7 +484,7 @@ int command_run() {
       const double rate = e->rate, eta = relative_viscosity(e->stress.total_xy(), e->rate);
       const int contacts = static_cast<int>(row_value(row, "contacts"));
       const double strain_before = s.box.strain;
-      const double dt = dyn.finish_step(s);
+      const double dt = dyn.finish_step(s, p.strain);  // the last step ends on -strain
       const double step_rate = (s.box.strain - strain_before) / dt;  // the rate strain advanced at
       ++steps;
       for (auto& [k, v] : row) {
@@ -388,12 +515,11 @@ int command_run() {
           << ") for " << p.jam_steps << " steps at strain " << s.box.strain;
         message = m.str();
       }
+      pace.record(steps, s.box.strain, wall_seconds());
       if (root && s.box.strain >= next_progress * p.strain) {
-        const double elapsed = wall_seconds() - t_start;
-        const double frac = std::min(1.0, s.box.strain / p.strain);
-        std::printf("  strain %7.4f  rate %10.4g  eta_r %10.4g  contacts %5d  %7.1f steps/s  ETA %6.0f s\n",
-                    s.box.strain, rate, eta, contacts,
-                    steps / elapsed, frac > 0 ? elapsed * (1 - frac) / frac : 0.0);
+        say(stdout, "  strain %7.4f  rate %10.4g  eta_r %10.4g  contacts %5d  %7.1f steps/s  ETA %s\n",
+                    s.box.strain, rate, eta, contacts, steps / (wall_seconds() - t_start),
+                    pace.eta_text(steps, s.box.strain, wall_seconds(), p.strain).c_str());
         std::fflush(stdout);
         next_progress += p.progress_every;
       }
@@ -402,15 +528,21 @@ int command_run() {
                                       wall_seconds() - last_checkpoint >= 60 * p.checkpoint_every_minutes};
       if (size > 1) MPI_Allreduce(MPI_IN_PLACE, stop, 2, MPI_INT, MPI_MAX, PETSC_COMM_WORLD);
       const int signal = stop[0];
-      const bool due = jammed || signal || s.box.strain >= p.strain || s.box.strain >= next_checkpoint || stop[1];
+      const bool landed = s.box.strain >= p.strain;
+      const bool due = jammed || signal || landed || s.box.strain >= next_checkpoint || stop[1];
       std::optional<Checkpoint> pending;
       if (due) pending = capture();
+      // The state before the last (shortened) step becomes the previous checkpoint, the final
+      // state the last: a larger -strain continues from the former (restart_checkpoint).
+      if (landed && before_last && before_last_strain == strain_before) commit(*before_last);
+      if (!landed && s.box.strain + kLastStepsStrain * p.dstrain_max >= p.strain)
+        before_last = pending ? *pending : capture(), before_last_strain = s.box.strain;
       if (signal) {
         state = "interrupted";
-        message = std::string(signal == SIGTERM ? "SIGTERM" : "SIGUSR1") + " at strain " +
-                  format_number(s.box.strain) + ": continue with -restart " + checkpoint_path(p.output);
+        message = std::string(signal_name(signal)) + " at strain " + format_number(s.box.strain) +
+                  ": continue with: thicken run -restart " + checkpoint_path(p.output);
         commit(*pending);
-        status = kExitInterrupted;
+        status = signal == SIGINT ? kExitUserInterrupt : kExitInterrupted;
         break;
       }
       if (jammed) {
@@ -420,7 +552,10 @@ int command_run() {
       }
       e = &dyn.begin_step(s);
       check_finite();
-      if (s.box.strain >= p.strain) finish_run_file();
+      if (landed) {
+        append_final_row();
+        finish_run_file();
+      }
       // Only a state whose next evaluation succeeded is checkpointed: a fault keeps the last
       // good checkpoint.
       if (pending) commit(*pending);
@@ -443,16 +578,19 @@ int command_run() {
 
   const double wall = wall_seconds() - t_start;
   if (root) {
-    if (state == "jammed") std::printf("JAMMED: %s\n", message.c_str());
-    if (state == "failed") std::fprintf(stderr, "thicken: run stopped: %s\n", message.c_str());
+    if (state == "jammed") say(stdout, "JAMMED: %s\n", message.c_str());
+    if (state == "failed") say(stderr, "thicken: run stopped: %s\n", message.c_str());
     if (state == "interrupted")
-      std::fprintf(stderr, "thicken: interrupted by %s (exit status %d)\n", message.c_str(), status);
-    std::printf("done: %lld steps, strain %.4f, wall %.1f s (%.3g ms/step, %.0f steps/strain)\n",
+      say(stderr, "thicken: interrupted by %s (exit status %d)\n", message.c_str(), status);
+    say(stdout, "done: %lld steps, strain %.4f, wall %.1f s (%.3g ms/step, %.0f steps/strain)\n",
                 static_cast<long long>(steps), s.box.strain, wall, 1e3 * wall / std::max<std::int64_t>(steps, 1),
                 s.box.strain > 0 ? steps / s.box.strain : 0.0);
+    if (time_steady == 0 && (state == "completed" || state == "jammed"))
+      say(stdout, "no steady state sampled: the run ended at strain %.4g, below -steady_from %g where the "
+                  "averages start (give a larger -strain, or a smaller -steady_from)\n", s.box.strain, p.steady_from);
     if (time_steady > 0 && state != "interrupted")
       // ⟨γ̇⟩ = strain/time over the window; η_r = ⟨σ_xy⟩/(η0 ℓ_z ⟨γ̇⟩) = ⟨σ̃⟩/⟨γ̇̃⟩.
-      std::printf("steady state (strain >= %g): <shear_rate> = %.5g, eta_r = %.5g\n", p.steady_from,
+      say(stdout, "steady state (strain >= %g): <shear_rate> = %.5g, eta_r = %.5g\n", p.steady_from,
                   strain_sum_rate / time_steady,
                   relative_viscosity(stress_sum / time_steady, strain_sum_rate / time_steady));
   }

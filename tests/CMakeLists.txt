@@ -83,6 +83,14 @@ if(_thicken_plot_python)
                    $<TARGET_FILE_DIR:thicken>)
   set_tests_properties(test_reader PROPERTIES LABELS "regression" TIMEOUT 300
                        ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;MPLBACKEND=Agg")
+  # What ParaView (the XDMF sidecar, read by paraview.simple) and OVITO (thicken export: extended
+  # XYZ, LAMMPS dump and bonds, parsed from their documented grammars) read; skipped (77)
+  # without ParaView's Python module.
+  add_test(NAME test_export
+           COMMAND "${_thicken_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/regression/test_export.py
+                   $<TARGET_FILE_DIR:thicken>)
+  set_tests_properties(test_export PROPERTIES LABELS "regression" TIMEOUT 300 SKIP_RETURN_CODE 77
+                       ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;MPLBACKEND=Agg")
   # Resubmission by jobscripts/run.slurm and sweep.slurm, with stand-in sbatch and scontrol.
   add_test(NAME test_jobscripts
            COMMAND "${_thicken_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/regression/test_jobscripts.py)

@@ -37,6 +37,19 @@ struct SnapshotInfo {
   double strain = 0, time = 0, shear_rate = 0, Lx = 1, Ly = 1, le_offset = 0;
 };
 
+// The particles' ids and contact counts of one snapshot, and its contacts: the ids of both
+// particles, the normal and sliding forces, and whether each slides or rolls at its Coulomb
+// cap (read from contacts/sliding, rolling; in files without them, |F_t| >= μ_s F_n and
+// |F_r| >= μ_r F_n to 1e-9).
+struct SnapshotNetwork {
+  std::vector<std::int64_t> id;
+  std::vector<double> contact_count;
+  std::vector<std::int64_t> i, j;
+  std::vector<double> fn;
+  std::vector<Vec2> ft;
+  std::vector<int> sliding, rolling;
+};
+
 // Read-only access to a run file. Errors name the file and the missing object.
 class RunFileReader {
  public:
@@ -51,6 +64,7 @@ class RunFileReader {
   TimeSeries timeseries() const;
   std::vector<SnapshotInfo> snapshots() const;  // in index order
   Snapshot snapshot(int index) const;
+  SnapshotNetwork network(int index) const;
   // The attributes of /analysis (as written by write_analysis_h5); false when there is none.
   bool analysis_attributes(RunMetadata& out) const;
 

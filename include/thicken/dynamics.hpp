@@ -70,8 +70,10 @@ class Dynamics {
   // Updates the pair list, solves at the current configuration, stores Ũ, W̃ in the
   // particles, and returns the evaluation (valid until the next call).
   const Evaluation& begin_step(State& s);
-  // Chooses dt from the begin_step solution and advances the state by one step.
-  double finish_step(State& s);
+  // Chooses dt from the begin_step solution and advances the state by one step. A step that
+  // would pass strain_target is shortened to end on it exactly (a run's last step; under
+  // Heun dt is rescaled after the predictor, so that the step's mean rate lands it).
+  double finish_step(State& s, double strain_target = HUGE_VAL);
   // Solves at a configuration (contacts formed/opened, springs capped) without stepping.
   void evaluate(State& s, bool pattern_changed, bool with_power, Evaluation& e);
 

@@ -20,7 +20,10 @@ struct InstructionSets {
 extern const InstructionSets kBuildInstructionSets;
 // Those used, separated by spaces, or "generic x86-64" when none is.
 std::string used_instruction_sets();
-// Multi-line report: version, MPI size and library, PETSc and HDF5 versions, and the
+// Version and build of thicken, MPI size and library, PETSc and HDF5 versions (`thicken
+// version`), one per line.
+std::string version_info();
+// Multi-line report: version_info(), then the
 // solver packages this PETSc build offers.
 std::string build_info();
 

@@ -1,23 +1,21 @@
 // Run parameters from the PETSc options database: YAML files (-options_file_yaml), the
-// command line, -help. Validates every value and rejects options nobody asked for.
+// command line. Every value is read as text and parsed against the parameter table
+// (parameter_table.hpp), so that a bad value is one line naming the option, the value, the
+// expected type and range, and where a YAML file gave it. Rejects options nobody asked for.
 #pragma once
+#include "thicken/parameter_table.hpp"
 #include "thicken/params.hpp"
-#include <stdexcept>
 #include <string>
 
 namespace thicken {
 
-// A bad option: the message names the option and the allowed values or range.
-struct OptionError : std::invalid_argument {
-  using std::invalid_argument::invalid_argument;
-};
-
-// Reads every option of `Params` (printing them with defaults under -help) and validates.
-// Options not given keep their value in `defaults` (a restart passes the checkpoint's).
+// Reads every option of the parameter table and validates. Options not given keep their
+// value in `defaults` (a restart passes the checkpoint's).
 Params read_params(const Params& defaults = Params());
 // Checks values and their consistency; throws OptionError.
 void validate(const Params& p);
-// Throws OptionError naming every option in the database that no part of the program read.
+// Throws OptionError naming every option in the database that no part of the program read,
+// with the nearest known option and the options file and line it came from.
 void reject_unused_options();
 
 // What an option of `thicken run` takes; `unknown`: no such option of Params.

@@ -4,6 +4,7 @@
 #include "thicken/box.hpp"
 #include "thicken/params.hpp"
 #include "thicken/particles.hpp"
+#include <string>
 #include <vector>
 
 namespace thicken {
@@ -40,6 +41,10 @@ struct Packing {
 // count whose large-area fraction n a_l² / (n a_l² + (N − n) a_s²) is closest to f (ties go
 // to the smaller count).
 int large_count(int N, double a_small, double a_large, double large_fraction, Mixture mixture);
+
+// What is wrong with a box far too large for its N particles of largest radius a_max (a typo
+// in an exponent of -phi or of a text configuration's box line), or "".
+std::string oversized_box(const Box& box, double a_max, int N);
 
 // Random overlap-free packing with φ equal to req.phi to round-off and every nearest-image
 // surface gap >= req.min_gap. Throws std::runtime_error with a clear message for an

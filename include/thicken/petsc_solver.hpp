@@ -42,6 +42,9 @@ struct SolverLag {
 
 class PetscResistanceSolver : public ResistanceSolver {
  public:
+  // Defaults of the solver's own options (the help lists them, parameter_table.cpp).
+  static constexpr long kSinglePrecisionBlocks = 70000;  // -pc_single_precision_blocks (about 5 MB of L)
+  static constexpr long kMaxSeparator = 2500;            // -pc_subdomain_max_separator
   // pc_lag: refactorise every pc_lag assemblies, or 0 for the adaptive lag, which counts a
   // factorisation as factor_cost CG iterations (-pc_lag_factor_cost; 0: the default, factor_cost()).
   PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost = 0);
@@ -124,7 +127,6 @@ class PetscResistanceSolver : public ResistanceSolver {
   // 48 and 64 on two (w = 74, 119, 175): about 0.4 w (docs/performance.md).
   static constexpr double kFactorCost = 14, kMumpsFactorCost = 5, kSingleFactorCost = 20;
   static constexpr double kCostPerWork = 0.28, kSingleCostPerWork = 0.4;
-  static constexpr long kSinglePrecisionBlocks = 70000;  // -pc_single_precision_blocks (about 5 MB of L)
   LagCounts lag_;
   long factorisations_ = 0;
   static constexpr long kProbeCycles = 8, kMaxProbeCycles = 128;
@@ -173,7 +175,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   // unknowns, else MUMPS; chosen at each new pattern (unset before the first). Rank 0's dense
   // factorisation of 2500 unknowns takes about 0.12 s, a two-column solve 5 ms (LAPACK here:
   // 1047 in 13.5 and 0.9 ms, 3000 in 193 and 8.7 ms; docs/performance.md).
-  long max_separator_ = 2500;
+  long max_separator_ = kMaxSeparator;
   std::optional<bool> distributed_is_mumps_;
   long separator_unknowns_ = 0;
   long supernode_root_rows_ = 0;

@@ -57,7 +57,7 @@ class RunFile {
   // file before, reopen it and list the snapshot after.
   void suspend();
   void resume();
-  void record_snapshot(long particles, double strain);
+  void record_snapshot(XdmfSnapshot entry);  // its index is set here
   // /state attribute: running | completed | jammed | failed, with a message.
   void set_state(const std::string& state, const std::string& message = "");
   void flush();
@@ -90,14 +90,22 @@ struct ParameterDifference {
 };
 std::vector<ParameterDifference> differing_parameters(const Params& a, const Params& b);
 
+// What the XDMF sidecar lists for a snapshot of s with `contacts` contacts in all.
+XdmfSnapshot xdmf_entry(const State& s, long contacts);
+
 // /snapshots/<k> of the run file at path, written collectively with parallel HDF5 (MPI-IO)
 // by every rank of comm: each its owned particles, at the rows of their global ids (ids must
 // be 0 … N−1), and the contacts it counts. Collective; a failed close on any rank is raised
 // on all. A failed write is raised at once on the rank that saw it, with no further
 // collective call: the caller must end the job (MPI_Abort), the other ranks being possibly
 // inside one of HDF5's collectives.
-void write_snapshot_collective(const std::string& path, int k, MPI_Comm comm, const State& s,
+// Returns the number of contacts written.
+long write_snapshot_collective(const std::string& path, int k, MPI_Comm comm, const State& s,
                                const Evaluation* e);
+
+// Throws RunFileError when the directory that -output names (x of x/run; "." for a bare
+// name) does not exist or is not a directory.
+void check_output_directory(const std::string& output);
 
 // Reads the last snapshot of a run/pack file, or the text format
 //   L_x L_y            (first non-comment line)

@@ -73,6 +73,15 @@ _INTEGER_COLUMNS = (
 # Conversion of HDF5 values to plain Python
 
 
+# The units of the numeric parameters, for files written before /parameters/units.
+DEFAULT_UNITS = {
+    "a_small": "a_s", "a_large": "a_s", "h_r": "a_s", "h_cut": "a_s", "h_min": "a_s", "lambda_D": "a_s",
+    "disp_max": "a_s", "pair_skin": "a_s", "stress": "sigma0", "shear_rate": "1/t0", "dt_max": "t0",
+    "kn": "F0/a_s^1.5", "overlap_max": "h_r", "checkpoint_every_minutes": "min",
+    "pc_lag_factor_cost": "CG iterations", "sigma0": "F0/a_s", "eta0": "F0 t0/a_s^2", "l_z": "a_s",
+}
+
+
 def _is_integer_name(name):
     return name in _INTEGER_NAMES or name.endswith(_INTEGER_SUFFIXES)
 
@@ -183,6 +192,11 @@ class Run:
       stress_unit         the unit of every stress returned, "sigma0 = F0/(6 pi a_s)"
       legacy_stress_unit  True when the file stores stresses in F0/a_s (no /parameters
                           sigma0) and the reader multiplies them by 6 pi
+      parameter_units     the unit of each numeric parameter (/parameters/units; "1":
+                          dimensionless); files before it get the units of this version
+      provenance          a list, one dict per start of the run (its creation, then each
+                          restart): command_line, host, ranks, code_build, options files
+                          and their contents (/provenance); [] for older files
       path                the file's path
     """
 
@@ -202,6 +216,10 @@ class Run:
             else:
                 self.stress_unit = str(self.parameters.get("stress_unit") or STRESS_UNIT)
             self.attrs = _attributes(self._file)
+            units = raw["units"] if raw is not None and "units" in raw else None
+            self.parameter_units = _attributes(units) if units is not None else dict(DEFAULT_UNITS)
+            prov = self._file["provenance"] if "provenance" in self._file else {}
+            self.provenance = [_attributes(prov[k]) for k in sorted(prov, key=int)]
             self._snapshot_names = self._list_snapshots()
         except Exception:
             self._file.close()

@@ -347,6 +347,13 @@ double min_surface_gap(const Box& box, const std::vector<Vec2>& pos,
   }
 }
 
+std::string oversized_box(const Box& box, double a_max, int N) {
+  // The pair search lays a grid of cells of side 2 a_max over the box (pairs.hpp).
+  const double cells = (box.Lx / (2 * a_max)) * (box.Ly / (2 * a_max)), max_cells = 1e7 + 1e3 * N;
+  if (cells <= max_cells) return "";
+  return "the pair search would need " + num(cells) + " cells of side 2 a_max, at most " + num(max_cells);
+}
+
 Packing make_packing(const PackingRequest& req) {
   validate(req);
   const int N = req.N;
@@ -379,6 +386,10 @@ Packing make_packing(const PackingRequest& req) {
          ") is too small: both sides must exceed 2 (2 a_max + " + num(req.interaction_range) +
          ") = " + num(L_need) + " for nearest images to be unique; use more particles or an "
          "aspect closer to 1");
+
+  if (const std::string big = oversized_box(out.box, a_max, N); !big.empty())
+    fail("phi = " + num(req.phi) + " with N = " + std::to_string(N) + " would need a box of " + num(out.box.Lx) +
+         " x " + num(out.box.Ly) + " a_s: " + big + "; give a larger -phi or more particles");
 
   // Discs thickened by min_gap/2 must stay below jamming.
   double thick_area = 0;

@@ -206,9 +206,12 @@ double Dynamics::predictor_change(const Particles& p, const Evaluation& a,
   return change;
 }
 
-double Dynamics::finish_step(State& s) {
+double Dynamics::finish_step(State& s, double strain_target) {
   StageScope stage(Stage::update);
   double dt = std::min(choose_dt(s, e0_), dt_limit_);
+  const double remaining = strain_target - s.box.strain;
+  bool landing = e0_.rate > 0 && dt * e0_.rate >= remaining;
+  if (landing) dt = remaining / e0_.rate;
   Particles& p = s.particles;
   const int n = p.owned();  // springs of every local pair advance identically on each rank holding them
   spring_rates_per_pair(s, e0_, rt0_, rr0_);
@@ -253,6 +256,11 @@ double Dynamics::finish_step(State& s) {
     }
     solver_.set_relative_tolerance(0);
     dt_limit_ = unstable ? dt : 1.2 * dt_limit_;
+    // The strain advances by dt × the mean rate: rescale dt to end on the target (not after a
+    // rejected predictor, whose shorter dt no longer reaches it).
+    const double mean_rate = 0.5 * (e0_.rate + e1_.rate);
+    landing = mean_rate > 0 && (dt * mean_rate >= remaining || (landing && rejections_ == 0));
+    if (landing) dt = remaining / mean_rate;
     spring_rates_per_pair(q, e1_, rt1_, rr1_);
     const auto& qp = q.pairs.pairs();
 
@@ -278,6 +286,7 @@ double Dynamics::finish_step(State& s) {
     e0_.VE.swap(e1_.VE);
     e0_.VP.swap(e1_.VP);
   }
+  if (landing) s.box.strain = strain_target;  // exactly, not to round-off
   for (int i = 0; i < n; ++i) s.box.wrap(p.pos[i]);
   domain_.refresh_ghosts(p);
   s.time += dt;

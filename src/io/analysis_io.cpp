@@ -403,6 +403,59 @@ Snapshot RunFileReader::snapshot(int index) const {
   return s;
 }
 
+namespace {
+
+// Coulomb-cap flags as stored, or from the forces where the file predates them.
+std::vector<int> cap_flags(hid_t c, const char* flag, const std::vector<Vec2>& force, const std::vector<double>& fn,
+                           const std::vector<double>& mu) {
+  std::vector<int> out(fn.size(), 0);
+  if (has_link(c, flag)) {
+    const std::vector<double> v = read_doubles(c, flag);
+    for (std::size_t k = 0; k < out.size() && k < v.size(); ++k) out[k] = v[k] != 0;
+  } else if (force.size() == fn.size() && mu.size() == fn.size()) {
+    for (std::size_t k = 0; k < out.size(); ++k) out[k] = fn[k] > 0 && force[k].norm() >= (1 - 1e-9) * mu[k] * fn[k];
+  }
+  return out;
+}
+
+std::vector<std::int64_t> read_ids(hid_t loc, const std::string& name) {
+  return h5::read_dataset<AnalysisIOError, std::int64_t>(loc, name);
+}
+
+}  // namespace
+
+SnapshotNetwork RunFileReader::network(int index) const {
+  const std::string name = "snapshots/" + std::to_string(index);
+  if (!has_link(file_, "snapshots") || !has_link(file_, name)) throw AnalysisIOError(path_ + ":/" + name + " missing");
+  const hid_t g = H5Gopen2(file_, name.c_str(), H5P_DEFAULT);
+  SnapshotNetwork n;
+  try {
+    n.id = read_ids(g, "id");
+    n.contact_count = read_optional(g, "contact_count");
+    if (has_link(g, "contacts")) {
+      const hid_t c = H5Gopen2(g, "contacts", H5P_DEFAULT);
+      try {
+        n.i = read_ids(c, "i");
+        n.j = read_ids(c, "j");
+        n.fn = read_doubles(c, "fn");
+        n.ft = read_vec2(c, "ft");
+        const std::vector<Vec2> fr = read_vec2(c, "fr");
+        n.sliding = cap_flags(c, "sliding", n.ft, n.fn, read_optional(c, "mu_s"));
+        n.rolling = cap_flags(c, "rolling", fr, n.fn, read_optional(c, "mu_r"));
+      } catch (...) {
+        H5Gclose(c);
+        throw;
+      }
+      H5Gclose(c);
+    }
+  } catch (const AnalysisIOError& e) {
+    H5Gclose(g);
+    throw AnalysisIOError(path_ + ":/" + name + ": " + e.what());
+  }
+  H5Gclose(g);
+  return n;
+}
+
 // ---- results ---------------------------------------------------------------------------
 
 std::vector<std::pair<std::string, double>> summary_numbers(const AnalysisResults& r) {

@@ -63,13 +63,20 @@ void write_attr(hid_t obj, const char* name, double v) {
   write_attr<Error>(obj, name, H5T_NATIVE_DOUBLE, &v);
 }
 
-// A fixed-length, NUL-terminated string attribute.
+template <class Error>
+void write_attr(hid_t obj, const char* name, std::int64_t v) {
+  write_attr<Error>(obj, name, H5T_NATIVE_INT64, &v);
+}
+
+// A variable-length UTF-8 string attribute: h5py reads it as str (a fixed-length one as bytes).
 template <class Error>
 void write_attr(hid_t obj, const char* name, const std::string& v) {
   const hid_t t = H5Tcopy(H5T_C_S1);
-  H5Tset_size(t, v.size() + 1);
+  H5Tset_size(t, H5T_VARIABLE);
+  H5Tset_cset(t, H5T_CSET_UTF8);
+  const char* text = v.c_str();
   try {
-    write_attr<Error>(obj, name, t, v.c_str());
+    write_attr<Error>(obj, name, t, &text);
   } catch (...) {
     H5Tclose(t);
     throw;
@@ -89,24 +96,36 @@ double read_attr(hid_t obj, const char* name) {
   return v;
 }
 
-// A fixed-length string attribute (up to its first NUL).
+// A string attribute, variable-length (this version) or fixed-length (earlier files; up to
+// its first NUL).
 template <class Error>
 std::string read_text_attr(hid_t obj, const char* name) {
   const hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
   if (a < 0) throw Error(std::string("attribute '") + name + "' missing");
   const hid_t t = H5Aget_type(a);
-  std::string v(H5Tget_size(t), '\0');
+  std::string v;
   bool ok = H5Tget_class(t) == H5T_STRING;
   if (ok) {
+    const bool variable = H5Tis_variable_str(t) > 0;
     const hid_t mt = H5Tcopy(H5T_C_S1);
-    H5Tset_size(mt, v.size());
-    ok = H5Aread(a, mt, v.data()) >= 0;
+    H5Tset_size(mt, variable ? H5T_VARIABLE : H5Tget_size(t));
+    H5Tset_cset(mt, H5Tget_cset(t));
+    if (variable) {
+      char* text = nullptr;
+      ok = H5Aread(a, mt, &text) >= 0 && text;
+      if (ok) v = text;
+      if (text) H5free_memory(text);
+    } else {
+      v.assign(H5Tget_size(t), '\0');
+      ok = H5Aread(a, mt, v.data()) >= 0;
+      v = v.substr(0, v.find('\0'));
+    }
     H5Tclose(mt);
   }
   H5Tclose(t);
   H5Aclose(a);
   if (!ok) throw Error(std::string("attribute '") + name + "' unreadable");
-  return v.substr(0, v.find('\0'));
+  return v;
 }
 
 // A 1-D dataset (cols == 1) or an N x cols dataset of v.size() / cols rows.

@@ -68,7 +68,7 @@ std::string used_instruction_sets() {
   return out.empty() ? "generic x86-64" : out;
 }
 
-std::string build_info() {
+std::string version_info() {
   std::ostringstream out;
   int size = 1;
   MPI_Comm_size(PETSC_COMM_WORLD, &size);
@@ -89,8 +89,13 @@ std::string build_info() {
 #ifdef H5_HAVE_PARALLEL
       << " (parallel)"
 #endif
-      << "\n"
-      << "Sparse direct solvers in this PETSc:";
+      << "\n";
+  return out.str();
+}
+
+std::string build_info() {
+  std::ostringstream out;
+  out << version_info() << "Sparse direct solvers in this PETSc:";
   MatInitializePackage();
   const char* packages[] = {MATSOLVERMUMPS, MATSOLVERSUPERLU_DIST, MATSOLVERCHOLMOD,
                             MATSOLVERPETSC};

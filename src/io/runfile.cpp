@@ -1,7 +1,9 @@
 #include "thicken/runfile.hpp"
 #include "thicken/info.hpp"
+#include "thicken/invocation.hpp"
 #include "thicken/observables.hpp"
 #include "thicken/packing.hpp"
+#include "thicken/parameter_table.hpp"
 #include "h5.hpp"
 #include <cmath>
 #include <ctime>
@@ -11,7 +13,6 @@
 #include <sstream>
 #include <sys/stat.h>
 #include <unistd.h>
-#include <variant>
 
 namespace thicken {
 
@@ -42,71 +43,12 @@ std::string read_text_attr(hid_t obj, const char* name) { return h5::read_text_a
 using h5::exists;
 using h5::flat;
 
-// The one list of the parameters stored as /parameters attributes (names as the options).
-using ParamRef = std::variant<double*, int*, unsigned*, std::string*, Control*, Texture*,
-                              FrictionRule*, Integrator*>;
-
-std::vector<std::pair<const char*, ParamRef>> parameter_fields(Params& p) {
-  return {{"N", &p.N}, {"phi", &p.phi}, {"a_small", &p.a_small}, {"a_large", &p.a_large},
-          {"large_fraction", &p.large_fraction}, {"aspect", &p.aspect}, {"seed", &p.seed},
-          {"stress", &p.stress}, {"shear_rate", &p.shear_rate}, {"h_r", &p.h_r}, {"h_cut", &p.h_cut},
-          {"h_min", &p.h_min}, {"lambda_D", &p.lambda_D}, {"kn", &p.kn}, {"mu_s", &p.mu_s},
-          {"mu_r", &p.mu_r}, {"texture_peak", &p.texture_peak}, {"strain", &p.strain},
-          {"disp_max", &p.disp_max}, {"dstrain_max", &p.dstrain_max}, {"dt_max", &p.dt_max},
-          {"pair_skin", &p.pair_skin}, {"jam_viscosity", &p.jam_viscosity}, {"jam_steps", &p.jam_steps},
-          {"pc_lag", &p.pc_lag}, {"pc_lag_factor_cost", &p.pc_lag_factor_cost},
-          {"predictor_rtol", &p.predictor_rtol}, {"overlap_max", &p.overlap_max},
-          {"balance_tolerance", &p.balance_tolerance}, {"partition", &p.partition}, {"snapshot_every", &p.snapshot_every},
-          {"timeseries_every", &p.timeseries_every}, {"steady_from", &p.steady_from},
-          {"progress_every", &p.progress_every},
-          {"checkpoint_every_strain", &p.checkpoint_every_strain},
-          {"checkpoint_every_minutes", &p.checkpoint_every_minutes}, {"control", &p.control},
-          {"mixture", &p.mixture}, {"mu_r_texture", &p.mu_r_texture},
-          {"mu_s_texture", &p.mu_s_texture}, {"friction_rule", &p.friction_rule},
-          {"integrator", &p.integrator}, {"init", &p.init}, {"output", &p.output}};
-}
-
-bool is_number(const ParamRef& r) {
-  return std::holds_alternative<double*>(r) || std::holds_alternative<int*>(r) ||
-         std::holds_alternative<unsigned*>(r);
-}
-
-double number_of(const ParamRef& r) {
-  if (auto d = std::get_if<double*>(&r)) return **d;
-  if (auto i = std::get_if<int*>(&r)) return **i;
-  return *std::get<unsigned*>(r);
-}
-
-std::string text_of(const ParamRef& r) {
-  struct {
-    std::string operator()(std::string* s) const { return *s; }
-    std::string operator()(Control* c) const { return *c == Control::stress ? "stress" : "rate"; }
-    std::string operator()(Texture* t) const { return to_string(*t); }
-    std::string operator()(FrictionRule* f) const { return to_string(*f); }
-    std::string operator()(Integrator* i) const { return *i == Integrator::heun ? "heun" : "euler"; }
-    std::string operator()(double* d) const {
-      char buf[32];
-      std::snprintf(buf, sizeof buf, "%.17g", *d);
-      return buf;
-    }
-    std::string operator()(int* i) const { return std::to_string(*i); }
-    std::string operator()(unsigned* u) const { return std::to_string(*u); }
-  } text;
-  return std::visit(text, r);
-}
-
-void set_from_text(const ParamRef& r, const std::string& v) {
-  if (auto s = std::get_if<std::string*>(&r)) **s = v;
-  else if (auto c = std::get_if<Control*>(&r)) **c = v == "rate" ? Control::rate : Control::stress;
-  else if (auto t = std::get_if<Texture*>(&r)) **t = parse_texture(v);
-  else if (auto f = std::get_if<FrictionRule*>(&r)) **f = parse_friction_rule(v);
-  else if (auto i = std::get_if<Integrator*>(&r)) **i = v == "euler" ? Integrator::euler : Integrator::heun;
-}
-
-void set_from_number(const ParamRef& r, double v) {
-  if (auto d = std::get_if<double*>(&r)) **d = v;
-  else if (auto i = std::get_if<int*>(&r)) **i = static_cast<int>(v);
-  else **std::get_if<unsigned*>(&r) = static_cast<unsigned>(v);
+// Whether `path` (relative, every prefix a group) exists below loc.
+bool exists_in(hid_t loc, const std::string& path) {
+  for (std::size_t k = path.find('/');; k = path.find('/', k + 1)) {
+    if (H5Lexists(loc, path.substr(0, k).c_str(), H5P_DEFAULT) <= 0) return false;
+    if (k == std::string::npos) return true;
+  }
 }
 
 // An empty, extendible /timeseries column (chunks of 1024 rows).
@@ -185,6 +127,54 @@ bool salvage(const std::string& path, const RunFileAppend& keep) {
   return ok;
 }
 
+// /parameters/units: a text attribute per numeric parameter, its unit ("1": dimensionless).
+// HDF5 attributes cannot carry attributes of their own, hence the group.
+void write_parameter_units(hid_t parameters) {
+  const bool have = H5Lexists(parameters, "units", H5P_DEFAULT) > 0;
+  const hid_t u = ensure_id(have ? H5Gopen2(parameters, "units", H5P_DEFAULT)
+                                 : H5Gcreate2(parameters, "units", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                            "create group parameters/units");
+  for (const ParamSpec& s : parameter_table())
+    if (s.stored && is_number(s)) attr(u, s.name, std::string(*s.unit ? s.unit : "1"));
+  const std::pair<const char*, const char*> constants[] = {{"sigma0", "F0/a_s"}, {"eta0", "F0 t0/a_s^2"}, {"l_z", "a_s"}};
+  for (const auto& [name, unit] : constants) attr(u, name, std::string(unit));
+  H5Gclose(u);
+}
+
+// /provenance/<k>: how the k-th start of the run was made (0: its creation, then each restart):
+// the command line, the options files with their contents, host, directory, rank count, build.
+void write_provenance(hid_t file, int ranks, const std::string& time) {
+  const hid_t top = ensure_id(H5Lexists(file, "provenance", H5P_DEFAULT) > 0
+                                  ? H5Gopen2(file, "provenance", H5P_DEFAULT)
+                                  : H5Gcreate2(file, "provenance", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                              "create group provenance");
+  H5G_info_t info{};
+  H5Gget_info(top, &info);
+  const std::string name = std::to_string(info.nlinks);
+  const hid_t g = ensure_id(H5Gcreate2(top, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group provenance/" + name);
+  char host[256] = "", dir[4096] = "";
+  gethostname(host, sizeof host - 1);
+  if (!getcwd(dir, sizeof dir)) dir[0] = '\0';
+  attr(g, "command_line", invocation_text());
+  attr(g, "time", time);
+  attr(g, "host", std::string(host));
+  attr(g, "working_directory", std::string(dir));
+  attr(g, "ranks", static_cast<std::int64_t>(ranks));
+  attr(g, "code_version", code_version());
+  attr(g, "code_build", code_build());
+  const std::vector<std::string> files = options_files();
+  for (std::size_t k = 0; k < files.size(); ++k) {
+    std::ifstream in(files[k]);
+    std::stringstream text;
+    text << in.rdbuf();
+    const std::string key = "options_file_" + std::to_string(k + 1);
+    attr(g, key.c_str(), files[k]);
+    attr(g, (key + "_contents").c_str(), text.str());
+  }
+  H5Gclose(g);
+  H5Gclose(top);
+}
+
 std::string new_run_id() {
   std::random_device rd;
   const std::uint64_t v = (static_cast<std::uint64_t>(rd()) << 32) ^ rd() ^
@@ -197,13 +187,14 @@ std::string new_run_id() {
 
 }  // namespace
 
-void write_parameter_attributes(hid_t g, const Params& prm, int ranks) {
-  Params p = prm;  // parameter_fields takes pointers; nothing is modified
-  for (const auto& [name, ref] : parameter_fields(p)) {
-    if (is_number(ref)) attr(g, name, number_of(ref));
-    else attr(g, name, text_of(ref));
+void write_parameter_attributes(hid_t g, const Params& p, int ranks) {
+  for (const ParamSpec& s : parameter_table()) {
+    if (!s.stored) continue;
+    if (is_integer(s)) attr(g, s.name, static_cast<std::int64_t>(value_number(s, p)));
+    else if (is_number(s)) attr(g, s.name, value_number(s, p));
+    else attr(g, s.name, value_text(s, p));
   }
-  attr(g, "ranks", double(ranks));
+  attr(g, "ranks", static_cast<std::int64_t>(ranks));
   attr(g, "eta0", kEta0);
   attr(g, "l_z", 1.0);
   // The unit of `stress` and of every stress in the file; files without it are in F0/a_s.
@@ -215,23 +206,25 @@ void write_parameter_attributes(hid_t g, const Params& prm, int ranks) {
 
 Params read_parameter_attributes(hid_t g) {
   Params p;
-  for (const auto& [name, ref] : parameter_fields(p)) {
-    if (is_number(ref)) set_from_number(ref, read_attr(g, name));
-    else {
-      try {
-        set_from_text(ref, read_text_attr(g, name));
-      } catch (const std::invalid_argument& e) {
-        throw RunFileError(std::string("parameter '") + name + "': " + e.what());
-      }
+  for (const ParamSpec& s : parameter_table()) {
+    if (!s.stored) continue;
+    if (is_number(s)) {
+      set_number(s, p, read_attr(g, s.name));
+      continue;
+    }
+    try {
+      set_value(s, p, read_text_attr(g, s.name));
+    } catch (const std::invalid_argument& e) {
+      throw RunFileError(std::string("parameter '") + s.name + "': " + e.what());
     }
   }
   return p;
 }
 
-std::vector<std::pair<std::string, std::string>> parameter_values(const Params& prm) {
-  Params p = prm;
+std::vector<std::pair<std::string, std::string>> parameter_values(const Params& p) {
   std::vector<std::pair<std::string, std::string>> out;
-  for (const auto& [name, ref] : parameter_fields(p)) out.emplace_back(name, text_of(ref));
+  for (const ParamSpec& s : parameter_table())
+    if (s.stored) out.emplace_back(s.name, value_text(s, p));
   return out;
 }
 
@@ -296,6 +289,9 @@ void RunFile::reopen(const std::string& path, const RunFileAppend& keep) {
   if (run_id_ != keep.run_id)
     fail("run_id " + run_id_ + " differs from the checkpoint's " + keep.run_id +
          ": the file belongs to another run (overwritten with -force?)");
+  // An analysis describes the rows it was computed on, which the continued run changes.
+  if (H5Lexists(file_, "analysis", H5P_DEFAULT) > 0 && H5Ldelete(file_, "analysis", H5P_DEFAULT) < 0)
+    fail("cannot remove /analysis, which the continued run makes stale");
   hid_t g = H5Gopen2(file_, "timeseries", H5P_DEFAULT);
   if (g < 0) fail("no /timeseries group");
   H5G_info_t info;
@@ -346,10 +342,12 @@ void RunFile::reopen(const std::string& path, const RunFileAppend& keep) {
       H5Gclose(snaps);
       fail("snapshot " + std::to_string(k) + " unreadable");
     }
-    const double strain = read_attr(g, "strain");
-    const long n = static_cast<long>(read_dataset<std::int64_t>(g, "id").size());
+    XdmfSnapshot x{k, static_cast<long>(read_dataset<std::int64_t>(g, "id").size()), read_attr(g, "strain")};
+    x.Lx = read_attr(g, "Lx"), x.Ly = read_attr(g, "Ly"), x.le_offset = read_attr(g, "le_offset");
+    x.segments = exists_in(g, "contacts/segment");
+    x.contacts = x.segments ? static_cast<long>(read_dataset<double>(g, "contacts/fn").size()) : 0;
     H5Gclose(g);
-    xdmf_.push_back({k, n, strain});
+    xdmf_.push_back(x);
   }
   H5Gclose(snaps);
   snapshots_ = keep.snapshots;
@@ -368,11 +366,13 @@ void RunFile::write_parameters(const Params& p, int ranks) {
                      : H5Gcreate2(file_, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   ensure_id(g, "open or create group parameters");
   write_parameter_attributes(g, p, ranks);
+  write_parameter_units(g);
   std::time_t now = std::time(nullptr);
   char buf[64];
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
   attr(g, reopened ? "restart_time" : "start_time", std::string(buf));
   H5Gclose(g);
+  write_provenance(file_, ranks, buf);
 }
 
 void RunFile::append_row(const std::vector<std::pair<const char*, double>>& row) {
@@ -451,7 +451,7 @@ void write_snapshot_group(hid_t file, int k, const State& s, const Evaluation* e
   const double rate = e ? e->rate : 0.0;
   attr(g, "strain", s.box.strain);
   attr(g, "time", s.time);
-  attr(g, "step", double(s.step));
+  attr(g, "step", static_cast<std::int64_t>(s.step));
   attr(g, "shear_rate", rate);
   attr(g, "Lx", s.box.Lx);
   attr(g, "Ly", s.box.Ly);
@@ -466,9 +466,9 @@ void write_snapshot_group(hid_t file, int k, const State& s, const Evaluation* e
     U[i] = p.U[i] + Box::affine_velocity(p.pos[i], rate);
     omega[i] = p.W[i] + affine_omega(rate);
   }
-  std::vector<std::int64_t> ci, cj;
+  std::vector<std::int64_t> ci, cj, sliding, rolling, segment_nodes;
   std::vector<double> delta, fn, mu_r, mu_s;
-  std::vector<Vec2> ft, fr, xt, xr;
+  std::vector<Vec2> ft, fr, xt, xr, segment;
   // Per particle, for ParaView: the net contact force (normal + sliding) and the number of
   // contacts. F on i = −|F^n| n + F^t with n from i to the nearest image of j.
   std::vector<Vec2> contact_force(n, Vec2::Zero());
@@ -491,6 +491,14 @@ void write_snapshot_group(hid_t file, int k, const State& s, const Evaluation* e
       xr.push_back(r.xi_r);
       mu_r.push_back(r.mu_r);
       mu_s.push_back(r.mu_s);
+      sliding.push_back(r.sliding_capped);
+      rolling.push_back(r.rolling_capped);
+      // The contact as a line from i to the nearest image of j (ParaView's force network).
+      segment.push_back(p.pos[q.i]);
+      segment.push_back(p.pos[q.i] + s.box.separation(p.pos[q.i], p.pos[q.j]).d);
+      const auto node = static_cast<std::int64_t>(2 * (rows.contact_first + ci.size() - 1));
+      segment_nodes.push_back(node);
+      segment_nodes.push_back(node + 1);
     }
   }
   const std::vector<hsize_t>* at = rows.particle_rows.empty() ? nullptr : &rows.particle_rows;
@@ -519,6 +527,10 @@ void write_snapshot_group(hid_t file, int k, const State& s, const Evaluation* e
   contacts("xi_r", flat(xr), 2);
   contacts("mu_r", mu_r, 1);
   contacts("mu_s", mu_s, 1);
+  contacts("sliding", sliding, 1);
+  contacts("rolling", rolling, 1);
+  contacts("segment_nodes", segment_nodes, 2);
+  write_rows(c, "segment", flat(segment), 2, 2 * rows.contacts, nullptr, 2 * rows.contact_first, rows.transfer);
   H5Gclose(c);
   H5Gclose(g);
 }
@@ -530,7 +542,7 @@ void RunFile::write_snapshot(const State& s, const Evaluation* e) {
   rows.particles = static_cast<hsize_t>(s.particles.owned());
   rows.contacts = e ? e->forces.contacts.size() : 0;
   write_snapshot_group(file_, snapshots_, s, e, rows);
-  record_snapshot(s.particles.owned(), s.box.strain);
+  record_snapshot(xdmf_entry(s, static_cast<long>(rows.contacts)));
 }
 
 void RunFile::suspend() {
@@ -547,7 +559,7 @@ void RunFile::resume() {
   H5Gclose(g);
 }
 
-void write_snapshot_collective(const std::string& path, int k, MPI_Comm comm, const State& s, const Evaluation* e) {
+long write_snapshot_collective(const std::string& path, int k, MPI_Comm comm, const State& s, const Evaluation* e) {
   const Particles& p = s.particles;
   SnapshotRows rows;
   long long mine[2] = {p.owned(), 0}, first = 0;
@@ -585,10 +597,17 @@ void write_snapshot_collective(const std::string& path, int k, MPI_Comm comm, co
   int failed = error.empty() ? 0 : 1;
   MPI_Allreduce(MPI_IN_PLACE, &failed, 1, MPI_INT, MPI_MAX, comm);
   if (failed) throw RunFileError(error.empty() ? "cannot write '" + path + "': not closed on another rank" : error);
+  return static_cast<long>(total[1]);
 }
 
-void RunFile::record_snapshot(long particles, double strain) {
-  xdmf_.push_back({snapshots_, particles, strain});
+XdmfSnapshot xdmf_entry(const State& s, long contacts) {
+  const long n = s.particles.owned();
+  return {-1, n, s.box.strain, contacts, true, s.box.Lx, s.box.Ly, s.box.offset()};
+}
+
+void RunFile::record_snapshot(XdmfSnapshot entry) {
+  entry.index = snapshots_;
+  xdmf_.push_back(entry);
   ++snapshots_;
   // The sidecar is a convenience: failing to write it must not stop a run.
   const std::string stem = path_.size() > 3 && path_.compare(path_.size() - 3, 3, ".h5") == 0
@@ -718,15 +737,10 @@ Configuration read_configuration(const std::string& path) {
   const double a_max = *std::max_element(p.radius.begin(), p.radius.end());
   if (c.box.Lx <= 2 * (2 * a_max + 0.3) || c.box.Ly <= 2 * (2 * a_max + 0.3))
     throw RunFileError(path + ": box too small for the interaction range (needs L > 4 a_max + 0.6)");
-  // The pair search lays a grid of cells of side 2 a_max over the box: a box that is huge for
-  // its particles (a typo in an exponent) would ask for more cells than memory or int hold.
-  const double cells = (c.box.Lx / (2 * a_max)) * (c.box.Ly / (2 * a_max)),
-               max_cells = 1e7 + 1e3 * p.size();
-  if (!(cells <= max_cells)) {
+  if (const std::string big = oversized_box(c.box, a_max, p.size()); !big.empty()) {
     std::ostringstream s;
     s << path << ": box " << c.box.Lx << " x " << c.box.Ly << " too large for " << p.size()
-      << " particles (area fraction " << area_fraction(c.box, p.radius) << "): the pair search would need "
-      << cells << " cells of side 2 a_max, at most " << max_cells;
+      << " particles (area fraction " << area_fraction(c.box, p.radius) << "): " << big;
     throw RunFileError(s.str());
   }
   for (const auto& [i, j] : find_pairs(c.box, p.pos, p.radius, 0.0)) {
@@ -739,6 +753,16 @@ Configuration read_configuration(const std::string& path) {
     throw RunFileError(s.str());
   }
   return c;
+}
+
+void check_output_directory(const std::string& output) {
+  const auto slash = output.find_last_of('/');
+  const std::string dir = slash == std::string::npos ? "." : slash == 0 ? "/" : output.substr(0, slash);
+  struct stat st;
+  if (stat(dir.c_str(), &st) != 0)
+    throw RunFileError("the output directory '" + dir + "' (of -output " + output + ") does not exist: create it first");
+  if (!S_ISDIR(st.st_mode))
+    throw RunFileError("'" + dir + "' (of -output " + output + ") is not a directory");
 }
 
 void write_packing(const std::string& path, bool overwrite, const Params& prm, const Box& box,

@@ -15,6 +15,75 @@ void data_item(std::ofstream& out, const std::string& file, const std::string& p
       << file << ':' << path << "</DataItem>\n";
 }
 
+struct Field {
+  const char* name;
+  const char* kind;
+  int columns;
+  const char* type;
+};
+
+void attributes(std::ofstream& out, const std::string& file, const std::string& at, long n, const char* center,
+                std::initializer_list<Field> fields) {
+  for (const Field& f : fields) {
+    out << "     <Attribute Name=\"" << f.name << "\" AttributeType=\"" << f.kind << "\" Center=\"" << center << "\">\n";
+    data_item(out, file, at + f.name, n, f.columns, f.type, 8);
+    out << "     </Attribute>\n";
+  }
+}
+
+// One value as grid-centred data (ParaView: field data of the block).
+void grid_value(std::ofstream& out, const char* name, double v) {
+  out << "     <Attribute Name=\"" << name << "\" AttributeType=\"Scalar\" Center=\"Grid\">\n"
+      << "        <DataItem Dimensions=\"1\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">" << v
+      << "</DataItem>\n     </Attribute>\n";
+}
+
+void particles_grid(std::ofstream& out, const std::string& file, const XdmfSnapshot& s) {
+  const std::string at = "/snapshots/" + std::to_string(s.index) + "/";
+  out << "    <Grid Name=\"particles\" GridType=\"Uniform\">\n"
+      << "     <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << s.n << "\" NodesPerElement=\"1\"/>\n"
+      << "     <Geometry GeometryType=\"XY\">\n";
+  data_item(out, file, at + "position", s.n, 2, "Float", 8);
+  out << "     </Geometry>\n";
+  // velocity and omega are lab-frame (docs/file-format.md); radius drives glyph scaling.
+  attributes(out, file, at, s.n, "Node",
+             {{"radius", "Scalar", 1, "Float"}, {"orientation", "Scalar", 1, "Float"}, {"velocity", "Vector", 2, "Float"},
+              {"omega", "Scalar", 1, "Float"}, {"contact_force", "Vector", 2, "Float"},
+              {"contact_count", "Scalar", 1, "Float"}, {"id", "Scalar", 1, "Int"}});
+  out << "    </Grid>\n";
+}
+
+// The force network: contact k is the line from node 2k to node 2k + 1 of contacts/segment.
+void contacts_grid(std::ofstream& out, const std::string& file, const XdmfSnapshot& s) {
+  const std::string at = "/snapshots/" + std::to_string(s.index) + "/contacts/";
+  out << "    <Grid Name=\"contacts\" GridType=\"Uniform\">\n"
+      << "     <Topology TopologyType=\"Polyline\" NumberOfElements=\"" << s.contacts << "\" NodesPerElement=\"2\">\n";
+  data_item(out, file, at + "segment_nodes", s.contacts, 2, "Int", 8);
+  out << "     </Topology>\n     <Geometry GeometryType=\"XY\">\n";
+  data_item(out, file, at + "segment", 2 * s.contacts, 2, "Float", 8);
+  out << "     </Geometry>\n";
+  attributes(out, file, at, s.contacts, "Cell",
+             {{"fn", "Scalar", 1, "Float"}, {"ft", "Vector", 2, "Float"}, {"sliding", "Scalar", 1, "Int"},
+              {"rolling", "Scalar", 1, "Int"}});
+  out << "    </Grid>\n";
+}
+
+// The periodic cell sheared by the Lees–Edwards offset: (0,0), (Lx,0), (Lx+d,Ly), (d,Ly).
+void cell_grid(std::ofstream& out, const XdmfSnapshot& s) {
+  const double d = s.le_offset;
+  out << "    <Grid Name=\"cell\" GridType=\"Uniform\">\n"
+      << "     <Topology TopologyType=\"Polyline\" NumberOfElements=\"1\" NodesPerElement=\"5\">\n"
+      << "        <DataItem Dimensions=\"1 5\" NumberType=\"Int\" Format=\"XML\">0 1 2 3 0</DataItem>\n"
+      << "     </Topology>\n     <Geometry GeometryType=\"XY\">\n"
+      << "        <DataItem Dimensions=\"4 2\" NumberType=\"Float\" Precision=\"8\" Format=\"XML\">0 0 " << s.Lx
+      << " 0 " << s.Lx + d << ' ' << s.Ly << ' ' << d << ' ' << s.Ly << "</DataItem>\n     </Geometry>\n";
+  grid_value(out, "Lx", s.Lx);
+  grid_value(out, "Ly", s.Ly);
+  grid_value(out, "le_offset", d);
+  grid_value(out, "strain", s.strain);
+  out << "    </Grid>\n";
+}
+
 }  // namespace
 
 void write_xdmf(const std::string& xdmf_path, const std::string& h5_path,
@@ -26,36 +95,13 @@ void write_xdmf(const std::string& xdmf_path, const std::string& h5_path,
     if (!out) throw std::runtime_error("cannot write '" + tmp + "'");
     out.precision(17);
     out << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
-        << "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+        << "  <Grid Name=\"run\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
     for (const XdmfSnapshot& s : snapshots) {
-      const std::string at = "/snapshots/" + std::to_string(s.index) + "/";
-      out << "   <Grid Name=\"snapshot " << s.index << "\" GridType=\"Uniform\">\n"
-          << "    <Time Value=\"" << s.strain << "\"/>\n"
-          << "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << s.n
-          << "\" NodesPerElement=\"1\"/>\n"
-          << "    <Geometry GeometryType=\"XY\">\n";
-      data_item(out, file, at + "position", s.n, 2, "Float", 8);
-      out << "    </Geometry>\n";
-      struct Field {
-        const char* name;
-        const char* kind;
-        int columns;
-        const char* type;
-      };
-      // velocity and omega are lab-frame (docs/file-format.md); radius drives glyph scaling.
-      const Field fields[] = {{"radius", "Scalar", 1, "Float"},
-                              {"orientation", "Scalar", 1, "Float"},
-                              {"velocity", "Vector", 2, "Float"},
-                              {"omega", "Scalar", 1, "Float"},
-                              {"contact_force", "Vector", 2, "Float"},
-                              {"contact_count", "Scalar", 1, "Float"},
-                              {"id", "Scalar", 1, "Int"}};
-      for (const Field& f : fields) {
-        out << "    <Attribute Name=\"" << f.name << "\" AttributeType=\"" << f.kind
-            << "\" Center=\"Node\">\n";
-        data_item(out, file, at + f.name, s.n, f.columns, f.type, 8);
-        out << "    </Attribute>\n";
-      }
+      out << "   <Grid Name=\"snapshot " << s.index << "\" GridType=\"Collection\" CollectionType=\"Spatial\">\n"
+          << "    <Time Value=\"" << s.strain << "\"/>\n";
+      particles_grid(out, file, s);
+      if (s.segments && s.contacts > 0) contacts_grid(out, file, s);
+      if (s.Lx > 0) cell_grid(out, s);
       out << "   </Grid>\n";
     }
     out << "  </Grid>\n </Domain>\n</Xdmf>\n";

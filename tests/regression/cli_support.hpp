@@ -157,11 +157,19 @@ inline std::string h5_text(hid_t loc, const std::string& obj, const std::string&
   const hid_t a = H5Aopen_by_name(loc, obj.c_str(), name.c_str(), H5P_DEFAULT, H5P_DEFAULT);
   if (a < 0) return missing;
   const hid_t t = H5Aget_type(a);
-  std::vector<char> buf(H5Tget_size(t) + 1, '\0');
-  H5Aread(a, t, buf.data());
+  std::string out;
+  if (H5Tis_variable_str(t) > 0) {  // variable-length (this version's strings)
+    char* text = nullptr;
+    if (H5Aread(a, t, &text) >= 0 && text) out = text;
+    if (text) H5free_memory(text);
+  } else {
+    std::vector<char> buf(H5Tget_size(t) + 1, '\0');
+    H5Aread(a, t, buf.data());
+    out = buf.data();
+  }
   H5Tclose(t);
   H5Aclose(a);
-  return buf.data();
+  return out;
 }
 
 // ---- Run files compared bit for bit -------------------------------------------------

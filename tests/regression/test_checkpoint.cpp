@@ -403,9 +403,12 @@ TEST_F(Checkpoints, RunRefusesToOverwriteWithoutForce) {
   EXPECT_EQ(slurp(dir + "/h.h5"), before) << "the existing run file must be untouched";
   r = run("run " + kArgs + " -strain 0.01 -checkpoint_every_strain 0 -output h -force");
   ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_FALSE(exists(dir + "/h.chk.prev.h5"));
   const Checkpoint c = thicken::read_checkpoint_file(dir + "/h.chk.h5");  // the new run's final one
-  EXPECT_LT(c.box.strain, 0.02);
+  EXPECT_EQ(c.box.strain, 0.01);
+  // The previous checkpoint is the new run's too: the state before its last step.
+  const Checkpoint last_step = thicken::read_checkpoint_file(dir + "/h.chk.prev.h5");
+  EXPECT_EQ(last_step.run_id, c.run_id);
+  EXPECT_EQ(last_step.step + 1, c.step);
 }
 
 // The jobscripts parse, and the shared logic forwards SIGUSR1, resubmits on 75 (only), and
@@ -603,7 +606,8 @@ TEST_F(ParallelRuns, RestartOnAnotherRankCountMatchesToRoundOff) {
   const RunData ref = read_run(dir + "/u.h5");
   for (int ranks : {1, 4}) {
     const std::string name = "h" + std::to_string(ranks);
-    for (const char* suffix : {".h5", ".chk.h5"})
+    // Both checkpoints: the extension continues from the state before the last step.
+    for (const char* suffix : {".h5", ".chk.h5", ".chk.prev.h5"})
       ASSERT_EQ(std::system(("cp '" + dir + "/h" + suffix + "' '" + dir + "/" + name + suffix + "'").c_str()), 0);
     const Result r = run_ranks(dir, ranks, "run -restart " + name + ".chk.h5 -strain 0.012" + tight);
     ASSERT_EQ(r.status, 0) << r.output;

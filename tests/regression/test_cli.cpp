@@ -186,14 +186,21 @@ TEST_F(Cli, PackThenRunWritesTheDocumentedLayout) {
   const std::vector<double> rate = h5_read(f, "/timeseries/shear_rate");
   const std::vector<double> eta = h5_read(f, "/timeseries/eta_r");
   const std::vector<double> radius = h5_read(f, "/snapshots/0/radius");
+  const std::vector<double> dt = h5_read(f, "/timeseries/dt");
+  double last_snapshot_strain = NAN;
+  const hid_t a = H5Aopen_by_name(f, "/snapshots/1", "strain", H5P_DEFAULT, H5P_DEFAULT);
+  if (a >= 0) H5Aread(a, H5T_NATIVE_DOUBLE, &last_snapshot_strain), H5Aclose(a);
+  EXPECT_EQ(last_snapshot_strain, 0.01) << "the final snapshot is the final state";
   H5Fclose(f);
   ASSERT_FALSE(strain.empty());
   EXPECT_EQ(radius.size(), 50u);
   EXPECT_EQ(stress.size(), strain.size());
-  // The run stops at the first step reaching the target strain; each row is the state at
-  // the start of its step, so the last recorded strain is below 0.01 and within one step.
-  EXPECT_LT(strain.back(), 0.01);
-  EXPECT_GT(strain.back(), 0.01 - 1e-3 * 1.0001);  // dstrain_max = 1e-3
+  // The last step is shortened to end on the target strain exactly, and the final state is
+  // the last row (dt 0: no step starts from it) and the last snapshot.
+  EXPECT_EQ(strain.back(), 0.01);
+  EXPECT_LT(strain[strain.size() - 2], 0.01);
+  ASSERT_EQ(dt.size(), strain.size());
+  EXPECT_EQ(dt.back(), 0.0);
   for (std::size_t k = 0; k < stress.size(); ++k) {
     // Default stress control at σ̃ = 10: the total stress equals it to solver precision.
     EXPECT_NEAR(stress[k], 10.0, 1e-8) << "row " << k;

@@ -194,7 +194,7 @@ class PlotRunTest(unittest.TestCase):
             "r.UpdatePipelineInformation()\n"
             "t = list(r.TimestepValues)\n"
             "r.UpdatePipeline(t[-1])\n"
-            "d = servermanager.Fetch(r)\n"
+            "d = servermanager.Fetch(r).GetBlock(0)\n"  # the particles (then contacts, cell)
             "pd = d.GetPointData()\n"
             "print(len(t), d.GetNumberOfPoints(), ' '.join(pd.GetArrayName(i) for i in range(pd.GetNumberOfArrays())))\n")
         probe = subprocess.run([sys.executable, "-c", "import paraview.simple"], capture_output=True, text=True)
@@ -217,15 +217,19 @@ class PlotRunTest(unittest.TestCase):
         import xml.etree.ElementTree as ET
         import h5py
         root = ET.parse(os.path.join(self.tmp, "X.xdmf")).getroot()
-        grids = root.findall("./Domain/Grid/Grid")
+        grids = root.findall("./Domain/Grid/Grid")  # one spatial collection per snapshot
         with h5py.File(os.path.join(self.tmp, "X.h5"), "r") as f:
             self.assertEqual(len(grids), len(f["snapshots"]))
             for g in grids:
                 index = g.get("Name").split()[-1]
                 self.assertAlmostEqual(float(g.find("Time").get("Value")),
                                        f["snapshots"][index].attrs["strain"], places=12)
-                items = g.findall(".//DataItem")
-                self.assertEqual(len(items), 8)  # position + 7 point fields
+                contacts = len(f["snapshots"][index]["contacts/fn"])
+                self.assertEqual([b.get("Name") for b in g.findall("Grid")],
+                                 ["particles"] + (["contacts"] if contacts else []) + ["cell"])
+                items = [i for i in g.findall(".//DataItem") if i.get("Format") == "HDF"]
+                # particles: position + 7 point fields; contacts: nodes, segments + 4 cell fields
+                self.assertEqual(len(items), 8 + (6 if contacts else 0))
                 for item in items:
                     name, path = item.text.strip().split(":")
                     self.assertEqual(name, "X.h5")

@@ -160,6 +160,38 @@ class ReaderTest(unittest.TestCase):
             for key in ("strain", "time", "shear_rate", "Lx", "Ly", "le_offset"):
                 self.assertIs(type(snap[key]), float, key)
 
+    def test_files_describe_themselves(self):
+        """Strings are str and integers int in h5py itself; units, provenance and the log."""
+        with h5py.File(self.path("R.h5"), "r") as f:
+            self.assertIs(type(f.attrs["state"]), str, "variable-length UTF-8 strings")
+            self.assertIs(type(f["parameters"].attrs["integrator"]), str)
+            self.assertEqual(f["parameters"].attrs["N"].dtype, np.int64)
+            self.assertEqual(f["snapshots/0"].attrs["step"].dtype, np.int64)
+        with thicken_reader.open_run(self.path("R.h5")) as run:
+            self.assertEqual(run.parameter_units["stress"], "sigma0")
+            self.assertEqual(run.parameter_units["h_r"], "a_s")
+            self.assertEqual(run.parameter_units["N"], "1")
+            self.assertEqual(len(run.provenance), 1)
+            start = run.provenance[0]
+            self.assertIn("thicken", start["command_line"])
+            self.assertIn("-output R", start["command_line"])
+            self.assertEqual(start["ranks"], 1)
+            self.assertTrue(start["host"])
+        log = open(self.path("R.log")).read()
+        self.assertIn("-output R", log.splitlines()[0])
+        self.assertIn("done:", log)
+        # An extension drops /analysis (computed on rows it changes) and adds a provenance entry.
+        for suffix in (".h5", ".chk.h5", ".chk.prev.h5"):
+            shutil.copyfile(self.path("R" + suffix), self.path("X" + suffix))
+        with h5py.File(self.path("X.h5"), "r") as f:
+            self.assertIn("analysis", f)
+            self.assertAlmostEqual(f["analysis"].attrs["strain_end"], 0.26, places=9, msg="its strain range")
+        self.sh([THICKEN, "run", "-restart", "X.chk.h5", "-strain", "0.27"], "thicken run -restart")
+        with thicken_reader.open_run(self.path("X.h5")) as run:
+            self.assertIsNone(run.analysis())
+            self.assertEqual(len(run.provenance), 2)
+            self.assertIn("-restart X.chk.h5", run.provenance[1]["command_line"])
+
     def test_timeseries_is_a_table(self):
         with thicken_reader.open_run(self.path("new.h5")) as run:
             ts = run.timeseries()
