@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <vector>
@@ -67,23 +68,34 @@ std::string run_path(int argc, char** argv, const std::string& from_option) {
 
 }  // namespace
 
-bool option_real(const char* name, double& v) {
-  PetscReal r = v;
+namespace {
+
+// The number given for `name`, read as text so that a bad value is one line (PETSc's own
+// reading would stop with its error dump); false when the option is not given.
+bool option_number(const char* name, double& v, bool integer) {
+  char buf[PETSC_MAX_PATH_LEN] = "";
   PetscBool set = PETSC_FALSE;
-  PetscOptionsGetReal(nullptr, nullptr, name, &r, &set);
+  PetscOptionsGetString(nullptr, nullptr, name, buf, sizeof buf, &set);
   if (!set) return false;
-  if (!std::isfinite(r)) throw OptionError(std::string("option ") + name + " must be a finite number");
-  v = r;
+  char* end = nullptr;
+  const double x = std::strtod(buf, &end);
+  if (!*buf || *end || !std::isfinite(x) || (integer && x != std::floor(x)))
+    throw OptionError(std::string("option ") + name + " = '" + buf + "': expected " +
+                      (integer ? "an integer" : "a finite real number"));
+  v = x;
   return true;
 }
 
+}  // namespace
+
+bool option_real(const char* name, double& v) { return option_number(name, v, false); }
+
 bool option_int(const char* name, int& v, int lo) {
-  PetscInt i = v;
-  PetscBool set = PETSC_FALSE;
-  PetscOptionsGetInt(nullptr, nullptr, name, &i, &set);
-  if (!set) return false;
-  if (i < lo) throw OptionError(std::string("option ") + name + " = " + std::to_string(i) + " must be >= " + std::to_string(lo));
-  v = static_cast<int>(i);
+  double x = v;
+  if (!option_number(name, x, true)) return false;
+  if (x < lo || x > 2147483647.0)
+    throw OptionError(std::string("option ") + name + " = " + std::to_string(static_cast<long long>(x)) + " must be >= " + std::to_string(lo));
+  v = static_cast<int>(x);
   return true;
 }
 

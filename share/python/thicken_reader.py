@@ -294,6 +294,10 @@ class Run:
             return []
         group = self._file["snapshots"]
         names = [n for n in group.keys() if isinstance(group[n], h5py.Group)]
+        index = self._file["snapshot_index"].attrs if "snapshot_index" in self._file else {}
+        order = [_plain("order", n) for n in index.get("order", [])]
+        if order and sorted(order) == sorted(names):  # the index of this version's files
+            return order
         names.sort(key=_snapshot_key)
 
         def strain_of(name):

@@ -12,6 +12,7 @@
 #include <random>
 #include <sstream>
 #include <sys/stat.h>
+#include <tuple>
 #include <unistd.h>
 
 namespace thicken {
@@ -81,6 +82,9 @@ bool salvage(const std::string& path, const RunFileAppend& keep) {
     ok = ok && read_text_attr(src, "run_id") == keep.run_id;
     if (ok) attr(dst, "run_id", keep.run_id);
     ok = ok && H5Ocopy(src, "parameters", dst, "parameters", H5P_DEFAULT, H5P_DEFAULT) >= 0;
+    // The starts of the run so far; an unreadable history is left behind, not fatal.
+    if (ok && H5Lexists(src, "provenance", H5P_DEFAULT) > 0)
+      H5Ocopy(src, "provenance", dst, "provenance", H5P_DEFAULT, H5P_DEFAULT);
     const hid_t ts = ok ? H5Gopen2(src, "timeseries", H5P_DEFAULT) : -1;
     const hid_t to = ok ? H5Gcreate2(dst, "timeseries", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT) : -1;
     H5G_info_t info{};
@@ -173,6 +177,42 @@ void write_provenance(hid_t file, int ranks, const std::string& time) {
   }
   H5Gclose(g);
   H5Gclose(top);
+}
+
+// /snapshot_index attributes `order` (the /snapshots group names in snapshot order,
+// variable-length strings: "10" sorts before "2" as text) and `strains` (float64, the same
+// order), rewritten with every snapshot. A group of its own, so that these frequent writes
+// touch neither /snapshots nor the root group; `fresh` (a reopened file, which a write cut
+// short may have left damaged there) replaces it.
+void write_snapshot_index(hid_t file, const std::vector<XdmfSnapshot>& list, bool fresh) {
+  const bool have = H5Lexists(file, "snapshot_index", H5P_DEFAULT) > 0;
+  if (have && fresh && H5Ldelete(file, "snapshot_index", H5P_DEFAULT) < 0)
+    throw RunFileError("HDF5: cannot replace /snapshot_index");
+  const hid_t g = ensure_id(have && !fresh ? H5Gopen2(file, "snapshot_index", H5P_DEFAULT)
+                                           : H5Gcreate2(file, "snapshot_index", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                            "create group snapshot_index");
+  std::vector<std::string> names;
+  std::vector<const char*> text;
+  std::vector<double> strains;
+  for (const XdmfSnapshot& x : list) names.push_back(std::to_string(x.index)), strains.push_back(x.strain);
+  for (const std::string& n : names) text.push_back(n.c_str());
+  const hsize_t n = list.size();
+  const hid_t sp = n ? H5Screate_simple(1, &n, nullptr) : H5Screate(H5S_NULL);
+  const hid_t t = H5Tcopy(H5T_C_S1);
+  H5Tset_size(t, H5T_VARIABLE);
+  H5Tset_cset(t, H5T_CSET_UTF8);
+  bool ok = true;
+  for (const auto& [name, type, data] : {std::tuple<const char*, hid_t, const void*>{"order", t, text.data()},
+                                         {"strains", H5T_NATIVE_DOUBLE, strains.data()}}) {
+    if (H5Aexists(g, name) > 0) H5Adelete(g, name);
+    const hid_t a = H5Acreate2(g, name, type, sp, H5P_DEFAULT, H5P_DEFAULT);
+    ok = ok && a >= 0 && (n == 0 || H5Awrite(a, type, data) >= 0);
+    if (a >= 0) H5Aclose(a);
+  }
+  H5Tclose(t);
+  H5Sclose(sp);
+  H5Gclose(g);
+  if (!ok) throw RunFileError("HDF5: cannot write the attributes of /snapshot_index");
 }
 
 std::string new_run_id() {
@@ -350,6 +390,7 @@ void RunFile::reopen(const std::string& path, const RunFileAppend& keep) {
     xdmf_.push_back(x);
   }
   H5Gclose(snaps);
+  write_snapshot_index(file_, xdmf_, true);
   snapshots_ = keep.snapshots;
   path_ = path;
   set_state("running");
@@ -609,6 +650,7 @@ void RunFile::record_snapshot(XdmfSnapshot entry) {
   entry.index = snapshots_;
   xdmf_.push_back(entry);
   ++snapshots_;
+  write_snapshot_index(file_, xdmf_, false);
   // The sidecar is a convenience: failing to write it must not stop a run.
   const std::string stem = path_.size() > 3 && path_.compare(path_.size() - 3, 3, ".h5") == 0
                                ? path_.substr(0, path_.size() - 3) : path_;

@@ -5,6 +5,10 @@
 #include <hdf5.h>
 
 #include "cli_support.hpp"
+#include "thicken/help.hpp"
+#include "thicken/parameter_table.hpp"
+
+#include <set>
 
 #include <csignal>
 #include <string>
@@ -168,4 +172,46 @@ TEST_F(Help, SigintCheckpointsAndASecondStopsAtOnce) {
   const Result r = run("run -restart d.chk.h5 -strain 0.03");
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(thicken_test::read_run(dir + "/d.h5").state, "completed");
+}
+
+// The table: one entry per name, each with help; every stored entry is an attribute of
+// /parameters and has a unit there; the nearest-name search finds a one-letter slip.
+TEST_F(Help, TheParameterTableIsConsistentWithTheRunFile) {
+  std::set<std::string> names;
+  for (const thicken::ParamSpec& p : thicken::parameter_table()) {
+    EXPECT_TRUE(names.insert(p.name).second) << "duplicate " << p.name;
+    EXPECT_GT(std::string(p.help).size(), 5u) << p.name;
+  }
+  EXPECT_EQ(thicken::nearest_option("stres"), "stress");
+  EXPECT_EQ(thicken::nearest_option("ksp_rtoll"), "ksp_rtol");
+  EXPECT_EQ(thicken::nearest_option("completely_unrelated"), "");
+  EXPECT_EQ(thicken::edit_distance("kitten", "sitting"), 3u);
+  ASSERT_EQ(run("run -N 20 -phi 0.5 -strain 0.002 -output t").status, 0);
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t f = H5Fopen((dir + "/t.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  for (const thicken::ParamSpec& p : thicken::parameter_table()) {
+    // stress_unit is not stored as an option, but /parameters names the unit of `stress` so.
+    if (p.name != std::string("stress_unit")) {
+      EXPECT_EQ(H5Aexists_by_name(f, "/parameters", p.name, H5P_DEFAULT) > 0, p.stored) << p.name;
+    }
+    if (p.stored && thicken::is_number(p)) {
+      EXPECT_FALSE(thicken_test::h5_text(f, "/parameters/units", p.name).empty()) << p.name;
+    }
+  }
+  H5Fclose(f);
+}
+
+// The first ETA waits for the pace after 200 steps; later lines give one in seconds.
+TEST_F(Help, TheEtaComesFromThePaceAfterTheFirstSteps) {
+  const Result r = run("run -N 20 -phi 0.5 -stress 10 -strain 0.4 -progress_every 0.1 -output eta");
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::istringstream in(r.output);
+  std::vector<std::string> progress;
+  for (std::string line; std::getline(in, line);)
+    if (line.rfind("  strain", 0) == 0) progress.push_back(line);
+  ASSERT_GE(progress.size(), 3u) << r.output;
+  EXPECT_NE(progress.front().find("ETA after 200 steps"), std::string::npos) << progress.front();
+  EXPECT_NE(progress.back().find(" s"), std::string::npos) << progress.back();
+  EXPECT_EQ(progress.back().find("after 200"), std::string::npos) << r.output;
 }

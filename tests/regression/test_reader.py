@@ -167,6 +167,10 @@ class ReaderTest(unittest.TestCase):
             self.assertIs(type(f["parameters"].attrs["integrator"]), str)
             self.assertEqual(f["parameters"].attrs["N"].dtype, np.int64)
             self.assertEqual(f["snapshots/0"].attrs["step"].dtype, np.int64)
+            order = list(f["snapshot_index"].attrs["order"])
+            self.assertEqual(order, [str(k) for k in range(len(f["snapshots"]))], "the index lists them in order")
+            np.testing.assert_array_equal(f["snapshot_index"].attrs["strains"],
+                                          [f["snapshots"][k].attrs["strain"] for k in order])
         with thicken_reader.open_run(self.path("R.h5")) as run:
             self.assertEqual(run.parameter_units["stress"], "sigma0")
             self.assertEqual(run.parameter_units["h_r"], "a_s")
