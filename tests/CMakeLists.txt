@@ -79,6 +79,11 @@ if(_thicken_plot_python)
   thicken_python_test(test_plot_sweep)
   # The Python reader of run files (share/python/thicken_reader.py) on files of the built binary.
   thicken_python_test(test_reader)
+  # What ParaView (the XDMF sidecar, read by paraview.simple) and OVITO (thicken export: extended
+  # XYZ, LAMMPS dump and bonds, parsed from their documented grammars) read; skipped (77)
+  # without ParaView's Python module.
+  thicken_python_test(test_export)
+  set_tests_properties(test_export PROPERTIES SKIP_RETURN_CODE 77)
   # Resubmission by jobscripts/run.slurm and sweep.slurm, with stand-in sbatch and scontrol.
   add_test(NAME test_jobscripts
            COMMAND "${_thicken_plot_python}" ${CMAKE_CURRENT_SOURCE_DIR}/regression/test_jobscripts.py)

@@ -42,6 +42,9 @@ struct SolverLag {
 
 class PetscResistanceSolver : public ResistanceSolver {
  public:
+  // Defaults of the solver's own options (the help lists them, parameter_table.cpp).
+  static constexpr long kSinglePrecisionBlocks = 70000;  // -pc_single_precision_blocks (about 5 MB of L)
+  static constexpr long kMaxSeparator = 2500;            // -pc_subdomain_max_separator
   // pc_lag: refactorise every pc_lag assemblies, or 0 for the adaptive lag, which counts a
   // factorisation as factor_cost CG iterations (-pc_lag_factor_cost; 0: the default, factor_cost()).
   PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost = 0);
@@ -122,7 +125,6 @@ class PetscResistanceSolver : public ResistanceSolver {
   // configurations" and "Measurements behind the code").
   static constexpr double kFactorCost = 14, kMumpsFactorCost = 5, kSingleFactorCost = 20;
   static constexpr double kCostPerWork = 0.28, kSingleCostPerWork = 0.4;
-  static constexpr long kSinglePrecisionBlocks = 70000;  // -pc_single_precision_blocks (about 5 MB of L)
   LagCounts lag_;
   long factorisations_ = 0;
   static constexpr long kProbeCycles = 8, kMaxProbeCycles = 128;
@@ -172,7 +174,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   // factorises and solves the dense separator, in time growing as the cube and the square of
   // its size, while the other ranks wait: the limit keeps that a small part of a step
   // (LAPACK timings in docs/performance.md).
-  long max_separator_ = 2500;
+  long max_separator_ = kMaxSeparator;
   std::optional<bool> distributed_is_mumps_;
   long separator_unknowns_ = 0;
   long supernode_root_rows_ = 0;

@@ -215,11 +215,14 @@ double Dynamics::predictor_change(const Particles& p, const Evaluation& a,
   return change;
 }
 
-double Dynamics::finish_step(State& s) {
+double Dynamics::finish_step(State& s, double strain_target) {
   StageScope stage(Stage::update);
   const StepChoice choice = choose_step(s, e0_);
   double dt = std::min(choice.dt, limit_.cap());
   rule_ = dt < choice.dt ? StepRule::stability : choice.rule;
+  const double remaining = strain_target - s.box.strain;
+  bool landing = e0_.rate > 0 && dt * e0_.rate >= remaining;
+  if (landing) dt = remaining / e0_.rate;
   Particles& p = s.particles;
   const int n = p.owned();  // springs of every local pair advance identically on each rank holding them
   spring_rates_per_pair(s, e0_, rt0_, rr0_);
@@ -264,7 +267,12 @@ double Dynamics::finish_step(State& s) {
       rule_ = StepRule::stability;
     }
     solver_.set_relative_tolerance(0);
-    limit_.accepted(dt, unstable);
+    limit_.accepted(dt, unstable);  // what the predictor learnt, before the landing below
+    // The strain advances by dt × the mean rate: rescale dt to end on the target (not after a
+    // rejected predictor, whose shorter dt no longer reaches it).
+    const double mean_rate = 0.5 * (e0_.rate + e1_.rate);
+    landing = mean_rate > 0 && (dt * mean_rate >= remaining || (landing && rejections_ == 0));
+    if (landing) dt = remaining / mean_rate;
     spring_rates_per_pair(q, e1_, rt1_, rr1_);
     const auto& qp = q.pairs.pairs();
 
@@ -290,6 +298,7 @@ double Dynamics::finish_step(State& s) {
     e0_.VE.swap(e1_.VE);
     e0_.VP.swap(e1_.VP);
   }
+  if (landing) s.box.strain = strain_target;  // exactly, not to round-off
   for (int i = 0; i < n; ++i) s.box.wrap(p.pos[i]);
   domain_.refresh_ghosts(p);
   s.time += dt;
