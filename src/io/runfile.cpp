@@ -543,35 +543,44 @@ void write_snapshot_group(hid_t file, int k, const State& s, const Evaluation* e
     }
   }
   const std::vector<hsize_t>* at = rows.particle_rows.empty() ? nullptr : &rows.particle_rows;
-  auto particles = [&](const char* what, const auto& v, hsize_t cols) {
+  // Every dataset says its unit (collectively: each process writes the same attribute).
+  auto units = [](hid_t group, const char* what, const char* unit) {
+    const hid_t d = ensure_id(H5Dopen2(group, what, H5P_DEFAULT), std::string("open ") + what);
+    attr(d, "units", std::string(unit));
+    H5Dclose(d);
+  };
+  auto particles = [&](const char* what, const auto& v, hsize_t cols, const char* unit) {
     write_rows(g, what, v, cols, rows.particles, at, 0, rows.transfer);
+    units(g, what, unit);
   };
-  particles("id", id, 1);
-  particles("position", flat(pos), 2);
-  particles("radius", radius, 1);
-  particles("orientation", psi, 1);
-  particles("velocity", flat(U), 2);
-  particles("omega", omega, 1);
-  particles("contact_force", flat(contact_force), 2);
-  particles("contact_count", contact_count, 1);
+  particles("id", id, 1, "1");
+  particles("position", flat(pos), 2, "a_s");
+  particles("radius", radius, 1, "a_s");
+  particles("orientation", psi, 1, "rad");
+  particles("velocity", flat(U), 2, "a_s/t0");
+  particles("omega", omega, 1, "1/t0");
+  particles("contact_force", flat(contact_force), 2, "F0");
+  particles("contact_count", contact_count, 1, "1");
   hid_t c = ensure_id(H5Gcreate2(g, "contacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name + "/contacts");
-  auto contacts = [&](const char* what, const auto& v, hsize_t cols) {
+  auto contacts = [&](const char* what, const auto& v, hsize_t cols, const char* unit) {
     write_rows(c, what, v, cols, rows.contacts, nullptr, rows.contact_first, rows.transfer);
+    units(c, what, unit);
   };
-  contacts("i", ci, 1);
-  contacts("j", cj, 1);
-  contacts("delta", delta, 1);
-  contacts("fn", fn, 1);
-  contacts("ft", flat(ft), 2);
-  contacts("fr", flat(fr), 2);
-  contacts("xi_t", flat(xt), 2);
-  contacts("xi_r", flat(xr), 2);
-  contacts("mu_r", mu_r, 1);
-  contacts("mu_s", mu_s, 1);
-  contacts("sliding", sliding, 1);
-  contacts("rolling", rolling, 1);
-  contacts("segment_nodes", segment_nodes, 2);
+  contacts("i", ci, 1, "1");
+  contacts("j", cj, 1, "1");
+  contacts("delta", delta, 1, "a_s");
+  contacts("fn", fn, 1, "F0");
+  contacts("ft", flat(ft), 2, "F0");
+  contacts("fr", flat(fr), 2, "F0");
+  contacts("xi_t", flat(xt), 2, "a_s");
+  contacts("xi_r", flat(xr), 2, "a_s");
+  contacts("mu_r", mu_r, 1, "1");
+  contacts("mu_s", mu_s, 1, "1");
+  contacts("sliding", sliding, 1, "1");
+  contacts("rolling", rolling, 1, "1");
+  contacts("segment_nodes", segment_nodes, 2, "1");
   write_rows(c, "segment", flat(segment), 2, 2 * rows.contacts, nullptr, 2 * rows.contact_first, rows.transfer);
+  units(c, "segment", "a_s");
   H5Gclose(c);
   H5Gclose(g);
 }

@@ -234,6 +234,11 @@ TEST_F(Cli, StressUnitIsStoredAndTheF0UnitIsConverted) {
     EXPECT_NEAR(stored, stress, 1e-12 * stress) << name;
     EXPECT_NEAR(sigma0, 1 / (6 * M_PI), 1e-15);  // in F0/a_s
     EXPECT_EQ(thicken_test::h5_text(f, "/parameters", "stress_unit"), "sigma0 = F0/(6 pi a_s)");
+    // Every dataset names its unit.
+    for (const auto& [dataset, unit] : {std::pair{"/timeseries/stress_xy", "sigma0"}, std::pair{"/timeseries/time", "t0"},
+                                         std::pair{"/snapshots/0/position", "a_s"}, std::pair{"/snapshots/0/velocity", "a_s/t0"},
+                                         std::pair{"/snapshots/0/contacts/fn", "F0"}})
+      EXPECT_EQ(thicken_test::h5_text(f, dataset, "units"), unit) << dataset;
     for (double v : h5_read(f, "/timeseries/stress_xy")) EXPECT_NEAR(v, stress, 1e-8 * stress) << name;
     H5Fclose(f);
   }
