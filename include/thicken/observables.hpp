@@ -25,5 +25,8 @@ Row timeseries_row(const State& s, const Evaluation& e, double dt, double h_r, d
 // The unit of a time-series column (docs/file-format.md): "sigma0" for stresses, "t0", "1/t0",
 // "h_r", "s", "F0 a_s/t0", or "1" for pure numbers and counts; "" for an unknown column.
 const char* timeseries_unit(const std::string& column);
+// Whether a column holds counts (step, contacts, iterations, rejections, dt_rule): stored as
+// int64, the row's doubles converted on writing.
+bool timeseries_integer(const std::string& column);
 
 }  // namespace thicken

@@ -81,15 +81,20 @@ const char* timeseries_unit(const std::string& c) {
       {"stress_solvent", "sigma0"}, {"stress_hydro", "sigma0"}, {"stress_contact", "sigma0"},
       {"stress_repulsion", "sigma0"}, {"sigma_xx", "sigma0"}, {"sigma_yy", "sigma0"}, {"pressure", "sigma0"},
       {"overlap_mean", "h_r"}, {"overlap_max", "h_r"}, {"lever_arm_power", "F0 a_s/t0"}, {"wall_time", "s"}};
-  static const char* numbers[] = {"step", "strain", "eta_r", "contacts", "z", "z_net", "sliding_capped",
-                                  "rolling_capped", "ksp_iterations_E", "ksp_iterations_P", "ksp_iterations",
-                                  "ksp_residual_E", "ksp_residual_P", "power_residual", "step_rejections",
-                                  "dt_rule"};
+  static const char* numbers[] = {"strain", "eta_r", "z", "z_net", "ksp_residual_E", "ksp_residual_P", "power_residual"};
   for (const auto& [name, unit] : units)
     if (c == name) return unit;
   for (const char* name : numbers)
     if (c == name) return "1";
-  return "";
+  return timeseries_integer(c) ? "1" : "";
+}
+
+bool timeseries_integer(const std::string& c) {
+  static const char* counts[] = {"step", "contacts", "sliding_capped", "rolling_capped", "ksp_iterations_E",
+                                 "ksp_iterations_P", "ksp_iterations", "step_rejections", "dt_rule"};
+  for (const char* name : counts)
+    if (c == name) return true;
+  return false;
 }
 
 }  // namespace thicken

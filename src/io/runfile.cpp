@@ -58,7 +58,9 @@ hid_t create_column(hid_t group, const char* name) {
   hid_t sp = H5Screate_simple(1, &dims, &maxdims);
   hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
   H5Pset_chunk(pl, 1, &chunk);
-  const hid_t d = H5Dcreate2(group, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, pl, H5P_DEFAULT);
+  // Counts are int64 in the file; they are written (and read) through doubles, which HDF5 converts.
+  const hid_t type = timeseries_integer(name) ? H5T_STD_I64LE : H5T_NATIVE_DOUBLE;
+  const hid_t d = H5Dcreate2(group, name, type, sp, H5P_DEFAULT, pl, H5P_DEFAULT);
   H5Pclose(pl);
   H5Sclose(sp);
   const char* unit = timeseries_unit(name);

@@ -239,6 +239,15 @@ TEST_F(Cli, StressUnitIsStoredAndTheF0UnitIsConverted) {
                                          std::pair{"/snapshots/0/position", "a_s"}, std::pair{"/snapshots/0/velocity", "a_s/t0"},
                                          std::pair{"/snapshots/0/contacts/fn", "F0"}})
       EXPECT_EQ(thicken_test::h5_text(f, dataset, "units"), unit) << dataset;
+    // Counts are integers in the file, the rest reals.
+    for (const auto& [dataset, integer] : {std::pair{"/timeseries/step", true}, std::pair{"/timeseries/contacts", true},
+                                            std::pair{"/timeseries/dt_rule", true}, std::pair{"/timeseries/strain", false}}) {
+      const hid_t d = H5Dopen2(f, dataset, H5P_DEFAULT);
+      const hid_t t = H5Dget_type(d);
+      EXPECT_EQ(H5Tget_class(t), integer ? H5T_INTEGER : H5T_FLOAT) << dataset;
+      H5Tclose(t);
+      H5Dclose(d);
+    }
     for (double v : h5_read(f, "/timeseries/stress_xy")) EXPECT_NEAR(v, stress, 1e-8 * stress) << name;
     H5Fclose(f);
   }
