@@ -254,9 +254,29 @@ bool file_exists(const std::string& path) {
 // The first multiple of `every` above x.
 double next_multiple(double x, double every) { return (std::floor(x / every) + 1) * every; }
 
+// The run's log, open from the lock on until the run returns or throws (command_run below).
+std::optional<RunLogFile> log_file;
+
+int run_simulation();
+
 }  // namespace
 
+// The simulation; an error that ends it is also the last line of its log.
 int command_run() {
+  try {
+    const int status = run_simulation();
+    log_file.reset();
+    return status;
+  } catch (const std::exception& e) {
+    if (run_log) std::fprintf(run_log, "thicken: error: %s\n", e.what());
+    log_file.reset();
+    throw;
+  }
+}
+
+namespace {
+
+int run_simulation() {
   // -restart is read first: the checkpoint supplies the defaults of every other option.
   const std::string restart = string_option("-restart");
   std::optional<CheckpointRead> resumed;
@@ -283,8 +303,7 @@ int command_run() {
                          "or another -output" + hint + ")");
     }
   });
-  std::optional<RunLogFile> log;
-  if (is_root()) log.emplace(p.output, resumed.has_value());
+  if (is_root()) log_file.emplace(p.output, resumed.has_value());
   install_stop_handlers(p.output, lock ? lock->path() : "");
 
   const bool root = is_root();
@@ -598,4 +617,5 @@ int command_run() {
   return status;
 }
 
+}  // namespace
 }  // namespace thicken

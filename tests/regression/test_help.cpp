@@ -128,6 +128,19 @@ TEST_F(Help, OutputNamedWithItsExtensionIsTheRunName) {
   EXPECT_NE(r.output.find("-steady_from 2"), std::string::npos) << r.output;
 }
 
+// <name>.log beside the run file holds what the run printed, and the error that ended it.
+TEST_F(Help, TheRunLogHoldsTheOutputAndTheErrorThatEndedTheRun) {
+  Result r = run("run -N 20 -phi 0.5 -strain 0.002 -output g");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string log = slurp(dir + "/g.log");
+  EXPECT_NE(log.find("thicken run -N 20"), std::string::npos) << log;  // the command line
+  EXPECT_NE(log.find("done:"), std::string::npos) << log;
+  r = run("run -init nosuch.h5 -output e");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(slurp(dir + "/e.log").find("thicken: error: configuration file 'nosuch.h5' does not exist"),
+            std::string::npos) << slurp(dir + "/e.log");
+}
+
 // /parameters holds integers as integers and a unit for every numeric parameter.
 TEST_F(Help, ParametersCarryIntegerTypesAndUnits) {
   ASSERT_EQ(run("run -N 20 -phi 0.5 -strain 0.002 -output u").status, 0);
