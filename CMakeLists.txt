@@ -49,33 +49,35 @@ endif()
 
 include(cmake/Dependencies.cmake)
 
-# The pure physics and geometry units: no MPI, PETSc or HDF5, testable alone.
-file(GLOB_RECURSE THICKEN_PURE_SOURCES CONFIGURE_DEPENDS
-     src/core/*.cpp src/physics/*.cpp src/domain/pair*.cpp src/integrate/*.cpp
-     src/analysis/*.cpp)
-add_library(thicken_physics STATIC ${THICKEN_PURE_SOURCES})
-target_include_directories(thicken_physics PUBLIC include)
-target_link_libraries(thicken_physics PUBLIC Eigen3::Eigen)
+# One static library per layer, in this order; each links only layers before it (docs/
+# architecture.md, "Layers"). A layer's public headers are in include/<layer>/thicken/, on the
+# include path of that layer and of the layers that link it, so that an include of a later
+# layer's header does not compile. scripts/check-layers checks the same order.
+set(THICKEN_LAYERS core physics domain solver integrate analysis io)
+foreach(layer IN LISTS THICKEN_LAYERS)
+  add_subdirectory(src/${layer})
+endforeach()
+# A run layer (src/run/, thicken_run) goes between io and the drivers.
+# Every library layer, for whatever sits on top of io (the executable, tests, fuzz targets).
+add_library(thicken_lib INTERFACE)
+target_link_libraries(thicken_lib INTERFACE thicken_io)
 
-# Everything that talks to MPI, PETSc and HDF5.
-file(GLOB_RECURSE THICKEN_SOURCES CONFIGURE_DEPENDS
-     src/solver/*.cpp src/io/*.cpp
-     src/domain/*.cpp)
-list(FILTER THICKEN_SOURCES EXCLUDE REGEX "src/domain/pair[^/]*\\.cpp$")
-add_library(thicken_lib STATIC ${THICKEN_SOURCES})
-target_link_libraries(thicken_lib PUBLIC thicken_physics MPI::MPI_CXX PkgConfig::PETSc
-                      thicken::hdf5 thicken::metis thicken::mumps PkgConfig::YAML
-                      LAPACK::LAPACK)
-target_compile_definitions(thicken_lib PUBLIC THICKEN_VERSION="${PROJECT_VERSION}" THICKEN_BUILD="${THICKEN_BUILD}"
-                           THICKEN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-
-file(GLOB THICKEN_DRIVER_SOURCES CONFIGURE_DEPENDS drivers/*.cpp)
-add_executable(thicken ${THICKEN_DRIVER_SOURCES})
+add_executable(thicken
+  drivers/analyze.cpp
+  drivers/bench.cpp
+  drivers/campaign.cpp
+  drivers/common.cpp
+  drivers/cpu_check.cpp
+  drivers/export.cpp
+  drivers/main.cpp
+  drivers/plot.cpp
+  drivers/run.cpp
+  drivers/sweep.cpp)
 if(THICKEN_HAVE_MARCH_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   # The start-up check must not itself use what it checks for (the later -march wins).
   set_source_files_properties(drivers/cpu_check.cpp PROPERTIES COMPILE_OPTIONS "-march=x86-64;-mtune=generic")
 endif()
-target_link_libraries(thicken PRIVATE thicken_lib)
+target_link_libraries(thicken PRIVATE thicken_io)
 
 # `cmake --install build --prefix P`: the executable in P/bin; the campaign files, example
 # inputs, plotting scripts, Python reader and SLURM job scripts in P/share/thicken; the

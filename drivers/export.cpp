@@ -1,7 +1,7 @@
 // `thicken export run.h5 -format xyz|lammps [-snapshot k | -strain g] [-output file]`: one
 // snapshot of a run file for OVITO (thicken/export.hpp): extended XYZ, or a LAMMPS dump with
 // a dump-local file of the contacts as bonds.
-#include "analyze.hpp"
+#include "thicken/run_analysis.hpp"
 #include "commands.hpp"
 #include "thicken/export.hpp"
 #include "thicken/options.hpp"

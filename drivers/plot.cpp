@@ -2,7 +2,6 @@
 // (share/plotting/plot_sweep.py) or of one analysed run (share/plotting/plot_run.py), drawn
 // by a Python with numpy, h5py and matplotlib: $THICKEN_PYTHON, else /usr/bin/python3, else
 // the first python3 on PATH that imports the three (docs/analysis.md §17).
-#include "analyze.hpp"
 #include "commands.hpp"
 #include "thicken/options.hpp"
 #include <petscsys.h>

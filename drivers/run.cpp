@@ -360,10 +360,13 @@ int run_simulation() {
   for (int i = 0; i < s.particles.owned(); ++i) id_max = std::max(id_max, double(s.particles.id[i]));
   const bool parallel_snapshots = size > 1 && domain.max(id_max) == N - 1;
   GatheredState gathered(p);
+  Evaluation gathered_evaluation;  // the gathered rate and contact records, as write_snapshot takes them
   auto write_snapshot = [&](const Evaluation* ev) {
     if (!parallel_snapshots) {
-      domain.gather(s, ev, {}, gathered);
-      on_root([&] { out->write_snapshot(gathered.state, ev ? &gathered.evaluation : nullptr); });
+      domain.gather(s, ev ? &ev->forces.contacts : nullptr, ev ? ev->rate : 0.0, {}, gathered);
+      gathered_evaluation.rate = gathered.rate;
+      gathered_evaluation.forces.contacts.swap(gathered.contacts);
+      on_root([&] { out->write_snapshot(gathered.state, ev ? &gathered_evaluation : nullptr); });
       return;
     }
     int k = root ? out->snapshots() : 0;

@@ -3,7 +3,7 @@
 // -from_strain or -reanalyze, with another window) is analysed first, collectively over the
 // ranks, and its /analysis, JSON and CSV written as `thicken analyze` would. Rank 0 groups
 // the runs, fits and classifies (src/analysis/sweep.cpp) and writes the products.
-#include "analyze.hpp"
+#include "thicken/run_analysis.hpp"
 #include "commands.hpp"
 #include "thicken/options.hpp"
 #include "thicken/sweep.hpp"

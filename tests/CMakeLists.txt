@@ -1,13 +1,51 @@
 include(GoogleTest)
 
-# Unit tests of the pure units: one executable per file tests/unit/test_<module>.cpp.
+# Unit tests of the pure units: one executable per file tests/unit/test_<module>.cpp, linked to
+# the layer whose include root holds <module>.hpp, or to the one named here.
+set(THICKEN_UNIT_LAYER_test_stability_limit integrate)  # StabilityLimit, dynamics.hpp
 file(GLOB UNIT_TESTS CONFIGURE_DEPENDS unit/test_*.cpp)
 foreach(src ${UNIT_TESTS})
   get_filename_component(name ${src} NAME_WE)
+  set(layer ${THICKEN_UNIT_LAYER_${name}})
+  if(NOT layer)
+    string(REGEX REPLACE "^test_" "" module ${name})
+    file(GLOB header ${PROJECT_SOURCE_DIR}/include/*/thicken/${module}.hpp)
+    if(NOT header)
+      message(FATAL_ERROR "tests/unit/${name}.cpp: no include/<layer>/thicken/${module}.hpp; "
+                          "name its layer in THICKEN_UNIT_LAYER_${name}")
+    endif()
+    get_filename_component(dir ${header} DIRECTORY)
+    get_filename_component(dir ${dir} DIRECTORY)
+    get_filename_component(layer ${dir} NAME)
+  endif()
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE thicken_physics GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE thicken_${layer} GTest::gtest_main)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 endforeach()
+
+# The layer order (docs/architecture.md, "Layers"). In the build: a source of a layer that
+# includes a header of a later layer does not compile, as its include root is not on the path
+# (each probe compiles one such include against the layer's library and must fail for it).
+foreach(probe core:params core:block_cholesky physics:pair_list domain:petsc_solver solver:dynamics
+              integrate:analysis analysis:options)
+  string(REPLACE ":" ";" probe ${probe})
+  list(GET probe 0 layer)
+  list(GET probe 1 header)
+  set(probe layer_probe_${layer}_${header})
+  set(src ${CMAKE_CURRENT_BINARY_DIR}/${probe}.cpp)
+  file(CONFIGURE OUTPUT ${src} CONTENT "#include \"thicken/${header}.hpp\"\n")
+  add_library(${probe} OBJECT EXCLUDE_FROM_ALL ${src})
+  target_link_libraries(${probe} PRIVATE thicken_${layer})
+  add_test(NAME ${probe} COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target ${probe})
+  set_tests_properties(${probe} PROPERTIES LABELS "unit" RESOURCE_LOCK thicken_build TIMEOUT 120
+                       PASS_REGULAR_EXPRESSION "thicken/${header}\\.hpp[^\n]*(No such file|not found)")
+endforeach()
+# And in the sources: every include and every layer's link line against the order.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME check_layers COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check-layers)
+  set_tests_properties(check_layers PROPERTIES LABELS "unit" TIMEOUT 60)
+endif()
 
 # Tests that need PETSc/MPI/HDF5 (tests/mpi/test_<x>.cpp) run under mpiexec -n 1, 2 and 4.
 set(THICKEN_MPIEXEC ${MPIEXEC_EXECUTABLE} --oversubscribe --allow-run-as-root)
@@ -15,7 +53,8 @@ file(GLOB MPI_TESTS CONFIGURE_DEPENDS mpi/test_*.cpp)
 foreach(src ${MPI_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src} mpi/mpi_main.cpp)
-  target_link_libraries(${name} PRIVATE thicken_lib GTest::gtest)
+  target_link_libraries(${name} PRIVATE thicken_io GTest::gtest)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src/solver)  # solver internals
   foreach(np 1 2 4)
     add_test(NAME ${name}_np${np}
              COMMAND ${THICKEN_MPIEXEC} -n ${np} $<TARGET_FILE:${name}>)
@@ -36,7 +75,10 @@ file(GLOB REGRESSION_TESTS CONFIGURE_DEPENDS regression/test_*.cpp)
 foreach(src ${REGRESSION_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src} mpi/mpi_main.cpp)
-  target_link_libraries(${name} PRIVATE thicken_lib GTest::gtest)
+  target_link_libraries(${name} PRIVATE thicken_io GTest::gtest)
+  if(name MATCHES "^test_(block_cholesky|dense_cholesky|cli)$")
+    target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src/solver)  # solver internals
+  endif()
   target_compile_definitions(${name} PRIVATE THICKEN_ENOSPC_SHIM="$<TARGET_FILE:thicken_enospc_shim>")
   add_dependencies(${name} thicken_enospc_shim)
   add_test(NAME ${name} COMMAND $<TARGET_FILE:${name}>)

@@ -1,5 +1,5 @@
 // Cross-run analysis of a sweep: seed averages, Maron–Pierce fits, flow-curve
-// classification, interpolation at matched Δφ (include/thicken/sweep.hpp, docs/analysis.md).
+// classification, interpolation at matched Δφ (include/analysis/thicken/sweep.hpp, docs/analysis.md).
 #include "thicken/sweep.hpp"
 #include <Eigen/Dense>
 #include <algorithm>

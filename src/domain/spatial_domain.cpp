@@ -582,8 +582,8 @@ void SpatialDomain::distribute(const State& whole, State& local, const std::vect
                       whole.pairs.rebuilds(), a_max);
 }
 
-void SpatialDomain::gather(const State& local, const Evaluation* e,
-                        const std::vector<const std::vector<double>*>& fields, GatheredState& out) const {
+void SpatialDomain::gather(const State& local, const std::vector<ContactRecord>* contacts, double rate,
+                           const std::vector<const std::vector<double>*>& fields, GatheredState& out) const {
   StageScope stage(Stage::comm);
   const Particles& p = local.particles;
   const int owned = p.owned();
@@ -601,8 +601,8 @@ void SpatialDomain::gather(const State& local, const Evaluation* e,
   // Counted pairs: ids, contact, springs, and the contact record if any.
   constexpr int kRecordWords = 17;  // has-record flag, δ, |F^n|, F^t, F^r, ξ^t, ξ^r, torques, μ_s, μ_r, caps
   std::vector<int> record_of(local.pairs.pairs().size(), -1);
-  if (e)
-    for (std::size_t c = 0; c < e->forces.contacts.size(); ++c) record_of[e->forces.contacts[c].pair] = int(c);
+  if (contacts)
+    for (std::size_t c = 0; c < contacts->size(); ++c) record_of[(*contacts)[c].pair] = int(c);
   std::vector<double> pairs;
   const auto& lp = local.pairs.pairs();
   for (std::size_t k = 0; k < lp.size(); ++k) {
@@ -614,7 +614,7 @@ void SpatialDomain::gather(const State& local, const Evaluation* e,
       pairs.insert(pairs.end(), kRecordWords, 0.0);
       continue;
     }
-    const ContactRecord& r = e->forces.contacts[record_of[k]];
+    const ContactRecord& r = (*contacts)[record_of[k]];
     pairs.insert(pairs.end(), {1.0, r.delta, r.fn, r.Ft.x(), r.Ft.y(), r.Fr.x(), r.Fr.y(), r.xi_t.x(), r.xi_t.y(),
                                r.xi_r.x(), r.xi_r.y(), r.torque_i, r.torque_j, r.mu_s, r.mu_r,
                                r.sliding_capped ? 1.0 : 0.0, r.rolling_capped ? 1.0 : 0.0});
@@ -630,8 +630,8 @@ void SpatialDomain::gather(const State& local, const Evaluation* e,
   g.particles = Particles{};
   out.owner.clear();
   out.fields.assign(fields.size(), {});
-  out.evaluation = Evaluation{};
-  out.evaluation.rate = e ? e->rate : 0.0;
+  out.contacts.clear();
+  out.rate = rate;
   if (rank_ != 0) return;
   const std::size_t words = kParticleWords + 2 + 3 * fields.size();
   const std::size_t n = all_particles.size() / words;
@@ -704,7 +704,7 @@ void SpatialDomain::gather(const State& local, const Evaluation* e,
     r.rolling_capped = b[16] != 0;
     records.push_back(r);
   }
-  out.evaluation.forces.contacts = std::move(records);
+  out.contacts = std::move(records);
   const bool has_moved = !moved.empty();
   g.pairs.restore(std::move(sorted), has_moved ? std::move(gmoved) : std::vector<Vec2>{},
                   local.pairs.strain_at_build(), local.pairs.rebuilds(), local.pairs.a_max());

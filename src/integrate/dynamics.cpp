@@ -31,11 +31,6 @@ Stress3 global_sum(const Domain& d, Stress3 x) {
 
 }  // namespace
 
-void Domain::rebuild(State& s, const std::vector<std::vector<double>*>&) {
-  const auto& r = s.particles.radius;
-  s.pairs.build(s.box, s.particles, *std::max_element(r.begin(), r.end()), s.pairs.history(s.particles));
-}
-
 void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluation& e) {
   Particles& p = s.particles;
   const int n = p.size(), owned = p.owned();

@@ -380,7 +380,7 @@ Checkpoint capture_checkpoint(const Params& p, const std::string& run_id, const 
                               const SpatialDomain& domain, const RunBookkeeping& run) {
   const DynamicsMemory m = dyn.memory();
   GatheredState g(p);
-  domain.gather(s, nullptr, {&m.start_VE, &m.start_VP, &m.start_V, &m.predictor_VE, &m.predictor_VP, &m.predictor_V},
+  domain.gather(s, nullptr, 0.0, {&m.start_VE, &m.start_VP, &m.start_V, &m.predictor_VE, &m.predictor_VP, &m.predictor_V},
                 g);
   SolverLag lag = gather_lag(solver.lag_state(), domain.comm());
   Checkpoint c;

@@ -2,8 +2,11 @@
 #include "thicken/help.hpp"
 #include "thicken/invocation.hpp"
 #include <petscsys.h>
+#include <cmath>
+#include <cstdlib>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace thicken {
 
@@ -123,6 +126,52 @@ void reject_unused_options() {
   if (!unused.empty())
     throw OptionError("unknown or unused option(s):" + unused +
                       " (see 'thicken <command> -help' for the options of a command)");
+}
+
+namespace {
+
+// The number given for `name`, read as text so that a bad value is one line (PETSc's own
+// reading would stop with its error dump); false when the option is not given.
+bool option_number(const char* name, double& v, bool integer) {
+  char buf[PETSC_MAX_PATH_LEN] = "";
+  PetscBool set = PETSC_FALSE;
+  PetscOptionsGetString(nullptr, nullptr, name, buf, sizeof buf, &set);
+  if (!set) return false;
+  char* end = nullptr;
+  const double x = std::strtod(buf, &end);
+  if (!*buf || *end || !std::isfinite(x) || (integer && x != std::floor(x)))
+    throw OptionError(std::string("option ") + name + " = '" + buf + "': expected " +
+                      (integer ? "an integer" : "a finite real number"));
+  v = x;
+  return true;
+}
+
+}  // namespace
+
+bool option_real(const char* name, double& v) { return option_number(name, v, false); }
+
+bool option_int(const char* name, int& v, int lo) {
+  double x = v;
+  if (!option_number(name, x, true)) return false;
+  if (x < lo || x > 2147483647.0)
+    throw OptionError(std::string("option ") + name + " = " + std::to_string(static_cast<long long>(x)) + " must be >= " + std::to_string(lo));
+  v = static_cast<int>(x);
+  return true;
+}
+
+bool option_string(const char* name, std::string& v) {
+  char buf[PETSC_MAX_PATH_LEN] = "";
+  PetscBool set = PETSC_FALSE;
+  PetscOptionsGetString(nullptr, nullptr, name, buf, sizeof buf, &set);
+  if (set) v = buf;
+  return set;
+}
+
+std::vector<std::string> bare_arguments(int argc, char** argv) {
+  std::vector<std::string> bare;
+  for (int k = 1; k < argc; ++k)
+    if (argv[k][0] != '-' && (k == 1 || argv[k - 1][0] != '-')) bare.push_back(argv[k]);
+  return bare;
 }
 
 }  // namespace thicken

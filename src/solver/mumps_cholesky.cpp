@@ -1,6 +1,6 @@
 #include "thicken/mumps_cholesky.hpp"
 #include "petsc_check.hpp"
-#include "thicken/options.hpp"
+#include "thicken/option_error.hpp"
 #include "thicken/ordering.hpp"
 #include <algorithm>
 #include <exception>

@@ -3,6 +3,7 @@
 // boundary at a non-zero offset too), contact springs survive particles crossing subdomain,
 // Lees–Edwards and x boundaries, and K steps of the decomposed dynamics reproduce the
 // one-rank run to round-off.
+#include "thicken/dynamics.hpp"
 #include "thicken/packing.hpp"
 #include "thicken/petsc_solver.hpp"
 #include "thicken/spatial_domain.hpp"
@@ -69,7 +70,7 @@ TEST_P(Decomposition, ParallelPairsEqualSerialPairsAcrossLeesEdwards) {
   for (const Pair& q : local.pairs.pairs()) EXPECT_TRUE(q.i < local.particles.owned() || q.j < local.particles.owned());
 
   GatheredState g(prm);
-  domain.gather(local, nullptr, {}, g);
+  domain.gather(local, nullptr, 0.0, {}, g);
   if (!root()) return;
   ASSERT_EQ(g.state.particles.size(), 300);
   for (int i = 0; i < 300; ++i) EXPECT_EQ(g.state.particles.id[i], i);
@@ -152,7 +153,7 @@ TEST_P(Decomposition, SpringsFollowParticlesAcrossEveryBoundary) {
   }
   const auto before = [&] {
     GatheredState g(prm);
-    domain.gather(local, nullptr, {}, g);
+    domain.gather(local, nullptr, 0.0, {}, g);
     return id_pairs(g.state);
   }();
   // A uniform translation keeps every nearest-image separation: the same pairs must come
@@ -168,7 +169,7 @@ TEST_P(Decomposition, SpringsFollowParticlesAcrossEveryBoundary) {
   domain.rebuild(local, {});
   EXPECT_GT(domain.sum(crossed_le), 5);
   GatheredState g(prm);
-  domain.gather(local, nullptr, {}, g);
+  domain.gather(local, nullptr, 0.0, {}, g);
   if (!root()) return;
   EXPECT_EQ(id_pairs(g.state), before);
   int checked = 0;
@@ -226,7 +227,7 @@ TEST_P(Decomposition, StepsEqualTheOneRankRunToRoundOff) {
 
   GatheredState g(prm);
   const Evaluation& e = dyn.begin_step(s);
-  domain.gather(s, &e, {}, g);
+  domain.gather(s, &e.forces.contacts, e.rate, {}, g);
   if (!root()) return;
   const Particles& gp = g.state.particles;
   const Particles& rp = ref.particles;

@@ -357,7 +357,7 @@ TEST_F(Cli, TextConfigurationErrorsNameTheLine) {
 // Overlaps are rejected (also through the periodic boundary) naming both particles.
 // KNOWN FAILURE of the line-number part (src/io/runfile.cpp, read_configuration): the
 // overlap message names 0-based particle indices ("particles 1 and 2 overlap"), not the
-// file line, although include/thicken/runfile.hpp promises "naming the file and line for
+// file line, although include/io/thicken/runfile.hpp promises "naming the file and line for
 // ... overlaps".
 TEST_F(Cli, TextConfigurationOverlapIsRejected) {
   const BadFile cases[] = {

@@ -1,4 +1,4 @@
-// Unit tests of the per-run analysis (include/thicken/analysis.hpp, docs/analysis.md):
+// Unit tests of the per-run analysis (include/analysis/thicken/analysis.hpp, docs/analysis.md):
 // non-affine velocities across the Lees–Edwards boundary, ideal-gas g(h), velocity
 // correlations of independent and identical velocities, the contact bin, block errors of
 // white noise, the random-pairing friction PDF, and the cell-list pair sums against an

@@ -1,5 +1,5 @@
 // The stability limit of the time step learnt from rejected Heun predictors
-// (include/thicken/dynamics.hpp, StabilityLimit; docs/numerics.md, "Stability control").
+// (include/integrate/thicken/dynamics.hpp, StabilityLimit; docs/numerics.md, "Stability control").
 #include "thicken/dynamics.hpp"
 #include <gtest/gtest.h>
 

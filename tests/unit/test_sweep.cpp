@@ -1,4 +1,4 @@
-// Unit tests of the cross-run sweep analysis (include/thicken/sweep.hpp, docs/analysis.md
+// Unit tests of the cross-run sweep analysis (include/analysis/thicken/sweep.hpp, docs/analysis.md
 // §11–§16) on synthetic data with known answers: the Maron–Pierce fit recovers φ_m and α
 // from noisy η_r with honest error bars; flow curves with and without a negative slope of
 // γ̇(σ̃) are told apart; matched-Δφ interpolation is exact on linear data; seed averages.

@@ -53,4 +53,16 @@ struct ContactForce {
 ContactForce contact_force(double h, const Vec2& n, double a_i, double a_j, double mu_s,
                            double mu_r, ContactSprings& springs, const ContactParams& p);
 
+// One contact of a configuration as evaluate_forces records it (interactions.hpp), and as the
+// decomposition gathers it for output (spatial_domain.hpp).
+struct ContactRecord {
+  int pair;                   // index in the pair list
+  double delta;               // δ_n
+  double fn;                  // |F^n|
+  Vec2 Ft, Fr, xi_t, xi_r;    // sliding force on i, rolling quasi-force, springs
+  double torque_i, torque_j;  // sliding + rolling torques on i and j
+  double mu_s, mu_r;          // coefficients at this contact
+  bool sliding_capped, rolling_capped;
+};
+
 }  // namespace thicken

@@ -14,7 +14,9 @@
 // there as a ghost. Slabs are recut (cells repartitioned) when the particle counts drift
 // apart by more than the balance tolerance.
 #pragma once
-#include "thicken/dynamics.hpp"
+#include "thicken/domain.hpp"
+#include "thicken/params.hpp"
+#include "thicken/state.hpp"
 #include <mpi.h>
 #include <stdexcept>
 #include <string>
@@ -35,7 +37,8 @@ struct GatheredState {
   State state;                  // particles (no ghosts) and the pair list, by id
   std::vector<int> owner;       // rank owning each particle
   std::vector<std::vector<double>> fields;  // the gathered 3-per-particle fields
-  Evaluation evaluation;        // rate and contact records (pair = index into state.pairs)
+  double rate = 0;              // the shear rate given to gather
+  std::vector<ContactRecord> contacts;  // the contact records given (pair = index into state.pairs)
   explicit GatheredState(const Params& p) : state(p) {}
 };
 
@@ -68,9 +71,10 @@ class SpatialDomain : public Domain {
                   const std::vector<double>& partition = {},
                   const std::vector<std::vector<double>*>& fields = {});
   // The whole system on rank 0 (other ranks get an empty one): owned particles with their
-  // `fields`, the pairs each counted once, the contact records of `e` if given.
-  void gather(const State& local, const Evaluation* e, const std::vector<const std::vector<double>*>& fields,
-              GatheredState& out) const;
+  // `fields`, the pairs each counted once, the shear rate and the `contacts` records if given
+  // (an evaluation's, pair = index into local.pairs).
+  void gather(const State& local, const std::vector<ContactRecord>* contacts, double rate,
+              const std::vector<const std::vector<double>*>& fields, GatheredState& out) const;
 
   // The partition, for checkpoints. Slabs: y of the boundaries, cuts[r] ≤ y < cuts[r + 1] is
   // rank r's, cuts[0] = 0, cuts[P] = L_y. Cells: {−cells_x, −cells_y, owner of each cell

@@ -4,20 +4,12 @@
 #pragma once
 #include "thicken/domain.hpp"
 #include "thicken/interactions.hpp"
+#include "thicken/state.hpp"
 #include <algorithm>
 #include <cmath>
 #include <memory>
 
 namespace thicken {
-
-struct State {
-  Box box;
-  Particles particles;
-  PairList pairs;
-  double time = 0;
-  std::int64_t step = 0;
-  State(const Params& prm) : pairs(prm.h_cut, prm.pair_skin) {}
-};
 
 // The stress split into its parts (model.md §7), per unit area, in the stress unit σ0
 // (types.hpp, kStressUnit).

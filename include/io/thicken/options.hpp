@@ -6,6 +6,7 @@
 #include "thicken/parameter_table.hpp"
 #include "thicken/params.hpp"
 #include <string>
+#include <vector>
 
 namespace thicken {
 
@@ -25,5 +26,13 @@ enum class OptionKind { unknown, real, integer, text, flag };
 // between options and the allowed words of text options are left to `thicken run`.
 // Returns the kind; throws OptionError with the message of read_params for a bad value.
 OptionKind check_option_value(const std::string& name, const std::string& value);
+
+// Options of the commands other than `thicken run`, from the PETSc database: true when given
+// (value checked: finite, >= lo).
+bool option_real(const char* name, double& v);
+bool option_int(const char* name, int& v, int lo);
+bool option_string(const char* name, std::string& v);
+// The arguments that are neither options nor an option's value (argv[0] excluded).
+std::vector<std::string> bare_arguments(int argc, char** argv);
 
 }  // namespace thicken

@@ -16,16 +16,6 @@ inline Stress3 force_moment(const Vec2& F, const Vec2& d) {
   return Stress3(F.x() * d.x(), 0.5 * (F.x() * d.y() + F.y() * d.x()), F.y() * d.y());
 }
 
-struct ContactRecord {
-  int pair;                   // index in the pair list
-  double delta;               // δ_n
-  double fn;                  // |F^n|
-  Vec2 Ft, Fr, xi_t, xi_r;    // sliding force on i, rolling quasi-force, springs
-  double torque_i, torque_j;  // sliding + rolling torques on i and j
-  double mu_s, mu_r;          // coefficients at this contact
-  bool sliding_capped, rolling_capped;
-};
-
 // Everything that does not depend on velocities, for one configuration.
 struct ForceField {
   std::vector<PairGeometry> geometry;  // one per pair of the list

@@ -3,6 +3,7 @@
 // whether the run file stores it. The option parser (options.cpp), the help text, /parameters
 // (runfile.cpp), the restart check (drivers/run.cpp) and the checkpoint's hash all read it.
 #pragma once
+#include "thicken/option_error.hpp"
 #include "thicken/params.hpp"
 #include <stdexcept>
 #include <string>
@@ -10,11 +11,6 @@
 #include <vector>
 
 namespace thicken {
-
-// A bad option: the message names the option, the value and what is allowed, on one line.
-struct OptionError : std::invalid_argument {
-  using std::invalid_argument::invalid_argument;
-};
 
 // The groups of the help text, in this order.
 enum class ParamGroup { system, physics, control, numerics, output, mpi };
