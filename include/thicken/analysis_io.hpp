@@ -75,8 +75,14 @@ class RunFileReader {
   double to_stress_unit() const;
 };
 
-// The scalar results, in output order: numbers (NaN where undefined) and strings.
-std::vector<std::pair<std::string, double>> summary_numbers(const AnalysisResults& r);
+// The scalar results, in output order: numbers (NaN where undefined) with their units ("1":
+// dimensionless), and strings.
+struct SummaryNumber {
+  std::string name;
+  double value;
+  const char* unit;
+};
+std::vector<SummaryNumber> summary_numbers(const AnalysisResults& r);
 std::vector<std::pair<std::string, std::string>> summary_strings(const AnalysisResults& r);
 
 // Replaces /analysis in the run file with the results.

@@ -44,15 +44,15 @@ std::vector<Vec2> read_vec2(hid_t loc, const std::string& name) {
 
 // A scalar attribute as a string (string types) or a number (numeric types).
 bool read_attribute(hid_t obj, const char* name, double* num, std::string* str) {
-  hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
-  if (a < 0) return false;
-  hid_t t = H5Aget_type(a);
+  const h5::Id a(H5Aopen(obj, name, H5P_DEFAULT));
+  if (!a.valid()) return false;
+  const h5::Id t(H5Aget_type(a));
   const H5T_class_t cls = H5Tget_class(t);
   bool ok = false;
   if (cls == H5T_STRING && str) {
     if (H5Tis_variable_str(t) > 0) {
       char* buf = nullptr;
-      hid_t mt = H5Tcopy(H5T_C_S1);
+      const h5::Id mt(H5Tcopy(H5T_C_S1));
       H5Tset_size(mt, H5T_VARIABLE);
       H5Tset_cset(mt, H5Tget_cset(t));  // UTF-8 strings (h5py's default) do not convert to ASCII
       if (H5Aread(a, mt, &buf) >= 0 && buf) {
@@ -60,7 +60,6 @@ bool read_attribute(hid_t obj, const char* name, double* num, std::string* str) 
         ok = true;
       }
       if (buf) H5free_memory(buf);
-      H5Tclose(mt);
     } else {
       std::vector<char> buf(H5Tget_size(t) + 1, '\0');
       if (H5Aread(a, t, buf.data()) >= 0) {
@@ -71,8 +70,6 @@ bool read_attribute(hid_t obj, const char* name, double* num, std::string* str) 
   } else if ((cls == H5T_FLOAT || cls == H5T_INTEGER) && num) {
     ok = H5Aread(a, H5T_NATIVE_DOUBLE, num) >= 0;
   }
-  H5Tclose(t);
-  H5Aclose(a);
   return ok;
 }
 
@@ -99,29 +96,38 @@ herr_t collect_attribute(hid_t loc, const char* name, const H5A_info_t*, void* d
   double v = 0;
   std::string s;
   if (read_attribute(loc, name, &v, &s)) {
-    hid_t a = H5Aopen(loc, name, H5P_DEFAULT);
-    hid_t t = H5Aget_type(a);
+    const h5::Id a(H5Aopen(loc, name, H5P_DEFAULT));
+    const h5::Id t(H5Aget_type(a));
     if (H5Tget_class(t) == H5T_STRING) m->strings[name] = s;
     else m->numbers[name] = v;
-    H5Tclose(t);
-    H5Aclose(a);
   }
   return 0;
 }
 
 // ---- writing ---------------------------------------------------------------------------
 
-void put(hid_t obj, const std::string& name, double v) { h5::write_attr<AnalysisIOError>(obj, name.c_str(), v); }
-void put(hid_t obj, const std::string& name, const std::string& v) {
-  h5::write_attr<AnalysisIOError>(obj, name.c_str(), v);
-}
-void put(hid_t loc, const std::string& name, const std::vector<double>& v) {
-  h5::write_dataset<AnalysisIOError>(loc, name.c_str(), v);
-}
+// A group of /analysis: arrays are datasets with a `units` attribute; numbers are attributes,
+// whose units are the attributes of the same names in the group's subgroup `units` (the
+// convention of /parameters/units). "1" is dimensionless; ω' = ω/γ̇ and v' = v/(γ̇ a_s).
+class ResultGroup {
+ public:
+  ResultGroup(hid_t parent, const std::string& name)
+      : id_(check(H5Gcreate2(parent, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name)) {}
+  hid_t id() const { return id_; }
+  void put(const std::string& name, double v, const char* unit) {
+    h5::write_attr<AnalysisIOError>(id_, name.c_str(), v);
+    if (!units_.valid())
+      units_ = h5::Id(check(H5Gcreate2(id_, "units", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group units"));
+    h5::write_attr<AnalysisIOError>(units_, name.c_str(), std::string(unit));
+  }
+  void put(const std::string& name, const std::string& v) { h5::write_attr<AnalysisIOError>(id_, name.c_str(), v); }
+  void put(const std::string& name, const std::vector<double>& v, const char* unit) {
+    h5::write_dataset<AnalysisIOError>(id_, name.c_str(), v, 1, unit);
+  }
 
-hid_t group(hid_t loc, const std::string& name) {
-  return check(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name);
-}
+ private:
+  h5::Id id_, units_;
+};
 
 // The per-snapshot records as columns (for /analysis/snapshots and the snapshots table).
 struct SnapshotColumns {
@@ -156,20 +162,19 @@ Layout layout_of(const Histogram& h) {
 }
 
 void put_friction(hid_t loc, const std::string& name, const FrictionStatistics& f) {
-  hid_t g = group(loc, name);
+  ResultGroup g(loc, name);
   const Layout l = layout_of(f.hist);
-  put(g, "bin_lo", l.lo);
-  put(g, "bin_hi", l.hi);
-  put(g, "counts", f.hist.counts);
-  put(g, "density", f.hist.density());
-  put(g, "predicted", f.predicted);
-  put(g, "contacts", f.contacts);
-  put(g, "mean", f.mean);
-  put(g, "predicted_mean", f.predicted_mean);
-  put(g, "below", f.hist.below);
-  put(g, "above", f.hist.above);
-  put(g, "texture", std::string(to_string(f.texture)));
-  H5Gclose(g);
+  g.put("bin_lo", l.lo, "1");
+  g.put("bin_hi", l.hi, "1");
+  g.put("counts", f.hist.counts, "1");
+  g.put("density", f.hist.density(), "1");
+  g.put("predicted", f.predicted, "1");
+  g.put("contacts", f.contacts, "1");
+  g.put("mean", f.mean, "1");
+  g.put("predicted_mean", f.predicted_mean, "1");
+  g.put("below", f.hist.below, "1");
+  g.put("above", f.hist.above, "1");
+  g.put("texture", std::string(to_string(f.texture)));
 }
 
 std::vector<double> edges_of(const GapBins& b) {
@@ -248,17 +253,14 @@ RunInfo run_info(const RunMetadata& m) {
 RunFileReader::RunFileReader(const std::string& path) : path_(path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   if (H5Fis_hdf5(path.c_str()) <= 0) throw AnalysisIOError("'" + path + "' does not exist or is not an HDF5 run file");
-  file_ = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (file_ < 0)
-    throw AnalysisIOError("cannot open '" + path + "' (is a run still writing it?)");
+  h5::Id file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  if (!file.valid()) throw AnalysisIOError("cannot open '" + path + "' (is a run still writing it?)");
   // A checkpoint is an HDF5 file too, but writing /analysis into it would break its checksum.
   std::string format;
-  read_attribute(file_, "format", nullptr, &format);
-  if (format == "thicken checkpoint") {
-    H5Fclose(file_);
-    file_ = -1;
+  read_attribute(file, "format", nullptr, &format);
+  if (format == "thicken checkpoint")
     throw AnalysisIOError("'" + path + "' is a checkpoint, not a run file: give the run's <output>.h5");
-  }
+  file_ = file.release();
 }
 
 RunFileReader::~RunFileReader() {
@@ -270,10 +272,9 @@ RunMetadata RunFileReader::metadata() const {
   read_attribute(file_, "state", nullptr, &m.state);
   read_attribute(file_, "state_message", nullptr, &m.state_message);
   if (!has_link(file_, "parameters")) throw AnalysisIOError(path_ + ": no /parameters group");
-  hid_t g = H5Gopen2(file_, "parameters", H5P_DEFAULT);
+  const h5::Id g(H5Gopen2(file_, "parameters", H5P_DEFAULT));
   hsize_t idx = 0;
   H5Aiterate2(g, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_attribute, &m);
-  H5Gclose(g);
   if (!m.numbers.count("sigma0")) {
     m.legacy_stress_unit = true;
     if (m.numbers.count("stress")) m.numbers["stress"] *= to_stress_unit();
@@ -290,23 +291,19 @@ double RunFileReader::to_stress_unit() const {
 
 bool RunFileReader::analysis_attributes(RunMetadata& out) const {
   if (!has_link(file_, "analysis")) return false;
-  hid_t g = H5Gopen2(file_, "analysis", H5P_DEFAULT);
-  if (g < 0) return false;
+  const h5::Id g(H5Gopen2(file_, "analysis", H5P_DEFAULT));
+  if (!g.valid()) return false;
   hsize_t idx = 0;
   H5Aiterate2(g, H5_INDEX_NAME, H5_ITER_INC, &idx, collect_attribute, &out);
-  H5Gclose(g);
   return true;
 }
 
 TimeSeries RunFileReader::timeseries() const {
   TimeSeries ts;
   if (!has_link(file_, "timeseries")) return ts;
-  hid_t g = H5Gopen2(file_, "timeseries", H5P_DEFAULT);
+  const h5::Id g(H5Gopen2(file_, "timeseries", H5P_DEFAULT));
   try {
-    if (!has_link(g, "strain") || !has_link(g, "time")) {
-      H5Gclose(g);
-      return ts;
-    }
+    if (!has_link(g, "strain") || !has_link(g, "time")) return ts;
     ts.time = read_doubles(g, "time");
     ts.strain = read_doubles(g, "strain");
     ts.dt = read_optional(g, "dt");
@@ -328,10 +325,8 @@ TimeSeries RunFileReader::timeseries() const {
     ts.sliding_capped = read_optional(g, "sliding_capped");
     ts.rolling_capped = read_optional(g, "rolling_capped");
   } catch (const AnalysisIOError& e) {
-    H5Gclose(g);
     throw AnalysisIOError(path_ + ": /timeseries: " + e.what());
   }
-  H5Gclose(g);
   const double to_sigma0 = to_stress_unit();
   for (auto* c : {&ts.stress_xy, &ts.particle_xy, &ts.sigma_xx, &ts.sigma_yy})
     for (double& v : *c) v *= to_sigma0;
@@ -347,7 +342,7 @@ TimeSeries RunFileReader::timeseries() const {
 std::vector<SnapshotInfo> RunFileReader::snapshots() const {
   std::vector<SnapshotInfo> out;
   if (!has_link(file_, "snapshots")) return out;
-  hid_t g = H5Gopen2(file_, "snapshots", H5P_DEFAULT);
+  const h5::Id g(H5Gopen2(file_, "snapshots", H5P_DEFAULT));
   H5G_info_t info;
   H5Gget_info(g, &info);
   std::vector<int> indices;
@@ -359,27 +354,14 @@ std::vector<SnapshotInfo> RunFileReader::snapshots() const {
     if (end && *end == '\0' && end != name) indices.push_back(static_cast<int>(v));
   }
   std::sort(indices.begin(), indices.end());
-  try {
-    for (int k : indices) {
-      const std::string name = std::to_string(k);
-      const std::string where = path_ + ":/snapshots/" + name;
-      hid_t s = H5Gopen2(g, name.c_str(), H5P_DEFAULT);
-      SnapshotInfo si;
-      si.index = k;
-      try {
-        read_snapshot_header(s, where, si);
-      } catch (...) {
-        H5Gclose(s);
-        throw;
-      }
-      H5Gclose(s);
-      out.push_back(si);
-    }
-  } catch (...) {
-    H5Gclose(g);
-    throw;
+  for (int k : indices) {
+    const std::string name = std::to_string(k);
+    const h5::Id s(H5Gopen2(g, name.c_str(), H5P_DEFAULT));
+    SnapshotInfo si;
+    si.index = k;
+    read_snapshot_header(s, path_ + ":/snapshots/" + name, si);
+    out.push_back(si);
   }
-  H5Gclose(g);
   return out;
 }
 
@@ -387,7 +369,7 @@ Snapshot RunFileReader::snapshot(int index) const {
   const std::string name = "snapshots/" + std::to_string(index);
   const std::string where = path_ + ":/" + name;
   if (!has_link(file_, "snapshots") || !has_link(file_, name)) throw AnalysisIOError(where + " missing");
-  hid_t g = H5Gopen2(file_, name.c_str(), H5P_DEFAULT);
+  const h5::Id g(H5Gopen2(file_, name.c_str(), H5P_DEFAULT));
   Snapshot s;
   s.index = index;
   try {
@@ -401,10 +383,8 @@ Snapshot RunFileReader::snapshot(int index) const {
       s.contact_mu_s = read_optional(g, "contacts/mu_s");
     }
   } catch (const AnalysisIOError& e) {
-    H5Gclose(g);
     throw AnalysisIOError(where + ": " + e.what());
   }
-  H5Gclose(g);
   const std::size_t n = s.pos.size();
   if (s.vel.size() != n || s.radius.size() != n || s.omega.size() != n)
     throw AnalysisIOError(where + ": position, velocity, radius and omega differ in length");
@@ -435,93 +415,85 @@ std::vector<std::int64_t> read_ids(hid_t loc, const std::string& name) {
 SnapshotNetwork RunFileReader::network(int index) const {
   const std::string name = "snapshots/" + std::to_string(index);
   if (!has_link(file_, "snapshots") || !has_link(file_, name)) throw AnalysisIOError(path_ + ":/" + name + " missing");
-  const hid_t g = H5Gopen2(file_, name.c_str(), H5P_DEFAULT);
+  const h5::Id g(H5Gopen2(file_, name.c_str(), H5P_DEFAULT));
   SnapshotNetwork n;
   try {
     n.id = read_ids(g, "id");
     n.contact_count = read_optional(g, "contact_count");
     if (has_link(g, "contacts")) {
-      const hid_t c = H5Gopen2(g, "contacts", H5P_DEFAULT);
-      try {
-        n.i = read_ids(c, "i");
-        n.j = read_ids(c, "j");
-        n.fn = read_doubles(c, "fn");
-        n.ft = read_vec2(c, "ft");
-        const std::vector<Vec2> fr = read_vec2(c, "fr");
-        n.sliding = cap_flags(c, "sliding", n.ft, n.fn, read_optional(c, "mu_s"));
-        n.rolling = cap_flags(c, "rolling", fr, n.fn, read_optional(c, "mu_r"));
-      } catch (...) {
-        H5Gclose(c);
-        throw;
-      }
-      H5Gclose(c);
+      const h5::Id c(H5Gopen2(g, "contacts", H5P_DEFAULT));
+      n.i = read_ids(c, "i");
+      n.j = read_ids(c, "j");
+      n.fn = read_doubles(c, "fn");
+      n.ft = read_vec2(c, "ft");
+      const std::vector<Vec2> fr = read_vec2(c, "fr");
+      n.sliding = cap_flags(c, "sliding", n.ft, n.fn, read_optional(c, "mu_s"));
+      n.rolling = cap_flags(c, "rolling", fr, n.fn, read_optional(c, "mu_r"));
     }
   } catch (const AnalysisIOError& e) {
-    H5Gclose(g);
     throw AnalysisIOError(path_ + ":/" + name + ": " + e.what());
   }
-  H5Gclose(g);
   return n;
 }
 
 // ---- results ---------------------------------------------------------------------------
 
-std::vector<std::pair<std::string, double>> summary_numbers(const AnalysisResults& r) {
+std::vector<SummaryNumber> summary_numbers(const AnalysisResults& r) {
   const Rheology& h = r.rheology;
   const AnalysisOptions& o = r.setup.options;
   const double outside = r.omega_pdf.below + r.omega_pdf.above;
   return {
-      {"from_strain", o.from_strain},
-      {"jammed", r.flow.jammed ? 1.0 : 0.0},
-      {"strain_start", h.strain_start},
-      {"strain_end", h.strain_end},
-      {"time_span", h.time_span},
-      {"intervals", double(h.intervals)},
-      {"mean_shear_rate", h.mean_rate},
-      {"mean_shear_rate_err", h.mean_rate_err},
-      {"std_shear_rate", h.std_rate},
-      {"stress_xy", h.stress_xy},
-      {"eta_r", h.eta_r},
-      {"eta_r_err", h.eta_r_err},
-      {"particle_shear_stress", h.particle_xy},
-      {"pressure", h.pressure},
-      {"mu_macro", h.mu},
-      {"mu_macro_err", h.mu_err},
-      {"contacts", h.contacts},
-      {"z", h.z},
-      {"z_net", h.z_net},
-      {"z_net_err", h.z_net_err},
-      {"overlap_mean", h.overlap_mean},
-      {"overlap_max", h.overlap_max},
-      {"sliding_capped_fraction", h.sliding_capped},
-      {"rolling_capped_fraction", h.rolling_capped},
-      {"snapshots_total", double(r.snapshots_total)},
-      {"snapshots_used", double(r.snapshots.size())},
-      {"phi", r.phi},
-      {"T_g", r.T_g},
-      {"T_g_err", r.T_g_err},
-      {"T_rot", r.T_rot},
-      {"T_rot_err", r.T_rot_err},
-      {"T_ratio", r.T_ratio},
-      {"C_omega_contact", r.C_w_contact},
-      {"C_vx_contact", r.C_vx_contact},
-      {"C_vy_contact", r.C_vy_contact},
-      {"contact_pairs", r.corr.pairs.empty() ? kNaN : r.corr.pairs.front()},
-      {"g_contact", r.corr.g.empty() ? kNaN : r.corr.g.front()},
-      {"omega_samples", r.omega_pdf.total()},
-      {"omega_outside_fraction", r.omega_pdf.total() > 0 ? outside / r.omega_pdf.total() : kNaN},
-      {"mu_r_contacts", r.mu_r.contacts},
-      {"mu_r_mean", r.mu_r.mean},
-      {"mu_r_predicted_mean", r.mu_r.predicted_mean},
-      {"mu_s_contacts", r.mu_s.contacts},
-      {"mu_s_mean", r.mu_s.mean},
-      {"mu_s_predicted_mean", r.mu_s.predicted_mean},
-      {"corr_range", o.corr_range},
-      {"corr_bins", double(o.corr_bins)},
-      {"omega_max", o.omega_max},
-      {"omega_bins", double(o.omega_bins)},
-      {"mu_bins", double(o.mu_bins)},
-      {"blocks", double(o.blocks)},
+      {"from_strain", o.from_strain, "1"},
+      {"jammed", r.flow.jammed ? 1.0 : 0.0, "1"},
+      {"strain_start", h.strain_start, "1"},
+      {"strain_end", h.strain_end, "1"},
+      {"time_span", h.time_span, "t0"},
+      {"intervals", double(h.intervals), "1"},
+      {"mean_shear_rate", h.mean_rate, "1/t0"},
+      {"mean_shear_rate_err", h.mean_rate_err, "1/t0"},
+      {"std_shear_rate", h.std_rate, "1/t0"},
+      {"stress_xy", h.stress_xy, "sigma0"},
+      {"eta_r", h.eta_r, "1"},
+      {"eta_r_err", h.eta_r_err, "1"},
+      {"particle_shear_stress", h.particle_xy, "sigma0"},
+      {"pressure", h.pressure, "sigma0"},
+      {"mu_macro", h.mu, "1"},
+      {"mu_macro_err", h.mu_err, "1"},
+      {"contacts", h.contacts, "1"},
+      {"z", h.z, "1"},
+      {"z_net", h.z_net, "1"},
+      {"z_net_err", h.z_net_err, "1"},
+      {"overlap_mean", h.overlap_mean, "h_r"},
+      {"overlap_max", h.overlap_max, "h_r"},
+      {"sliding_capped_fraction", h.sliding_capped, "1"},
+      {"rolling_capped_fraction", h.rolling_capped, "1"},
+      {"snapshots_total", double(r.snapshots_total), "1"},
+      {"snapshots_used", double(r.snapshots.size()), "1"},
+      {"phi", r.phi, "1"},
+      {"T_g", r.T_g, "1"},
+      {"T_g_err", r.T_g_err, "1"},
+      {"T_rot", r.T_rot, "1"},
+      {"T_rot_err", r.T_rot_err, "1"},
+      {"T_ratio", r.T_ratio, "1"},
+      {"C_omega_contact", r.C_w_contact, "1"},
+      {"C_vx_contact", r.C_vx_contact, "1"},
+      {"C_vy_contact", r.C_vy_contact, "1"},
+      {"contact_pairs", r.corr.pairs.empty() ? kNaN : r.corr.pairs.front(), "1"},
+      {"g_contact", r.corr.g.empty() ? kNaN : r.corr.g.front(), "1"},
+      {"omega_samples", r.omega_pdf.total(), "1"},
+      {"omega_outside_fraction", r.omega_pdf.total() > 0 ? outside / r.omega_pdf.total() : kNaN, "1"},
+      {"mu_r_contacts", r.mu_r.contacts, "1"},
+      {"mu_r_mean", r.mu_r.mean, "1"},
+      {"mu_r_predicted_mean", r.mu_r.predicted_mean, "1"},
+      {"mu_s_contacts", r.mu_s.contacts, "1"},
+      {"mu_s_mean", r.mu_s.mean, "1"},
+      {"mu_s_predicted_mean", r.mu_s.predicted_mean, "1"},
+      {"corr_range", o.corr_range, "a_s"},
+      {"corr_bins", double(o.corr_bins), "1"},
+      {"omega_max", o.omega_max, "1"},
+      {"omega_bins", double(o.omega_bins), "1"},
+      {"mu_bins", double(o.mu_bins), "1"},
+      {"blocks", double(o.blocks), "1"},
   };
 }
 
@@ -537,78 +509,69 @@ std::vector<std::pair<std::string, std::string>> summary_strings(const AnalysisR
 
 void write_analysis_h5(const std::string& run_path, const AnalysisResults& r) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  hid_t f = H5Fopen(run_path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
-  if (f < 0) throw AnalysisIOError("cannot open '" + run_path + "' for writing /analysis");
-  try {
+  h5::Id f(H5Fopen(run_path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT));
+  if (!f.valid()) throw AnalysisIOError("cannot open '" + run_path + "' for writing /analysis");
+  {
     if (has_link(f, "analysis")) check(H5Ldelete(f, "analysis", H5P_DEFAULT), "replace", "/analysis");
-    hid_t a = group(f, "analysis");
-    for (const auto& [k, v] : summary_numbers(r)) put(a, k, v);
-    for (const auto& [k, v] : summary_strings(r)) put(a, k, v);
-    put(a, "code_version", code_version());
-    put(a, "analysed_at", utc_now());
+    ResultGroup a(f, "analysis");
+    for (const SummaryNumber& n : summary_numbers(r)) a.put(n.name, n.value, n.unit);
+    for (const auto& [k, v] : summary_strings(r)) a.put(k, v);
+    a.put("code_version", code_version());
+    a.put("analysed_at", utc_now());
 
-    hid_t g = group(a, "rheology");
+    ResultGroup rheology(a.id(), "rheology");
     const BlockEstimate& eb = r.rheology.eta_blocks;
-    put(g, "block_strain_lo", eb.lo);
-    put(g, "block_strain_hi", eb.hi);
-    put(g, "block_eta_r", eb.block_value);
-    put(g, "block_mu_macro_strain_lo", r.rheology.mu_blocks.lo);
-    put(g, "block_mu_macro_strain_hi", r.rheology.mu_blocks.hi);
-    put(g, "block_mu_macro", r.rheology.mu_blocks.block_value);
-    H5Gclose(g);
+    rheology.put("block_strain_lo", eb.lo, "1");
+    rheology.put("block_strain_hi", eb.hi, "1");
+    rheology.put("block_eta_r", eb.block_value, "1");
+    rheology.put("block_mu_macro_strain_lo", r.rheology.mu_blocks.lo, "1");
+    rheology.put("block_mu_macro_strain_hi", r.rheology.mu_blocks.hi, "1");
+    rheology.put("block_mu_macro", r.rheology.mu_blocks.block_value, "1");
 
-    g = group(a, "snapshots");
+    ResultGroup snapshots(a.id(), "snapshots");
     const SnapshotColumns sc = columns_of(r.snapshots);
-    put(g, "index", sc.index);
-    put(g, "strain", sc.strain);
-    put(g, "shear_rate", sc.shear_rate);
-    put(g, "particles", sc.particles);
-    put(g, "contacts", sc.contacts);
-    put(g, "T_g", sc.T_g);
-    put(g, "T_rot", sc.T_rot);
-    H5Gclose(g);
+    snapshots.put("index", sc.index, "1");
+    snapshots.put("strain", sc.strain, "1");
+    snapshots.put("shear_rate", sc.shear_rate, "1/t0");
+    snapshots.put("particles", sc.particles, "1");
+    snapshots.put("contacts", sc.contacts, "1");
+    snapshots.put("T_g", sc.T_g, "1");
+    snapshots.put("T_rot", sc.T_rot, "1");
 
-    g = group(a, "omega_pdf");
+    ResultGroup omega(a.id(), "omega_pdf");  // P(ω'), ω' = ω/γ̇
     const Layout l = layout_of(r.omega_pdf);
-    put(g, "bin_lo", l.lo);
-    put(g, "bin_hi", l.hi);
-    put(g, "counts", r.omega_pdf.counts);
-    put(g, "density", r.omega_pdf.density());
-    put(g, "below", r.omega_pdf.below);
-    put(g, "above", r.omega_pdf.above);
-    put(g, "total", r.omega_pdf.total());
-    H5Gclose(g);
+    omega.put("bin_lo", l.lo, "1");
+    omega.put("bin_hi", l.hi, "1");
+    omega.put("counts", r.omega_pdf.counts, "1");
+    omega.put("density", r.omega_pdf.density(), "1");
+    omega.put("below", r.omega_pdf.below, "1");
+    omega.put("above", r.omega_pdf.above, "1");
+    omega.put("total", r.omega_pdf.total(), "1");
 
-    g = group(a, "correlation");
+    ResultGroup corr(a.id(), "correlation");  // by surface gap h, in a_s
     const Correlations& c = r.corr;
-    put(g, "bin_edges", edges_of(r.setup.gaps));
-    put(g, "bin_lo", c.lo);
-    put(g, "bin_hi", c.hi);
-    put(g, "bin_mid", c.mid);
-    put(g, "pairs", c.pairs);
-    put(g, "C_vx", c.C_vx);
-    put(g, "C_vy", c.C_vy);
-    put(g, "C_omega", c.C_w);
-    put(g, "g", c.g);
-    put(g, "g_ss", c.g_ss);
-    put(g, "g_sl", c.g_sl);
-    put(g, "g_ll", c.g_ll);
-    put(g, "mean_vx2", c.mean_vx2);
-    put(g, "mean_vy2", c.mean_vy2);
-    put(g, "mean_omega2", c.mean_w2);
-    put(g, "h_r", r.setup.gaps.h_r);
-    H5Gclose(g);
+    corr.put("bin_edges", edges_of(r.setup.gaps), "a_s");
+    corr.put("bin_lo", c.lo, "a_s");
+    corr.put("bin_hi", c.hi, "a_s");
+    corr.put("bin_mid", c.mid, "a_s");
+    corr.put("pairs", c.pairs, "1");
+    corr.put("C_vx", c.C_vx, "1");
+    corr.put("C_vy", c.C_vy, "1");
+    corr.put("C_omega", c.C_w, "1");
+    corr.put("g", c.g, "1");
+    corr.put("g_ss", c.g_ss, "1");
+    corr.put("g_sl", c.g_sl, "1");
+    corr.put("g_ll", c.g_ll, "1");
+    corr.put("mean_vx2", c.mean_vx2, "1");
+    corr.put("mean_vy2", c.mean_vy2, "1");
+    corr.put("mean_omega2", c.mean_w2, "1");
+    corr.put("h_r", r.setup.gaps.h_r, "a_s");
 
-    g = group(a, "contacts");
-    put_friction(g, "mu_r", r.mu_r);
-    put_friction(g, "mu_s", r.mu_s);
-    H5Gclose(g);
-    H5Gclose(a);
-  } catch (...) {
-    H5Fclose(f);
-    throw;
+    ResultGroup contacts(a.id(), "contacts");
+    put_friction(contacts.id(), "mu_r", r.mu_r);
+    put_friction(contacts.id(), "mu_s", r.mu_s);
   }
-  if (H5Fclose(f) < 0) throw AnalysisIOError("error closing '" + run_path + "'");
+  if (f.close() < 0) throw AnalysisIOError("error closing '" + run_path + "'");
 }
 
 void write_analysis_json(const std::string& json_path, const std::string& run_path, const AnalysisResults& r,
@@ -618,7 +581,14 @@ void write_analysis_json(const std::string& json_path, const std::string& run_pa
   out << "{\n  \"file\": " << json_str(run_path) << ",\n  \"code_version\": " << json_str(code_version())
       << ",\n  \"analysed_at\": " << json_str(utc_now());
   for (const auto& [k, v] : summary_strings(r)) out << ",\n  " << json_str(k) << ": " << json_str(v);
-  for (const auto& [k, v] : summary_numbers(r)) out << ",\n  " << json_str(k) << ": " << json_num(v);
+  for (const SummaryNumber& n : summary_numbers(r)) out << ",\n  " << json_str(n.name) << ": " << json_num(n.value);
+  out << ",\n  \"units\": {";
+  bool first_unit = true;
+  for (const SummaryNumber& n : summary_numbers(r)) {
+    out << (first_unit ? "\n" : ",\n") << "    " << json_str(n.name) << ": " << json_str(n.unit);
+    first_unit = false;
+  }
+  out << "\n  }";
   out << ",\n  \"parameters\": {";
   bool first = true;
   for (const auto& [k, v] : meta.numbers) {

@@ -385,7 +385,7 @@ std::vector<std::string> sweep_inputs(const std::vector<std::string>& paths) {
 
 RunMetadata analysis_metadata(const AnalysisResults& r) {
   RunMetadata m;
-  for (const auto& [k, v] : summary_numbers(r)) m.numbers[k] = v;
+  for (const SummaryNumber& n : summary_numbers(r)) m.numbers[n.name] = n.value;
   for (const auto& [k, v] : summary_strings(r)) m.strings[k] = v;
   return m;
 }

@@ -215,6 +215,16 @@ TEST_F(Analyze, OutputsAreWrittenAndConsistentWithTheRunFile) {
                         "contacts/mu_s/density", "snapshots/T_g"})
     EXPECT_TRUE(h.has(std::string("/analysis/") + d)) << d;
   EXPECT_EQ(h.text("/analysis", "state"), "flowing");
+  // Units: of every summary number in /analysis/units, and on every dataset.
+  EXPECT_EQ(h.text("/analysis/units", "stress_xy"), "sigma0");
+  EXPECT_EQ(h.text("/analysis/units", "pressure"), "sigma0");
+  EXPECT_EQ(h.text("/analysis/units", "mean_shear_rate"), "1/t0");
+  EXPECT_EQ(h.text("/analysis/units", "eta_r"), "1");
+  EXPECT_EQ(h.text("/analysis/correlation/units", "h_r"), "a_s");
+  EXPECT_EQ(h.text("/analysis/correlation/bin_mid", "units"), "a_s");
+  EXPECT_EQ(h.text("/analysis/snapshots/shear_rate", "units"), "1/t0");
+  EXPECT_EQ(h.text("/analysis/omega_pdf/density", "units"), "1");
+  EXPECT_EQ(h.text("/analysis/contacts/mu_r/units", "mean"), "1");
 
   // η_r and ⟨γ̇⟩ from the time series: intervals from the first row at strain ≥ 0.1.
   const auto strain = h.read("/timeseries/strain"), time = h.read("/timeseries/time"),
@@ -238,6 +248,7 @@ TEST_F(Analyze, OutputsAreWrittenAndConsistentWithTheRunFile) {
   EXPECT_DOUBLE_EQ(json_number(json, "eta_r"), h.attr("/analysis", "eta_r"));
   EXPECT_DOUBLE_EQ(json_number(json, "C_omega_contact"), h.read("/analysis/correlation/C_omega").at(0));
   EXPECT_NE(json.find("\"state\": \"flowing\""), std::string::npos);
+  EXPECT_NE(json.find("\"stress_xy\": \"sigma0\""), std::string::npos) << "the JSON's units";
 
   // Steady snapshots: strain ≥ 0.1. T_g and the contact-bin pairs recomputed from them.
   double sum_v2 = 0, sum_w2 = 0, particles = 0, contacts = 0;
