@@ -67,6 +67,8 @@ class RunFile {
   const std::string& run_id() const { return run_id_; }
 
  private:
+  // Closes the time-series datasets and the file (the status of closing the file).
+  herr_t close_file();
   void reopen(const std::string& path, const RunFileAppend& keep);
   hid_t file_ = -1;
   std::string path_;

@@ -374,18 +374,16 @@ class CampaignParser {
 double checkpoint_file_strain(const std::string& path) {
   if (!h5::exists(path)) return -1;
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) return -1;
+  const h5::Id f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  if (!f.valid()) return -1;
   double strain = -1;
-  const hid_t g = H5Gopen2(f, "state", H5P_DEFAULT);
+  const h5::Id g(H5Gopen2(f, "state", H5P_DEFAULT));
   try {
-    if (g >= 0 && h5::read_attr<CampaignError>(f, "complete") == 1)
+    if (g.valid() && h5::read_attr<CampaignError>(f, "complete") == 1)
       strain = h5::read_attr<CampaignError>(g, "strain");
   } catch (const CampaignError&) {
     strain = -1;
   }
-  if (g >= 0) H5Gclose(g);
-  H5Fclose(f);
   return strain;
 }
 
@@ -393,8 +391,8 @@ double checkpoint_file_strain(const std::string& path) {
 // file is open elsewhere).
 std::pair<std::string, std::string> run_file_state(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) return {};
+  const h5::Id f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  if (!f.valid()) return {};
   std::pair<std::string, std::string> out;
   for (auto [name, value] : {std::pair{"state", &out.first}, std::pair{"state_message", &out.second}}) {
     try {
@@ -402,7 +400,6 @@ std::pair<std::string, std::string> run_file_state(const std::string& path) {
     } catch (const CampaignError&) {
     }
   }
-  H5Fclose(f);
   return out;
 }
 

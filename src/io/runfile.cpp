@@ -53,18 +53,16 @@ bool exists_in(hid_t loc, const std::string& path) {
 }
 
 // An empty, extendible /timeseries column (chunks of 1024 rows).
-hid_t create_column(hid_t group, const char* name) {
+h5::Id create_column(hid_t group, const char* name) {
   hsize_t dims = 0, maxdims = H5S_UNLIMITED, chunk = 1024;
-  hid_t sp = H5Screate_simple(1, &dims, &maxdims);
-  hid_t pl = H5Pcreate(H5P_DATASET_CREATE);
+  const h5::Id sp(H5Screate_simple(1, &dims, &maxdims));
+  const h5::Id pl(H5Pcreate(H5P_DATASET_CREATE));
   H5Pset_chunk(pl, 1, &chunk);
   // Counts are int64 in the file; they are written (and read) through doubles, which HDF5 converts.
   const hid_t type = timeseries_integer(name) ? H5T_STD_I64LE : H5T_NATIVE_DOUBLE;
-  const hid_t d = H5Dcreate2(group, name, type, sp, H5P_DEFAULT, pl, H5P_DEFAULT);
-  H5Pclose(pl);
-  H5Sclose(sp);
+  h5::Id d(H5Dcreate2(group, name, type, sp, H5P_DEFAULT, pl, H5P_DEFAULT));
   const char* unit = timeseries_unit(name);
-  if (d >= 0 && *unit) attr(d, "units", std::string(unit));
+  if (d.valid() && *unit) attr(d, "units", std::string(unit));
   return d;
 }
 
@@ -76,10 +74,10 @@ hid_t create_column(hid_t group, const char* name) {
 bool salvage(const std::string& path, const RunFileAppend& keep) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   const std::string tmp = path + ".salvage";
-  const hid_t src = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (src < 0) return false;
-  const hid_t dst = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  bool ok = dst >= 0;
+  h5::Id src(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  if (!src.valid()) return false;
+  h5::Id dst(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+  bool ok = dst.valid();
   try {
     ok = ok && read_text_attr(src, "run_id") == keep.run_id;
     if (ok) attr(dst, "run_id", keep.run_id);
@@ -87,46 +85,38 @@ bool salvage(const std::string& path, const RunFileAppend& keep) {
     // The starts of the run so far; an unreadable history is left behind, not fatal.
     if (ok && H5Lexists(src, "provenance", H5P_DEFAULT) > 0)
       H5Ocopy(src, "provenance", dst, "provenance", H5P_DEFAULT, H5P_DEFAULT);
-    const hid_t ts = ok ? H5Gopen2(src, "timeseries", H5P_DEFAULT) : -1;
-    const hid_t to = ok ? H5Gcreate2(dst, "timeseries", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT) : -1;
+    const h5::Id ts(ok ? H5Gopen2(src, "timeseries", H5P_DEFAULT) : -1);
+    const h5::Id to(ok ? H5Gcreate2(dst, "timeseries", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT) : -1);
     H5G_info_t info{};
-    ok = ts >= 0 && to >= 0 && H5Gget_info(ts, &info) >= 0;
+    ok = ts.valid() && to.valid() && H5Gget_info(ts, &info) >= 0;
     const hsize_t rows = static_cast<hsize_t>(keep.rows), start = 0;
     std::vector<double> v(rows);
     for (hsize_t k = 0; ok && k < info.nlinks; ++k) {
       char name[256];
       ok = H5Lget_name_by_idx(ts, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT) >= 0;
-      const hid_t in = ok ? H5Dopen2(ts, name, H5P_DEFAULT) : -1;
-      const hid_t out = in >= 0 ? create_column(to, name) : -1;
-      const hid_t fs = in >= 0 ? H5Dget_space(in) : -1;
+      const h5::Id in(ok ? H5Dopen2(ts, name, H5P_DEFAULT) : -1);
+      const h5::Id out = in.valid() ? create_column(to, name) : h5::Id();
+      const h5::Id fs(in.valid() ? H5Dget_space(in) : -1);
       hsize_t n = 0;
-      ok = out >= 0 && fs >= 0 && H5Sget_simple_extent_dims(fs, &n, nullptr) == 1 && n >= rows;
+      ok = out.valid() && fs.valid() && H5Sget_simple_extent_dims(fs, &n, nullptr) == 1 && n >= rows;
       if (ok && rows > 0) {
-        const hid_t ms = H5Screate_simple(1, &rows, nullptr);
+        const h5::Id ms(H5Screate_simple(1, &rows, nullptr));
         ok = H5Sselect_hyperslab(fs, H5S_SELECT_SET, &start, nullptr, &rows, nullptr) >= 0 &&
              H5Dread(in, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, v.data()) >= 0 &&
              H5Dset_extent(out, &rows) >= 0 &&
              H5Dwrite(out, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) >= 0;
-        H5Sclose(ms);
       }
-      if (fs >= 0) H5Sclose(fs);
-      if (out >= 0) H5Dclose(out);
-      if (in >= 0) H5Dclose(in);
     }
-    if (ts >= 0) H5Gclose(ts);
-    if (to >= 0) H5Gclose(to);
-    const hid_t snaps = ok ? H5Gopen2(src, "snapshots", H5P_DEFAULT) : -1;
-    const hid_t copy = snaps >= 0 ? H5Gcreate2(dst, "snapshots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT) : -1;
-    ok = copy >= 0;
+    const h5::Id snaps(ok ? H5Gopen2(src, "snapshots", H5P_DEFAULT) : -1);
+    const h5::Id copy(snaps.valid() ? H5Gcreate2(dst, "snapshots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT) : -1);
+    ok = copy.valid();
     for (int k = 0; ok && k < keep.snapshots; ++k)
       ok = H5Ocopy(snaps, std::to_string(k).c_str(), copy, std::to_string(k).c_str(), H5P_DEFAULT, H5P_DEFAULT) >= 0;
-    if (copy >= 0) H5Gclose(copy);
-    if (snaps >= 0) H5Gclose(snaps);
   } catch (const RunFileError&) {
     ok = false;
   }
-  H5Fclose(src);
-  ok = dst >= 0 && H5Fclose(dst) >= 0 && ok;
+  src.close();
+  ok = dst.valid() && dst.close() >= 0 && ok;
   ok = ok && std::rename(path.c_str(), (path + ".damaged").c_str()) == 0;
   ok = ok && std::rename(tmp.c_str(), path.c_str()) == 0;
   if (!ok) std::remove(tmp.c_str());
@@ -137,27 +127,27 @@ bool salvage(const std::string& path, const RunFileAppend& keep) {
 // HDF5 attributes cannot carry attributes of their own, hence the group.
 void write_parameter_units(hid_t parameters) {
   const bool have = H5Lexists(parameters, "units", H5P_DEFAULT) > 0;
-  const hid_t u = ensure_id(have ? H5Gopen2(parameters, "units", H5P_DEFAULT)
-                                 : H5Gcreate2(parameters, "units", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                            "create group parameters/units");
+  const h5::Id u(ensure_id(have ? H5Gopen2(parameters, "units", H5P_DEFAULT)
+                                  : H5Gcreate2(parameters, "units", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                             "create group parameters/units"));
   for (const ParamSpec& s : parameter_table())
     if (s.stored && is_number(s)) attr(u, s.name, std::string(*s.unit ? s.unit : "1"));
   const std::pair<const char*, const char*> constants[] = {{"sigma0", "F0/a_s"}, {"eta0", "F0 t0/a_s^2"}, {"l_z", "a_s"}};
   for (const auto& [name, unit] : constants) attr(u, name, std::string(unit));
-  H5Gclose(u);
 }
 
 // /provenance/<k>: how the k-th start of the run was made (0: its creation, then each restart):
 // the command line, the options files with their contents, host, directory, rank count, build.
 void write_provenance(hid_t file, int ranks, const std::string& time) {
-  const hid_t top = ensure_id(H5Lexists(file, "provenance", H5P_DEFAULT) > 0
-                                  ? H5Gopen2(file, "provenance", H5P_DEFAULT)
-                                  : H5Gcreate2(file, "provenance", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                              "create group provenance");
+  const h5::Id top(ensure_id(H5Lexists(file, "provenance", H5P_DEFAULT) > 0
+                                 ? H5Gopen2(file, "provenance", H5P_DEFAULT)
+                                 : H5Gcreate2(file, "provenance", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                             "create group provenance"));
   H5G_info_t info{};
   H5Gget_info(top, &info);
   const std::string name = std::to_string(info.nlinks);
-  const hid_t g = ensure_id(H5Gcreate2(top, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group provenance/" + name);
+  const h5::Id g(ensure_id(H5Gcreate2(top, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                           "create group provenance/" + name));
   char host[256] = "", dir[4096] = "";
   gethostname(host, sizeof host - 1);
   if (!getcwd(dir, sizeof dir)) dir[0] = '\0';
@@ -177,8 +167,6 @@ void write_provenance(hid_t file, int ranks, const std::string& time) {
     attr(g, key.c_str(), files[k]);
     attr(g, (key + "_contents").c_str(), text.str());
   }
-  H5Gclose(g);
-  H5Gclose(top);
 }
 
 // /snapshot_index attributes `order` (the /snapshots group names in snapshot order,
@@ -190,30 +178,26 @@ void write_snapshot_index(hid_t file, const std::vector<XdmfSnapshot>& list, boo
   const bool have = H5Lexists(file, "snapshot_index", H5P_DEFAULT) > 0;
   if (have && fresh && H5Ldelete(file, "snapshot_index", H5P_DEFAULT) < 0)
     throw RunFileError("HDF5: cannot replace /snapshot_index");
-  const hid_t g = ensure_id(have && !fresh ? H5Gopen2(file, "snapshot_index", H5P_DEFAULT)
-                                           : H5Gcreate2(file, "snapshot_index", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                            "create group snapshot_index");
+  const h5::Id g(ensure_id(have && !fresh ? H5Gopen2(file, "snapshot_index", H5P_DEFAULT)
+                                          : H5Gcreate2(file, "snapshot_index", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                           "create group snapshot_index"));
   std::vector<std::string> names;
   std::vector<const char*> text;
   std::vector<double> strains;
   for (const XdmfSnapshot& x : list) names.push_back(std::to_string(x.index)), strains.push_back(x.strain);
   for (const std::string& n : names) text.push_back(n.c_str());
   const hsize_t n = list.size();
-  const hid_t sp = n ? H5Screate_simple(1, &n, nullptr) : H5Screate(H5S_NULL);
-  const hid_t t = H5Tcopy(H5T_C_S1);
+  const h5::Id sp(n ? H5Screate_simple(1, &n, nullptr) : H5Screate(H5S_NULL));
+  const h5::Id t(H5Tcopy(H5T_C_S1));
   H5Tset_size(t, H5T_VARIABLE);
   H5Tset_cset(t, H5T_CSET_UTF8);
   bool ok = true;
   for (const auto& [name, type, data] : {std::tuple<const char*, hid_t, const void*>{"order", t, text.data()},
                                          {"strains", H5T_NATIVE_DOUBLE, strains.data()}}) {
     if (H5Aexists(g, name) > 0) H5Adelete(g, name);
-    const hid_t a = H5Acreate2(g, name, type, sp, H5P_DEFAULT, H5P_DEFAULT);
-    ok = ok && a >= 0 && (n == 0 || H5Awrite(a, type, data) >= 0);
-    if (a >= 0) H5Aclose(a);
+    const h5::Id a(H5Acreate2(g, name, type, sp, H5P_DEFAULT, H5P_DEFAULT));
+    ok = ok && a.valid() && (n == 0 || H5Awrite(a, type, data) >= 0);
   }
-  H5Tclose(t);
-  H5Sclose(sp);
-  H5Gclose(g);
   if (!ok) throw RunFileError("HDF5: cannot write the attributes of /snapshot_index");
 }
 
@@ -288,10 +272,13 @@ RunFile::RunFile(const std::string& path, bool overwrite) {
     const std::string os = h5::os_error();
     throw RunFileError("cannot create '" + path + "' (" + (os.empty() ? "directory missing or not writable?" : os) + ")");
   }
-  const hid_t ts = ensure_id(H5Gcreate2(file_, "timeseries", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group timeseries");
-  attr(ts, "stress_unit", std::string(kStressUnitName));
-  H5Gclose(ts);
-  H5Gclose(ensure_id(H5Gcreate2(file_, "snapshots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group snapshots"));
+  {
+    const h5::Id ts(ensure_id(H5Gcreate2(file_, "timeseries", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                              "create group timeseries"));
+    attr(ts, "stress_unit", std::string(kStressUnitName));
+    const h5::Id snaps(ensure_id(H5Gcreate2(file_, "snapshots", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                                 "create group snapshots"));
+  }
   run_id_ = new_run_id();
   attr(file_, "run_id", run_id_);
   attr(file_, "unit_system", std::string(kUnitSystem));
@@ -317,10 +304,7 @@ void RunFile::reopen(const std::string& path, const RunFileAppend& keep) {
   file_ = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
   if (file_ < 0) throw RunFileError("cannot open '" + path + "' for appending (damaged or not writable?)");
   auto fail = [&](const std::string& why) {
-    for (auto& [name, d] : series_) H5Dclose(d);
-    series_.clear();
-    H5Fclose(file_);
-    file_ = -1;
+    close_file();
     throw RunFileError(path + ": " + why);
   };
   try {
@@ -334,109 +318,94 @@ void RunFile::reopen(const std::string& path, const RunFileAppend& keep) {
   // An analysis describes the rows it was computed on, which the continued run changes.
   if (H5Lexists(file_, "analysis", H5P_DEFAULT) > 0 && H5Ldelete(file_, "analysis", H5P_DEFAULT) < 0)
     fail("cannot remove /analysis, which the continued run makes stale");
-  hid_t g = H5Gopen2(file_, "timeseries", H5P_DEFAULT);
-  if (g < 0) fail("no /timeseries group");
   H5G_info_t info;
-  H5Gget_info(g, &info);
   const hsize_t rows = static_cast<hsize_t>(keep.rows);
-  for (hsize_t k = 0; k < info.nlinks; ++k) {
-    char name[256];
-    H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT);
-    hid_t d = H5Dopen2(g, name, H5P_DEFAULT);
-    if (d < 0) {
-      H5Gclose(g);
-      fail(std::string("/timeseries/") + name + " unreadable");
-    }
-    series_[name] = d;
-    columns_.push_back(name);
-    hid_t sp = H5Dget_space(d);
-    hsize_t n = 0;
-    H5Sget_simple_extent_dims(sp, &n, nullptr);
-    H5Sclose(sp);
-    if (n < rows) {
-      H5Gclose(g);
-      fail("/timeseries/" + std::string(name) + " has " + std::to_string(n) + " rows, the checkpoint " +
-           std::to_string(rows) + ": the file lost rows and cannot be continued without a gap");
-    }
-    if (H5Dset_extent(d, &rows) < 0) {
-      H5Gclose(g);
-      fail(std::string("cannot truncate /timeseries/") + name);
+  {
+    const h5::Id g(H5Gopen2(file_, "timeseries", H5P_DEFAULT));
+    if (!g.valid()) fail("no /timeseries group");
+    H5Gget_info(g, &info);
+    for (hsize_t k = 0; k < info.nlinks; ++k) {
+      char name[256];
+      H5Lget_name_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, k, name, sizeof name, H5P_DEFAULT);
+      const hid_t d = H5Dopen2(g, name, H5P_DEFAULT);
+      if (d < 0) fail(std::string("/timeseries/") + name + " unreadable");
+      series_[name] = d;
+      columns_.push_back(name);
+      hsize_t n = 0;
+      H5Sget_simple_extent_dims(h5::Id(H5Dget_space(d)), &n, nullptr);
+      if (n < rows)
+        fail("/timeseries/" + std::string(name) + " has " + std::to_string(n) + " rows, the checkpoint " +
+             std::to_string(rows) + ": the file lost rows and cannot be continued without a gap");
+      if (H5Dset_extent(d, &rows) < 0) fail(std::string("cannot truncate /timeseries/") + name);
     }
   }
-  H5Gclose(g);
   if (rows > 0 && columns_.empty()) fail("/timeseries is empty, the checkpoint recorded rows");
   rows_ = rows;
-  hid_t snaps = H5Gopen2(file_, "snapshots", H5P_DEFAULT);
-  if (snaps < 0) fail("no /snapshots group");
-  H5Gget_info(snaps, &info);
-  if (info.nlinks < static_cast<hsize_t>(keep.snapshots)) {
-    H5Gclose(snaps);
-    fail("has " + std::to_string(info.nlinks) + " snapshots, the checkpoint " + std::to_string(keep.snapshots));
-  }
-  for (hsize_t k = keep.snapshots; k < info.nlinks; ++k)
-    if (H5Ldelete(snaps, std::to_string(k).c_str(), H5P_DEFAULT) < 0) {
-      H5Gclose(snaps);
-      fail("cannot remove snapshot " + std::to_string(k) + " written after the checkpoint");
+  {
+    const h5::Id snaps(H5Gopen2(file_, "snapshots", H5P_DEFAULT));
+    if (!snaps.valid()) fail("no /snapshots group");
+    H5Gget_info(snaps, &info);
+    if (info.nlinks < static_cast<hsize_t>(keep.snapshots))
+      fail("has " + std::to_string(info.nlinks) + " snapshots, the checkpoint " + std::to_string(keep.snapshots));
+    for (hsize_t k = keep.snapshots; k < info.nlinks; ++k)
+      if (H5Ldelete(snaps, std::to_string(k).c_str(), H5P_DEFAULT) < 0)
+        fail("cannot remove snapshot " + std::to_string(k) + " written after the checkpoint");
+    for (int k = 0; k < keep.snapshots; ++k) {  // what the XDMF sidecar lists
+      const h5::Id g(H5Gopen2(snaps, std::to_string(k).c_str(), H5P_DEFAULT));
+      if (!g.valid()) fail("snapshot " + std::to_string(k) + " unreadable");
+      XdmfSnapshot x{k, static_cast<long>(read_dataset<std::int64_t>(g, "id").size()), read_attr(g, "strain")};
+      x.Lx = read_attr(g, "Lx"), x.Ly = read_attr(g, "Ly"), x.le_offset = read_attr(g, "le_offset");
+      x.segments = exists_in(g, "contacts/segment");
+      x.contacts = x.segments ? static_cast<long>(read_dataset<double>(g, "contacts/fn").size()) : 0;
+      xdmf_.push_back(x);
     }
-  for (int k = 0; k < keep.snapshots; ++k) {  // what the XDMF sidecar lists
-    const hid_t g = H5Gopen2(snaps, std::to_string(k).c_str(), H5P_DEFAULT);
-    if (g < 0) {
-      H5Gclose(snaps);
-      fail("snapshot " + std::to_string(k) + " unreadable");
-    }
-    XdmfSnapshot x{k, static_cast<long>(read_dataset<std::int64_t>(g, "id").size()), read_attr(g, "strain")};
-    x.Lx = read_attr(g, "Lx"), x.Ly = read_attr(g, "Ly"), x.le_offset = read_attr(g, "le_offset");
-    x.segments = exists_in(g, "contacts/segment");
-    x.contacts = x.segments ? static_cast<long>(read_dataset<double>(g, "contacts/fn").size()) : 0;
-    H5Gclose(g);
-    xdmf_.push_back(x);
   }
-  H5Gclose(snaps);
   write_snapshot_index(file_, xdmf_, true);
   snapshots_ = keep.snapshots;
   path_ = path;
   set_state("running");
 }
 
-RunFile::~RunFile() {
+RunFile::~RunFile() { close_file(); }
+
+herr_t RunFile::close_file() {
   for (auto& [name, d] : series_) H5Dclose(d);
-  if (file_ >= 0) H5Fclose(file_);
+  series_.clear();
+  const herr_t status = file_ >= 0 ? H5Fclose(file_) : 0;
+  file_ = -1;
+  return status;
 }
 
 void RunFile::write_parameters(const Params& p, int ranks) {
   const bool reopened = H5Lexists(file_, "parameters", H5P_DEFAULT) > 0;
-  hid_t g = reopened ? H5Gopen2(file_, "parameters", H5P_DEFAULT)
-                     : H5Gcreate2(file_, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  ensure_id(g, "open or create group parameters");
+  const h5::Id g(ensure_id(reopened ? H5Gopen2(file_, "parameters", H5P_DEFAULT)
+                                    : H5Gcreate2(file_, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                           "open or create group parameters"));
   write_parameter_attributes(g, p, ranks);
   write_parameter_units(g);
   std::time_t now = std::time(nullptr);
   char buf[64];
   std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
   attr(g, reopened ? "restart_time" : "start_time", std::string(buf));
-  H5Gclose(g);
   write_provenance(file_, ranks, buf);
 }
 
 void RunFile::append_row(const std::vector<std::pair<const char*, double>>& row) {
-  hid_t g = H5Gopen2(file_, "timeseries", H5P_DEFAULT);
   if (columns_.empty()) {
+    const h5::Id g(H5Gopen2(file_, "timeseries", H5P_DEFAULT));
     for (const auto& [name, v] : row) {
-      series_[name] = ensure_id(create_column(g, name), std::string("create dataset timeseries/") + name);
+      series_[name] = ensure_id(create_column(g, name).release(), std::string("create dataset timeseries/") + name);
       columns_.push_back(name);
     }
   }
-  H5Gclose(g);
   const hsize_t one = 1, newsize = rows_ + 1;
   for (const auto& [name, v] : row) {
     hid_t d = series_.at(name);
     ensure(H5Dset_extent(d, &newsize), std::string("extend dataset timeseries/") + name);
-    hid_t fs = H5Dget_space(d);
+    const h5::Id fs(H5Dget_space(d));
     H5Sselect_hyperslab(fs, H5S_SELECT_SET, &rows_, nullptr, &one, nullptr);
-    hid_t ms = H5Screate_simple(1, &one, nullptr);
+    const h5::Id ms(H5Screate_simple(1, &one, nullptr));
     ensure(H5Dwrite(d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, &v), std::string("append to dataset timeseries/") + name);
-    H5Sclose(ms);
-    H5Sclose(fs);
   }
   rows_ = newsize;
 }
@@ -457,10 +426,10 @@ template <class T>
 void write_rows(hid_t loc, const char* name, const std::vector<T>& v, hsize_t cols, hsize_t total,
                 const std::vector<hsize_t>* rows, hsize_t first, hid_t transfer) {
   const hsize_t dims[2] = {total, cols};
-  const hid_t fs = H5Screate_simple(cols == 1 ? 1 : 2, dims, nullptr);
-  const hid_t d = H5Dcreate2(loc, name, h5::native<T>(), fs, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const h5::Id fs(H5Screate_simple(cols == 1 ? 1 : 2, dims, nullptr));
+  const h5::Id d(H5Dcreate2(loc, name, h5::native<T>(), fs, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
   const hsize_t n = v.size() / cols, count = v.size();
-  const hid_t ms = H5Screate_simple(1, &count, nullptr);
+  const h5::Id ms(H5Screate_simple(1, &count, nullptr));
   if (n == 0) {
     H5Sselect_none(fs);
     H5Sselect_none(ms);
@@ -477,10 +446,8 @@ void write_rows(hid_t loc, const char* name, const std::vector<T>& v, hsize_t co
     H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, nullptr, size, nullptr);
   }
   // An empty dataset has no storage to write to (every rank knows `total`, so all skip alike).
-  const bool ok = d >= 0 && (total == 0 || H5Dwrite(d, h5::native<T>(), ms, fs, transfer, v.empty() ? nullptr : v.data()) >= 0);
-  H5Sclose(ms);
-  H5Sclose(fs);
-  if (d >= 0) H5Dclose(d);
+  const bool ok =
+      d.valid() && (total == 0 || H5Dwrite(d, h5::native<T>(), ms, fs, transfer, v.empty() ? nullptr : v.data()) >= 0);
   if (!ok) throw RunFileError(std::string("HDF5: cannot write dataset '") + name + "'");
 }
 
@@ -488,7 +455,7 @@ void write_rows(hid_t loc, const char* name, const std::vector<T>& v, hsize_t co
 // whole system when s is one rank's or a gathered state.
 void write_snapshot_group(hid_t file, int k, const State& s, const Evaluation* e, const SnapshotRows& rows) {
   const std::string name = "snapshots/" + std::to_string(k);
-  hid_t g = ensure_id(H5Gcreate2(file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name);
+  const h5::Id g(ensure_id(H5Gcreate2(file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name));
   const Particles& p = s.particles;
   const int n = p.owned();
   const double rate = e ? e->rate : 0.0;
@@ -547,9 +514,7 @@ void write_snapshot_group(hid_t file, int k, const State& s, const Evaluation* e
   const std::vector<hsize_t>* at = rows.particle_rows.empty() ? nullptr : &rows.particle_rows;
   // Every dataset says its unit (collectively: each process writes the same attribute).
   auto units = [](hid_t group, const char* what, const char* unit) {
-    const hid_t d = ensure_id(H5Dopen2(group, what, H5P_DEFAULT), std::string("open ") + what);
-    attr(d, "units", std::string(unit));
-    H5Dclose(d);
+    attr(h5::Id(ensure_id(H5Dopen2(group, what, H5P_DEFAULT), std::string("open ") + what)), "units", std::string(unit));
   };
   auto particles = [&](const char* what, const auto& v, hsize_t cols, const char* unit) {
     write_rows(g, what, v, cols, rows.particles, at, 0, rows.transfer);
@@ -563,7 +528,8 @@ void write_snapshot_group(hid_t file, int k, const State& s, const Evaluation* e
   particles("omega", omega, 1, "1/t0");
   particles("contact_force", flat(contact_force), 2, "F0");
   particles("contact_count", contact_count, 1, "1");
-  hid_t c = ensure_id(H5Gcreate2(g, "contacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name + "/contacts");
+  const h5::Id c(ensure_id(H5Gcreate2(g, "contacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                           "create group " + name + "/contacts"));
   auto contacts = [&](const char* what, const auto& v, hsize_t cols, const char* unit) {
     write_rows(c, what, v, cols, rows.contacts, nullptr, rows.contact_first, rows.transfer);
     units(c, what, unit);
@@ -583,8 +549,6 @@ void write_snapshot_group(hid_t file, int k, const State& s, const Evaluation* e
   contacts("segment_nodes", segment_nodes, 2, "1");
   write_rows(c, "segment", flat(segment), 2, 2 * rows.contacts, nullptr, 2 * rows.contact_first, rows.transfer);
   units(c, "segment", "a_s");
-  H5Gclose(c);
-  H5Gclose(g);
 }
 
 }  // namespace
@@ -598,17 +562,13 @@ void RunFile::write_snapshot(const State& s, const Evaluation* e) {
 }
 
 void RunFile::suspend() {
-  for (auto& [name, d] : series_) H5Dclose(d);
-  series_.clear();
-  if (H5Fclose(file_) < 0) throw write_error(path_, "closing it failed");
-  file_ = -1;
+  if (close_file() < 0) throw write_error(path_, "closing it failed");
 }
 
 void RunFile::resume() {
   file_ = ensure_id(H5Fopen(path_.c_str(), H5F_ACC_RDWR, H5P_DEFAULT), "reopen " + path_);
-  hid_t g = ensure_id(H5Gopen2(file_, "timeseries", H5P_DEFAULT), "open group timeseries");
+  const h5::Id g(ensure_id(H5Gopen2(file_, "timeseries", H5P_DEFAULT), "open group timeseries"));
   for (const std::string& c : columns_) series_[c] = ensure_id(H5Dopen2(g, c.c_str(), H5P_DEFAULT), "open timeseries/" + c);
-  H5Gclose(g);
 }
 
 long write_snapshot_collective(const std::string& path, int k, MPI_Comm comm, const State& s, const Evaluation* e) {
@@ -626,12 +586,13 @@ long write_snapshot_collective(const std::string& path, int k, MPI_Comm comm, co
   rows.contacts = static_cast<hsize_t>(total[1]);
   rows.contact_first = rank == 0 ? 0 : static_cast<hsize_t>(first);
   for (int i = 0; i < p.owned(); ++i) rows.particle_rows.push_back(static_cast<hsize_t>(p.id[i]));  // ids are rows
-  const hid_t access = H5Pcreate(H5P_FILE_ACCESS);
+  const h5::Id access(H5Pcreate(H5P_FILE_ACCESS));
   H5Pset_fapl_mpio(access, comm, MPI_INFO_NULL);
+  // Not an h5::Id: after a failed write it must stay open (below).
   const hid_t file = H5Fopen(path.c_str(), H5F_ACC_RDWR, access);
-  H5Pclose(access);
-  rows.transfer = H5Pcreate(H5P_DATASET_XFER);
-  H5Pset_dxpl_mpio(rows.transfer, H5FD_MPIO_COLLECTIVE);
+  const h5::Id transfer(H5Pcreate(H5P_DATASET_XFER));
+  H5Pset_dxpl_mpio(transfer, H5FD_MPIO_COLLECTIVE);
+  rows.transfer = transfer;
   try {
     if (file < 0) throw RunFileError("cannot open it with MPI-IO");
     write_snapshot_group(file, k, s, e, rows);
@@ -639,11 +600,8 @@ long write_snapshot_collective(const std::string& path, int k, MPI_Comm comm, co
     // This rank has left the sequence of collective calls that the others may still be in:
     // any further collective (closing the file, agreeing on the outcome) could pair with one
     // of theirs and hang. The caller ends the job (MPI_Abort), the other ranks with it.
-    const RunFileError error = write_error(path, err.what());
-    H5Pclose(rows.transfer);
-    throw error;
+    throw write_error(path, err.what());
   }
-  H5Pclose(rows.transfer);
   std::string error;
   if (H5Fclose(file) < 0) error = write_error(path, "closing it failed").what();
   int failed = error.empty() ? 0 : 1;
@@ -734,18 +692,18 @@ Configuration read_text_configuration(const std::string& path) {
 
 Configuration read_h5_configuration(const std::string& path) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) throw RunFileError("cannot open '" + path + "' as HDF5");
+  const h5::Id f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  if (!f.valid()) throw RunFileError("cannot open '" + path + "' as HDF5");
   Configuration c;
   try {
-    hid_t snaps = H5Gopen2(f, "snapshots", H5P_DEFAULT);
-    if (snaps < 0) throw RunFileError("no /snapshots group");
+    const h5::Id snaps(H5Gopen2(f, "snapshots", H5P_DEFAULT));
+    if (!snaps.valid()) throw RunFileError("no /snapshots group");
     H5G_info_t info;
     H5Gget_info(snaps, &info);
     if (info.nlinks == 0) throw RunFileError("no snapshot");
     const std::string last = std::to_string(info.nlinks - 1);
-    hid_t g = H5Gopen2(snaps, last.c_str(), H5P_DEFAULT);
-    if (g < 0) throw RunFileError("snapshot " + last + " missing");
+    const h5::Id g(H5Gopen2(snaps, last.c_str(), H5P_DEFAULT));
+    if (!g.valid()) throw RunFileError("snapshot " + last + " missing");
     c.box.Lx = read_attr(g, "Lx");
     c.box.Ly = read_attr(g, "Ly");
     c.box.strain = 0;  // a new run starts unsheared; restart is a separate path
@@ -754,8 +712,6 @@ Configuration read_h5_configuration(const std::string& path) {
     auto pos = read_dataset<double>(g, "position", &cols);
     auto radius = read_dataset<double>(g, "radius");
     auto psi = read_dataset<double>(g, "orientation");
-    H5Gclose(g);
-    H5Gclose(snaps);
     if (cols != 2 || pos.size() != 2 * id.size() || radius.size() != id.size() || psi.size() != id.size())
       throw RunFileError("inconsistent particle datasets");
     c.particles.resize(static_cast<int>(id.size()));
@@ -766,10 +722,8 @@ Configuration read_h5_configuration(const std::string& path) {
       c.particles.psi[k] = psi[k];
     }
   } catch (const RunFileError& e) {
-    H5Fclose(f);
     throw RunFileError(path + ": " + e.what());
   }
-  H5Fclose(f);
   return c;
 }
 

@@ -81,9 +81,9 @@ std::string key(double v) {
 
 // ---- HDF5 ------------------------------------------------------------------------------
 
-hid_t make_group(hid_t loc, const std::string& name) {
-  return h5::ensure_id<SweepIOError>(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                                     "create group " + name);
+h5::Id make_group(hid_t loc, const std::string& name) {
+  return h5::Id(h5::ensure_id<SweepIOError>(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                                            "create group " + name));
 }
 
 // A 1-D dataset of fixed-length strings (the longest plus a NUL).
@@ -92,28 +92,19 @@ void write_strings(hid_t loc, const std::string& name, const std::vector<std::st
   for (const std::string& s : v) width = std::max(width, s.size() + 1);
   std::vector<char> buf(width * v.size(), '\0');
   for (std::size_t k = 0; k < v.size(); ++k) std::copy(v[k].begin(), v[k].end(), buf.begin() + k * width);
-  const hid_t t = H5Tcopy(H5T_C_S1);
+  const h5::Id t(H5Tcopy(H5T_C_S1));
   H5Tset_size(t, width);
   const hsize_t dims[1] = {v.size()};
-  const hid_t sp = H5Screate_simple(1, dims, nullptr);
-  const hid_t d = H5Dcreate2(loc, name.c_str(), t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  const bool ok = d >= 0 && (v.empty() || H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) >= 0);
-  if (d >= 0) H5Dclose(d);
-  H5Sclose(sp);
-  H5Tclose(t);
+  const h5::Id sp(H5Screate_simple(1, dims, nullptr));
+  const h5::Id d(H5Dcreate2(loc, name.c_str(), t, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+  const bool ok = d.valid() && (v.empty() || H5Dwrite(d, t, H5S_ALL, H5S_ALL, H5P_DEFAULT, buf.data()) >= 0);
   if (!ok) throw SweepIOError("HDF5: cannot write dataset '" + name + "'");
 }
 
 void write_columns(hid_t loc, const std::string& name, const Columns& c) {
-  const hid_t g = make_group(loc, name);
-  try {
-    for (const auto& [n, v] : c.numbers) h5::write_dataset<SweepIOError>(g, n.c_str(), v);
-    for (const auto& [n, v] : c.strings) write_strings(g, n, v);
-  } catch (...) {
-    H5Gclose(g);
-    throw;
-  }
-  H5Gclose(g);
+  const h5::Id g = make_group(loc, name);
+  for (const auto& [n, v] : c.numbers) h5::write_dataset<SweepIOError>(g, n.c_str(), v);
+  for (const auto& [n, v] : c.strings) write_strings(g, n, v);
 }
 
 // ---- the tables of a sweep --------------------------------------------------------------
@@ -281,9 +272,9 @@ Products tabulate(const SweepResults& r) {
 void write_h5(const std::string& path, const SweepResults& r, const Products& t,
               const std::vector<std::pair<std::string, std::string>>& settings) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (f < 0) throw SweepIOError("cannot create '" + path + "'");
-  try {
+  h5::Id f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+  if (!f.valid()) throw SweepIOError("cannot create '" + path + "'");
+  {
     h5::write_attr<SweepIOError>(f, "code_version", code_version());
     h5::write_attr<SweepIOError>(f, "created_at", text::utc_now());
     h5::write_attr<SweepIOError>(f, "model", std::string("eta_r = C (1 - phi/phi_m)^(-alpha)"));
@@ -296,11 +287,8 @@ void write_h5(const std::string& path, const SweepResults& r, const Products& t,
     write_columns(f, "flow_slopes", t.h_slopes);
     write_columns(f, "matched", t.h_matched);
     write_columns(f, "runs", t.h_runs);
-  } catch (...) {
-    H5Fclose(f);
-    throw;
   }
-  if (H5Fclose(f) < 0) throw SweepIOError("error closing '" + path + "'");
+  if (f.close() < 0) throw SweepIOError("error closing '" + path + "'");
 }
 
 // sweep.json: settings, surfaces, fits, classes, points, skipped files.
