@@ -129,46 +129,86 @@ class ResultGroup {
   h5::Id id_, units_;
 };
 
-// The per-snapshot records as columns (for /analysis/snapshots and the snapshots table).
-struct SnapshotColumns {
-  std::vector<double> index, strain, shear_rate, particles, contacts, T_g, T_rot;
+// One column of a result table, under its name in /analysis (nullptr: CSV only) and in the
+// CSV file (nullptr: /analysis only), with its unit.
+struct Column {
+  const char* h5;
+  const char* csv;
+  std::vector<double> values;
+  const char* unit;
 };
-SnapshotColumns columns_of(const std::vector<SnapshotRecord>& records) {
-  SnapshotColumns c;
+using Columns = std::vector<Column>;
+
+void put_columns(ResultGroup& g, const Columns& columns) {
+  for (const Column& c : columns)
+    if (c.h5) g.put(c.h5, c.values, c.unit);
+}
+
+// The per-snapshot records (/analysis/snapshots and <stem>.snapshots.csv).
+Columns snapshot_columns(const std::vector<SnapshotRecord>& records) {
+  Columns c = {{"index", "snapshot", {}, "1"},       {"strain", "strain", {}, "1"},
+               {"shear_rate", "shear_rate", {}, "1/t0"}, {"particles", "particles", {}, "1"},
+               {"contacts", "contacts", {}, "1"},     {"T_g", "T_g", {}, "1"},
+               {"T_rot", "T_rot", {}, "1"}};
   for (const SnapshotRecord& s : records) {
-    c.index.push_back(s.index);
-    c.strain.push_back(s.strain);
-    c.shear_rate.push_back(s.shear_rate);
-    c.particles.push_back(s.particles);
-    c.contacts.push_back(s.contacts);
-    c.T_g.push_back(s.T_g);
-    c.T_rot.push_back(s.T_rot);
+    const double row[] = {double(s.index), s.strain, s.shear_rate, s.particles, s.contacts, s.T_g, s.T_rot};
+    for (std::size_t k = 0; k < c.size(); ++k) c[k].values.push_back(row[k]);
   }
   return c;
 }
 
-// Histogram edges and centres.
-struct Layout {
+// A histogram's bins, counts and density; the CSV names the variable (ω' or μ).
+Columns histogram_columns(const Histogram& h, bool omega) {
   std::vector<double> lo, hi, mid;
-};
-Layout layout_of(const Histogram& h) {
-  Layout l;
   for (int k = 0; k < h.bins(); ++k) {
-    l.lo.push_back(h.edge(k));
-    l.hi.push_back(h.edge(k + 1));
-    l.mid.push_back(0.5 * (h.edge(k) + h.edge(k + 1)));
+    lo.push_back(h.edge(k));
+    hi.push_back(h.edge(k + 1));
+    mid.push_back(0.5 * (h.edge(k) + h.edge(k + 1)));
   }
-  return l;
+  return {{"bin_lo", omega ? "omega_lo" : "mu_lo", lo, "1"},
+          {"bin_hi", omega ? "omega_hi" : "mu_hi", hi, "1"},
+          {nullptr, omega ? "omega_mid" : "mu_mid", mid, "1"},
+          {"counts", "count", h.counts, "1"},
+          {"density", "density", h.density(), "1"}};
+}
+
+Columns friction_columns(const FrictionStatistics& f) {
+  Columns c = histogram_columns(f.hist, false);
+  c.push_back({"predicted", "predicted_density", f.predicted, "1"});
+  return c;
+}
+
+// C(h) and g(h) by surface gap h (a_s).
+Columns correlation_columns(const Correlations& c) {
+  return {{"bin_lo", "h_lo", c.lo, "a_s"},        {"bin_hi", "h_hi", c.hi, "a_s"},
+          {"bin_mid", "h_mid", c.mid, "a_s"},     {"pairs", "pairs", c.pairs, "1"},
+          {"C_vx", "C_vx", c.C_vx, "1"},          {"C_vy", "C_vy", c.C_vy, "1"},
+          {"C_omega", "C_omega", c.C_w, "1"},     {"g", "g", c.g, "1"},
+          {"g_ss", "g_ss", c.g_ss, "1"},          {"g_sl", "g_sl", c.g_sl, "1"},
+          {"g_ll", "g_ll", c.g_ll, "1"}};
+}
+
+// The block averages: η_r and μ per block (/analysis/rheology), and the CSV's one row per
+// η_r block with the μ of the block that starts at the same strain.
+Columns rheology_columns(const Rheology& r) {
+  const BlockEstimate& eb = r.eta_blocks;
+  const BlockEstimate& mb = r.mu_blocks;
+  std::vector<double> mu(eb.lo.size(), kNaN);
+  for (std::size_t k = 0; k < eb.lo.size(); ++k)
+    for (std::size_t m = 0; m < mb.lo.size(); ++m)
+      if (mb.lo[m] == eb.lo[k]) mu[k] = mb.block_value[m];
+  return {{"block_strain_lo", "strain_lo", eb.lo, "1"},
+          {"block_strain_hi", "strain_hi", eb.hi, "1"},
+          {"block_eta_r", "eta_r", eb.block_value, "1"},
+          {nullptr, "mu_macro", mu, "1"},
+          {"block_mu_macro_strain_lo", nullptr, mb.lo, "1"},
+          {"block_mu_macro_strain_hi", nullptr, mb.hi, "1"},
+          {"block_mu_macro", nullptr, mb.block_value, "1"}};
 }
 
 void put_friction(hid_t loc, const std::string& name, const FrictionStatistics& f) {
   ResultGroup g(loc, name);
-  const Layout l = layout_of(f.hist);
-  g.put("bin_lo", l.lo, "1");
-  g.put("bin_hi", l.hi, "1");
-  g.put("counts", f.hist.counts, "1");
-  g.put("density", f.hist.density(), "1");
-  g.put("predicted", f.predicted, "1");
+  put_columns(g, friction_columns(f));
   g.put("contacts", f.contacts, "1");
   g.put("mean", f.mean, "1");
   g.put("predicted_mean", f.predicted_mean, "1");
@@ -520,53 +560,21 @@ void write_analysis_h5(const std::string& run_path, const AnalysisResults& r) {
     a.put("analysed_at", utc_now());
 
     ResultGroup rheology(a.id(), "rheology");
-    const BlockEstimate& eb = r.rheology.eta_blocks;
-    rheology.put("block_strain_lo", eb.lo, "1");
-    rheology.put("block_strain_hi", eb.hi, "1");
-    rheology.put("block_eta_r", eb.block_value, "1");
-    rheology.put("block_mu_macro_strain_lo", r.rheology.mu_blocks.lo, "1");
-    rheology.put("block_mu_macro_strain_hi", r.rheology.mu_blocks.hi, "1");
-    rheology.put("block_mu_macro", r.rheology.mu_blocks.block_value, "1");
-
+    put_columns(rheology, rheology_columns(r.rheology));
     ResultGroup snapshots(a.id(), "snapshots");
-    const SnapshotColumns sc = columns_of(r.snapshots);
-    snapshots.put("index", sc.index, "1");
-    snapshots.put("strain", sc.strain, "1");
-    snapshots.put("shear_rate", sc.shear_rate, "1/t0");
-    snapshots.put("particles", sc.particles, "1");
-    snapshots.put("contacts", sc.contacts, "1");
-    snapshots.put("T_g", sc.T_g, "1");
-    snapshots.put("T_rot", sc.T_rot, "1");
-
+    put_columns(snapshots, snapshot_columns(r.snapshots));
     ResultGroup omega(a.id(), "omega_pdf");  // P(ω'), ω' = ω/γ̇
-    const Layout l = layout_of(r.omega_pdf);
-    omega.put("bin_lo", l.lo, "1");
-    omega.put("bin_hi", l.hi, "1");
-    omega.put("counts", r.omega_pdf.counts, "1");
-    omega.put("density", r.omega_pdf.density(), "1");
+    put_columns(omega, histogram_columns(r.omega_pdf, true));
     omega.put("below", r.omega_pdf.below, "1");
     omega.put("above", r.omega_pdf.above, "1");
     omega.put("total", r.omega_pdf.total(), "1");
-
-    ResultGroup corr(a.id(), "correlation");  // by surface gap h, in a_s
-    const Correlations& c = r.corr;
+    ResultGroup corr(a.id(), "correlation");
+    put_columns(corr, correlation_columns(r.corr));
     corr.put("bin_edges", edges_of(r.setup.gaps), "a_s");
-    corr.put("bin_lo", c.lo, "a_s");
-    corr.put("bin_hi", c.hi, "a_s");
-    corr.put("bin_mid", c.mid, "a_s");
-    corr.put("pairs", c.pairs, "1");
-    corr.put("C_vx", c.C_vx, "1");
-    corr.put("C_vy", c.C_vy, "1");
-    corr.put("C_omega", c.C_w, "1");
-    corr.put("g", c.g, "1");
-    corr.put("g_ss", c.g_ss, "1");
-    corr.put("g_sl", c.g_sl, "1");
-    corr.put("g_ll", c.g_ll, "1");
-    corr.put("mean_vx2", c.mean_vx2, "1");
-    corr.put("mean_vy2", c.mean_vy2, "1");
-    corr.put("mean_omega2", c.mean_w2, "1");
+    corr.put("mean_vx2", r.corr.mean_vx2, "1");
+    corr.put("mean_vy2", r.corr.mean_vy2, "1");
+    corr.put("mean_omega2", r.corr.mean_w2, "1");
     corr.put("h_r", r.setup.gaps.h_r, "a_s");
-
     ResultGroup contacts(a.id(), "contacts");
     put_friction(contacts.id(), "mu_r", r.mu_r);
     put_friction(contacts.id(), "mu_s", r.mu_s);
@@ -605,73 +613,18 @@ void write_analysis_json(const std::string& json_path, const std::string& run_pa
 
 std::vector<std::string> write_analysis_csv(const std::string& stem, const AnalysisResults& r) {
   std::vector<std::string> paths;
-  auto emit = [&](const std::string& name, const Table& t) {
-    const std::string p = stem + "." + name + ".csv";
-    t.write(p);
-    paths.push_back(p);
-  };
-  {
+  const std::pair<const char*, Columns> tables[] = {{"rheology_blocks", rheology_columns(r.rheology)},
+                                                    {"snapshots", snapshot_columns(r.snapshots)},
+                                                    {"omega_pdf", histogram_columns(r.omega_pdf, true)},
+                                                    {"correlation", correlation_columns(r.corr)},
+                                                    {"mu_r", friction_columns(r.mu_r)},
+                                                    {"mu_s", friction_columns(r.mu_s)}};
+  for (const auto& [name, columns] : tables) {
     Table t;
-    const BlockEstimate& eb = r.rheology.eta_blocks;
-    const BlockEstimate& mb = r.rheology.mu_blocks;
-    std::vector<double> mu(eb.lo.size(), kNaN);
-    for (std::size_t k = 0; k < eb.lo.size(); ++k)
-      for (std::size_t m = 0; m < mb.lo.size(); ++m)
-        if (mb.lo[m] == eb.lo[k]) mu[k] = mb.block_value[m];
-    t.add("strain_lo", eb.lo);
-    t.add("strain_hi", eb.hi);
-    t.add("eta_r", eb.block_value);
-    t.add("mu_macro", mu);
-    emit("rheology_blocks", t);
-  }
-  {
-    Table t;
-    const SnapshotColumns sc = columns_of(r.snapshots);
-    t.add("snapshot", sc.index);
-    t.add("strain", sc.strain);
-    t.add("shear_rate", sc.shear_rate);
-    t.add("particles", sc.particles);
-    t.add("contacts", sc.contacts);
-    t.add("T_g", sc.T_g);
-    t.add("T_rot", sc.T_rot);
-    emit("snapshots", t);
-  }
-  {
-    Table t;
-    const Layout l = layout_of(r.omega_pdf);
-    t.add("omega_lo", l.lo);
-    t.add("omega_hi", l.hi);
-    t.add("omega_mid", l.mid);
-    t.add("count", r.omega_pdf.counts);
-    t.add("density", r.omega_pdf.density());
-    emit("omega_pdf", t);
-  }
-  {
-    Table t;
-    const Correlations& c = r.corr;
-    t.add("h_lo", c.lo);
-    t.add("h_hi", c.hi);
-    t.add("h_mid", c.mid);
-    t.add("pairs", c.pairs);
-    t.add("C_vx", c.C_vx);
-    t.add("C_vy", c.C_vy);
-    t.add("C_omega", c.C_w);
-    t.add("g", c.g);
-    t.add("g_ss", c.g_ss);
-    t.add("g_sl", c.g_sl);
-    t.add("g_ll", c.g_ll);
-    emit("correlation", t);
-  }
-  for (const auto* f : {&r.mu_r, &r.mu_s}) {
-    Table t;
-    const Layout l = layout_of(f->hist);
-    t.add("mu_lo", l.lo);
-    t.add("mu_hi", l.hi);
-    t.add("mu_mid", l.mid);
-    t.add("count", f->hist.counts);
-    t.add("density", f->hist.density());
-    t.add("predicted_density", f->predicted);
-    emit(f == &r.mu_r ? "mu_r" : "mu_s", t);
+    for (const Column& c : columns)
+      if (c.csv) t.add(c.csv, c.values);
+    paths.push_back(stem + "." + name + ".csv");
+    t.write(paths.back());
   }
   return paths;
 }
