@@ -128,144 +128,135 @@ std::string joined(const std::vector<double>& v) {
   return s;
 }
 
-Products tabulate(const SweepResults& r) {
-  Products t;
-  const auto& Q = quantity_names();
+// One row of a product, cell by cell into its CSV table and its HDF5 columns. A number's CSV
+// text is `key` (as given on the command line), `real`, `count` or `flag`; `h5_only` cells are
+// in the HDF5 group but not in the CSV table (which lists fewer quantities).
+class Row {
+ public:
+  enum Text { key_text, real, count, flag, h5_only };
+  Row(CsvTable& csv, Columns& h5) : csv_(csv), h5_(h5) {}
+  Row& text(const std::string& name, const std::string& v) {
+    cells_.push_back(v);
+    h5_.str(name).push_back(v);
+    return *this;
+  }
+  Row& number(const std::string& name, double v, Text as = real) {
+    if (as != h5_only)
+      cells_.push_back(as == key_text ? key(v) : as == count ? std::to_string(std::lround(v)) : as == flag ? yes(v != 0) : num(v));
+    h5_.num(name).push_back(v);
+    return *this;
+  }
+  void end() { csv_.rows.push_back(std::move(cells_)); }
 
+ private:
+  CsvTable& csv_;
+  Columns& h5_;
+  std::vector<std::string> cells_;
+};
+
+void tabulate_points(const SweepResults& r, Products& t) {
   t.points.header = {"surface", "stress", "phi", "runs", "flowing", "jammed", "state", "in_fit", "flow_class",
                      "dphi", "dphi_err", "shear_rate_std"};
-  for (const std::string& q : Q)
+  for (const std::string& q : quantity_names())
     for (const char* suffix : {"", "_err", "_seed_std", "_n"}) t.points.header.push_back(q + suffix);
   for (const SweepPoint& p : r.points) {
-    std::vector<std::string> row = {p.surface, key(p.stress), key(p.phi), std::to_string(p.runs),
-                                    std::to_string(p.flowing), std::to_string(p.jammed), p.state, yes(p.in_fit),
-                                    p.flow_class, num(p.dphi), num(p.dphi_err), num(p.rate_std)};
-    Columns& h = t.h_points;
-    h.str("surface").push_back(p.surface);
-    h.num("stress").push_back(p.stress);
-    h.num("phi").push_back(p.phi);
-    h.num("runs").push_back(p.runs);
-    h.num("flowing").push_back(p.flowing);
-    h.num("jammed").push_back(p.jammed);
-    h.str("state").push_back(p.state);
-    h.num("in_fit").push_back(p.in_fit);
-    h.str("flow_class").push_back(p.flow_class);
-    h.num("dphi").push_back(p.dphi);
-    h.num("dphi_err").push_back(p.dphi_err);
-    h.num("shear_rate_std").push_back(p.rate_std);
-    for (const std::string& q : Q) {
+    Row row(t.points, t.h_points);
+    row.text("surface", p.surface).number("stress", p.stress, Row::key_text).number("phi", p.phi, Row::key_text);
+    row.number("runs", p.runs, Row::count).number("flowing", p.flowing, Row::count);
+    row.number("jammed", p.jammed, Row::count).text("state", p.state).number("in_fit", p.in_fit, Row::flag);
+    row.text("flow_class", p.flow_class).number("dphi", p.dphi).number("dphi_err", p.dphi_err);
+    row.number("shear_rate_std", p.rate_std);
+    for (const std::string& q : quantity_names()) {
       const SeedAverage& a = p.q.at(q);
-      for (auto [suffix, v] : {std::pair<const char*, double>{"", a.mean}, {"_err", a.err}, {"_seed_std", a.std},
-                               {"_n", double(a.n)}}) {
-        row.push_back(num(v));
-        h.num(q + suffix).push_back(v);
-      }
+      row.number(q, a.mean).number(q + "_err", a.err).number(q + "_seed_std", a.std).number(q + "_n", a.n);
     }
-    t.points.rows.push_back(row);
+    row.end();
   }
+}
 
+void tabulate_fits(const SweepResults& r, Products& t) {
   t.phi_m.header = {"surface", "stress", "phi_m", "phi_m_err", "n_points", "alpha", "alpha_err", "C", "C_err",
                     "chi2", "dof", "cov_scale", "phi_m_err_boot", "form", "ok", "phi_used", "phi_jammed", "message"};
   for (const SweepFit& f : r.fits) {
     const MaronPierceFit& m = f.fit;
-    t.phi_m.rows.push_back({f.surface, key(f.stress), num(m.phi_m), num(m.phi_m_err), std::to_string(m.n),
-                            num(m.alpha), num(m.alpha_err), num(m.C), num(m.C_err), num(m.chi2),
-                            std::to_string(m.dof), num(m.scale), num(m.phi_m_err_boot), m.form, yes(m.ok),
-                            joined(m.phi_used), key(f.phi_jammed), m.message});
-    Columns& h = t.h_fits;
-    h.str("surface").push_back(f.surface);
-    h.num("stress").push_back(f.stress);
-    for (auto [n, v] : std::vector<std::pair<const char*, double>>{
-             {"phi_m", m.phi_m}, {"phi_m_err", m.phi_m_err}, {"n_points", double(m.n)}, {"alpha", m.alpha},
-             {"alpha_err", m.alpha_err}, {"C", m.C}, {"C_err", m.C_err}, {"chi2", m.chi2}, {"dof", double(m.dof)},
-             {"cov_scale", m.scale}, {"phi_m_err_boot", m.phi_m_err_boot}, {"ok", double(m.ok)},
-             {"phi_jammed", f.phi_jammed}})
-      h.num(n).push_back(v);
-    h.str("form").push_back(m.form);
-    h.str("phi_used").push_back(joined(m.phi_used));
-    h.str("message").push_back(m.message);
+    Row row(t.phi_m, t.h_fits);
+    row.text("surface", f.surface).number("stress", f.stress, Row::key_text);
+    row.number("phi_m", m.phi_m).number("phi_m_err", m.phi_m_err).number("n_points", m.n, Row::count);
+    row.number("alpha", m.alpha).number("alpha_err", m.alpha_err).number("C", m.C).number("C_err", m.C_err);
+    row.number("chi2", m.chi2).number("dof", m.dof, Row::count).number("cov_scale", m.scale);
+    row.number("phi_m_err_boot", m.phi_m_err_boot).text("form", m.form).number("ok", m.ok, Row::flag);
+    row.text("phi_used", joined(m.phi_used)).number("phi_jammed", f.phi_jammed, Row::key_text);
+    row.text("message", m.message).end();
   }
+}
 
+void tabulate_curves(const SweepResults& r, Products& t) {
   t.flow_class.header = {"surface", "phi", "class", "flowing", "jammed", "max_slope", "min_slope", "jam_stress",
                          "reason"};
   t.flow_slopes.header = {"surface", "phi", "stress_lo", "stress_hi", "slope", "slope_err", "dlnrate_dlnstress"};
   for (const SweepCurve& c : r.curves) {
     const FlowClass& k = c.cls;
-    t.flow_class.rows.push_back({c.surface, key(c.phi), k.cls, std::to_string(k.flowing), std::to_string(k.jammed),
-                                 num(k.max_slope), num(k.min_slope), num(k.jam_stress), k.reason});
-    Columns& h = t.h_curves;
-    h.str("surface").push_back(c.surface);
-    h.num("phi").push_back(c.phi);
-    h.str("class").push_back(k.cls);
-    h.num("flowing").push_back(k.flowing);
-    h.num("jammed").push_back(k.jammed);
-    h.num("max_slope").push_back(k.max_slope);
-    h.num("min_slope").push_back(k.min_slope);
-    h.num("jam_stress").push_back(k.jam_stress);
-    h.str("reason").push_back(k.reason);
+    Row row(t.flow_class, t.h_curves);
+    row.text("surface", c.surface).number("phi", c.phi, Row::key_text).text("class", k.cls);
+    row.number("flowing", k.flowing, Row::count).number("jammed", k.jammed, Row::count);
+    row.number("max_slope", k.max_slope).number("min_slope", k.min_slope).number("jam_stress", k.jam_stress);
+    row.text("reason", k.reason).end();
     for (std::size_t s = 0; s < k.slope.size(); ++s) {
-      t.flow_slopes.rows.push_back({c.surface, key(c.phi), key(k.stress_lo[s]), key(k.stress_hi[s]), num(k.slope[s]),
-                                    num(k.slope_err[s]), num(1 - k.slope[s])});
-      Columns& g = t.h_slopes;
-      g.str("surface").push_back(c.surface);
-      g.num("phi").push_back(c.phi);
-      g.num("stress_lo").push_back(k.stress_lo[s]);
-      g.num("stress_hi").push_back(k.stress_hi[s]);
-      g.num("slope").push_back(k.slope[s]);
-      g.num("slope_err").push_back(k.slope_err[s]);
-      g.num("dlnrate_dlnstress").push_back(1 - k.slope[s]);
+      Row slope(t.flow_slopes, t.h_slopes);
+      slope.text("surface", c.surface).number("phi", c.phi, Row::key_text);
+      slope.number("stress_lo", k.stress_lo[s], Row::key_text).number("stress_hi", k.stress_hi[s], Row::key_text);
+      slope.number("slope", k.slope[s]).number("slope_err", k.slope_err[s]);
+      slope.number("dlnrate_dlnstress", 1 - k.slope[s]).end();
     }
   }
+}
 
+void tabulate_matched(const SweepResults& r, Products& t) {
   t.matched.header = {"surface", "stress", "dphi", "phi"};
-  for (const std::string& q : Q) {
+  for (const std::string& q : quantity_names()) {
     t.matched.header.push_back(q);
     t.matched.header.push_back(q + "_err");
   }
   for (const MatchedRow& m : r.matched) {
-    std::vector<std::string> row = {m.surface, key(m.stress), key(m.dphi), num(m.phi)};
-    Columns& h = t.h_matched;
-    h.str("surface").push_back(m.surface);
-    h.num("stress").push_back(m.stress);
-    h.num("dphi").push_back(m.dphi);
-    h.num("phi").push_back(m.phi);
-    for (const std::string& q : Q) {
+    Row row(t.matched, t.h_matched);
+    row.text("surface", m.surface).number("stress", m.stress, Row::key_text);
+    row.number("dphi", m.dphi, Row::key_text).number("phi", m.phi);
+    for (const std::string& q : quantity_names()) {
       const Measured& v = m.q.at(q);
-      row.push_back(num(v.value));
-      row.push_back(num(v.err));
-      h.num(q).push_back(v.value);
-      h.num(q + "_err").push_back(v.err);
+      row.number(q, v.value).number(q + "_err", v.err);
     }
-    t.matched.rows.push_back(row);
+    row.end();
   }
+}
 
+// The state diagram (CSV: η_r and γ̇ only) and /runs (every quantity).
+void tabulate_runs(const SweepResults& r, Products& t) {
   t.state.header = {"surface", "stress", "phi", "seed", "state", "jammed", "group_state", "flow_class", "dphi",
                     "eta_r", "eta_r_err", "shear_rate", "shear_rate_err", "shear_rate_std", "file"};
   for (const SweepRun& run : r.runs) {
     const SweepPoint* p = point_of(r, run);
-    auto val = [&](const char* q) { auto it = run.q.find(q); return it == run.q.end() ? Measured{} : it->second; };
-    const Measured eta = val("eta_r"), rate = val("shear_rate");
-    t.state.rows.push_back({run.surface, key(run.stress), key(run.phi), key(run.seed), run.state, yes(run.jammed),
-                            p ? p->state : "", p ? p->flow_class : "", num(p ? p->dphi : kNaN), num(eta.value),
-                            num(eta.err), num(rate.value), num(rate.err), num(run.rate_std), run.file});
-    Columns& h = t.h_runs;
-    h.str("surface").push_back(run.surface);
-    h.num("stress").push_back(run.stress);
-    h.num("phi").push_back(run.phi);
-    h.num("seed").push_back(run.seed);
-    h.str("state").push_back(run.state);
-    h.num("jammed").push_back(run.jammed);
-    h.str("group_state").push_back(p ? p->state : "");
-    h.str("flow_class").push_back(p ? p->flow_class : "");
-    h.num("dphi").push_back(p ? p->dphi : kNaN);
-    for (const std::string& q : Q) {
-      const Measured v = val(q.c_str());
-      h.num(q).push_back(v.value);
-      h.num(q + "_err").push_back(v.err);
+    Row row(t.state, t.h_runs);
+    row.text("surface", run.surface).number("stress", run.stress, Row::key_text);
+    row.number("phi", run.phi, Row::key_text).number("seed", run.seed, Row::key_text).text("state", run.state);
+    row.number("jammed", run.jammed, Row::flag).text("group_state", p ? p->state : "");
+    row.text("flow_class", p ? p->flow_class : "").number("dphi", p ? p->dphi : kNaN);
+    for (const std::string& q : quantity_names()) {
+      const auto it = run.q.find(q);
+      const Measured v = it == run.q.end() ? Measured{} : it->second;
+      const Row::Text as = q == "eta_r" || q == "shear_rate" ? Row::real : Row::h5_only;
+      row.number(q, v.value, as).number(q + "_err", v.err, as);
     }
-    h.num("shear_rate_std").push_back(run.rate_std);
-    h.str("file").push_back(run.file);
+    row.number("shear_rate_std", run.rate_std).text("file", run.file).end();
   }
+}
+
+Products tabulate(const SweepResults& r) {
+  Products t;
+  tabulate_points(r, t);
+  tabulate_fits(r, t);
+  tabulate_curves(r, t);
+  tabulate_matched(r, t);
+  tabulate_runs(r, t);
   return t;
 }
 
