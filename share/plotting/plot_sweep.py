@@ -14,6 +14,14 @@ requested format:
     sweep.state_diagram.*   every (phi, stress) point: flowing (by class) or jammed, phi_m line
     sweep.matched.*         eta_r and mu = Sigma_xy/P versus dphi = phi - phi_m(stress)
     sweep.microstructure.*  Z_net, C_omega(contact), T_g, T_rot, T_g/T_rot versus dphi
+    sweep.distributions.*   at the largest stress, per surface: P(omega') and C_vx, C_vy,
+                            C_omega by surface gap h at two dphi (from each run's /analysis)
+    sweep.contact_friction.* for a textured surface: the PDF of mu_r^ij at contacts at three
+                            stresses against the random-pairing prediction, with the means
+
+The last two read the run files that sweep.h5 lists (/runs/file, relative to the directory
+sweep was run in, or to the sweep directory's parent); they are skipped, with the reason,
+when those files or their snapshot statistics are missing.
 
 Needs numpy, h5py and matplotlib (Debian: python3-numpy, python3-h5py, python3-matplotlib).
 Exit status: 0 when figures were written, 2 for a missing or unreadable sweep, 1 otherwise.
@@ -449,6 +457,185 @@ def fig_microstructure(s):
     return fig, None
 
 
+# ---------------------------------------------------------------------------------------
+# Distributions from the run files
+
+
+def run_path(s, name):
+    """A run file named in /runs/file: as given (relative to the working directory), else
+    relative to the sweep directory and its parent; None when none exists."""
+    base = os.path.dirname(os.path.abspath(s["path"]))
+    for p in (name, os.path.join(base, name), os.path.join(os.path.dirname(base), name)):
+        if os.path.exists(p):
+            return p
+    return None
+
+
+def run_analysis(path, groups):
+    """The datasets and attributes of /analysis/<group> for each of `groups` of one run file, or
+    None when the file has no such analysis or no snapshot was analysed."""
+    try:
+        with h5py.File(path, "r") as f:
+            if "analysis" not in f or float(f["analysis"].attrs.get("snapshots_used", 0)) < 1:
+                return None
+            out = {}
+            for g in groups:
+                if g not in f["analysis"]:
+                    return None
+                grp = f["analysis"][g]
+                out[g] = {k: np.asarray(v[()], dtype=float) for k, v in grp.items()
+                          if isinstance(v, h5py.Dataset)}
+                out[g]["attrs"] = ts.attrs(grp)
+            return out
+    except OSError:
+        return None
+
+
+def seed_mean(s, surface, stress, phi, groups):
+    """/analysis groups averaged over the flowing seeds of one state ({} when none can be read)."""
+    r = s["runs"]
+    found = []
+    for i in rows(r, surface=surface, stress=stress, phi=phi):
+        if r["jammed"][i] > 0:
+            continue
+        p = run_path(s, r["file"][i])
+        a = run_analysis(p, groups) if p else None
+        if a is not None:
+            found.append(a)
+    if not found:
+        return {}
+    out = {}
+    for g in groups:
+        out[g] = {k: np.nanmean([a[g][k] for a in found], axis=0) for k in found[0][g] if k != "attrs"
+                  and all(a[g][k].shape == found[0][g][k].shape for a in found)}
+        out[g]["attrs"] = found[0][g]["attrs"]
+        out[g]["seeds"] = len(found)
+    return out
+
+
+def nearest_states(s, surface, stress, targets):
+    """For each target dphi, the flowing phi of (surface, stress) nearest to it: [(phi, dphi)]."""
+    pts = s["points"]
+    idx = [i for i in rows(pts, surface=surface, stress=stress)
+           if pts["flowing"][i] > 0 and ts.finite(pts["dphi"][i])]
+    chosen = []
+    for t in targets:
+        if idx:
+            i = min(idx, key=lambda k: abs(pts["dphi"][k] - t))
+            if (pts["phi"][i], pts["dphi"][i]) not in chosen:
+                chosen.append((float(pts["phi"][i]), float(pts["dphi"][i])))
+    return chosen
+
+
+DPHI_TARGETS = (-0.02, -0.06)
+
+
+def fig_distributions(s):
+    if not has_matched(s) or not s["runs"]:
+        return None, "no phi_m, hence no dphi"
+    stress = max(stresses_of(s["points"]))
+    panels_data = []
+    for surface in s["surfaces"]:
+        curves = []
+        for phi, dphi in nearest_states(s, surface, stress, DPHI_TARGETS):
+            a = seed_mean(s, surface, stress, phi, ("omega_pdf", "correlation"))
+            if a:
+                curves.append((phi, dphi, a))
+        if curves:
+            panels_data.append((surface, curves))
+    if not panels_data:
+        return None, "the run files or their snapshot statistics are not at hand"
+    n = len(panels_data)
+    fig, axes = plt.subplots(2, n, figsize=(4.2 * n, 7.0), squeeze=False)
+    colors = [C["blue"], C["vermillion"], C["green"]]
+    for col, (surface, curves) in enumerate(panels_data):
+        top, bottom = axes[0][col], axes[1][col]
+        for k, (phi, dphi, a) in enumerate(curves):
+            c = colors[k % len(colors)]
+            o = a["omega_pdf"]
+            mid = 0.5 * (o["bin_lo"] + o["bin_hi"])
+            label = rf"$\phi = {ts.fmt(phi)}$, $\Delta\phi = {dphi:+.3f}$ ({a['omega_pdf']['seeds']} seed(s))"
+            ok = o["density"] > 0
+            top.semilogy(mid[ok], o["density"][ok], color=c, label=label)
+            g = a["correlation"]
+            h = g["bin_mid"]
+            bottom.plot(h, g["C_omega"], color=c, ls="-", marker="o", ms=3,
+                        label=rf"$C_\omega$, $\Delta\phi = {dphi:+.3f}$")
+            bottom.plot(h, g["C_vx"], color=c, ls="--", label=rf"$C_{{vx}}$")
+            bottom.plot(h, g["C_vy"], color=c, ls=":", label=rf"$C_{{vy}}$")
+        top.axvline(0.5, color="0.6", lw=0.7, zorder=0)  # Ω = 0: not rotating
+        top.set_xlabel(r"$\omega' = (\Omega - \Omega_\infty)/\dot\gamma$")
+        top.set_ylabel(r"$P(\omega')$")
+        top.set_title(f"{surface_text(surface)}, {stress_text(stress)}", fontsize=9)
+        top.legend(fontsize=7)
+        bottom.axhline(0, color="0.6", lw=0.7, zorder=0)
+        bottom.set_xscale("log")
+        bottom.set_xlabel(r"surface gap $h/a_s$")
+        bottom.set_ylabel("velocity correlation of pairs at gap h")
+        bottom.legend(fontsize=6, ncol=2)
+    fig.suptitle(r"P($\omega'$) and pair correlations $C(h)$ near jamming "
+                 r"($\omega'$ = 0: co-rotating with the vorticity, 1/2: not rotating)", fontsize=10)
+    fig.tight_layout()
+    return fig, None
+
+
+def textured_surfaces(s):
+    """Surfaces whose runs realise a texture of mu_r (their /analysis/contacts/mu_r says so)."""
+    out = []
+    for surface in s["surfaces"]:
+        for i in rows(s["runs"], surface=surface):
+            p = run_path(s, s["runs"]["file"][i])
+            a = run_analysis(p, ("contacts/mu_r",)) if p else None
+            if a is not None:
+                if a["contacts/mu_r"]["attrs"].get("texture", "none") != "none":
+                    out.append(surface)
+                break
+    return out
+
+
+def fig_contact_friction(s):
+    if not s["runs"]:
+        return None, "no runs"
+    surfaces = textured_surfaces(s)
+    if not surfaces:
+        return None, "no textured surface with snapshot statistics at hand"
+    fig, axes = panels(len(surfaces), width=5.0, height=4.0)
+    for ax, surface in zip(axes, surfaces):
+        have = stresses_of(s["points"], surface)
+        wanted = [x for x in (1.0, 10.0, 100.0) if any(abs(x - h) < 1e-9 * x for h in have)]
+        if len(wanted) < 2:
+            wanted = sorted({have[0], have[len(have) // 2], have[-1]})
+        pts = s["points"]
+        common = None  # the densest phi flowing at every chosen stress
+        flowing = [{float(pts["phi"][i]) for i in rows(pts, surface=surface, stress=x) if pts["flowing"][i] > 0}
+                   for x in wanted]
+        if flowing and set.intersection(*flowing):
+            common = max(set.intersection(*flowing))
+        if common is None:
+            ax.set_visible(False)
+            continue
+        for k, stress in enumerate(wanted):
+            a = seed_mean(s, surface, stress, common, ("contacts/mu_r",))
+            if not a:
+                continue
+            m = a["contacts/mu_r"]
+            mid = 0.5 * (m["bin_lo"] + m["bin_hi"])
+            c = SURFACE_COLORS[k % len(SURFACE_COLORS)]
+            mean = m["attrs"].get("mean", float("nan"))
+            ax.step(mid, m["density"], where="mid", color=c,
+                    label=rf"{stress_text(stress)}: $\langle\mu_r^{{ij}}\rangle = {mean:.3f}$")
+        pred_mean = m["attrs"].get("predicted_mean", float("nan")) if a else float("nan")
+        ax.plot(mid, m["predicted"], color="0.2", ls="--",
+                label=rf"random pairing: $\langle\mu_r^{{ij}}\rangle = {pred_mean:.3f}$")
+        ax.set_xlabel(r"$\mu_r^{ij}$ at contacts")
+        ax.set_ylabel("probability density")
+        ax.set_title(rf"{surface_text(surface)}, $\phi = {ts.fmt(common)}$", fontsize=9)
+        ax.legend(fontsize=7)
+    fig.suptitle("rolling-friction coefficients realised at contacts", fontsize=10)
+    fig.tight_layout()
+    return fig, None
+
+
 FIGURES = (
     ("eta_phi", fig_eta_phi),
     ("phi_m", fig_phi_m),
@@ -456,6 +643,8 @@ FIGURES = (
     ("state_diagram", fig_state_diagram),
     ("matched", fig_matched),
     ("microstructure", fig_microstructure),
+    ("distributions", fig_distributions),
+    ("contact_friction", fig_contact_friction),
 )
 
 

@@ -13,6 +13,7 @@ interpreter found at configure time (tests/CMakeLists.txt).
 """
 
 import math
+import subprocess
 import os
 import sys
 import unittest
@@ -78,7 +79,12 @@ class PlotSweepTest(ScratchDirTest):
     def test_every_sweep_figure_png_and_pdf(self):
         p = self.plot
         self.assertEqual(p.returncode, 0, f"thicken plot failed:\n{p.stdout}\n{p.stderr}")
-        self.assertNotIn("skipped", p.stderr, p.stderr)
+        # The synthetic runs hold no snapshots: only the figures of their distributions are
+        # skipped, each with its reason.
+        skipped = [l for l in p.stderr.splitlines() if "skipped" in l]
+        self.assertEqual(len(skipped), 2, p.stderr)
+        self.assertIn("skipped distributions (the run files or their snapshot statistics", p.stderr)
+        self.assertIn("skipped contact_friction (no textured surface", p.stderr)
         for name in FIGURES:
             check_png_file(self, os.path.join(self.tmp, "out", f"sweep.{name}.png"))
             check_pdf_file(self, os.path.join(self.tmp, "out", f"sweep.{name}.pdf"))
@@ -112,6 +118,39 @@ class PlotSweepTest(ScratchDirTest):
         p = self.run_cmd([THICKEN, "plot", "runs"])
         self.assertNotEqual(p.returncode, 0)
         self.assertIn("no sweep.h5", p.stderr)
+
+
+class DistributionFiguresTest(ScratchDirTest):
+    """P(omega'), C(h) and the realised mu_r^ij come from the run files that sweep.h5 lists:
+    nine short textured runs at three stresses."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.scratch("thicken_test_plot_distributions_")
+        os.makedirs(os.path.join(cls.tmp, "runs"))
+        for stress in ("1", "10", "100"):
+            for phi in ("0.6", "0.66", "0.7"):
+                cls.sh([THICKEN, "run", "-N", "60", "-phi", phi, "-stress", stress, "-mu_r_texture", "sin4",
+                        "-strain", "0.2", "-steady_from", "0.05", "-snapshot_every", "0.03",
+                        "-output", f"runs/s{stress}_phi{phi}"], "thicken run")
+        cls.sh([THICKEN, "sweep", "runs", "-sweep_output", "out", "-mp_alpha", "2", "-bootstrap", "0"], "sweep")
+        cls.plot = cls.run_cmd([THICKEN, "plot", "out", "-format", "png"])
+
+    def test_distribution_figures_are_drawn_from_the_run_files(self):
+        p = self.plot
+        self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
+        self.assertNotIn("skipped", p.stderr, p.stderr)
+        for name in ("distributions", "contact_friction"):
+            check_png_file(self, os.path.join(self.tmp, "out", f"sweep.{name}.png"))
+
+    def test_run_files_are_found_from_another_directory(self):
+        # sweep.h5 names runs/<file> relative to where sweep ran; from elsewhere the sweep
+        # directory's parent resolves them.
+        os.makedirs(os.path.join(self.tmp, "elsewhere"), exist_ok=True)
+        p = subprocess.run([THICKEN, "plot", "../out/sweep.h5", "-plot_output", "figs", "-format", "png"],
+                           cwd=os.path.join(self.tmp, "elsewhere"), env=self.env, capture_output=True, text=True)
+        self.assertEqual(p.returncode, 0, p.stdout + p.stderr)
+        self.assertNotIn("skipped", p.stderr, p.stderr)
 
 
 def main():
