@@ -16,7 +16,9 @@
 #include <cstring>
 #include <ctime>
 #include <fcntl.h>
+#include <fnmatch.h>
 #include <fstream>
+#include <sstream>
 #include <string>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -44,6 +46,8 @@ const char* kCampaignHelp =
     "  -campaign_dir <DIR>: output directory (default: dir: of the file, else its stem)\n"
     "  -campaign_ranks <R>: each run under `mpiexec -n R` (mpiexec: $MPIEXEC; default 1, no mpiexec)\n"
     "  -campaign_retry_failed: start failed runs again\n"
+    "  -campaign_only <patterns>: only the runs whose names match one of these comma-separated shell\n"
+    "          patterns (e.g. 'textured/*' or '*_s100_*'); the others are left as they are\n"
     "exit status: 0 every run done or jammed (status, slurm: 0), 1 failed or unfinished runs or an\n"
     "error, 75 interrupted by a signal\n";
 
@@ -51,6 +55,7 @@ struct Settings {
   std::string file, action = "status", dir;
   int jobs = 0, ranks = 1;
   bool retry_failed = false;
+  std::vector<std::string> only;  // -campaign_only: fnmatch patterns of run names (empty: all)
 };
 
 Settings read_settings(int argc, char** argv) {
@@ -72,6 +77,13 @@ Settings read_settings(int argc, char** argv) {
   char buf[PETSC_MAX_PATH_LEN] = "";
   PetscOptionsGetString(nullptr, nullptr, "-campaign_dir", buf, sizeof buf, &set);
   if (set) s.dir = buf;
+  PetscOptionsGetString(nullptr, nullptr, "-campaign_only", buf, sizeof buf, &set);
+  if (set) {
+    std::stringstream list(buf);
+    for (std::string pattern; std::getline(list, pattern, ',');)
+      if (!pattern.empty()) s.only.push_back(pattern);
+    if (s.only.empty()) throw OptionError("option -campaign_only needs one or more patterns, e.g. 'textured/*'");
+  }
   PetscBool retry = PETSC_FALSE;
   PetscOptionsGetBool(nullptr, nullptr, "-campaign_retry_failed", &retry, nullptr);
   s.retry_failed = retry;
@@ -93,11 +105,23 @@ void make_directories(const std::string& path) {
 
 std::string output_of(const Settings& s, const CampaignRun& r) { return s.dir + "/" + r.name; }
 
-// The campaign with the runs its `refine:` rule adds given the runs' state on disk now.
+bool selected(const Settings& s, const CampaignRun& r) {
+  if (s.only.empty()) return true;
+  for (const std::string& pattern : s.only)
+    if (fnmatch(pattern.c_str(), r.name.c_str(), 0) == 0) return true;
+  return false;
+}
+
+// The campaign with the runs its `refine:` rule adds given the runs' state on disk now (the
+// rule sees every grid run), restricted to -campaign_only.
 Campaign with_refinement(const Campaign& c, const Settings& s) {
   Campaign out = c;
   for (CampaignRun& r : refinement_runs(c, [&](const CampaignRun& g) { return run_status(output_of(s, g), g.strain).state; }))
     out.runs.push_back(std::move(r));
+  out.runs.erase(std::remove_if(out.runs.begin(), out.runs.end(), [&](const CampaignRun& r) { return !selected(s, r); }),
+                 out.runs.end());
+  if (out.runs.empty() && !s.only.empty())
+    throw OptionError("-campaign_only: no run of " + c.file + " matches");
   return out;
 }
 

@@ -309,6 +309,27 @@ TEST_F(CampaignCli, RunFinishesEveryRunAndASecondRunStartsNothing) {
   }
 }
 
+// -campaign_only runs (and lists) only the runs whose names match; a later run without it
+// finishes the rest; a pattern that matches nothing is an error.
+TEST_F(CampaignCli, OnlyTheSelectedRunsRunFirst) {
+  write("smoke.yaml", slurp(src + "/share/campaigns/smoke.yaml"));
+  Result r = campaign("smoke.yaml run -campaign_jobs 2 -campaign_only 'textured/*'");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(count(r.output, "] start "), 2) << r.output;
+  EXPECT_TRUE(exists(dir + "/" + kSmokeRuns[2] + ".h5"));
+  EXPECT_TRUE(exists(dir + "/" + kSmokeRuns[3] + ".h5"));
+  EXPECT_FALSE(exists(dir + "/" + kSmokeRuns[0] + ".h5")) << "an unselected run started";
+  r = campaign("smoke.yaml status -campaign_only '*_s10_*,nosuch'");
+  EXPECT_NE(r.output.find("4 runs: 2 done, 0 jammed, 0 running, 0 partial, 0 failed, 2 pending"), std::string::npos)
+      << r.output;
+  r = campaign("smoke.yaml run -campaign_jobs 2");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(count(r.output, "] start "), 2) << r.output;
+  r = campaign("smoke.yaml status -campaign_only 'nosuch/*'");
+  EXPECT_EQ(r.status, 1) << r.output;
+  EXPECT_NE(r.output.find("-campaign_only: no run of smoke.yaml matches"), std::string::npos) << r.output;
+}
+
 const char* kOneRun =
     "dir: c\nsurfaces: {mu_r0.3: {mu_r: 0.3}}\nphi: [0.70]\nstress: [10]\nN: 64\n"
     "checkpoint_every_strain: 0.01\nprogress_every: 0.02\n";
