@@ -451,8 +451,59 @@ void write_rows(hid_t loc, const char* name, const std::vector<T>& v, hsize_t co
   if (!ok) throw RunFileError(std::string("HDF5: cannot write dataset '") + name + "'");
 }
 
+// A snapshot's contact datasets: the contacts this process counts (domain.hpp), each also as
+// a line from i to the nearest image of j (ParaView's force network, nodes numbered from
+// 2 · first_row), and per owned particle the net contact force (normal + sliding) and the
+// number of contacts. F on i = −|F^n| n + F^t with n from i to the nearest image of j.
+struct SnapshotContacts {
+  std::vector<std::int64_t> i, j, sliding, rolling, segment_nodes;
+  std::vector<double> delta, fn, mu_r, mu_s, contact_count;
+  std::vector<Vec2> ft, fr, xi_t, xi_r, segment, contact_force;
+};
+
+SnapshotContacts snapshot_contacts(const State& s, const Evaluation* e, hsize_t first_row) {
+  const Particles& p = s.particles;
+  const int n = p.owned();
+  SnapshotContacts c;
+  c.contact_force.assign(n, Vec2::Zero());
+  c.contact_count.assign(n, 0.0);
+  if (!e) return c;
+  for (const ContactRecord& r : e->forces.contacts) {
+    const Pair& q = s.pairs.pairs()[r.pair];
+    const Vec2 d = s.box.separation(p.pos[q.i], p.pos[q.j]).d;
+    const Vec2 F = -r.fn * d.normalized() + r.Ft;
+    if (q.i < n) c.contact_force[q.i] += F, c.contact_count[q.i] += 1;
+    if (q.j < n) c.contact_force[q.j] -= F, c.contact_count[q.j] += 1;
+    if (!counted_here(p, q)) continue;
+    c.i.push_back(p.id[q.i]);
+    c.j.push_back(p.id[q.j]);
+    c.delta.push_back(r.delta);
+    c.fn.push_back(r.fn);
+    c.ft.push_back(r.Ft);
+    c.fr.push_back(r.Fr);
+    c.xi_t.push_back(r.xi_t);
+    c.xi_r.push_back(r.xi_r);
+    c.mu_r.push_back(r.mu_r);
+    c.mu_s.push_back(r.mu_s);
+    c.sliding.push_back(r.sliding_capped);
+    c.rolling.push_back(r.rolling_capped);
+    c.segment.push_back(p.pos[q.i]);
+    c.segment.push_back(p.pos[q.i] + d);
+    const auto node = static_cast<std::int64_t>(2 * (first_row + c.i.size() - 1));
+    c.segment_nodes.push_back(node);
+    c.segment_nodes.push_back(node + 1);
+  }
+  return c;
+}
+
+// Every dataset says its unit (collectively: each process writes the same attribute).
+void write_units(hid_t group, const char* what, const char* unit) {
+  attr(h5::Id(ensure_id(H5Dopen2(group, what, H5P_DEFAULT), std::string("open ") + what)), "units", std::string(unit));
+}
+
 // /snapshots/<k> for the owned particles of s and the contacts it counts (domain.hpp): the
-// whole system when s is one rank's or a gathered state.
+// whole system when s is one rank's or a gathered state. Velocities are lab-frame: U = Ũ + γ̇ y x̂,
+// Ω = W̃ − γ̇/2 (ẑ out of the plane, flow along x).
 void write_snapshot_group(hid_t file, int k, const State& s, const Evaluation* e, const SnapshotRows& rows) {
   const std::string name = "snapshots/" + std::to_string(k);
   const h5::Id g(ensure_id(H5Gcreate2(file, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name));
@@ -466,89 +517,47 @@ void write_snapshot_group(hid_t file, int k, const State& s, const Evaluation* e
   attr(g, "Lx", s.box.Lx);
   attr(g, "Ly", s.box.Ly);
   attr(g, "le_offset", s.box.offset());
-  std::vector<std::int64_t> id(p.id.begin(), p.id.begin() + n);
-  std::vector<Vec2> pos(p.pos.begin(), p.pos.begin() + n);
-  std::vector<double> radius(p.radius.begin(), p.radius.begin() + n), psi(p.psi.begin(), p.psi.begin() + n);
-  // Lab-frame velocities: U = Ũ + γ̇ y x̂, Ω = W̃ − γ̇/2 (ẑ out of the plane, flow along x).
   std::vector<Vec2> U(n);
   std::vector<double> omega(n);
   for (int i = 0; i < n; ++i) {
     U[i] = p.U[i] + Box::affine_velocity(p.pos[i], rate);
     omega[i] = p.W[i] + affine_omega(rate);
   }
-  std::vector<std::int64_t> ci, cj, sliding, rolling, segment_nodes;
-  std::vector<double> delta, fn, mu_r, mu_s;
-  std::vector<Vec2> ft, fr, xt, xr, segment;
-  // Per particle, for ParaView: the net contact force (normal + sliding) and the number of
-  // contacts. F on i = −|F^n| n + F^t with n from i to the nearest image of j.
-  std::vector<Vec2> contact_force(n, Vec2::Zero());
-  std::vector<double> contact_count(n, 0.0);
-  if (e) {
-    for (const ContactRecord& r : e->forces.contacts) {
-      const Pair& q = s.pairs.pairs()[r.pair];
-      const Vec2 normal = s.box.separation(p.pos[q.i], p.pos[q.j]).d.normalized();
-      const Vec2 F = -r.fn * normal + r.Ft;
-      if (q.i < n) contact_force[q.i] += F, contact_count[q.i] += 1;
-      if (q.j < n) contact_force[q.j] -= F, contact_count[q.j] += 1;
-      if (!counted_here(p, q)) continue;
-      ci.push_back(p.id[q.i]);
-      cj.push_back(p.id[q.j]);
-      delta.push_back(r.delta);
-      fn.push_back(r.fn);
-      ft.push_back(r.Ft);
-      fr.push_back(r.Fr);
-      xt.push_back(r.xi_t);
-      xr.push_back(r.xi_r);
-      mu_r.push_back(r.mu_r);
-      mu_s.push_back(r.mu_s);
-      sliding.push_back(r.sliding_capped);
-      rolling.push_back(r.rolling_capped);
-      // The contact as a line from i to the nearest image of j (ParaView's force network).
-      segment.push_back(p.pos[q.i]);
-      segment.push_back(p.pos[q.i] + s.box.separation(p.pos[q.i], p.pos[q.j]).d);
-      const auto node = static_cast<std::int64_t>(2 * (rows.contact_first + ci.size() - 1));
-      segment_nodes.push_back(node);
-      segment_nodes.push_back(node + 1);
-    }
-  }
+  const SnapshotContacts c = snapshot_contacts(s, e, rows.contact_first);
   const std::vector<hsize_t>* at = rows.particle_rows.empty() ? nullptr : &rows.particle_rows;
-  // Every dataset says its unit (collectively: each process writes the same attribute).
-  auto units = [](hid_t group, const char* what, const char* unit) {
-    attr(h5::Id(ensure_id(H5Dopen2(group, what, H5P_DEFAULT), std::string("open ") + what)), "units", std::string(unit));
-  };
   auto particles = [&](const char* what, const auto& v, hsize_t cols, const char* unit) {
     write_rows(g, what, v, cols, rows.particles, at, 0, rows.transfer);
-    units(g, what, unit);
+    write_units(g, what, unit);
   };
-  particles("id", id, 1, "1");
-  particles("position", flat(pos), 2, "a_s");
-  particles("radius", radius, 1, "a_s");
-  particles("orientation", psi, 1, "rad");
+  particles("id", std::vector<std::int64_t>(p.id.begin(), p.id.begin() + n), 1, "1");
+  particles("position", flat(std::vector<Vec2>(p.pos.begin(), p.pos.begin() + n)), 2, "a_s");
+  particles("radius", std::vector<double>(p.radius.begin(), p.radius.begin() + n), 1, "a_s");
+  particles("orientation", std::vector<double>(p.psi.begin(), p.psi.begin() + n), 1, "rad");
   particles("velocity", flat(U), 2, "a_s/t0");
   particles("omega", omega, 1, "1/t0");
-  particles("contact_force", flat(contact_force), 2, "F0");
-  particles("contact_count", contact_count, 1, "1");
-  const h5::Id c(ensure_id(H5Gcreate2(g, "contacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                           "create group " + name + "/contacts"));
+  particles("contact_force", flat(c.contact_force), 2, "F0");
+  particles("contact_count", c.contact_count, 1, "1");
+  const h5::Id cg(ensure_id(H5Gcreate2(g, "contacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                            "create group " + name + "/contacts"));
   auto contacts = [&](const char* what, const auto& v, hsize_t cols, const char* unit) {
-    write_rows(c, what, v, cols, rows.contacts, nullptr, rows.contact_first, rows.transfer);
-    units(c, what, unit);
+    write_rows(cg, what, v, cols, rows.contacts, nullptr, rows.contact_first, rows.transfer);
+    write_units(cg, what, unit);
   };
-  contacts("i", ci, 1, "1");
-  contacts("j", cj, 1, "1");
-  contacts("delta", delta, 1, "a_s");
-  contacts("fn", fn, 1, "F0");
-  contacts("ft", flat(ft), 2, "F0");
-  contacts("fr", flat(fr), 2, "F0");
-  contacts("xi_t", flat(xt), 2, "a_s");
-  contacts("xi_r", flat(xr), 2, "a_s");
-  contacts("mu_r", mu_r, 1, "1");
-  contacts("mu_s", mu_s, 1, "1");
-  contacts("sliding", sliding, 1, "1");
-  contacts("rolling", rolling, 1, "1");
-  contacts("segment_nodes", segment_nodes, 2, "1");
-  write_rows(c, "segment", flat(segment), 2, 2 * rows.contacts, nullptr, 2 * rows.contact_first, rows.transfer);
-  units(c, "segment", "a_s");
+  contacts("i", c.i, 1, "1");
+  contacts("j", c.j, 1, "1");
+  contacts("delta", c.delta, 1, "a_s");
+  contacts("fn", c.fn, 1, "F0");
+  contacts("ft", flat(c.ft), 2, "F0");
+  contacts("fr", flat(c.fr), 2, "F0");
+  contacts("xi_t", flat(c.xi_t), 2, "a_s");
+  contacts("xi_r", flat(c.xi_r), 2, "a_s");
+  contacts("mu_r", c.mu_r, 1, "1");
+  contacts("mu_s", c.mu_s, 1, "1");
+  contacts("sliding", c.sliding, 1, "1");
+  contacts("rolling", c.rolling, 1, "1");
+  contacts("segment_nodes", c.segment_nodes, 2, "1");
+  write_rows(cg, "segment", flat(c.segment), 2, 2 * rows.contacts, nullptr, 2 * rows.contact_first, rows.transfer);
+  write_units(cg, "segment", "a_s");
 }
 
 }  // namespace
