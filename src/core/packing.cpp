@@ -354,54 +354,64 @@ std::string oversized_box(const Box& box, double a_max, int N) {
   return "the pair search would need " + num(cells) + " cells of side 2 a_max, at most " + num(max_cells);
 }
 
+namespace {
+
+// N radii, n_large of them a_large, in random order (Fisher–Yates; the modulo bias of a
+// 64-bit draw is negligible).
+std::vector<double> random_species(const PackingRequest& req, int n_large, std::mt19937_64& rng) {
+  std::vector<double> radius(req.N, req.a_small);
+  std::fill(radius.begin(), radius.begin() + n_large, req.a_large);
+  for (int i = req.N - 1; i > 0; --i) {
+    const int j = static_cast<int>(rng() % static_cast<std::uint64_t>(i + 1));
+    std::swap(radius[i], radius[j]);
+  }
+  return radius;
+}
+
+// The box of the requested aspect in which the discs fill φ exactly; refused when nearest
+// images would not be unique, when the pair search would need too many cells, or when discs
+// thickened by min_gap/2 would reach jamming.
+Box packing_box(const PackingRequest& req, const std::vector<double>& radius, double a_max) {
+  double disc_area = 0, thick_area = 0;
+  for (double a : radius) {
+    disc_area += kPi * a * a;
+    const double b = a + 0.5 * req.min_gap;
+    thick_area += kPi * b * b;
+  }
+  const double A = disc_area / req.phi;
+  Box box;
+  box.Lx = std::sqrt(A / req.aspect);
+  box.Ly = req.aspect * box.Lx;
+  box.strain = 0;
+  const std::string N = std::to_string(req.N);
+  const double L_need = 2 * (2 * a_max + req.interaction_range);
+  if (!(box.Lx > L_need && box.Ly > L_need))
+    fail("box " + num(box.Lx) + " x " + num(box.Ly) + " (N = " + N + ", phi = " + num(req.phi) +
+         ", aspect = " + num(req.aspect) + ") is too small: both sides must exceed 2 (2 a_max + " +
+         num(req.interaction_range) + ") = " + num(L_need) +
+         " for nearest images to be unique; use more particles or an aspect closer to 1");
+  if (const std::string big = oversized_box(box, a_max, req.N); !big.empty())
+    fail("phi = " + num(req.phi) + " with N = " + N + " would need a box of " + num(box.Lx) + " x " + num(box.Ly) +
+         " a_s: " + big + "; give a larger -phi or more particles");
+  const double phi_thick = thick_area / A;
+  if (!(phi_thick < kPackingPhiMax))
+    fail("phi = " + num(req.phi) + " with min_gap = " + num(req.min_gap) +
+         ": discs of radius a + min_gap/2 would fill " + num(phi_thick) + ", at or above jamming (" +
+         num(kPackingPhiMax) + "); lower phi or min_gap");
+  return box;
+}
+
+}  // namespace
+
 Packing make_packing(const PackingRequest& req) {
   validate(req);
   const int N = req.N;
   const int n_large = large_count(N, req.a_small, req.a_large, req.large_fraction, req.mixture);
-
   std::mt19937_64 rng(req.seed);
-
-  // Species in random order (Fisher–Yates; the modulo bias of a 64-bit draw is negligible).
   Packing out;
-  out.radius.assign(N, req.a_small);
-  std::fill(out.radius.begin(), out.radius.begin() + n_large, req.a_large);
-  for (int i = N - 1; i > 0; --i) {
-    const int j = static_cast<int>(rng() % static_cast<std::uint64_t>(i + 1));
-    std::swap(out.radius[i], out.radius[j]);
-  }
-
-  // Box with φ exact.
-  double disc_area = 0;
-  for (double a : out.radius) disc_area += kPi * a * a;
-  const double A = disc_area / req.phi;
-  out.box.Lx = std::sqrt(A / req.aspect);
-  out.box.Ly = req.aspect * out.box.Lx;
-  out.box.strain = 0;
-
+  out.radius = random_species(req, n_large, rng);
   const double a_max = n_large > 0 ? req.a_large : req.a_small;
-  const double L_need = 2 * (2 * a_max + req.interaction_range);
-  if (!(out.box.Lx > L_need && out.box.Ly > L_need))
-    fail("box " + num(out.box.Lx) + " x " + num(out.box.Ly) + " (N = " + std::to_string(N) +
-         ", phi = " + num(req.phi) + ", aspect = " + num(req.aspect) +
-         ") is too small: both sides must exceed 2 (2 a_max + " + num(req.interaction_range) +
-         ") = " + num(L_need) + " for nearest images to be unique; use more particles or an "
-         "aspect closer to 1");
-
-  if (const std::string big = oversized_box(out.box, a_max, N); !big.empty())
-    fail("phi = " + num(req.phi) + " with N = " + std::to_string(N) + " would need a box of " + num(out.box.Lx) +
-         " x " + num(out.box.Ly) + " a_s: " + big + "; give a larger -phi or more particles");
-
-  // Discs thickened by min_gap/2 must stay below jamming.
-  double thick_area = 0;
-  for (double a : out.radius) {
-    const double b = a + 0.5 * req.min_gap;
-    thick_area += kPi * b * b;
-  }
-  const double phi_thick = thick_area / A;
-  if (!(phi_thick < kPackingPhiMax))
-    fail("phi = " + num(req.phi) + " with min_gap = " + num(req.min_gap) +
-         ": discs of radius a + min_gap/2 would fill " + num(phi_thick) +
-         ", at or above jamming (" + num(kPackingPhiMax) + "); lower phi or min_gap");
+  out.box = packing_box(req, out.radius, a_max);
 
   // Working gap of the soft energy: a margin above min_gap.
   const double gap = req.min_gap * (1 + kGapMargin) + kGapFloor * req.a_small;
