@@ -69,13 +69,19 @@ target_link_libraries(thicken_lib PUBLIC thicken_physics MPI::MPI_CXX PkgConfig:
 target_compile_definitions(thicken_lib PUBLIC THICKEN_VERSION="${PROJECT_VERSION}" THICKEN_BUILD="${THICKEN_BUILD}"
                            THICKEN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# The run loop of `thicken run`: the Runner and its observers (headers beside the sources).
+file(GLOB THICKEN_RUN_SOURCES CONFIGURE_DEPENDS src/run/*.cpp)
+add_library(thicken_run STATIC ${THICKEN_RUN_SOURCES})
+target_include_directories(thicken_run PUBLIC src)
+target_link_libraries(thicken_run PUBLIC thicken_lib)
+
 file(GLOB THICKEN_DRIVER_SOURCES CONFIGURE_DEPENDS drivers/*.cpp)
 add_executable(thicken ${THICKEN_DRIVER_SOURCES})
 if(THICKEN_HAVE_MARCH_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   # The start-up check must not itself use what it checks for (the later -march wins).
   set_source_files_properties(drivers/cpu_check.cpp PROPERTIES COMPILE_OPTIONS "-march=x86-64;-mtune=generic")
 endif()
-target_link_libraries(thicken PRIVATE thicken_lib)
+target_link_libraries(thicken PRIVATE thicken_run)
 
 # `cmake --install build --prefix P`: the executable in P/bin; the campaign files, example
 # inputs, plotting scripts, Python reader and SLURM job scripts in P/share/thicken; the

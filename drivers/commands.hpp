@@ -1,5 +1,7 @@
 // The subcommands of the `thicken` executable. Each returns the process exit status.
 #pragma once
+#include "run/exit_status.hpp"
+#include "run/ranks.hpp"
 #include "thicken/params.hpp"
 #include "thicken/runfile.hpp"
 #include <functional>
@@ -21,17 +23,8 @@ int command_campaign(int argc, char** argv);
 int command_sweep(int argc, char** argv);
 int command_plot(int argc, char** argv);
 
-// Exit status of a run stopped by a fatal numerical fault (NaN, failed solve).
-constexpr int kExitFault = 3;
-// Exit status of a run stopped by SIGTERM or SIGUSR1 after writing its checkpoint: continue
-// it with -restart (EX_TEMPFAIL of sysexits.h; jobscripts/ resubmit on it).
-constexpr int kExitInterrupted = 75;
-// Exit status of a run stopped by SIGINT (Ctrl-C), after its checkpoint as for SIGTERM, or at
-// once by a second SIGINT: 128 + SIGINT, as a shell reports a process ended by it.
-constexpr int kExitUserInterrupt = 130;
-// Exit status of a run stopped because its run file could not be written (disk full, file-size
-// limit): the last checkpoint is kept; continue with -restart once there is room (EX_IOERR).
-constexpr int kExitOutput = 74;
+// The exit statuses of `thicken run`: src/run/exit_status.hpp; the rank helpers (is_root,
+// on_root, …): src/run/ranks.hpp.
 
 // Packs (or reads -init) the initial configuration for the parameters.
 Configuration initial_configuration(const Params& p);
@@ -40,15 +33,5 @@ Configuration initial_configuration(const Params& p);
 void request_help(bool help, bool petsc);
 bool help_requested();
 bool petsc_help_requested();
-bool is_root();
-int world_rank_count();
-
-// `text` of rank `from`, on every rank.
-std::string broadcast_text(std::string text, int from);
-
-// Runs fn on rank 0 only (file output, locks); an exception there is raised on every rank
-// with the same message (a RunFileError as a RunFileError), so that all ranks stop together
-// instead of waiting for rank 0.
-void on_root(const std::function<void()>& fn);
 
 }  // namespace thicken

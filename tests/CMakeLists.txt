@@ -42,6 +42,8 @@ foreach(src ${REGRESSION_TESTS})
   add_test(NAME ${name} COMMAND $<TARGET_FILE:${name}>)
   set_tests_properties(${name} PROPERTIES LABELS "regression" TIMEOUT 600)
 endforeach()
+# The observers of the run loop (src/run).
+target_link_libraries(test_run_observers PRIVATE thicken_run)
 
 # Figures of one analysed run (share/plotting/plot_run.py, docs/analysis.md "Figures"): the
 # test needs a Python with numpy, h5py and matplotlib, by preference Debian's
