@@ -9,8 +9,8 @@ class SteadyState : public RunObserver {
  public:
   // `root`: the rank that prints.
   SteadyState(double from, const RunBookkeeping& saved, bool root)
-      : from_(from), strain_sum_rate_(saved.strain_sum_rate), time_(saved.time_steady),
-        stress_sum_(saved.stress_sum), root_(root) {}
+      : from_(from), strain_sum_rate_(saved.strain_sum_rate), stress_sum_(saved.stress_sum),
+        time_(saved.time_steady), root_(root) {}
   void after_step(const StepContext& c) override;
   void report(const RunEnd& end) const override;
   void save(RunBookkeeping& b) const override {
@@ -23,7 +23,9 @@ class SteadyState : public RunObserver {
 
  private:
   double from_;
-  double strain_sum_rate_, time_, stress_sum_;
+  // ∫dt not beside ∫γ̇ dt: paired by the vectoriser, its addition kept ∫γ̇ dt's multiply-add
+  // from being fused as ∫σ_xy dt's is (a last-bit difference).
+  double strain_sum_rate_, stress_sum_, time_;
   bool root_;
 };
 
