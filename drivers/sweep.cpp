@@ -109,6 +109,73 @@ void print_summary(const SweepResults& r, const std::vector<SkippedRun>& skipped
   std::printf("\n");
 }
 
+// The analysed runs, as the sweep reads them from their /analysis (after analysing, with its
+// outputs written, a run without one or with another window), and the files left out with why.
+struct SweepInputs {
+  std::vector<SweepRun> runs;
+  std::vector<SkippedRun> skipped;
+  int analysed = 0;
+};
+
+// One run file into `in`: collective over the ranks when it is analysed here.
+void read_sweep_input(const std::string& file, const SweepCommandOptions& o, SweepInputs& in) {
+  RunMetadata params, analysis;
+  bool has_analysis = false;
+  std::string error;
+  try {
+    RunFileReader reader(file);
+    params = reader.metadata();
+    has_analysis = reader.analysis_attributes(analysis);
+  } catch (const std::exception& e) {
+    error = e.what();
+  }
+  if (!error.empty()) {
+    in.skipped.push_back({file, error});
+    return;
+  }
+  const double from = std::isfinite(o.from_strain) ? o.from_strain : params.number("steady_from", 2.0);
+  const bool stale = std::isfinite(o.from_strain) && analysis.number("from_strain", kNaN) != o.from_strain;
+  if (!has_analysis || stale || o.reanalyze) {
+    if (params.text("control", "stress") != "stress" || params.state == "packing") {
+      in.skipped.push_back({file, exclusion(params, RunMetadata{})});
+      return;
+    }
+    AnalysisOptions a = o.analysis;
+    a.from_strain = from;
+    try {
+      const AnalysedRun run = analyse_run_file(file, a, PETSC_COMM_WORLD, true);
+      analysis = analysis_metadata(run.results);
+      ++in.analysed;
+      if (is_root()) {
+        try {
+          write_analysis_outputs(file, run);
+        } catch (const std::exception& e) {
+          std::fprintf(stderr, "thicken sweep: warning: %s analysed but not written (%s)\n", file.c_str(), e.what());
+        }
+      }
+    } catch (const std::exception& e) {
+      in.skipped.push_back({file, std::string("analysis failed: ") + e.what()});
+      return;
+    }
+  }
+  const std::string why = exclusion(params, analysis);
+  if (!why.empty()) {
+    in.skipped.push_back({file, why});
+    return;
+  }
+  in.runs.push_back(sweep_run(file, params, analysis));
+}
+
+// The settings the products record (sweep.json).
+std::vector<std::pair<std::string, std::string>> sweep_settings(const SweepCommandOptions& o) {
+  return {{"from_strain", std::isfinite(o.from_strain) ? g(o.from_strain) : "run's steady_from"},
+          {"mp_form", o.sweep.fit.free_alpha ? "free alpha" : "alpha=" + g(o.sweep.fit.alpha)},
+          {"mp_min_free", std::to_string(o.sweep.fit.min_free)},
+          {"bootstrap", std::to_string(o.sweep.fit.bootstrap)},
+          {"newtonian_tol", g(o.sweep.newtonian_tol)},
+          {"dphi_step", g(o.sweep.dphi_step)}};
+}
+
 }  // namespace
 
 int command_sweep(int argc, char** argv) {
@@ -125,70 +192,14 @@ int command_sweep(int argc, char** argv) {
   const std::vector<std::string> files = sweep_inputs(args);
   if (files.empty()) throw SweepIOError("thicken sweep: no run files (*.h5) found in the paths given");
 
-  MPI_Comm comm = PETSC_COMM_WORLD;
-  std::vector<SweepRun> runs;
-  std::vector<SkippedRun> skipped;
-  int analysed = 0;
-  for (const std::string& file : files) {
-    RunMetadata params, analysis;
-    bool has_analysis = false;
-    std::string error;
-    try {
-      RunFileReader reader(file);
-      params = reader.metadata();
-      has_analysis = reader.analysis_attributes(analysis);
-    } catch (const std::exception& e) {
-      error = e.what();
-    }
-    if (!error.empty()) {
-      skipped.push_back({file, error});
-      continue;
-    }
-    const double from = std::isfinite(o.from_strain) ? o.from_strain : params.number("steady_from", 2.0);
-    const bool stale = std::isfinite(o.from_strain) && analysis.number("from_strain", kNaN) != o.from_strain;
-    if (!has_analysis || stale || o.reanalyze) {
-      if (params.text("control", "stress") != "stress" || params.state == "packing") {
-        skipped.push_back({file, exclusion(params, RunMetadata{})});
-        continue;
-      }
-      AnalysisOptions a = o.analysis;
-      a.from_strain = from;
-      try {
-        const AnalysedRun run = analyse_run_file(file, a, comm, true);
-        analysis = analysis_metadata(run.results);
-        ++analysed;
-        if (is_root()) {
-          try {
-            write_analysis_outputs(file, run);
-          } catch (const std::exception& e) {
-            std::fprintf(stderr, "thicken sweep: warning: %s analysed but not written (%s)\n", file.c_str(), e.what());
-          }
-        }
-      } catch (const std::exception& e) {
-        skipped.push_back({file, std::string("analysis failed: ") + e.what()});
-        continue;
-      }
-    }
-    const std::string why = exclusion(params, analysis);
-    if (!why.empty()) {
-      skipped.push_back({file, why});
-      continue;
-    }
-    runs.push_back(sweep_run(file, params, analysis));
-  }
-  if (runs.empty()) throw SweepIOError("thicken sweep: none of the " + std::to_string(files.size()) +
-                                       " files is an analysable stress-controlled run (see docs/analysis.md)");
+  SweepInputs in;
+  for (const std::string& file : files) read_sweep_input(file, o, in);
+  if (in.runs.empty()) throw SweepIOError("thicken sweep: none of the " + std::to_string(files.size()) +
+                                          " files is an analysable stress-controlled run (see docs/analysis.md)");
   if (!is_root()) return 0;
-  const SweepResults r = analyse_sweep(runs, o.sweep);
-  const std::vector<std::pair<std::string, std::string>> settings = {
-      {"from_strain", std::isfinite(o.from_strain) ? g(o.from_strain) : "run's steady_from"},
-      {"mp_form", o.sweep.fit.free_alpha ? "free alpha" : "alpha=" + g(o.sweep.fit.alpha)},
-      {"mp_min_free", std::to_string(o.sweep.fit.min_free)},
-      {"bootstrap", std::to_string(o.sweep.fit.bootstrap)},
-      {"newtonian_tol", g(o.sweep.newtonian_tol)},
-      {"dphi_step", g(o.sweep.dphi_step)}};
-  const std::vector<std::string> written = write_sweep_outputs(o.output, r, skipped, settings);
-  print_summary(r, skipped, analysed, written);
+  const SweepResults r = analyse_sweep(in.runs, o.sweep);
+  const std::vector<std::string> written = write_sweep_outputs(o.output, r, in.skipped, sweep_settings(o));
+  print_summary(r, in.skipped, in.analysed, written);
   return 0;
 }
 

@@ -64,6 +64,79 @@ BlockEstimate block_ratio(const std::vector<double>& c, const std::vector<double
   return out;
 }
 
+namespace {
+
+// The samples of the steady window: the intervals [row k, row k+1), k = k0 .. n−2, carrying
+// row k's values; a column the time series lacks stays empty.
+struct Samples {
+  std::vector<double> c, w, dg, rate, sig, pxy, pres;  // strain, Δt, Δγ, Δγ/Δt, σ_xy, particle σ_xy, P
+  std::vector<double> rate_col, z, z_net, contacts, overlap, slide, roll;
+  bool have_particle = false;
+};
+
+Samples steady_samples(const TimeSeries& ts, std::size_t k0) {
+  Samples s;
+  s.have_particle = !ts.particle_xy.empty() && !ts.sigma_xx.empty() && !ts.sigma_yy.empty();
+  for (std::size_t k = k0; k + 1 < ts.rows(); ++k) {
+    const double wk = ts.time[k + 1] - ts.time[k];
+    const double dgk = ts.strain[k + 1] - ts.strain[k];
+    s.c.push_back(ts.strain[k]);
+    s.w.push_back(wk);
+    s.dg.push_back(dgk);
+    s.rate.push_back(wk > 0 ? dgk / wk : 0.0);
+    s.sig.push_back(at(ts.stress_xy, k));
+    if (s.have_particle) {
+      s.pxy.push_back(ts.particle_xy[k]);
+      s.pres.push_back(-0.5 * (ts.sigma_xx[k] + ts.sigma_yy[k]));
+    }
+    s.rate_col.push_back(at(ts.shear_rate, k));
+    if (!ts.z.empty()) s.z.push_back(ts.z[k]);
+    if (!ts.z_net.empty()) s.z_net.push_back(ts.z_net[k]);
+    if (!ts.contacts.empty()) s.contacts.push_back(ts.contacts[k]);
+    if (!ts.overlap_mean.empty()) s.overlap.push_back(ts.overlap_mean[k]);
+    if (!ts.sliding_capped.empty()) s.slide.push_back(ts.sliding_capped[k]);
+    if (!ts.rolling_capped.empty()) s.roll.push_back(ts.rolling_capped[k]);
+  }
+  return s;
+}
+
+// ⟨γ̇⟩ = Δγ/Δt with its block error from Σ_b Δγ / Σ_b Δt, and the spread of the recorded rate.
+void rate_estimates(const Samples& s, int blocks, Rheology& r) {
+  const std::size_t m = s.c.size();
+  const std::vector<double> ones(m, 1.0);
+  const BlockEstimate rate_blocks = block_ratio(s.c, ones, s.dg, s.w, blocks);
+  r.mean_rate = r.time_span > 0 ? (r.strain_end - r.strain_start) / r.time_span : kNaN;
+  r.mean_rate_err = rate_blocks.error;
+  const double mean_col = weighted_mean(s.w, s.rate_col);
+  if (std::isfinite(mean_col)) {
+    double ss = 0, sw = 0;
+    for (std::size_t k = 0; k < m; ++k) {
+      ss += s.w[k] * (s.rate_col[k] - mean_col) * (s.rate_col[k] - mean_col);
+      sw += s.w[k];
+    }
+    r.std_rate = std::sqrt(ss / sw);
+  }
+}
+
+// The time averages of the contact network.
+void contact_estimates(const TimeSeries& ts, std::size_t k0, const Samples& s, int blocks, Rheology& r) {
+  r.z = weighted_mean(s.w, s.z);
+  r.z_net = weighted_mean(s.w, s.z_net);
+  if (!s.z_net.empty()) r.z_net_err = block_ratio(s.c, s.w, s.z_net, {}, blocks).error;
+  r.contacts = weighted_mean(s.w, s.contacts);
+  r.overlap_mean = weighted_mean(s.w, s.overlap);
+  if (!ts.overlap_max.empty()) {
+    r.overlap_max = 0;
+    for (std::size_t k = k0; k < ts.rows(); ++k) r.overlap_max = std::max(r.overlap_max, ts.overlap_max[k]);
+  }
+  if (!s.contacts.empty() && r.contacts > 0) {
+    if (!s.slide.empty()) r.sliding_capped = weighted_mean(s.w, s.slide) / r.contacts;
+    if (!s.roll.empty()) r.rolling_capped = weighted_mean(s.w, s.roll) / r.contacts;
+  }
+}
+
+}  // namespace
+
 Rheology steady_rheology(const TimeSeries& ts, double from_strain, int blocks) {
   Rheology r;
   const std::size_t n = ts.rows();
@@ -72,77 +145,27 @@ Rheology steady_rheology(const TimeSeries& ts, double from_strain, int blocks) {
   while (k0 < n && !(ts.strain[k0] >= from_strain)) ++k0;
   if (k0 + 1 >= n) return r;
 
-  // Samples: the intervals [row k, row k+1), k = k0 .. n−2, carrying row k's values.
-  std::vector<double> c, w, dg, rate, sig, pxy, pres;
-  std::vector<double> rate_col, z, z_net, contacts, overlap, slide, roll;
-  const bool have_particle = !ts.particle_xy.empty() && !ts.sigma_xx.empty() && !ts.sigma_yy.empty();
-  for (std::size_t k = k0; k + 1 < n; ++k) {
-    const double wk = ts.time[k + 1] - ts.time[k];
-    const double dgk = ts.strain[k + 1] - ts.strain[k];
-    c.push_back(ts.strain[k]);
-    w.push_back(wk);
-    dg.push_back(dgk);
-    rate.push_back(wk > 0 ? dgk / wk : 0.0);
-    sig.push_back(at(ts.stress_xy, k));
-    if (have_particle) {
-      pxy.push_back(ts.particle_xy[k]);
-      pres.push_back(-0.5 * (ts.sigma_xx[k] + ts.sigma_yy[k]));
-    }
-    rate_col.push_back(at(ts.shear_rate, k));
-    if (!ts.z.empty()) z.push_back(ts.z[k]);
-    if (!ts.z_net.empty()) z_net.push_back(ts.z_net[k]);
-    if (!ts.contacts.empty()) contacts.push_back(ts.contacts[k]);
-    if (!ts.overlap_mean.empty()) overlap.push_back(ts.overlap_mean[k]);
-    if (!ts.sliding_capped.empty()) slide.push_back(ts.sliding_capped[k]);
-    if (!ts.rolling_capped.empty()) roll.push_back(ts.rolling_capped[k]);
-  }
-  const std::size_t m = c.size();
-  r.intervals = static_cast<int>(m);
+  const Samples s = steady_samples(ts, k0);
+  r.intervals = static_cast<int>(s.c.size());
   r.strain_start = ts.strain[k0];
   r.strain_end = ts.strain[n - 1];
   r.time_span = ts.time[n - 1] - ts.time[k0];
-  const std::vector<double> ones(m, 1.0);
-
-  // ⟨γ̇⟩ = Δγ/Δt; its block error from Σ_b Δγ / Σ_b Δt.
-  const BlockEstimate rate_blocks = block_ratio(c, ones, dg, w, blocks);
-  r.mean_rate = r.time_span > 0 ? (r.strain_end - r.strain_start) / r.time_span : kNaN;
-  r.mean_rate_err = rate_blocks.error;
-  const double mean_col = weighted_mean(w, rate_col);
-  if (std::isfinite(mean_col)) {
-    double ss = 0, sw = 0;
-    for (std::size_t k = 0; k < m; ++k) {
-      ss += w[k] * (rate_col[k] - mean_col) * (rate_col[k] - mean_col);
-      sw += w[k];
-    }
-    r.std_rate = std::sqrt(ss / sw);
-  }
+  rate_estimates(s, blocks, r);
 
   // η_r = ⟨σ_xy⟩/(η0 ℓ_z ⟨γ̇⟩) = Σ w σ̃ / Σ Δγ (σ in σ0 = η0 ℓ_z/t0), per block the same.
-  r.stress_xy = weighted_mean(w, sig);
-  r.eta_blocks = block_ratio(c, w, sig, rate, blocks);
+  r.stress_xy = weighted_mean(s.w, s.sig);
+  r.eta_blocks = block_ratio(s.c, s.w, s.sig, s.rate, blocks);
   r.eta_r = r.eta_blocks.value;
   r.eta_r_err = r.eta_blocks.error;
 
-  if (have_particle) {
-    r.particle_xy = weighted_mean(w, pxy);
-    r.pressure = weighted_mean(w, pres);
-    r.mu_blocks = block_ratio(c, w, pxy, pres, blocks);
+  if (s.have_particle) {
+    r.particle_xy = weighted_mean(s.w, s.pxy);
+    r.pressure = weighted_mean(s.w, s.pres);
+    r.mu_blocks = block_ratio(s.c, s.w, s.pxy, s.pres, blocks);
     r.mu = r.mu_blocks.value;
     r.mu_err = r.mu_blocks.error;
   }
-  r.z = weighted_mean(w, z);
-  r.z_net = weighted_mean(w, z_net);
-  if (!z_net.empty()) r.z_net_err = block_ratio(c, w, z_net, {}, blocks).error;
-  r.contacts = weighted_mean(w, contacts);
-  r.overlap_mean = weighted_mean(w, overlap);
-  if (!ts.overlap_max.empty()) {
-    r.overlap_max = 0;
-    for (std::size_t k = k0; k < n; ++k) r.overlap_max = std::max(r.overlap_max, ts.overlap_max[k]);
-  }
-  if (!contacts.empty() && r.contacts > 0) {
-    if (!slide.empty()) r.sliding_capped = weighted_mean(w, slide) / r.contacts;
-    if (!roll.empty()) r.rolling_capped = weighted_mean(w, roll) / r.contacts;
-  }
+  contact_estimates(ts, k0, s, blocks, r);
   return r;
 }
 

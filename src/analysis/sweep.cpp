@@ -394,53 +394,56 @@ std::vector<double> aligned_grid(double lo, double hi, double step) {
 
 // ---------------------------------------------------------------------------------------
 
-SweepResults analyse_sweep(const std::vector<SweepRun>& runs, const SweepOptions& o) {
-  SweepResults r;
-  r.options = o;
-  r.runs = runs;
+namespace {
+
+using PointsBy = std::map<std::pair<std::string, double>, std::vector<SweepPoint*>>;
+
+// One point of the state diagram from the seeds of one (surface, σ̃, φ): its flow state and
+// the seed averages over the flowing ones.
+SweepPoint sweep_point(const std::tuple<std::string, double, double>& key, const std::vector<const SweepRun*>& members) {
+  SweepPoint p;
+  std::tie(p.surface, p.stress, p.phi) = key;
+  p.runs = static_cast<int>(members.size());
+  std::vector<const SweepRun*> flowing;
+  for (const SweepRun* m : members) {
+    if (m->jammed) ++p.jammed;
+    else if (m->state == "flowing") flowing.push_back(m);
+  }
+  p.flowing = static_cast<int>(flowing.size());
+  p.state = p.flowing == p.runs ? "flowing" : p.jammed == p.runs ? "jammed" : p.flowing + p.jammed > 0 ? "mixed" : "none";
+  std::vector<double> means, stds;
+  for (const std::string& name : sweep_quantities()) {
+    std::vector<Measured> v;
+    for (const SweepRun* m : flowing) {
+      auto it = m->q.find(name);
+      if (it != m->q.end()) v.push_back(it->second);
+    }
+    p.q[name] = seed_average(v);
+  }
+  for (const SweepRun* m : flowing) {
+    auto it = m->q.find("shear_rate");
+    means.push_back(it == m->q.end() ? kNaN : it->second.value);
+    stds.push_back(m->rate_std);
+  }
+  p.rate_std = pooled_std(means, stds);
+  p.in_fit = p.state == "flowing" && finite(p.q["eta_r"].mean) && p.q["eta_r"].mean > 0;
+  return p;
+}
+
+// The points, one per (surface, σ̃, φ), and the surfaces in order of appearance.
+void group_points(SweepResults& r) {
   using Key = std::tuple<std::string, double, double>;
   std::map<Key, std::vector<const SweepRun*>> groups;
   for (const SweepRun& run : r.runs) groups[{run.surface, key6(run.stress), key6(run.phi)}].push_back(&run);
-
   for (const auto& [key, members] : groups) {
-    SweepPoint p;
-    std::tie(p.surface, p.stress, p.phi) = key;
-    p.runs = static_cast<int>(members.size());
-    std::vector<const SweepRun*> flowing;
-    for (const SweepRun* m : members) {
-      if (m->jammed) ++p.jammed;
-      else if (m->state == "flowing") flowing.push_back(m);
-    }
-    p.flowing = static_cast<int>(flowing.size());
-    p.state = p.flowing == p.runs ? "flowing" : p.jammed == p.runs ? "jammed" : p.flowing + p.jammed > 0 ? "mixed" : "none";
-    std::vector<double> means, stds;
-    for (const std::string& name : sweep_quantities()) {
-      std::vector<Measured> v;
-      for (const SweepRun* m : flowing) {
-        auto it = m->q.find(name);
-        if (it != m->q.end()) v.push_back(it->second);
-      }
-      p.q[name] = seed_average(v);
-    }
-    for (const SweepRun* m : flowing) {
-      auto it = m->q.find("shear_rate");
-      means.push_back(it == m->q.end() ? kNaN : it->second.value);
-      stds.push_back(m->rate_std);
-    }
-    p.rate_std = pooled_std(means, stds);
-    p.in_fit = p.state == "flowing" && finite(p.q["eta_r"].mean) && p.q["eta_r"].mean > 0;
-    r.points.push_back(p);
-    if (std::find(r.surfaces.begin(), r.surfaces.end(), p.surface) == r.surfaces.end())
-      r.surfaces.push_back(p.surface);
+    r.points.push_back(sweep_point(key, members));
+    const std::string& surface = r.points.back().surface;
+    if (std::find(r.surfaces.begin(), r.surfaces.end(), surface) == r.surfaces.end()) r.surfaces.push_back(surface);
   }
+}
 
-  // Maron–Pierce per (surface, σ̃).
-  std::map<std::pair<std::string, double>, std::vector<SweepPoint*>> by_stress;
-  std::map<std::pair<std::string, double>, std::vector<SweepPoint*>> by_phi;
-  for (SweepPoint& p : r.points) {
-    by_stress[{p.surface, p.stress}].push_back(&p);
-    by_phi[{p.surface, p.phi}].push_back(&p);
-  }
+// Maron–Pierce per (surface, σ̃); the fitted points get their Δφ = φ − φ_m.
+void fit_jamming_points(SweepResults& r, const PointsBy& by_stress, const SweepOptions& o) {
   for (auto& [key, pts] : by_stress) {
     std::vector<double> phi, eta, err;
     for (const SweepPoint* p : pts)
@@ -465,8 +468,10 @@ SweepResults analyse_sweep(const std::vector<SweepRun>& runs, const SweepOptions
       }
     r.fits.push_back(f);
   }
+}
 
-  // Flow curves per (surface, φ).
+// The flow curve η_r(σ̃) per (surface, φ), classified; each point gets its curve's class.
+void classify_flow_curves(SweepResults& r, const PointsBy& by_phi, const SweepOptions& o) {
   for (auto& [key, pts] : by_phi) {
     std::vector<FlowCurvePoint> fc;
     for (const SweepPoint* p : pts) {
@@ -485,9 +490,41 @@ SweepResults analyse_sweep(const std::vector<SweepRun>& runs, const SweepOptions
     for (SweepPoint* p : pts) p->flow_class = c.cls.cls;
     r.curves.push_back(c);
   }
+}
 
-  // Matched Δφ: per surface one grid over the Δφ spanned by its fitted σ̃; each σ̃
-  // interpolated (linearly in φ, i.e. in Δφ at fixed φ_m) within its own range only.
+// The rows of one σ̃ on the Δφ grid, from its fitted points (at least two), interpolated within
+// their range only.
+void match_stress(SweepResults& r, const std::string& surface, double stress, const std::vector<SweepPoint*>& pts,
+                  const std::vector<double>& grid) {
+  std::vector<const SweepPoint*> used;
+  for (const SweepPoint* p : pts)
+    if (p->in_fit && finite(p->dphi)) used.push_back(p);
+  if (used.size() < 2) return;
+  const double phi_m = used.front()->phi - used.front()->dphi;
+  for (double g : grid) {
+    MatchedRow row;
+    row.surface = surface;
+    row.stress = stress;
+    row.dphi = g;
+    row.phi = g + phi_m;
+    bool any = false;
+    for (const std::string& name : sweep_quantities()) {
+      std::vector<double> x, y, e;
+      for (const SweepPoint* p : used) {
+        x.push_back(p->dphi);
+        y.push_back(p->q.at(name).mean);
+        e.push_back(p->q.at(name).err);
+      }
+      row.q[name] = interpolate_linear(x, y, e, g);
+      any = any || finite(row.q[name].value);
+    }
+    if (any && finite(row.q["eta_r"].value)) r.matched.push_back(row);
+  }
+}
+
+// Matched Δφ: per surface one grid over the Δφ spanned by its fitted σ̃; each σ̃
+// interpolated (linearly in φ, i.e. in Δφ at fixed φ_m) within its own range only.
+void match_dphi(SweepResults& r, const PointsBy& by_stress, const SweepOptions& o) {
   for (const std::string& surface : r.surfaces) {
     double lo = kNaN, hi = kNaN;
     for (const auto& [key, pts] : by_stress)
@@ -498,34 +535,26 @@ SweepResults analyse_sweep(const std::vector<SweepRun>& runs, const SweepOptions
             hi = std::fmax(hi, p->dphi);
           }
     const std::vector<double> grid = aligned_grid(lo, hi, o.dphi_step);
-    for (const auto& [key, pts] : by_stress) {
-      if (key.first != surface) continue;
-      std::vector<const SweepPoint*> used;
-      for (const SweepPoint* p : pts)
-        if (p->in_fit && finite(p->dphi)) used.push_back(p);
-      if (used.size() < 2) continue;
-      const double phi_m = used.front()->phi - used.front()->dphi;
-      for (double g : grid) {
-        MatchedRow row;
-        row.surface = surface;
-        row.stress = key.second;
-        row.dphi = g;
-        row.phi = g + phi_m;
-        bool any = false;
-        for (const std::string& name : sweep_quantities()) {
-          std::vector<double> x, y, e;
-          for (const SweepPoint* p : used) {
-            x.push_back(p->dphi);
-            y.push_back(p->q.at(name).mean);
-            e.push_back(p->q.at(name).err);
-          }
-          row.q[name] = interpolate_linear(x, y, e, g);
-          any = any || finite(row.q[name].value);
-        }
-        if (any && finite(row.q["eta_r"].value)) r.matched.push_back(row);
-      }
-    }
+    for (const auto& [key, pts] : by_stress)
+      if (key.first == surface) match_stress(r, surface, key.second, pts, grid);
   }
+}
+
+}  // namespace
+
+SweepResults analyse_sweep(const std::vector<SweepRun>& runs, const SweepOptions& o) {
+  SweepResults r;
+  r.options = o;
+  r.runs = runs;
+  group_points(r);
+  PointsBy by_stress, by_phi;
+  for (SweepPoint& p : r.points) {
+    by_stress[{p.surface, p.stress}].push_back(&p);
+    by_phi[{p.surface, p.phi}].push_back(&p);
+  }
+  fit_jamming_points(r, by_stress, o);
+  classify_flow_curves(r, by_phi, o);
+  match_dphi(r, by_stress, o);
   return r;
 }
 
