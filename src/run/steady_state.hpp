@@ -23,8 +23,8 @@ class SteadyState : public RunObserver {
 
  private:
   double from_;
-  // ∫dt not beside ∫γ̇ dt: paired by the vectoriser, its addition kept ∫γ̇ dt's multiply-add
-  // from being fused as ∫σ_xy dt's is (a last-bit difference).
+  // ∫dt is not stored beside ∫γ̇ dt: vectorised together, their additions kept ∫γ̇ dt from the
+  // fused multiply-add that ∫σ_xy dt gets, which changes the sum in its last bits.
   double strain_sum_rate_, stress_sum_, time_;
   bool root_;
 };

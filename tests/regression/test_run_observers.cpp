@@ -374,7 +374,8 @@ struct SmallRun {
 
 // Counts what the runner tells it; asks to stop after `stop_after` steps (0: never).
 struct CountingObserver : RunObserver {
-  int before = 0, after = 0, between = 0, evaluated = 0, finished = 0, reported = 0;
+  int before = 0, after = 0, between = 0, evaluated = 0, finished = 0;
+  mutable int reported = 0;
   std::int64_t stop_after = 0, last_steps = 0;
   double last_strain_before = -1;
   StopRequest stop{"stopped", "enough", 42};
@@ -389,7 +390,7 @@ struct CountingObserver : RunObserver {
   void between_steps(const StepContext&, const StopRequest*) override { ++between; }
   void next_evaluated() override { ++evaluated; }
   void finish(const RunEnd&) override { ++finished; }
-  void report(const RunEnd&) const override { ++const_cast<CountingObserver*>(this)->reported; }
+  void report(const RunEnd&) const override { ++reported; }
 };
 
 TEST(Runner, LandsOnTheTargetStrainExactly) {
