@@ -36,11 +36,13 @@ struct StepContext {
 // How the run ended, for the observers' finish and report.
 struct RunEnd {
   StopRequest stop{"completed", "", 0};
-  std::int64_t steps = 0;                  // steps taken by this invocation
-  bool landed = false;                     // the last step ended on the target strain and its end state was evaluated
-  Row row;                                 // with landed: the time-series row of the end state
+  std::int64_t steps = 0;  // steps taken by this invocation
+  bool landed = false;     // the last step ended on the target strain and its end state was evaluated
+  Row row;                 // with landed: the time-series row of the end state
   const State* state = nullptr;
-  const Evaluation* evaluation = nullptr;  // the last one (null when it failed)
+  // The latest evaluation: of the end state, or after a stop the one the last step started
+  // from; null when an evaluation failed.
+  const Evaluation* evaluation = nullptr;
 };
 
 // The value of a column of a row (0 if the row has none).
