@@ -53,11 +53,10 @@ include(cmake/Dependencies.cmake)
 # architecture.md, "Layers"). A layer's public headers are in include/<layer>/thicken/, on the
 # include path of that layer and of the layers that link it, so that an include of a later
 # layer's header does not compile. scripts/check-layers checks the same order.
-set(THICKEN_LAYERS core physics domain solver integrate analysis io)
+set(THICKEN_LAYERS core physics domain solver integrate analysis io run)
 foreach(layer IN LISTS THICKEN_LAYERS)
   add_subdirectory(src/${layer})
 endforeach()
-# A run layer (src/run/, thicken_run) goes between io and the drivers.
 # Every library layer, for whatever sits on top of io (the executable, tests, fuzz targets).
 add_library(thicken_lib INTERFACE)
 target_link_libraries(thicken_lib INTERFACE thicken_io)
@@ -77,7 +76,7 @@ if(THICKEN_HAVE_MARCH_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   # The start-up check must not itself use what it checks for (the later -march wins).
   set_source_files_properties(drivers/cpu_check.cpp PROPERTIES COMPILE_OPTIONS "-march=x86-64;-mtune=generic")
 endif()
-target_link_libraries(thicken PRIVATE thicken_io)
+target_link_libraries(thicken PRIVATE thicken_run)
 
 # `cmake --install build --prefix P`: the executable in P/bin; the campaign files, example
 # inputs, plotting scripts, Python reader and SLURM job scripts in P/share/thicken; the
