@@ -582,15 +582,48 @@ void SpatialDomain::distribute(const State& whole, State& local, const std::vect
                       whole.pairs.rebuilds(), a_max);
 }
 
-void SpatialDomain::gather(const State& local, const std::vector<ContactRecord>* contacts, double rate,
-                           const std::vector<const std::vector<double>*>& fields, GatheredState& out) const {
-  StageScope stage(Stage::comm);
+namespace {
+
+// A gathered pair: id_i, id_j, contact flag, ξ^t, ξ^r, then the contact record if any.
+constexpr int kPairWords = 7;
+// The record: has-record flag, δ, |F^n|, F^t, F^r, ξ^t, ξ^r, torques, μ_s, μ_r, caps.
+constexpr int kRecordWords = 17;
+
+void put_record(std::vector<double>& b, const ContactRecord* r) {
+  if (!r) {
+    b.insert(b.end(), kRecordWords, 0.0);
+    return;
+  }
+  b.insert(b.end(), {1.0, r->delta, r->fn, r->Ft.x(), r->Ft.y(), r->Fr.x(), r->Fr.y(), r->xi_t.x(), r->xi_t.y(),
+                     r->xi_r.x(), r->xi_r.y(), r->torque_i, r->torque_j, r->mu_s, r->mu_r,
+                     r->sliding_capped ? 1.0 : 0.0, r->rolling_capped ? 1.0 : 0.0});
+}
+
+ContactRecord take_record(const double* b, int pair) {
+  ContactRecord r;
+  r.pair = pair;
+  r.delta = b[1];
+  r.fn = b[2];
+  r.Ft = Vec2(b[3], b[4]);
+  r.Fr = Vec2(b[5], b[6]);
+  r.xi_t = Vec2(b[7], b[8]);
+  r.xi_r = Vec2(b[9], b[10]);
+  r.torque_i = b[11];
+  r.torque_j = b[12];
+  r.mu_s = b[13];
+  r.mu_r = b[14];
+  r.sliding_capped = b[15] != 0;
+  r.rolling_capped = b[16] != 0;
+  return r;
+}
+
+// This rank's owned particles as gathered: the particle words, the displacement since the
+// pair list was built, then 3 words per field.
+std::vector<double> owned_words(const State& local, const std::vector<const std::vector<double>*>& fields) {
   const Particles& p = local.particles;
-  const int owned = p.owned();
-  // Owned particles: the particle words, moved, 3 per field.
-  std::vector<double> mine;
   const auto& moved = local.pairs.moved();
-  for (int i = 0; i < owned; ++i) {
+  std::vector<double> mine;
+  for (int i = 0; i < p.owned(); ++i) {
     mine.insert(mine.end(), {double(p.id[i]), p.pos[i].x(), p.pos[i].y(), p.radius[i], p.psi[i], p.U[i].x(),
                              p.U[i].y(), p.W[i]});
     mine.push_back(moved.size() > static_cast<std::size_t>(i) ? moved[i].x() : 0.0);
@@ -598,31 +631,97 @@ void SpatialDomain::gather(const State& local, const std::vector<ContactRecord>*
     for (const auto* f : fields)
       for (int c = 0; c < 3; ++c) mine.push_back(f->size() > static_cast<std::size_t>(3 * i + c) ? (*f)[3 * i + c] : 0.0);
   }
-  // Counted pairs: ids, contact, springs, and the contact record if any.
-  constexpr int kRecordWords = 17;  // has-record flag, δ, |F^n|, F^t, F^r, ξ^t, ξ^r, torques, μ_s, μ_r, caps
-  std::vector<int> record_of(local.pairs.pairs().size(), -1);
+  return mine;
+}
+
+// The pairs this rank counts, with their contact records (contacts: an evaluation's, or none).
+std::vector<double> counted_pair_words(const State& local, const std::vector<ContactRecord>* contacts) {
+  const Particles& p = local.particles;
+  const auto& lp = local.pairs.pairs();
+  std::vector<int> record_of(lp.size(), -1);
   if (contacts)
     for (std::size_t c = 0; c < contacts->size(); ++c) record_of[(*contacts)[c].pair] = int(c);
   std::vector<double> pairs;
-  const auto& lp = local.pairs.pairs();
   for (std::size_t k = 0; k < lp.size(); ++k) {
     const Pair& q = lp[k];
     if (!counted_here(p, q)) continue;
     pairs.insert(pairs.end(), {double(p.id[q.i]), double(p.id[q.j]), q.contact ? 1.0 : 0.0, q.springs.xi_t.x(),
                                q.springs.xi_t.y(), q.springs.xi_r.x(), q.springs.xi_r.y()});
-    if (record_of[k] < 0) {
-      pairs.insert(pairs.end(), kRecordWords, 0.0);
-      continue;
-    }
-    const ContactRecord& r = (*contacts)[record_of[k]];
-    pairs.insert(pairs.end(), {1.0, r.delta, r.fn, r.Ft.x(), r.Ft.y(), r.Fr.x(), r.Fr.y(), r.xi_t.x(), r.xi_t.y(),
-                               r.xi_r.x(), r.xi_r.y(), r.torque_i, r.torque_j, r.mu_s, r.mu_r,
-                               r.sliding_capped ? 1.0 : 0.0, r.rolling_capped ? 1.0 : 0.0});
+    put_record(pairs, record_of[k] < 0 ? nullptr : &(*contacts)[record_of[k]]);
   }
-  std::vector<int> particle_counts;
-  const std::vector<double> all_particles = gather_to_root(comm_, mine, &particle_counts);
-  const std::vector<double> all_pairs = gather_to_root(comm_, pairs);
+  return pairs;
+}
 
+// The gathered particles in id order into out (particles, owners, fields); returns the
+// displacements and fills index (id → position).
+std::vector<Vec2> take_gathered_particles(const std::vector<double>& all, const std::vector<int>& counts,
+                                          std::size_t fields, GatheredState& out,
+                                          std::unordered_map<std::int64_t, int>& index) {
+  const std::size_t words = kParticleWords + 2 + 3 * fields;
+  const std::size_t n = all.size() / words;
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return all[a * words] < all[b * words]; });
+  std::vector<int> source;
+  for (std::size_t r = 0; r < counts.size(); ++r) source.insert(source.end(), counts[r] / words, static_cast<int>(r));
+  Particles& gp = out.state.particles;
+  gp.resize(static_cast<int>(n));
+  std::vector<Vec2> moved(n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const double* b = &all[order[k] * words];
+    gp.id[k] = static_cast<std::int64_t>(b[0]);
+    gp.pos[k] = Vec2(b[1], b[2]);
+    gp.radius[k] = b[3];
+    gp.psi[k] = b[4];
+    gp.U[k] = Vec2(b[5], b[6]);
+    gp.W[k] = b[7];
+    moved[k] = Vec2(b[8], b[9]);
+    for (std::size_t m = 0; m < fields; ++m)
+      for (int c = 0; c < 3; ++c) out.fields[m].push_back(b[10 + 3 * m + c]);
+    out.owner.push_back(source[order[k]]);
+    index.emplace(gp.id[k], static_cast<int>(k));
+  }
+  return moved;
+}
+
+// The gathered pairs in the canonical order of the whole list (by (i, j)), with the contact
+// records following their pairs into out.contacts.
+std::vector<Pair> take_gathered_pairs(const std::vector<double>& all, const std::unordered_map<std::int64_t, int>& index,
+                                      GatheredState& out) {
+  const std::size_t words = kPairWords + kRecordWords;
+  std::vector<Pair> pairs;
+  for (std::size_t k = 0; k + words <= all.size(); k += words) {
+    const double* b = &all[k];
+    Pair q;
+    q.i = index.at(static_cast<std::int64_t>(b[0]));
+    q.j = index.at(static_cast<std::int64_t>(b[1]));
+    q.contact = b[2] != 0;
+    q.springs.xi_t = Vec2(b[3], b[4]);
+    q.springs.xi_r = Vec2(b[5], b[6]);
+    pairs.push_back(q);
+  }
+  std::vector<std::size_t> order(pairs.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return std::make_pair(pairs[a].i, pairs[a].j) < std::make_pair(pairs[b].i, pairs[b].j);
+  });
+  std::vector<Pair> sorted;
+  for (std::size_t k : order) {
+    sorted.push_back(pairs[k]);
+    const double* b = &all[k * words + kPairWords];
+    if (b[0] != 0) out.contacts.push_back(take_record(b, static_cast<int>(sorted.size() - 1)));
+  }
+  return sorted;
+}
+
+}  // namespace
+
+void SpatialDomain::gather(const State& local, const std::vector<ContactRecord>* contacts, double rate,
+                           const std::vector<const std::vector<double>*>& fields, GatheredState& out) const {
+  StageScope stage(Stage::comm);
+  std::vector<int> particle_counts;
+  const std::vector<double> all_particles = gather_to_root(comm_, owned_words(local, fields), &particle_counts);
+  const std::vector<double> all_pairs = gather_to_root(comm_, counted_pair_words(local, contacts));
   State& g = out.state;
   g.box = local.box;
   g.time = local.time;
@@ -633,81 +732,12 @@ void SpatialDomain::gather(const State& local, const std::vector<ContactRecord>*
   out.contacts.clear();
   out.rate = rate;
   if (rank_ != 0) return;
-  const std::size_t words = kParticleWords + 2 + 3 * fields.size();
-  const std::size_t n = all_particles.size() / words;
-  std::vector<std::size_t> order(n);
-  std::iota(order.begin(), order.end(), 0);
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return all_particles[a * words] < all_particles[b * words];
-  });
-  std::vector<int> source(n);
-  {
-    std::size_t k = 0;
-    for (int r = 0; r < size_; ++r)
-      for (std::size_t m = 0; m < particle_counts[r] / words; ++m) source[k++] = r;
-  }
-  Particles& gp = g.particles;
-  gp.resize(static_cast<int>(n));
-  std::vector<Vec2> gmoved(n);
   std::unordered_map<std::int64_t, int> index;
-  for (std::size_t k = 0; k < n; ++k) {
-    const double* b = &all_particles[order[k] * words];
-    gp.id[k] = static_cast<std::int64_t>(b[0]);
-    gp.pos[k] = Vec2(b[1], b[2]);
-    gp.radius[k] = b[3];
-    gp.psi[k] = b[4];
-    gp.U[k] = Vec2(b[5], b[6]);
-    gp.W[k] = b[7];
-    gmoved[k] = Vec2(b[8], b[9]);
-    for (std::size_t m = 0; m < fields.size(); ++m)
-      for (int c = 0; c < 3; ++c) out.fields[m].push_back(b[10 + 3 * m + c]);
-    out.owner.push_back(source[order[k]]);
-    index.emplace(gp.id[k], static_cast<int>(k));
-  }
-  const std::size_t pair_words = 7 + kRecordWords;
-  std::vector<Pair> gpairs;
-  std::vector<ContactRecord> records;
-  for (std::size_t k = 0; k + pair_words <= all_pairs.size(); k += pair_words) {
-    const double* b = &all_pairs[k];
-    Pair q;
-    q.i = index.at(static_cast<std::int64_t>(b[0]));
-    q.j = index.at(static_cast<std::int64_t>(b[1]));
-    q.contact = b[2] != 0;
-    q.springs.xi_t = Vec2(b[3], b[4]);
-    q.springs.xi_r = Vec2(b[5], b[6]);
-    gpairs.push_back(q);
-  }
-  // Canonical order of the whole list, with the records following their pairs.
-  std::vector<std::size_t> pair_order(gpairs.size());
-  std::iota(pair_order.begin(), pair_order.end(), 0);
-  std::sort(pair_order.begin(), pair_order.end(), [&](std::size_t a, std::size_t b) {
-    return std::make_pair(gpairs[a].i, gpairs[a].j) < std::make_pair(gpairs[b].i, gpairs[b].j);
-  });
-  std::vector<Pair> sorted;
-  for (std::size_t k : pair_order) {
-    const double* b = &all_pairs[k * pair_words + 7];
-    sorted.push_back(gpairs[k]);
-    if (b[0] == 0) continue;
-    ContactRecord r;
-    r.pair = static_cast<int>(sorted.size() - 1);
-    r.delta = b[1];
-    r.fn = b[2];
-    r.Ft = Vec2(b[3], b[4]);
-    r.Fr = Vec2(b[5], b[6]);
-    r.xi_t = Vec2(b[7], b[8]);
-    r.xi_r = Vec2(b[9], b[10]);
-    r.torque_i = b[11];
-    r.torque_j = b[12];
-    r.mu_s = b[13];
-    r.mu_r = b[14];
-    r.sliding_capped = b[15] != 0;
-    r.rolling_capped = b[16] != 0;
-    records.push_back(r);
-  }
-  out.contacts = std::move(records);
-  const bool has_moved = !moved.empty();
-  g.pairs.restore(std::move(sorted), has_moved ? std::move(gmoved) : std::vector<Vec2>{},
-                  local.pairs.strain_at_build(), local.pairs.rebuilds(), local.pairs.a_max());
+  std::vector<Vec2> moved = take_gathered_particles(all_particles, particle_counts, fields.size(), out, index);
+  std::vector<Pair> pairs = take_gathered_pairs(all_pairs, index, out);
+  const bool has_moved = !local.pairs.moved().empty();
+  g.pairs.restore(std::move(pairs), has_moved ? std::move(moved) : std::vector<Vec2>{}, local.pairs.strain_at_build(),
+                  local.pairs.rebuilds(), local.pairs.a_max());
 }
 
 }  // namespace thicken
