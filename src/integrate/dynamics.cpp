@@ -52,33 +52,8 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
   // Sums over the system: this rank's share, then the sum over ranks.
   e.forces.contact_moment = global_sum(domain_, e.forces.contact_moment);
   e.forces.repulsion_moment = global_sum(domain_, e.forces.repulsion_moment);
-  const Stress3 moments = e.forces.contact_moment + e.forces.repulsion_moment;
-  if (prm_.control == Control::stress) {
-    // γ̇ = (σ − σ^P)/η^E with σ_xy = γ̇ η^E + σ^P (model.md §7): two solves, one matrix.
-    std::tie(e.solve_E, e.solve_P) = solver_.solve_two(e.rhs_E, e.VE, "strain-driven (R_FU V^E = R_FE:E)",
-                                                       e.forces.FP, e.VP, "force-driven (R_FU V^P = F^P)");
-    domain_.refresh_field(e.VE);
-    domain_.refresh_field(e.VP);
-    const Stress3 SE = global_sum(domain_, hydrodynamic_stresslet(e.stresslets, e.VE, 1.0));
-    const Stress3 SP = global_sum(domain_, hydrodynamic_stresslet(e.stresslets, e.VP, 0.0));
-    e.eta_E = (kEta0 + SE.y() / A) / kStressUnit;
-    e.sigma_P = (SP.y() + moments.y()) / (A * kStressUnit);
-    e.rate = (prm_.stress - e.sigma_P) / e.eta_E;
-    combine(e.VE, e.rate, e.VP, e.V);
-    // The stresslets are linear in (V, γ̇).
-    e.stress.hydrodynamic = (e.rate * SE + SP) / (A * kStressUnit);
-  } else {
-    // Rate control: one solve with the combined right-hand side.
-    e.rate = prm_.shear_rate;
-    combine(e.rhs_E, e.rate, e.forces.FP, e.VP);  // VP as scratch for the rhs
-    e.V.resize(3 * n);
-    e.solve_P = solver_.solve(e.VP, e.V, "rate-controlled (R_FU V = γ̇ R_FE:E + F^P)");
-    domain_.refresh_field(e.V);
-    e.solve_E = {};
-    std::fill(e.VP.begin(), e.VP.end(), 0.0);
-    e.stress.hydrodynamic =
-        global_sum(domain_, hydrodynamic_stresslet(e.stresslets, e.V, e.rate)) / (A * kStressUnit);
-  }
+  if (prm_.control == Control::stress) solve_at_stress(A, e);
+  else solve_at_rate(A, n, e);
 
   // Stresses in σ0 (types.hpp): the solvent's η0 ℓ_z γ̇ is γ̇ t0 σ0.
   StressParts& st = e.stress;
@@ -94,32 +69,63 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
     p.U[i] = Vec2(e.V[3 * i], e.V[3 * i + 1]);
     p.W[i] = e.V[3 * i + 2];
   }
+  if (with_power) power_balance(s, A, e);
+}
 
-  if (with_power) {
-    // σ_xy γ̇ A = D_H − P_P, D_H = Ṽ·R·Ṽ − 2γ̇ Ṽ·(R_FE:Ê) + γ̇² Ê:R_SE:Ê (solvent excluded).
-    std::vector<double>& RV = product_;
-    solver_.multiply(e.V, RV);
-    // Friction torques use the lever arms a_i, a_j (model.md §4) while the force moment uses
-    // the centre distance a_i + a_j + h: the identity then misses (γ̇/2) Σ h n × F^t.
-    double lever = 0;
-    for (const ContactRecord& c : e.forces.contacts) {
-      if (!counted_here(p, s.pairs.pairs()[c.pair])) continue;
-      const PairGeometry& g = e.forces.geometry[c.pair];
-      lever += 0.5 * e.rate * g.h * cross(g.n, c.Ft);
-    }
-    double terms[4] = {dot(e.V, RV, 3 * owned) - 2 * e.rate * dot(e.V, e.rhs_E, 3 * owned),
-                       strain_dissipation(e.stresslets),
-                       interaction_power(p, s.pairs, e.forces, prm_, e.V, e.rate), lever};
-    domain_.sum(terms, 4);
-    e.dissipation = terms[0] + e.rate * e.rate * terms[1];
-    e.interaction_power = terms[2];
-    e.lever_arm_power = terms[3];
-    const double lhs = st.particle().y() * kStressUnit * e.rate * A;  // in code units
-    const double rhs = e.dissipation - e.interaction_power + e.lever_arm_power;
-    const double scale = std::max({std::abs(lhs), std::abs(e.dissipation),
-                                   std::abs(e.interaction_power), 1e-300});
-    e.power_residual = (lhs - rhs) / scale;
+void Dynamics::solve_at_stress(double A, Evaluation& e) {
+  // γ̇ = (σ − σ^P)/η^E with σ_xy = γ̇ η^E + σ^P (model.md §7): two solves, one matrix.
+  const Stress3 moments = e.forces.contact_moment + e.forces.repulsion_moment;
+  std::tie(e.solve_E, e.solve_P) = solver_.solve_two(e.rhs_E, e.VE, "strain-driven (R_FU V^E = R_FE:E)",
+                                                     e.forces.FP, e.VP, "force-driven (R_FU V^P = F^P)");
+  domain_.refresh_field(e.VE);
+  domain_.refresh_field(e.VP);
+  const Stress3 SE = global_sum(domain_, hydrodynamic_stresslet(e.stresslets, e.VE, 1.0));
+  const Stress3 SP = global_sum(domain_, hydrodynamic_stresslet(e.stresslets, e.VP, 0.0));
+  e.eta_E = (kEta0 + SE.y() / A) / kStressUnit;
+  e.sigma_P = (SP.y() + moments.y()) / (A * kStressUnit);
+  e.rate = (prm_.stress - e.sigma_P) / e.eta_E;
+  combine(e.VE, e.rate, e.VP, e.V);
+  // The stresslets are linear in (V, γ̇).
+  e.stress.hydrodynamic = (e.rate * SE + SP) / (A * kStressUnit);
+}
+
+void Dynamics::solve_at_rate(double A, int n, Evaluation& e) {
+  // One solve with the combined right-hand side (n: the local particles, ghosts included).
+  e.rate = prm_.shear_rate;
+  combine(e.rhs_E, e.rate, e.forces.FP, e.VP);  // VP as scratch for the rhs
+  e.V.resize(3 * n);
+  e.solve_P = solver_.solve(e.VP, e.V, "rate-controlled (R_FU V = γ̇ R_FE:E + F^P)");
+  domain_.refresh_field(e.V);
+  e.solve_E = {};
+  std::fill(e.VP.begin(), e.VP.end(), 0.0);
+  e.stress.hydrodynamic = global_sum(domain_, hydrodynamic_stresslet(e.stresslets, e.V, e.rate)) / (A * kStressUnit);
+}
+
+void Dynamics::power_balance(const State& s, double A, Evaluation& e) {
+  // σ_xy γ̇ A = D_H − P_P, D_H = Ṽ·R·Ṽ − 2γ̇ Ṽ·(R_FE:Ê) + γ̇² Ê:R_SE:Ê (solvent excluded).
+  const Particles& p = s.particles;
+  const int owned = p.owned();
+  std::vector<double>& RV = product_;
+  solver_.multiply(e.V, RV);
+  // Friction torques use the lever arms a_i, a_j (model.md §4) while the force moment uses
+  // the centre distance a_i + a_j + h: the identity then misses (γ̇/2) Σ h n × F^t.
+  double lever = 0;
+  for (const ContactRecord& c : e.forces.contacts) {
+    if (!counted_here(p, s.pairs.pairs()[c.pair])) continue;
+    const PairGeometry& g = e.forces.geometry[c.pair];
+    lever += 0.5 * e.rate * g.h * cross(g.n, c.Ft);
   }
+  double terms[4] = {dot(e.V, RV, 3 * owned) - 2 * e.rate * dot(e.V, e.rhs_E, 3 * owned),
+                     strain_dissipation(e.stresslets), interaction_power(p, s.pairs, e.forces, prm_, e.V, e.rate),
+                     lever};
+  domain_.sum(terms, 4);
+  e.dissipation = terms[0] + e.rate * e.rate * terms[1];
+  e.interaction_power = terms[2];
+  e.lever_arm_power = terms[3];
+  const double lhs = e.stress.particle().y() * kStressUnit * e.rate * A;  // in code units
+  const double rhs = e.dissipation - e.interaction_power + e.lever_arm_power;
+  const double scale = std::max({std::abs(lhs), std::abs(e.dissipation), std::abs(e.interaction_power), 1e-300});
+  e.power_residual = (lhs - rhs) / scale;
 }
 
 const Evaluation& Dynamics::begin_step(State& s) {
@@ -221,77 +227,20 @@ double Dynamics::finish_step(State& s, double strain_target) {
   Particles& p = s.particles;
   const int n = p.owned();  // springs of every local pair advance identically on each rank holding them
   spring_rates_per_pair(s, e0_, rt0_, rr0_);
-  auto& pairs = s.pairs.pairs();
   rejections_ = 0;
 
   if (prm_.integrator == Integrator::euler) {
     euler_move(s, s, dt);
     for (int i = 0; i < n; ++i) s.pairs.add_displacement(i, dt * p.U[i]);
   } else {
-    // Heun: predictor with the start rates, corrector with the mean of both. A predictor
-    // that reveals an unstable step halves dt and is redone (StabilityLimit).
-    if (!pred_storage_) pred_storage_ = std::make_unique<State>(prm_);
-    State& q = *pred_storage_;
-    // The predictor's solves start from this step's start solutions (one dt away).
-    e1_.VE = e0_.VE;
-    e1_.VP = e0_.VP;
-    e1_.V = e0_.V;
-    // A change that does not shrink with dt is a discontinuity of the model (a pair crossing
-    // h_cut, a contact forming), not an instability: the step is then accepted.
-    constexpr double kTolerance = 0.5;
-    constexpr int kMaxHalvings = 20;
-    double previous = HUGE_VAL;
-    bool unstable = false;
-    // The predictor's solution enters the step with weight ½, and its solve error is far less
-    // than the step's own error (docs/performance.md: 10 × -ksp_rtol moved γ(t) by 10⁻² of
-    // the time-step error in a flowing state, with 15–30 % fewer factorisations).
-    solver_.set_relative_tolerance(prm_.predictor_rtol, prm_.predictor_rtol > 0 ? 1 : kPredictorLooser);
-    for (;;) {
-      q.box = s.box;
-      q.particles = s.particles;
-      q.pairs = s.pairs;
-      euler_move(s, q, dt);
-      evaluate(q, false, false, e1_);
-      const double change = predictor_change(p, e0_, e1_);
-      if (change <= kTolerance || change > 0.75 * previous || rejections_ == kMaxHalvings) break;
-      unstable = true;
-      previous = change;
-      limit_.rejected(dt);
-      dt *= 0.5;
-      ++rejections_;
-      rule_ = StepRule::stability;
-    }
-    solver_.set_relative_tolerance(0);
-    limit_.accepted(dt, unstable);  // what the predictor learnt, before the landing below
+    // Heun: predictor with the start rates, corrector with the mean of both.
+    const State& q = heun_predictor(s, dt);
     // The strain advances by dt × the mean rate: rescale dt to end on the target (not after a
     // rejected predictor, whose shorter dt no longer reaches it).
     const double mean_rate = 0.5 * (e0_.rate + e1_.rate);
     landing = mean_rate > 0 && (dt * mean_rate >= remaining || (landing && rejections_ == 0));
     if (landing) dt = remaining / mean_rate;
-    spring_rates_per_pair(q, e1_, rt1_, rr1_);
-    const auto& qp = q.pairs.pairs();
-
-    for (int i = 0; i < n; ++i) {
-      const Vec2 v0 = lab_velocity(p, i, e0_.rate);
-      const Vec2 v1 = lab_velocity(q.particles, i, e1_.rate);
-      p.pos[i] += 0.5 * dt * (v0 + v1);
-      p.psi[i] += 0.5 * dt * (p.W[i] + q.particles.W[i] + affine_omega(e0_.rate + e1_.rate));
-      s.pairs.add_displacement(i, 0.5 * dt * (p.U[i] + q.particles.U[i]));
-    }
-    for (std::size_t k = 0; k < pairs.size(); ++k) {
-      // The predictor decides whether the contact still exists at the end of the step.
-      pairs[k].contact = qp[k].contact;
-      if (!qp[k].contact) {
-        pairs[k].springs = ContactSprings{};
-        continue;
-      }
-      pairs[k].springs.xi_t += 0.5 * dt * (rt0_[k] + rt1_[k]);
-      pairs[k].springs.xi_r += 0.5 * dt * (rr0_[k] + rr1_[k]);
-    }
-    s.box.strain += 0.5 * dt * (e0_.rate + e1_.rate);
-    // Warm start the next step's solves from the predictor's.
-    e0_.VE.swap(e1_.VE);
-    e0_.VP.swap(e1_.VP);
+    heun_corrector(s, q, dt);
   }
   if (landing) s.box.strain = strain_target;  // exactly, not to round-off
   for (int i = 0; i < n; ++i) s.box.wrap(p.pos[i]);
@@ -299,6 +248,75 @@ double Dynamics::finish_step(State& s, double strain_target) {
   s.time += dt;
   ++s.step;
   return dt;
+}
+
+const State& Dynamics::heun_predictor(const State& s, double& dt) {
+  // A predictor that reveals an unstable step halves dt and is redone (StabilityLimit).
+  const Particles& p = s.particles;
+  if (!pred_storage_) pred_storage_ = std::make_unique<State>(prm_);
+  State& q = *pred_storage_;
+  // The predictor's solves start from this step's start solutions (one dt away).
+  e1_.VE = e0_.VE;
+  e1_.VP = e0_.VP;
+  e1_.V = e0_.V;
+  // A change that does not shrink with dt is a discontinuity of the model (a pair crossing
+  // h_cut, a contact forming), not an instability: the step is then accepted.
+  constexpr double kTolerance = 0.5;
+  constexpr int kMaxHalvings = 20;
+  double previous = HUGE_VAL;
+  bool unstable = false;
+  // The predictor's solution enters the step with weight ½, and its solve error is far less
+  // than the step's own error (docs/performance.md: 10 × -ksp_rtol moved γ(t) by 10⁻² of
+  // the time-step error in a flowing state, with 15–30 % fewer factorisations).
+  solver_.set_relative_tolerance(prm_.predictor_rtol, prm_.predictor_rtol > 0 ? 1 : kPredictorLooser);
+  for (;;) {
+    q.box = s.box;
+    q.particles = s.particles;
+    q.pairs = s.pairs;
+    euler_move(s, q, dt);
+    evaluate(q, false, false, e1_);
+    const double change = predictor_change(p, e0_, e1_);
+    if (change <= kTolerance || change > 0.75 * previous || rejections_ == kMaxHalvings) break;
+    unstable = true;
+    previous = change;
+    limit_.rejected(dt);
+    dt *= 0.5;
+    ++rejections_;
+    rule_ = StepRule::stability;
+  }
+  solver_.set_relative_tolerance(0);
+  limit_.accepted(dt, unstable);  // what the predictor learnt, before the landing
+  return q;
+}
+
+void Dynamics::heun_corrector(State& s, const State& q, double dt) {
+  Particles& p = s.particles;
+  const int n = p.owned();
+  auto& pairs = s.pairs.pairs();
+  spring_rates_per_pair(q, e1_, rt1_, rr1_);
+  const auto& qp = q.pairs.pairs();
+
+  for (int i = 0; i < n; ++i) {
+    const Vec2 v0 = lab_velocity(p, i, e0_.rate);
+    const Vec2 v1 = lab_velocity(q.particles, i, e1_.rate);
+    p.pos[i] += 0.5 * dt * (v0 + v1);
+    p.psi[i] += 0.5 * dt * (p.W[i] + q.particles.W[i] + affine_omega(e0_.rate + e1_.rate));
+    s.pairs.add_displacement(i, 0.5 * dt * (p.U[i] + q.particles.U[i]));
+  }
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    // The predictor decides whether the contact still exists at the end of the step.
+    pairs[k].contact = qp[k].contact;
+    if (!qp[k].contact) {
+      pairs[k].springs = ContactSprings{};
+      continue;
+    }
+    pairs[k].springs.xi_t += 0.5 * dt * (rt0_[k] + rt1_[k]);
+    pairs[k].springs.xi_r += 0.5 * dt * (rr0_[k] + rr1_[k]);
+  }
+  s.box.strain += 0.5 * dt * (e0_.rate + e1_.rate);
+  // Warm start the next step's solves from the predictor's.
+  e0_.VE.swap(e1_.VE);
+  e0_.VP.swap(e1_.VP);
 }
 
 DynamicsMemory Dynamics::memory() const {

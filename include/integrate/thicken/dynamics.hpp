@@ -140,6 +140,17 @@ class Dynamics {
   int rejections_ = 0;
   StepRule rule_ = StepRule::displacement;
 
+  // The solves of an evaluation and the stresses that follow: under stress control the two
+  // systems V^E, V^P and γ̇ from the stress balance, under rate control one system.
+  void solve_at_stress(double A, Evaluation& e);
+  void solve_at_rate(double A, int n, Evaluation& e);
+  // Heun's predictor from s with the start rates, halving dt while it reveals an unstable
+  // step (StabilityLimit); the predicted state, valid until the next call.
+  const State& heun_predictor(const State& s, double& dt);
+  // s advanced by dt with the mean of the start and predictor rates.
+  void heun_corrector(State& s, const State& q, double dt);
+  // D_H, P_P and the residual of the power identity σ_xy γ̇ A = D_H − P_P.
+  void power_balance(const State& s, double A, Evaluation& e);
   // `to` = `from` advanced by dt with the start rates (to may be from itself).
   void euler_move(const State& from, State& to, double dt) const;
   double predictor_change(const Particles& p, const Evaluation& a, const Evaluation& b) const;
