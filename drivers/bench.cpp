@@ -54,8 +54,8 @@ struct BenchResult {
   double stage[kStageCount] = {0};  // seconds per step
   std::size_t pairs = 0, contacts = 0;
   std::string solver;  // PetscResistanceSolver::description()
-  long supernode_rows = 0, supernode_root = 0;  // all ranks' block rows in supernodes, and -pc_supernode_rows
-  long factor_blocks = 0, single_blocks = -1;     // all ranks' blocks of L in thicken's Cholesky, -pc_single_precision_blocks
+  long supernode_rows = 0, supernode_root = 0;  // all ranks' block rows in supernodes, and -pc_thicken_supernode_rows
+  long factor_blocks = 0, single_blocks = -1;  // blocks of L in thicken's Cholesky (all ranks), -pc_thicken_single_precision_blocks
   int single_ranks = 0;                           // ranks whose lagged passes read L in single precision
   double factor_cost = 0, factor_work = 0;        // the adaptive lag's price of a factorisation, and its basis
   long separator = 0, max_separator = 0;  // across ranks: unknowns coupled to a lower rank's, and the limit
@@ -153,17 +153,17 @@ void print_result(const Params& p, const BenchOptions& b, const BenchResult& r) 
               r.N, p.phi, p.stress, p.mu_r, r.ranks, static_cast<int>(b.steps), r.pairs, r.contacts);
   std::printf("  solver             %s\n", r.solver.c_str());
   if (r.separator > 0)
-    std::printf("  separator          %10ld unknowns (%s; -pc_subdomain_max_separator %ld)\n", r.separator,
+    std::printf("  separator          %10ld unknowns (%s; -pc_thicken_max_separator %ld)\n", r.separator,
                 r.separator > r.max_separator ? "above the limit: MUMPS" : "dense on rank 0", r.max_separator);
   if (r.supernode_rows > 0)
-    std::printf("  supernodes         %10ld block rows of the factor in dense panels (-pc_supernode_rows %ld)\n",
+    std::printf("  supernodes         %10ld block rows of the factor in dense panels (-pc_thicken_supernode_rows %ld)\n",
                 r.supernode_rows, r.supernode_root);
   if (r.factor_blocks > 0)
     std::printf("  factor             %10ld blocks of L (%.1f MB; lagged passes in single precision on %d of %d ranks, "
-                "-pc_single_precision_blocks %ld)\n",
+                "-pc_thicken_single_precision_blocks %ld)\n",
                 r.factor_blocks, 72e-6 * r.factor_blocks, r.single_ranks, r.ranks, r.single_blocks);
   if (r.factor_cost > 0)
-    std::printf("  lag                adaptive, a factorisation priced at %.1f CG iterations (-pc_lag_factor_cost; "
+    std::printf("  lag                adaptive, a factorisation priced at %.1f CG iterations (-thicken_pc_lag_factor_cost; "
                 "factorisation work per block of L %.1f)\n",
                 r.factor_cost, r.factor_work);
   std::printf("  build              %s (%s)\n", code_build().c_str(), used_instruction_sets().c_str());

@@ -16,6 +16,7 @@ foreach(src ${MPI_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src} mpi/mpi_main.cpp)
   target_link_libraries(${name} PRIVATE thicken_lib GTest::gtest)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)  # the solver's private headers
   foreach(np 1 2 4)
     add_test(NAME ${name}_np${np}
              COMMAND ${THICKEN_MPIEXEC} -n ${np} $<TARGET_FILE:${name}>)
@@ -37,6 +38,7 @@ foreach(src ${REGRESSION_TESTS})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src} mpi/mpi_main.cpp)
   target_link_libraries(${name} PRIVATE thicken_lib GTest::gtest)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/src)  # the solver's private headers
   target_compile_definitions(${name} PRIVATE THICKEN_ENOSPC_SHIM="$<TARGET_FILE:thicken_enospc_shim>")
   add_dependencies(${name} thicken_enospc_shim)
   add_test(NAME ${name} COMMAND $<TARGET_FILE:${name}>)

@@ -43,11 +43,16 @@ struct ParamSpec {
   bool stored;           // an attribute of /parameters, and part of the checkpoint's hash
   bool option;           // read from the options database (false: derived, e.g. control)
   std::string fixed_default;  // the default the help shows for a monostate member
+  const char* former_name = nullptr;  // its name before a rename (files written then store that)
 };
 
 const std::vector<ParamSpec>& parameter_table();
 // The entry of that name (without '-'), or nullptr.
 const ParamSpec* find_parameter(const std::string& name);
+// The entry that was called `name` before a rename, or nullptr.
+const ParamSpec* find_renamed_parameter(const std::string& name);
+// "option -old was renamed -new" when `name` (without '-') is a former name, else "".
+std::string renamed_option_message(const std::string& name);
 
 enum class ParamType { real, integer, flag, text, choice, other };
 ParamType type_of(const ParamSpec& s);

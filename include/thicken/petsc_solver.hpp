@@ -1,12 +1,12 @@
 // The resistance problem on PETSc: R_FU as a sparse symmetric matrix with block size 3 (SBAIJ),
-// solved with KSP. Defaults: CG preconditioned by a sparse Cholesky factorisation (thicken's
-// block Cholesky on one rank, MUMPS across ranks, called directly; both in a nested-dissection
-// order of the particles), reused while that pays (adaptive -pc_lag 0) or every -pc_lag
-// assemblies (a failed lagged solve is refactorised and retried). Every -ksp_*, -pc_* and
-// -mat_type option overrides them. The nonzero pattern (and so the symbolic factorisation) is
-// kept while the pair list is unchanged.
+// solved with KSP. Defaults: CG preconditioned by a sparse Cholesky factorisation, the
+// registered PC type "thicken" (thicken's block Cholesky on one rank; across ranks the
+// subdomain Cholesky or MUMPS called directly; all in a nested-dissection order of the
+// particles; src/solver/thicken_pc.hpp), reused while that pays (adaptive -thicken_pc_lag 0)
+// or every -thicken_pc_lag assemblies (a failed lagged solve is refactorised and retried;
+// src/solver/lag_policy.hpp). Every -ksp_*, -pc_* and -mat_type option overrides them. The
+// nonzero pattern (and so the symbolic factorisation) is kept while the pair list is unchanged.
 #pragma once
-#include "thicken/lockstep_cg.hpp"
 #include "thicken/resistance_solver.hpp"
 #include <petscksp.h>
 #include <algorithm>
@@ -17,10 +17,10 @@
 
 namespace thicken {
 
-class BlockCholesky;
 class CrossRankProduct;
-class MumpsCholesky;
-class SubdomainCholesky;
+class LagPolicy;
+class LockstepCG;
+class ThickenPC;
 
 // The preconditioner's lag, for checkpoints: assemblies since the last factorisation and,
 // when the next assembly is to reuse that factor, the matrix it was computed from (CSR of
@@ -42,11 +42,13 @@ struct SolverLag {
 
 class PetscResistanceSolver : public ResistanceSolver {
  public:
-  // Defaults of the solver's own options (the help lists them, parameter_table.cpp).
-  static constexpr long kSinglePrecisionBlocks = 70000;  // -pc_single_precision_blocks (about 5 MB of L)
-  static constexpr long kMaxSeparator = 2500;            // -pc_subdomain_max_separator
+  // Defaults of the options of the thicken PC (the help lists them, parameter_table.cpp).
+  static constexpr long kSupernodeRows = 300;            // -pc_thicken_supernode_rows
+  static constexpr long kSinglePrecisionBlocks = 70000;  // -pc_thicken_single_precision_blocks (about 5 MB of L)
+  static constexpr long kMaxSeparator = 2500;            // -pc_thicken_max_separator
   // pc_lag: refactorise every pc_lag assemblies, or 0 for the adaptive lag, which counts a
-  // factorisation as factor_cost CG iterations (-pc_lag_factor_cost; 0: the default, factor_cost()).
+  // factorisation as factor_cost CG iterations (-thicken_pc_lag_factor_cost; 0: the default,
+  // factor_cost()).
   PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost = 0);
   ~PetscResistanceSolver() override;
   PetscResistanceSolver(const PetscResistanceSolver&) = delete;
@@ -58,7 +60,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   void add_pair(int pair, int i, int j, const Mat6& block) override;
   void end_assembly() override;
   SolveStats solve(const std::vector<double>& rhs, std::vector<double>& x, const char* what) override;
-  // With a fresh factor both systems in one application of it (the block Cholesky and MUMPS
+  // With a fresh factor both systems in one application of it (PCMatApply: the factorisations
   // solve the two columns in one pass); with a lagged one CG for both in lockstep, each
   // application of the factor one pass for both columns.
   std::pair<SolveStats, SolveStats> solve_two(const std::vector<double>& rhs1, std::vector<double>& x1,
@@ -75,35 +77,33 @@ class PetscResistanceSolver : public ResistanceSolver {
   // The Krylov method and factorisation in use, e.g. "cg + MUMPS Cholesky in thicken's
   // nested-dissection order, adaptive lag" (for benchmark and run reports).
   std::string description() const;
-  long factorisations() const { return factorisations_; }  // numeric factorisations so far
+  long factorisations() const;  // numeric factorisations so far
   // Pairs of lagged solves by the lockstep CG so far, and those it gave up on (a breakdown, or
   // no convergence), which solve_two then solved one by one.
   struct LockstepCounts {
     long solved = 0, failed = 0;
   };
   const LockstepCounts& lockstep_counts() const { return lockstep_counts_; }
-  // Across ranks with the default factorisation: the unknowns of the separator (particles
-  // coupled to a lower rank's) at the last new pattern, and the limit of the subdomain
-  // Cholesky (-pc_subdomain_max_separator); 0 otherwise.
-  long separator_unknowns() const { return separator_unknowns_; }
-  long max_separator_unknowns() const { return subdomain_ ? max_separator_ : 0; }
+  // Across ranks with the thicken PC: the unknowns of the separator (particles coupled to a
+  // lower rank's) at the last new pattern, and the limit of the subdomain Cholesky
+  // (-pc_thicken_max_separator); 0 otherwise.
+  long separator_unknowns() const;
+  long max_separator_unknowns() const;
   // This rank's block rows that the block Cholesky factorises in supernodes (0 with another
-  // factorisation, or below -pc_supernode_rows); supernode_root_rows() is that threshold.
+  // factorisation, or below -pc_thicken_supernode_rows); supernode_root_rows() is that threshold.
   long supernode_rows() const;
-  long supernode_root_rows() const { return supernode_root_rows_; }
+  long supernode_root_rows() const;
   // This rank's factor in thicken's own Cholesky (0 and false with another factorisation): its
   // strictly lower 3×3 blocks, and whether the lagged passes read its single-precision copy
-  // (from -pc_single_precision_blocks, single_precision_blocks(), on).
+  // (from -pc_thicken_single_precision_blocks, single_precision_blocks(), on).
   long factor_blocks() const;
   double factor_work_per_block() const;  // BlockCholesky::factor_work_per_block (across ranks the largest); 0 without
   bool single_precision_passes() const;
-  long single_precision_blocks() const { return single_precision_blocks_; }
-  // The adaptive lag's price of a factorisation in CG iterations: -pc_lag_factor_cost, or the
-  // default for the factorisation in use: 5 for MUMPS; for thicken's block Cholesky
-  // max(14, 0.28 w), or max(20, 0.4 w) with single-precision passes, w its
-  // factor_work_per_block() (a factorisation's work grows faster with N than a pass's).
+  long single_precision_blocks() const;  // −1 with -ksp_type preonly
+  // The adaptive lag's price of a factorisation in CG iterations: -thicken_pc_lag_factor_cost,
+  // or the default for the factorisation in use (LagPolicy::default_factor_cost).
   double factor_cost() const;
-  bool adaptive_lag() const { return pc_lag_ == 0; }  // -pc_lag 0 with a Krylov method (preonly factorises every solve)
+  bool adaptive_lag() const;  // -thicken_pc_lag 0 with a Krylov method (preonly factorises every solve)
 
   SolverLag lag_state() const;
   // Applied by the next begin_assembly that keeps the pattern (a new pattern refactorises
@@ -113,31 +113,20 @@ class PetscResistanceSolver : public ResistanceSolver {
 
  private:
   MPI_Comm comm_;
-  int pc_lag_;               // 0: adaptive
-  double factor_cost_;       // -pc_lag_factor_cost (when factor_cost_given_; else factor_cost() chooses)
-  // Its defaults: a factorisation's time against one CG iteration's (a pass over the factor and
-  // a product with R). MUMPS's triangular solves are dear, so its factorisation is worth few
-  // iterations. A lower price for the block Cholesky makes the rule stop lagging at sizes where
-  // lagging still pays. With the single-precision passes an iteration costs less, so a
-  // factorisation is worth more of them. The floors hold for small factors; a larger factor's
-  // price grows with its work per block w, since a factorisation's work grows faster with N than
-  // a pass's. Floors and slopes are the fastest prices measured (docs/performance.md, "Solver
-  // configurations" and "Measurements behind the code").
-  static constexpr double kFactorCost = 14, kMumpsFactorCost = 5, kSingleFactorCost = 20;
-  static constexpr double kCostPerWork = 0.28, kSingleCostPerWork = 0.4;
-  LagCounts lag_;
-  long factorisations_ = 0;
-  static constexpr long kProbeCycles = 8, kMaxProbeCycles = 128;
-  bool lagged_ = false;      // the current preconditioner is an older factor
-  bool unfactored_ = true;   // no factor of the current pattern yet
+  std::unique_ptr<LagPolicy> policy_;  // when to refactorise
+  KSP ksp_ = nullptr;
+  ThickenPC* own_ = nullptr;  // the KSP's PC when it is of type thicken (owned by the PC)
+  bool petsc_mumps_ = false;  // another PC factorising with PETSc's MUMPS (the lag's default price)
   double rtol_ = 1e-7;               // the configured relative tolerance (-ksp_rtol)
   double tolerance_ = 1e-7;          // the current one: rtol_, or looser for a predictor
   bool direct_ = false;              // -ksp_type preonly: no warm start
   bool correction_ = false;          // a warm start is solved for as a correction (below)
-  bool factor_pc_ = false;           // the preconditioner is a factorisation (Cholesky, LU)
+  bool factor_pc_ = false;           // the preconditioner is a factorisation (thicken, Cholesky, LU)
+  bool view_ = false;                // -ksp_view: solve_two shows the KSP after each pair, as KSPSolve does
+  void view_after_solve();
   int n_ = -1;                       // owned particles (block rows of this rank)
   std::vector<PetscInt> rows_;       // global block row per local particle
-  bool reorder_ = false;             // one rank, no MUMPS: rows by nested dissection
+  bool reorder_ = false;             // one rank: rows by nested dissection
   std::vector<PetscInt> position_;   // block of particle i in this rank's vectors (empty: i)
   bool upper_only_ = true;  // SBAIJ (default) or a full-storage type from -mat_type
   Mat A_ = nullptr;
@@ -148,7 +137,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   Vec lock_[2][2] = {};
   std::vector<double> product_in_, product_out_;  // multiply(x[2], y[2]): the columns interleaved
   // The lockstep CG on interleaved vectors (lockstep_cg.hpp), its right-hand sides and iterates.
-  LockstepCG lockstep_;
+  std::unique_ptr<LockstepCG> lockstep_;
   LockstepCounts lockstep_counts_;
   std::vector<double> lock_rhs_, lock_x_;
   class LockstepOperator;
@@ -157,6 +146,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   void interleave(const std::vector<double>* const in[2], std::vector<double>& out) const;
   void deinterleave(const std::vector<double>& in, std::vector<double>* const out[2]) const;
   std::unique_ptr<CrossRankProduct> cross_;  // across ranks: the two-column product (when fused)
+  bool block_product_ = false;  // one rank with the block Cholesky: products by its SBAIJ kernel
   // y = R x for two interleaved columns in one pass (only where fuses_products()).
   void multiply_interleaved(const double* x, double* y);
   void create_lockstep_vectors();  // lock_, made once per matrix size
@@ -165,28 +155,8 @@ class PetscResistanceSolver : public ResistanceSolver {
   // broke down or did not converge, for the caller to solve them one by one.
   bool lockstep_cg(const std::vector<double>& rhs1, std::vector<double>& x1, const std::vector<double>& rhs2,
                    std::vector<double>& x2, std::pair<SolveStats, SolveStats>& st);
-  KSP ksp_ = nullptr;
-  std::unique_ptr<MumpsCholesky> mumps_;  // the preconditioner's factor, when MUMPS is called directly
-  std::unique_ptr<BlockCholesky> block_;  // or thicken's own (one rank)
-  std::unique_ptr<SubdomainCholesky> subdomain_;  // or by subdomains (across ranks)
-  // Across ranks: the subdomain Cholesky while the separator has at most max_separator_
-  // unknowns, else MUMPS; chosen at each new pattern (unset before the first). Rank 0 alone
-  // factorises and solves the dense separator, in time growing as the cube and the square of
-  // its size, while the other ranks wait: the limit keeps that a small part of a step
-  // (LAPACK timings in docs/performance.md).
-  long max_separator_ = kMaxSeparator;
-  std::optional<bool> distributed_is_mumps_;
-  long separator_unknowns_ = 0;
-  long supernode_root_rows_ = 0;
-  long single_precision_blocks_ = -1;  // -pc_single_precision_blocks (−1 with -ksp_type preonly)
-  bool factor_cost_given_ = false;
-  bool mumps_factor_ = false;  // the factorisation in use is MUMPS's (the lag's cost: kMumpsFactorCost)
+  void choose_pc();  // the thicken PC unless the options name another preconditioner
   void choose_distributed_factor(const std::vector<PairIndex>& pattern);
-  bool uses_mumps() const;  // the preconditioner in use is the MUMPS shell
-  bool subdomain_in_use() const;  // across ranks, the subdomain Cholesky factorises (not MUMPS)
-  // f(the block or subdomain Cholesky in use), or `otherwise` with another factorisation.
-  template <class R, class F>
-  R of_own_cholesky(F f, R otherwise) const;
   Mat factored_ = nullptr;  // copy of the matrix of the current factor (pc_lag > 1)
   std::optional<SolverLag> pending_lag_;
   // SBAIJ: blocks are added straight into PETSc's value array, at slots found once per
@@ -201,15 +171,10 @@ class PetscResistanceSolver : public ResistanceSolver {
   void create_matrix(int n, const std::vector<PairIndex>& pattern);
   bool mine(int local) const { return local < n_; }
   void keep_factored_matrix();
-  bool reuse_factor_next() const;  // whether the next assembly keeps the current factor
-  // CG iterations of the solves since the last assembly beyond one per solve.
-  long extra_iterations() const { return std::max(0L, lag_.assembly_iterations - lag_.assembly_solves); }
-  void count_solve(long iterations) {
-    lag_.assembly_iterations += iterations;
-    ++lag_.assembly_solves;
-  }
+  // Hands KSP the matrix: its next solve refactorises, or reuses the factor (lagged).
+  void set_operators(bool lagged);
   void apply_lag(const SolverLag& lag);
-  std::string factor_failure() const;  // the shell factorisation's diagnosis of its last failure
+  std::string factor_failure() const;  // the thicken PC's diagnosis of its last failure
   PetscReal residual_norm(Vec x, Vec b);  // |b − R x|, the residual left in r_
   // KSPSolve of R x_ = b_ from the warm start x (or from zero); the iterations and the final
   // residual norm into `its` and `residual`.

@@ -22,6 +22,12 @@ struct SolveError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Thrown when the solver is given an option it cannot honour (a usage error, not a numerical
+// fault: a run stops with it before its first step, as for any refused option).
+struct SolverOptionError : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
+};
+
 class ResistanceSolver {
  public:
   virtual ~ResistanceSolver() = default;

@@ -81,7 +81,9 @@ class RunFile {
 // The parameters as attributes of `group` (docs/file-format.md, /parameters): the run file
 // and the checkpoint share them, and a restart reads them back.
 void write_parameter_attributes(hid_t group, const Params& p, int ranks);
-Params read_parameter_attributes(hid_t group);  // throws RunFileError naming what is missing
+// Throws RunFileError naming what is missing. `names`: the attribute read for each stored entry
+// of the parameter table, in its order (a former name in a file written before a rename).
+Params read_parameter_attributes(hid_t group, std::vector<std::string>* names = nullptr);
 // Every stored parameter as (name as the option without '-', value as text; reals with 17
 // digits, so equal text means equal value).
 std::vector<std::pair<std::string, std::string>> parameter_values(const Params& p);

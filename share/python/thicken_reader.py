@@ -55,7 +55,7 @@ _ANALYSIS_STRESSES = ("stress_xy", "particle_shear_stress", "pressure") + STRESS
 
 # Numeric attributes that count things: returned as int when their value is integral.
 _INTEGER_NAMES = {
-    "N", "seed", "ranks", "step", "steps", "jam_steps", "timeseries_every", "pc_lag",
+    "N", "seed", "ranks", "step", "steps", "jam_steps", "timeseries_every", "thicken_pc_lag", "pc_lag",
     "blocks", "intervals", "jammed", "contact_pairs", "corr_bins", "mu_bins", "omega_bins",
     "omega_samples", "snapshots_total", "snapshots_used", "mu_r_contacts", "mu_s_contacts",
     "total", "above", "below", "format_version", "complete",
@@ -78,7 +78,7 @@ DEFAULT_UNITS = {
     "a_small": "a_s", "a_large": "a_s", "h_r": "a_s", "h_cut": "a_s", "h_min": "a_s", "lambda_D": "a_s",
     "disp_max": "a_s", "pair_skin": "a_s", "stress": "sigma0", "shear_rate": "1/t0", "dt_max": "t0",
     "kn": "F0/a_s^1.5", "overlap_max": "h_r", "checkpoint_every_minutes": "min",
-    "pc_lag_factor_cost": "CG iterations", "sigma0": "F0/a_s", "eta0": "F0 t0/a_s^2", "l_z": "a_s",
+    "thicken_pc_lag_factor_cost": "CG iterations", "pc_lag_factor_cost": "CG iterations", "sigma0": "F0/a_s", "eta0": "F0 t0/a_s^2", "l_z": "a_s",
 }
 
 

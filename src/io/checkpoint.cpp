@@ -266,10 +266,14 @@ CheckpointError legacy_stress_unit(hid_t f) {
   return CheckpointError(m.str());
 }
 
-void hash_parameters(Fnv1a& h, const Params& p) {
+// `names`: the names the file stores them under (parameter_values's order), when not the
+// current ones: a checkpoint written before an entry's rename hashed its former name.
+void hash_parameters(Fnv1a& h, const Params& p, const std::vector<std::string>* names = nullptr) {
+  std::size_t k = 0;
   for (const auto& [name, value] : parameter_values(p)) {
-    h.add(name);
+    h.add(names && k < names->size() ? (*names)[k] : name);
     h.add(value);
+    ++k;
   }
 }
 
@@ -594,14 +598,15 @@ Checkpoint read_checkpoint_file(const std::string& path) {
     if (legacy) throw legacy_stress_unit(f);
     hid_t g = H5Gopen2(f, "parameters", H5P_DEFAULT);
     if (g < 0) throw CheckpointError("group /parameters missing");
+    std::vector<std::string> stored_names;
     try {
-      c.params = read_parameter_attributes(g);
+      c.params = read_parameter_attributes(g, &stored_names);
     } catch (const RunFileError& e) {
       H5Gclose(g);
       throw CheckpointError(std::string("/parameters: ") + e.what());
     }
     H5Gclose(g);
-    hash_parameters(r.hash, c.params);
+    hash_parameters(r.hash, c.params, &stored_names);
     std::uint64_t sum = 0;
     read_attr(f, "checksum", H5T_NATIVE_UINT64, &sum);
     if (sum != r.hash.h) throw CheckpointError("checksum mismatch: the contents are damaged");

@@ -45,9 +45,21 @@ void apply_stress_unit(Params& p, bool stress_set) {
   p.stress /= kStressUnit;
 }
 
+// A former option name in the database (the command line or an options file): one line naming
+// the new one.
+void reject_renamed_options() {
+  for (const ParamSpec& s : parameter_table()) {
+    if (!s.former_name) continue;
+    PetscBool given = PETSC_FALSE;
+    PetscOptionsHasName(nullptr, nullptr, ("-" + std::string(s.former_name)).c_str(), &given);
+    if (given) throw OptionError(renamed_option_message(s.former_name) + source_of(s.former_name));
+  }
+}
+
 }  // namespace
 
 OptionKind check_option_value(const std::string& name, const std::string& value) {
+  if (const std::string renamed = renamed_option_message(name); !renamed.empty()) throw OptionError(renamed);
   const ParamSpec* s = find_parameter(name);
   if (!s || !s->option) return OptionKind::unknown;
   if (std::holds_alternative<std::monostate>(s->member)) {  // read on its own (-stress_unit): its words
@@ -65,6 +77,7 @@ OptionKind check_option_value(const std::string& name, const std::string& value)
 }
 
 Params read_params(const Params& defaults) {
+  reject_renamed_options();
   Params p = defaults;
   bool stress_set = false, rate_set = false;
   for (const ParamSpec& s : parameter_table()) {
@@ -115,7 +128,10 @@ void reject_unused_options() {
     for (const char* o : petsc_own) own = own || name == o;
     if (own) continue;
     unused += (unused.empty() ? " -" : ", -") + name;
-    if (const std::string near = nearest_option(name); !near.empty()) unused += " (did you mean -" + near + "?)";
+    if (const ParamSpec* s = find_renamed_parameter(name))
+      unused += std::string(" (renamed -") + s->name + ")";
+    else if (const std::string near = nearest_option(name); !near.empty())
+      unused += " (did you mean -" + near + "?)";
     if (const std::string at = on_command_line(name) ? "" : options_file_location(name); !at.empty())
       unused += " (key '" + name + "' at " + at + ")";
   }

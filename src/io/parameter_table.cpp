@@ -1,5 +1,4 @@
 #include "thicken/parameter_table.hpp"
-#include "thicken/block_cholesky.hpp"
 #include "thicken/petsc_solver.hpp"
 #include <cmath>
 #include <cstdio>
@@ -20,11 +19,11 @@ constexpr ParamRange ints(double lo, double hi) { return {lo, hi, false, false};
 
 ParamSpec number(const char* name, ParamMember m, G g, const char* unit, ParamRange r, const char* help,
                  bool may_change = false) {
-  return {name, m, g, unit, r, "", help, may_change, true, true, ""};
+  return {name, m, g, unit, r, "", help, may_change, true, true, "", nullptr};
 }
 ParamSpec words(const char* name, ParamMember m, G g, const char* choices, const char* help,
                 bool may_change = false) {
-  return {name, m, g, "", kNone, choices, help, may_change, true, true, ""};
+  return {name, m, g, "", kNone, choices, help, may_change, true, true, "", nullptr};
 }
 // Options that are not stored: what to read or write, not what the run is.
 ParamSpec unstored(ParamSpec s) {
@@ -32,10 +31,19 @@ ParamSpec unstored(ParamSpec s) {
   s.may_change_on_restart = true;
   return s;
 }
-// The solver's own options, read by petsc_solver.cpp; listed for the help and suggestions.
+// The options of the thicken PC (thicken_pc.cpp reads them with PCSetFromOptions); listed for
+// the help and suggestions.
 ParamSpec solver_option(const char* name, G g, long fallback, ParamRange r, const char* help) {
   ParamSpec s = unstored(number(name, std::monostate{}, g, "", r, help));
   s.fixed_default = std::to_string(fallback);
+  return s;
+}
+
+// An entry that had another name before: that name is refused with one naming this one, and a
+// file written before the rename is read under it (its /parameters attribute, the checkpoint's
+// hash).
+ParamSpec renamed(ParamSpec s, const char* former) {
+  s.former_name = former;
   return s;
 }
 
@@ -68,10 +76,15 @@ std::vector<ParamSpec> make_table() {
       number("pair_skin", &P::pair_skin, G::numerics, "a_s", kPositive, "pair-list skin beyond h_cut"),
       number("jam_viscosity", &P::jam_viscosity, G::control, "", {1, kInf, true, true}, "shear jamming: σ̃/|γ̇̃| (the step's η_r) above this ..."),
       number("jam_steps", &P::jam_steps, G::control, "", ints(1, 1e9), "... for this many consecutive steps: shear jammed"),
-      number("pc_lag", &P::pc_lag, G::numerics, "", ints(0, 1e6), "refactorise the preconditioner every pc_lag assemblies (0: adaptive, see -pc_lag_factor_cost)"),
-      number("pc_lag_factor_cost", &P::pc_lag_factor_cost, G::numerics, "CG iterations", kNonNegative,
-             "adaptive -pc_lag 0: the price of one factorisation (0: 5 for MUMPS, for thicken's Cholesky max(14, 0.28 w), "
-             "or max(20, 0.4 w) with single-precision lagged passes; w the work per block of L)"),
+      renamed(number("thicken_pc_lag", &P::pc_lag, G::numerics, "", ints(0, 1e6),
+                     "refactorise the preconditioner every thicken_pc_lag assemblies (0: adaptive, see "
+                     "-thicken_pc_lag_factor_cost)"),
+              "pc_lag"),
+      renamed(number("thicken_pc_lag_factor_cost", &P::pc_lag_factor_cost, G::numerics, "CG iterations", kNonNegative,
+                     "adaptive -thicken_pc_lag 0: the price of one factorisation (0: 5 for MUMPS, for thicken's "
+                     "Cholesky max(14, 0.28 w), or max(20, 0.4 w) with single-precision lagged passes; w the work per "
+                     "block of L)"),
+              "pc_lag_factor_cost"),
       number("predictor_rtol", &P::predictor_rtol, G::numerics, "", {0, 1, false, true}, "relative tolerance of the Heun predictor's CG solves (0: 10 × -ksp_rtol)"),
       number("overlap_max", &P::overlap_max, G::numerics, "h_r", kPositive, "fault: stop the run when a contact overlap exceeds this", true),
       number("balance_tolerance", &P::balance_tolerance, G::mpi, "", kNonNegative, "recut the slabs when the largest rank holds more than (1 + this) × the mean", true),
@@ -98,12 +111,17 @@ std::vector<ParamSpec> make_table() {
                      "unit of -stress: σ0 = F0/(6π a_s), or F0/a_s (then σ̃ = 6π × the value)")),
       unstored(words("restart", &P::restart, G::output, "", "continue from the checkpoint <name>.chk.h5 (appends to <name>.h5)")),
       unstored(words("force", &P::force, G::output, "", "overwrite an existing run file")),
-      solver_option("pc_supernode_rows", G::numerics, BlockCholesky::kSupernodalRoot, ints(0, 1e18),
-                    "block Cholesky: supernodes from a top separator of this many block rows (0: never)"),
-      solver_option("pc_single_precision_blocks", G::numerics, PetscResistanceSolver::kSinglePrecisionBlocks,
-                    ints(-1, 1e18), "lagged CG passes read factors of at least this many blocks in single precision (-1: never)"),
-      solver_option("pc_subdomain_max_separator", G::mpi, PetscResistanceSolver::kMaxSeparator, ints(0, 1e18),
-                    "subdomain Cholesky while the separator has at most this many unknowns, else MUMPS (0: always MUMPS)"),
+      renamed(solver_option("pc_thicken_supernode_rows", G::numerics, PetscResistanceSolver::kSupernodeRows,
+                            ints(0, 1e18), "block Cholesky: supernodes from a top separator of this many block rows (0: never)"),
+              "pc_supernode_rows"),
+      renamed(solver_option("pc_thicken_single_precision_blocks", G::numerics,
+                            PetscResistanceSolver::kSinglePrecisionBlocks, ints(-1, 1e18),
+                            "lagged CG passes read factors of at least this many blocks in single precision (-1: never)"),
+              "pc_single_precision_blocks"),
+      renamed(solver_option("pc_thicken_max_separator", G::mpi, PetscResistanceSolver::kMaxSeparator, ints(0, 1e18),
+                            "subdomain Cholesky while the separator has at most this many unknowns, else MUMPS (0: always "
+                            "MUMPS)"),
+              "pc_subdomain_max_separator"),
   };
 }
 
@@ -170,6 +188,17 @@ const ParamSpec* find_parameter(const std::string& name) {
   for (const ParamSpec& s : parameter_table())
     if (name == s.name) return &s;
   return nullptr;
+}
+
+const ParamSpec* find_renamed_parameter(const std::string& name) {
+  for (const ParamSpec& s : parameter_table())
+    if (s.former_name && name == s.former_name) return &s;
+  return nullptr;
+}
+
+std::string renamed_option_message(const std::string& name) {
+  const ParamSpec* s = find_renamed_parameter(name);
+  return s ? "option -" + name + " was renamed -" + s->name : "";
 }
 
 ParamType type_of(const ParamSpec& s) {

@@ -246,16 +246,21 @@ void write_parameter_attributes(hid_t g, const Params& p, int ranks) {
   attr(g, "code_build", code_build());
 }
 
-Params read_parameter_attributes(hid_t g) {
+Params read_parameter_attributes(hid_t g, std::vector<std::string>* names) {
   Params p;
+  if (names) names->clear();
   for (const ParamSpec& s : parameter_table()) {
     if (!s.stored) continue;
+    // A file written before the entry's rename stores it under its former name.
+    const char* name =
+        s.former_name && H5Aexists(g, s.name) <= 0 && H5Aexists(g, s.former_name) > 0 ? s.former_name : s.name;
+    if (names) names->push_back(name);
     if (is_number(s)) {
-      set_number(s, p, read_attr(g, s.name));
+      set_number(s, p, read_attr(g, name));
       continue;
     }
     try {
-      set_value(s, p, read_text_attr(g, s.name));
+      set_value(s, p, read_text_attr(g, name));
     } catch (const std::invalid_argument& e) {
       throw RunFileError(std::string("parameter '") + s.name + "': " + e.what());
     }

@@ -1,4 +1,4 @@
-#include "thicken/block_cholesky.hpp"
+#include "block_cholesky.hpp"
 #include "petsc_check.hpp"
 #include <petscblaslapack.h>
 #include <algorithm>
@@ -696,13 +696,13 @@ void with_symmetric_blocks(Mat A, F&& f) {
   PetscInt rows;
   const PetscInt *ia, *ja;
   PetscBool done;
-  check(MatGetRowIJ(A, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
+  THICKEN_PETSC_CALL(MatGetRowIJ(A, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done));
   if (!done) throw SolveError("two-column product: no block pattern of the SBAIJ matrix");
   PetscScalar* values;
-  check(MatSeqSBAIJGetArray(A, &values), "MatSeqSBAIJGetArray");
+  THICKEN_PETSC_CALL(MatSeqSBAIJGetArray(A, &values));
   f(static_cast<int>(rows), ia, ja, values);
-  check(MatSeqSBAIJRestoreArray(A, &values), "MatSeqSBAIJRestoreArray");
-  check(MatRestoreRowIJ(A, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
+  THICKEN_PETSC_CALL(MatSeqSBAIJRestoreArray(A, &values));
+  THICKEN_PETSC_CALL(MatRestoreRowIJ(A, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done));
 }
 
 }  // namespace
@@ -719,67 +719,10 @@ PetscErrorCode multiply_symmetric_blocks(Mat A, Vec x, Vec y) {
       with_symmetric_blocks(A, [&](int n, const PetscInt* ia, const PetscInt* ja, const double* values) {
         multiply_symmetric_blocks(n, ia, ja, values, in, out, 1);
         // For -log_view: 18 flops per stored block, twice for those off the diagonal.
-        check(PetscLogFlops(18.0 * (2.0 * static_cast<double>(ia[n]) - n)), "PetscLogFlops");
+        THICKEN_PETSC_CALL(PetscLogFlops(18.0 * (2.0 * static_cast<double>(ia[n]) - n)));
       });
     });
   });
 }
-
-namespace {
-
-BlockCholesky* context(PC pc) { return shell_context<BlockCholesky>(pc); }
-
-PetscErrorCode set_up(PC pc) {
-  return guarded("BlockCholesky", [&] {
-    Mat A, P;
-    check(PCGetOperators(pc, &A, &P), "PCGetOperators");
-    PetscBool sbaij = PETSC_FALSE;
-    check(PetscObjectTypeCompare((PetscObject)P, MATSEQSBAIJ, &sbaij), "PetscObjectTypeCompare");
-    PetscInt bs;
-    check(MatGetBlockSize(P, &bs), "MatGetBlockSize");
-    if (!sbaij || bs != 3) throw SolveError("block Cholesky: the matrix must be sequential SBAIJ with 3×3 blocks");
-    BlockCholesky* f = context(pc);
-    if (!f->analysed()) {
-      PetscInt rows;
-      const PetscInt *ia, *ja;
-      PetscBool done;
-      check(MatGetRowIJ(P, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
-      if (!done) throw SolveError("block Cholesky: MatGetRowIJ gave no block pattern");
-      f->analyse(static_cast<int>(rows), ia, ja);
-      check(MatRestoreRowIJ(P, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
-    }
-    PetscScalar* values;
-    check(MatSeqSBAIJGetArray(P, &values), "MatSeqSBAIJGetArray");
-    const int failed_row = f->factorise(values);
-    check(MatSeqSBAIJRestoreArray(P, &values), "MatSeqSBAIJRestoreArray");
-    check(PCSetFailedReason(pc, failed_row < 0 ? PC_NOERROR : PC_FACTOR_NUMERIC_ZEROPIVOT), "PCSetFailedReason");
-  });
-}
-
-PetscErrorCode apply(PC pc, Vec b, Vec x) {
-  return guarded("BlockCholesky", [&] {
-    check(VecCopy(b, x), "VecCopy");
-    PetscScalar* a;
-    check(VecGetArray(x, &a), "VecGetArray");
-    context(pc)->solve(a, 1);
-    check(VecRestoreArray(x, &a), "VecRestoreArray");
-  });
-}
-
-// The columns of the dense B in one pass, into X.
-PetscErrorCode apply_columns(PC pc, Mat B, Mat X) {
-  return guarded("BlockCholesky", [&] {
-    PetscInt rows;
-    check(MatGetSize(B, &rows, nullptr), "MatGetSize");
-    BlockCholesky* f = context(pc);
-    if (rows != 3 * f->blocks()) throw SolveError("block Cholesky: right-hand sides of another size");
-    with_dense_columns(B, X, "block Cholesky",
-                       [&](const double* const* b, double* const* x, int columns) { f->solve(b, x, columns); });
-  });
-}
-
-}  // namespace
-
-void use_block_cholesky(PC pc, BlockCholesky* f) { make_shell(pc, f, kBlockCholeskyName, set_up, apply, apply_columns); }
 
 }  // namespace thicken

@@ -1,5 +1,5 @@
-#include "thicken/cross_rank_product.hpp"
-#include "thicken/block_cholesky.hpp"
+#include "cross_rank_product.hpp"
+#include "block_cholesky.hpp"
 #include "petsc_check.hpp"
 #include <cstring>
 
@@ -50,15 +50,14 @@ void CrossRankProduct::create(Vec layout, int owned, const std::vector<PetscInt>
     ~Indices() { ISDestroy(&is); }
   } from;
   // Both columns interleaved: 6 entries per particle, global block b the particle of row b.
-  check(ISCreateBlock(PETSC_COMM_SELF, 6, static_cast<PetscInt>(ghost_rows.size()), ghost_rows.data(), PETSC_COPY_VALUES,
-                      &from.is),
-        "ISCreateBlock");
+  THICKEN_PETSC_CALL(ISCreateBlock(PETSC_COMM_SELF, 6, static_cast<PetscInt>(ghost_rows.size()), ghost_rows.data(),
+                                   PETSC_COPY_VALUES, &from.is));
   MPI_Comm comm;
-  check(PetscObjectGetComm(reinterpret_cast<PetscObject>(layout), &comm), "PetscObjectGetComm");
-  check(VecCreateMPIWithArray(comm, 6, 6 * static_cast<PetscInt>(owned), PETSC_DECIDE, nullptr, &interleaved_),
-        "VecCreateMPIWithArray");
-  check(VecCreateSeq(PETSC_COMM_SELF, 6 * static_cast<PetscInt>(ghost_rows.size()), &ghosts_), "VecCreateSeq");
-  check(VecScatterCreate(interleaved_, from.is, ghosts_, nullptr, &scatter_), "VecScatterCreate");
+  THICKEN_PETSC_CALL(PetscObjectGetComm(reinterpret_cast<PetscObject>(layout), &comm));
+  THICKEN_PETSC_CALL(
+      VecCreateMPIWithArray(comm, 6, 6 * static_cast<PetscInt>(owned), PETSC_DECIDE, nullptr, &interleaved_));
+  THICKEN_PETSC_CALL(VecCreateSeq(PETSC_COMM_SELF, 6 * static_cast<PetscInt>(ghost_rows.size()), &ghosts_));
+  THICKEN_PETSC_CALL(VecScatterCreate(interleaved_, from.is, ghosts_, nullptr, &scatter_));
 }
 
 void CrossRankProduct::destroy() {
@@ -81,16 +80,16 @@ void CrossRankProduct::add(int pair, int i, int j, const Mat6& block) {
 void CrossRankProduct::multiply(Mat A, const double* x, double* y) {
   PetscLogEventBegin(product_event(), 0, 0, 0, 0);
   // A forward scatter only reads x.
-  check(VecPlaceArray(interleaved_, const_cast<double*>(x)), "VecPlaceArray");
-  check(VecScatterBegin(scatter_, interleaved_, ghosts_, INSERT_VALUES, SCATTER_FORWARD), "VecScatterBegin");
+  THICKEN_PETSC_CALL(VecPlaceArray(interleaved_, const_cast<double*>(x)));
+  THICKEN_PETSC_CALL(VecScatterBegin(scatter_, interleaved_, ghosts_, INSERT_VALUES, SCATTER_FORWARD));
   // The diagonal part while the ghosts travel.
   Mat Ad;
-  check(MatGetDiagonalBlock(A, &Ad), "MatGetDiagonalBlock");
+  THICKEN_PETSC_CALL(MatGetDiagonalBlock(A, &Ad));
   multiply_symmetric_blocks(Ad, x, y);
-  check(VecScatterEnd(scatter_, interleaved_, ghosts_, INSERT_VALUES, SCATTER_FORWARD), "VecScatterEnd");
-  check(VecResetArray(interleaved_), "VecResetArray");
+  THICKEN_PETSC_CALL(VecScatterEnd(scatter_, interleaved_, ghosts_, INSERT_VALUES, SCATTER_FORWARD));
+  THICKEN_PETSC_CALL(VecResetArray(interleaved_));
   const PetscScalar* g;
-  check(VecGetArrayRead(ghosts_, &g), "VecGetArrayRead");
+  THICKEN_PETSC_CALL(VecGetArrayRead(ghosts_, &g));
   for (std::size_t k = 0; k < owned_.size(); ++k) {
     const double* b = blocks_.data() + 9 * k;
     const double* xg = g + 6 * ghost_[k];
@@ -98,7 +97,7 @@ void CrossRankProduct::multiply(Mat A, const double* x, double* y) {
     for (int a = 0; a < 3; ++a)
       for (int c = 0; c < 2; ++c) yi[2 * a + c] += b[3 * a] * xg[c] + b[3 * a + 1] * xg[2 + c] + b[3 * a + 2] * xg[4 + c];
   }
-  check(VecRestoreArrayRead(ghosts_, &g), "VecRestoreArrayRead");
+  THICKEN_PETSC_CALL(VecRestoreArrayRead(ghosts_, &g));
   PetscLogEventEnd(product_event(), 0, 0, 0, 0);
 }
 

@@ -1,4 +1,4 @@
-#include "thicken/dense_cholesky.hpp"
+#include "dense_cholesky.hpp"
 #include <petscsys.h>
 #include <petscblaslapack.h>
 #include <algorithm>

@@ -1,4 +1,4 @@
-#include "thicken/lockstep_cg.hpp"
+#include "lockstep_cg.hpp"
 #include <cmath>
 #include <cstring>
 

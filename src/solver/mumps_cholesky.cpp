@@ -1,7 +1,6 @@
-#include "thicken/mumps_cholesky.hpp"
+#include "mumps_cholesky.hpp"
 #include "petsc_check.hpp"
-#include "thicken/options.hpp"
-#include "thicken/ordering.hpp"
+#include "ordering.hpp"
 #include <algorithm>
 #include <exception>
 #include <utility>
@@ -67,19 +66,19 @@ struct MumpsCholesky::State {
 
 bool MumpsCholesky::State::read_entries(Mat A, bool with_pattern) {
   PetscInt first, last;
-  check(MatGetOwnershipRange(A, &first, &last), "MatGetOwnershipRange");
+  THICKEN_PETSC_CALL(MatGetOwnershipRange(A, &first, &last));
   if (with_pattern) {
     irn.clear();
     jcn.clear();
     a.clear();
   }
   std::size_t k = 0;
-  check(MatGetRowUpperTriangular(A), "MatGetRowUpperTriangular");  // SBAIJ hands out its rows
+  THICKEN_PETSC_CALL(MatGetRowUpperTriangular(A));  // SBAIJ hands out its rows
   for (PetscInt r = first; r < last; ++r) {
     PetscInt nc;
     const PetscInt* cols;
     const PetscScalar* vals;
-    check(MatGetRow(A, r, &nc, &cols, &vals), "MatGetRow");
+    THICKEN_PETSC_CALL(MatGetRow(A, r, &nc, &cols, &vals));
     for (PetscInt e = 0; e < nc; ++e) {
       if (cols[e] < r) continue;  // symmetric: MUMPS takes one triangle (and would sum both)
       if (with_pattern) {
@@ -92,9 +91,9 @@ bool MumpsCholesky::State::read_entries(Mat A, bool with_pattern) {
         k = irn.size() + 1;  // another pattern
       }
     }
-    check(MatRestoreRow(A, r, &nc, &cols, &vals), "MatRestoreRow");
+    THICKEN_PETSC_CALL(MatRestoreRow(A, r, &nc, &cols, &vals));
   }
-  check(MatRestoreRowUpperTriangular(A), "MatRestoreRowUpperTriangular");
+  THICKEN_PETSC_CALL(MatRestoreRowUpperTriangular(A));
   int same = with_pattern || k == irn.size() ? 1 : 0;
   MPI_Allreduce(MPI_IN_PLACE, &same, 1, MPI_INT, MPI_MIN, comm);
   return same == 1;
@@ -147,7 +146,7 @@ std::string MumpsCholesky::State::order_on_host(PetscInt rows) {
 std::string MumpsCholesky::State::analyse(Mat A) {
   read_entries(A, true);
   PetscInt rows, cols;
-  check(MatGetSize(A, &rows, &cols), "MatGetSize");
+  THICKEN_PETSC_CALL(MatGetSize(A, &rows, &cols));
   if (mumps_ordering == 0) {
     const std::string failed = order_on_host(rows);
     if (!failed.empty()) return failed;
@@ -167,8 +166,8 @@ std::string MumpsCholesky::State::analyse(Mat A) {
   VecScatterDestroy(&scatter);
   VecDestroy(&host);
   Vec v;
-  check(MatCreateVecs(A, nullptr, &v), "MatCreateVecs");
-  check(VecScatterCreateToZero(v, &scatter, &host), "VecScatterCreateToZero");
+  THICKEN_PETSC_CALL(MatCreateVecs(A, nullptr, &v));
+  THICKEN_PETSC_CALL(VecScatterCreateToZero(v, &scatter, &host));
   VecDestroy(&v);
   analysed = true;
   return "";
@@ -192,24 +191,24 @@ std::string MumpsCholesky::State::factorise() {
 }
 
 void MumpsCholesky::State::to_host(Vec v, double* column) {
-  check(VecScatterBegin(scatter, v, host, INSERT_VALUES, SCATTER_FORWARD), "VecScatterBegin");
-  check(VecScatterEnd(scatter, v, host, INSERT_VALUES, SCATTER_FORWARD), "VecScatterEnd");
+  THICKEN_PETSC_CALL(VecScatterBegin(scatter, v, host, INSERT_VALUES, SCATTER_FORWARD));
+  THICKEN_PETSC_CALL(VecScatterEnd(scatter, v, host, INSERT_VALUES, SCATTER_FORWARD));
   if (rank != 0) return;
   const PetscScalar* h;
-  check(VecGetArrayRead(host, &h), "VecGetArrayRead");
+  THICKEN_PETSC_CALL(VecGetArrayRead(host, &h));
   std::copy(h, h + id.n, column);
-  check(VecRestoreArrayRead(host, &h), "VecRestoreArrayRead");
+  THICKEN_PETSC_CALL(VecRestoreArrayRead(host, &h));
 }
 
 void MumpsCholesky::State::from_host(const double* column, Vec v) {
   if (rank == 0) {
     PetscScalar* h;
-    check(VecGetArray(host, &h), "VecGetArray");
+    THICKEN_PETSC_CALL(VecGetArray(host, &h));
     std::copy(column, column + id.n, h);
-    check(VecRestoreArray(host, &h), "VecRestoreArray");
+    THICKEN_PETSC_CALL(VecRestoreArray(host, &h));
   }
-  check(VecScatterBegin(scatter, host, v, INSERT_VALUES, SCATTER_REVERSE), "VecScatterBegin");
-  check(VecScatterEnd(scatter, host, v, INSERT_VALUES, SCATTER_REVERSE), "VecScatterEnd");
+  THICKEN_PETSC_CALL(VecScatterBegin(scatter, host, v, INSERT_VALUES, SCATTER_REVERSE));
+  THICKEN_PETSC_CALL(VecScatterEnd(scatter, host, v, INSERT_VALUES, SCATTER_REVERSE));
 }
 
 void MumpsCholesky::State::solve_columns(int count) {
@@ -250,12 +249,13 @@ void MumpsCholesky::State::apply_options() {
     const std::string name = "-mat_mumps_icntl_" + std::to_string(k);
     PetscInt value;
     PetscBool given = PETSC_FALSE;
-    check(PetscOptionsGetInt(nullptr, nullptr, name.c_str(), &value, &given), "PetscOptionsGetInt");
+    THICKEN_PETSC_CALL(PetscOptionsGetInt(nullptr, nullptr, name.c_str(), &value, &given));
     if (!given) continue;
     if (k == 18 || k == 20 || k == 21 || k == 28)
-      throw OptionError("option " + name + " is fixed by thicken's direct MUMPS interface (distributed matrix, "
-                        "right-hand sides and solutions on the host, sequential analysis); give "
-                        "-pc_factor_mat_solver_type mumps to use PETSc's interface, where it applies");
+      throw SolverOptionError("option " + name +
+                              " is fixed by thicken's direct MUMPS interface (distributed matrix, "
+                              "right-hand sides and solutions on the host, sequential analysis); give "
+                              "-pc_factor_mat_solver_type mumps to use PETSc's interface, where it applies");
     if (k == 7) mumps_ordering = value == 1 ? 0 : static_cast<int>(value);  // 1: PERM_IN, ours
     else icntl(id, k) = static_cast<int>(value);
   }
@@ -263,7 +263,7 @@ void MumpsCholesky::State::apply_options() {
     const std::string name = "-mat_mumps_cntl_" + std::to_string(k);
     PetscReal value;
     PetscBool given = PETSC_FALSE;
-    check(PetscOptionsGetReal(nullptr, nullptr, name.c_str(), &value, &given), "PetscOptionsGetReal");
+    THICKEN_PETSC_CALL(PetscOptionsGetReal(nullptr, nullptr, name.c_str(), &value, &given));
     if (given) id.cntl[k - 1] = value;
   }
   if (icntl(id, 4) > 0)
@@ -292,7 +292,7 @@ std::string MumpsCholesky::factor(Mat A) {
 void MumpsCholesky::solve(Vec b, Vec x) {
   State& s = *s_;
   if (!s.factored) {
-    check(VecSetInf(x), "VecSetInf");
+    THICKEN_PETSC_CALL(VecSetInf(x));
     return;
   }
   s.columns.resize(s.rank == 0 ? s.id.n : 0);
@@ -304,28 +304,28 @@ void MumpsCholesky::solve(Vec b, Vec x) {
 void MumpsCholesky::solve(Mat B, Mat X) {
   State& s = *s_;
   PetscInt count;
-  check(MatGetSize(B, nullptr, &count), "MatGetSize");
+  THICKEN_PETSC_CALL(MatGetSize(B, nullptr, &count));
   Vec v;
   if (!s.factored) {
     for (PetscInt k = 0; k < count; ++k) {
-      check(MatDenseGetColumnVecWrite(X, k, &v), "MatDenseGetColumnVecWrite");
-      check(VecSetInf(v), "VecSetInf");
-      check(MatDenseRestoreColumnVecWrite(X, k, &v), "MatDenseRestoreColumnVecWrite");
+      THICKEN_PETSC_CALL(MatDenseGetColumnVecWrite(X, k, &v));
+      THICKEN_PETSC_CALL(VecSetInf(v));
+      THICKEN_PETSC_CALL(MatDenseRestoreColumnVecWrite(X, k, &v));
     }
     return;
   }
   const std::size_t n = s.id.n;
   s.columns.resize(s.rank == 0 ? n * count : 0);
   for (PetscInt k = 0; k < count; ++k) {
-    check(MatDenseGetColumnVecRead(B, k, &v), "MatDenseGetColumnVecRead");
+    THICKEN_PETSC_CALL(MatDenseGetColumnVecRead(B, k, &v));
     s.to_host(v, s.columns.data() + (s.rank == 0 ? k * n : 0));
-    check(MatDenseRestoreColumnVecRead(B, k, &v), "MatDenseRestoreColumnVecRead");
+    THICKEN_PETSC_CALL(MatDenseRestoreColumnVecRead(B, k, &v));
   }
   s.solve_columns(static_cast<int>(count));
   for (PetscInt k = 0; k < count; ++k) {
-    check(MatDenseGetColumnVecWrite(X, k, &v), "MatDenseGetColumnVecWrite");
+    THICKEN_PETSC_CALL(MatDenseGetColumnVecWrite(X, k, &v));
     s.from_host(s.columns.data() + (s.rank == 0 ? k * n : 0), v);
-    check(MatDenseRestoreColumnVecWrite(X, k, &v), "MatDenseRestoreColumnVecWrite");
+    THICKEN_PETSC_CALL(MatDenseRestoreColumnVecWrite(X, k, &v));
   }
 }
 
@@ -355,23 +355,5 @@ double MumpsCholesky::factor_flops() const { return 0; }
 bool mumps_cholesky_available() { return false; }
 
 #endif
-
-namespace {
-
-MumpsCholesky* context(PC pc) { return shell_context<MumpsCholesky>(pc); }
-
-PetscErrorCode set_up(PC pc) { return factor_set_up<MumpsCholesky>(pc, "MumpsCholesky"); }
-
-PetscErrorCode apply(PC pc, Vec b, Vec x) {
-  return guarded("MumpsCholesky", [&] { context(pc)->solve(b, x); });
-}
-
-PetscErrorCode apply_columns(PC pc, Mat B, Mat X) {
-  return guarded("MumpsCholesky", [&] { context(pc)->solve(B, X); });
-}
-
-}  // namespace
-
-void use_mumps_cholesky(PC pc, MumpsCholesky* f) { make_shell(pc, f, kMumpsCholeskyName, set_up, apply, apply_columns); }
 
 }  // namespace thicken

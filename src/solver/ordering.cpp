@@ -1,4 +1,4 @@
-#include "thicken/ordering.hpp"
+#include "ordering.hpp"
 #include "thicken/held_signals.hpp"
 #include "thicken/resistance_solver.hpp"
 #include <metis.h>

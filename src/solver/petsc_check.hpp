@@ -1,4 +1,5 @@
-// PETSc errors inside the solver modules become exceptions carrying PETSc's code.
+// PETSc errors inside the solver modules become exceptions carrying PETSc's code and message,
+// and exceptions inside PETSc's callbacks PETSc errors.
 #pragma once
 #include "thicken/resistance_solver.hpp"
 #include <petscmat.h>
@@ -9,8 +10,14 @@
 
 namespace thicken {
 
-inline void check(PetscErrorCode ierr, const char* where) {
-  if (ierr) throw SolveError(std::string("PETSc error ") + std::to_string(ierr) + " in " + where);
+// THICKEN_PETSC_CALL(PetscFunction(...)): a PETSc error becomes a SolveError naming the code,
+// PETSc's message, the call and where it was made (file:line).
+#define THICKEN_PETSC_CALL(...) ::thicken::petsc_call((__VA_ARGS__), __FILE__, __LINE__, #__VA_ARGS__)
+
+[[noreturn]] void petsc_call_failed(PetscErrorCode ierr, const char* file, int line, const char* call);
+
+inline void petsc_call(PetscErrorCode ierr, const char* file, int line, const char* call) {
+  if (ierr) petsc_call_failed(ierr, file, line, call);
 }
 
 // For callbacks PETSc calls from C (a preconditioner shell's set-up and application): an
@@ -23,27 +30,6 @@ PetscErrorCode guarded(const char* who, F&& f) {
   } catch (const std::exception& e) {
     return PetscError(PETSC_COMM_SELF, __LINE__, who, __FILE__, PETSC_ERR_LIB, PETSC_ERROR_INITIAL, "%s", e.what());
   }
-}
-
-// The object a preconditioner shell works with (PCShellSetContext).
-template <class T>
-T* shell_context(PC pc) {
-  T* f = nullptr;
-  check(PCShellGetContext(pc, &f), "PCShellGetContext");
-  return f;
-}
-
-// The set-up of a shell whose context T factorises the preconditioning matrix with
-// `std::string T::factor(Mat)` ("" or why it failed): a failure sets PC_FACTOR_NUMERIC_ZEROPIVOT,
-// so KSP stops with DIVERGED_PC_FAILED.
-template <class T>
-PetscErrorCode factor_set_up(PC pc, const char* who) {
-  return guarded(who, [&] {
-    Mat A, P;
-    check(PCGetOperators(pc, &A, &P), "PCGetOperators");
-    const bool ok = shell_context<T>(pc)->factor(P).empty();
-    check(PCSetFailedReason(pc, ok ? PC_NOERROR : PC_FACTOR_NUMERIC_ZEROPIVOT), "PCSetFailedReason");
-  });
 }
 
 // A factorisation's -log_view events: the numeric factorisation and its solves.
@@ -60,20 +46,20 @@ struct FactorEvents {
 template <class F>
 void with_dense_columns(Mat B, Mat X, const char* who, F&& f) {
   PetscInt columns, ldb, ldx;
-  check(MatGetSize(B, nullptr, &columns), "MatGetSize");
-  check(MatDenseGetLDA(B, &ldb), "MatDenseGetLDA");
-  check(MatDenseGetLDA(X, &ldx), "MatDenseGetLDA");
+  THICKEN_PETSC_CALL(MatGetSize(B, nullptr, &columns));
+  THICKEN_PETSC_CALL(MatDenseGetLDA(B, &ldb));
+  THICKEN_PETSC_CALL(MatDenseGetLDA(X, &ldx));
   if (columns > 4) throw SolveError(std::string(who) + ": at most 4 right-hand sides at once");
   const PetscScalar* b;
   PetscScalar* x;
-  check(MatDenseGetArrayRead(B, &b), "MatDenseGetArrayRead");
-  check(MatDenseGetArrayWrite(X, &x), "MatDenseGetArrayWrite");
+  THICKEN_PETSC_CALL(MatDenseGetArrayRead(B, &b));
+  THICKEN_PETSC_CALL(MatDenseGetArrayWrite(X, &x));
   const double* bc[4];
   double* xc[4];
   for (PetscInt c = 0; c < columns; ++c) bc[c] = b + ldb * c, xc[c] = x + ldx * c;
   f(bc, xc, static_cast<int>(columns));
-  check(MatDenseRestoreArrayWrite(X, &x), "MatDenseRestoreArrayWrite");
-  check(MatDenseRestoreArrayRead(B, &b), "MatDenseRestoreArrayRead");
+  THICKEN_PETSC_CALL(MatDenseRestoreArrayWrite(X, &x));
+  THICKEN_PETSC_CALL(MatDenseRestoreArrayRead(B, &b));
 }
 
 // f(in, out) on this rank's entries of the vectors in (read) and out (written).
@@ -81,23 +67,11 @@ template <class F>
 void with_arrays(Vec in, Vec out, F&& f) {
   const PetscScalar* a;
   PetscScalar* b;
-  check(VecGetArrayRead(in, &a), "VecGetArrayRead");
-  check(VecGetArrayWrite(out, &b), "VecGetArrayWrite");
+  THICKEN_PETSC_CALL(VecGetArrayRead(in, &a));
+  THICKEN_PETSC_CALL(VecGetArrayWrite(out, &b));
   f(a, b);
-  check(VecRestoreArrayWrite(out, &b), "VecRestoreArrayWrite");
-  check(VecRestoreArrayRead(in, &a), "VecRestoreArrayRead");
-}
-
-// Makes pc a shell around the object f: set-up, application to one vector and to the columns
-// of a dense matrix.
-inline void make_shell(PC pc, void* f, const char* name, PetscErrorCode (*set_up)(PC),
-                       PetscErrorCode (*apply)(PC, Vec, Vec), PetscErrorCode (*apply_columns)(PC, Mat, Mat)) {
-  check(PCSetType(pc, PCSHELL), "PCSetType");
-  check(PCShellSetContext(pc, f), "PCShellSetContext");
-  check(PCShellSetName(pc, name), "PCShellSetName");
-  check(PCShellSetSetUp(pc, set_up), "PCShellSetSetUp");
-  check(PCShellSetApply(pc, apply), "PCShellSetApply");
-  check(PCShellSetMatApply(pc, apply_columns), "PCShellSetMatApply");
+  THICKEN_PETSC_CALL(VecRestoreArrayWrite(out, &b));
+  THICKEN_PETSC_CALL(VecRestoreArrayRead(in, &a));
 }
 
 }  // namespace thicken

@@ -1,12 +1,13 @@
 #include "thicken/petsc_solver.hpp"
+#include "block_cholesky.hpp"
+#include "cross_rank_product.hpp"
+#include "lag_policy.hpp"
+#include "lockstep_cg.hpp"
+#include "mumps_cholesky.hpp"
+#include "ordering.hpp"
 #include "petsc_check.hpp"
-#include "thicken/block_cholesky.hpp"
-#include "thicken/lockstep_cg.hpp"
-#include "thicken/cross_rank_product.hpp"
-#include "thicken/mumps_cholesky.hpp"
-#include "thicken/ordering.hpp"
 #include "thicken/stages.hpp"
-#include "thicken/subdomain_cholesky.hpp"
+#include "thicken_pc.hpp"
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -19,21 +20,21 @@ namespace thicken {
 void PetscResistanceSolver::to_vec(const std::vector<double>& in, Vec v) const {
   if (in.size() < static_cast<std::size_t>(3 * n_)) throw SolveError("vector shorter than the system");
   PetscScalar* a;
-  check(VecGetArray(v, &a), "VecGetArray");
+  THICKEN_PETSC_CALL(VecGetArray(v, &a));
   if (position_.empty()) std::memcpy(a, in.data(), 3 * n_ * sizeof(double));
   else
     for (int i = 0; i < n_; ++i) std::memcpy(a + 3 * position_[i], in.data() + 3 * i, 3 * sizeof(double));
-  check(VecRestoreArray(v, &a), "VecRestoreArray");
+  THICKEN_PETSC_CALL(VecRestoreArray(v, &a));
 }
 
 void PetscResistanceSolver::from_vec(Vec v, std::vector<double>& out) const {
   const PetscScalar* a;
-  check(VecGetArrayRead(v, &a), "VecGetArrayRead");
+  THICKEN_PETSC_CALL(VecGetArrayRead(v, &a));
   if (out.size() < static_cast<std::size_t>(3 * n_)) out.resize(3 * n_);
   if (position_.empty()) std::copy(a, a + 3 * n_, out.begin());
   else
     for (int i = 0; i < n_; ++i) std::copy(a + 3 * position_[i], a + 3 * position_[i] + 3, out.begin() + 3 * i);
-  check(VecRestoreArrayRead(v, &a), "VecRestoreArrayRead");
+  THICKEN_PETSC_CALL(VecRestoreArrayRead(v, &a));
 }
 
 namespace {
@@ -43,28 +44,42 @@ namespace {
 void column_to_vec(const double* a, int c, Vec v) {
   PetscInt size;
   PetscScalar* out;
-  check(VecGetLocalSize(v, &size), "VecGetLocalSize");
-  check(VecGetArrayWrite(v, &out), "VecGetArrayWrite");
+  THICKEN_PETSC_CALL(VecGetLocalSize(v, &size));
+  THICKEN_PETSC_CALL(VecGetArrayWrite(v, &out));
   for (PetscInt u = 0; u < size; ++u) out[u] = a[2 * u + c];
-  check(VecRestoreArrayWrite(v, &out), "VecRestoreArrayWrite");
+  THICKEN_PETSC_CALL(VecRestoreArrayWrite(v, &out));
 }
 
 void vec_to_column(Vec v, int c, double* a) {
   PetscInt size;
   const PetscScalar* in;
-  check(VecGetLocalSize(v, &size), "VecGetLocalSize");
-  check(VecGetArrayRead(v, &in), "VecGetArrayRead");
+  THICKEN_PETSC_CALL(VecGetLocalSize(v, &size));
+  THICKEN_PETSC_CALL(VecGetArrayRead(v, &in));
   for (PetscInt u = 0; u < size; ++u) a[2 * u + c] = in[u];
-  check(VecRestoreArrayRead(v, &in), "VecRestoreArrayRead");
+  THICKEN_PETSC_CALL(VecRestoreArrayRead(v, &in));
+}
+
+// Whether the matrix is to be SBAIJ (the default; -mat_type may name another type).
+bool sbaij_requested() {
+  char mat_type[64] = "";
+  PetscBool type_given = PETSC_FALSE;
+  THICKEN_PETSC_CALL(PetscOptionsGetString(nullptr, nullptr, "-mat_type", mat_type, sizeof mat_type, &type_given));
+  return !type_given || std::strcmp(mat_type, MATSBAIJ) == 0 || std::strcmp(mat_type, MATSEQSBAIJ) == 0;
 }
 
 }  // namespace
 
 PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double factor_cost)
-    : comm_(comm), pc_lag_(pc_lag < 0 ? 0 : pc_lag), factor_cost_(factor_cost) {
-  int size = 1;
-  MPI_Comm_size(comm_, &size);
-  check(KSPCreate(comm_, &ksp_), "KSPCreate");
+    : comm_(comm),
+      policy_(std::make_unique<LagPolicy>(pc_lag, factor_cost,
+                                          [this] {
+                                            return LagPolicy::default_factor_cost(
+                                                own_ ? own_->uses_mumps() : petsc_mumps_, single_precision_passes(),
+                                                factor_work_per_block());
+                                          })),
+      lockstep_(std::make_unique<LockstepCG>()) {
+  register_thicken_pc();
+  THICKEN_PETSC_CALL(KSPCreate(comm_, &ksp_));
   // An exception below (a refused option) leaves no destructor to run: the KSP goes with it.
   struct KspGuard {
     KSP* ksp;
@@ -72,119 +87,97 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
       if (ksp) KSPDestroy(ksp);
     }
   } guard{&ksp_};
-  check(KSPSetType(ksp_, KSPCG), "KSPSetType");
-  PC pc;
-  check(KSPGetPC(ksp_, &pc), "KSPGetPC");
-  check(PCSetType(pc, PCCHOLESKY), "PCSetType");
-  if (size == 1) {
-    // For -pc_factor_mat_solver_type petsc: SBAIJ is factorised in its own order, and the
-    // particles are numbered by nested dissection.
-    check(PCFactorSetMatSolverType(pc, MATSOLVERPETSC), "PCFactorSetMatSolverType");
-    check(PCFactorSetMatOrderingType(pc, MATORDERINGNATURAL), "PCFactorSetMatOrderingType");
-  } else {
-    check(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS), "PCFactorSetMatSolverType");
-  }
+  THICKEN_PETSC_CALL(KSPSetType(ksp_, KSPCG));
+  choose_pc();
   // No divergence test: a warm start from a much larger previous solution is legitimate.
   // Relative tolerance 10⁻⁷ of the true residual |b − R x| (not CG's preconditioned norm,
   // which with a lagged factor takes twice the iterations for the same solution): its error
   // on γ(t) is 10⁻⁴ of the time-step error (scripts/accuracy-check, docs/performance.md).
-  check(KSPSetTolerances(ksp_, 1e-7, 1e-30, 1e300, 500), "KSPSetTolerances");
-  check(KSPSetFromOptions(ksp_), "KSPSetFromOptions");
-  check(KSPGetTolerances(ksp_, &rtol_, nullptr, nullptr, nullptr), "KSPGetTolerances");
-  // Unless the options name a preconditioner, a factorisation package or ordering, or a matrix
-  // type other than SBAIJ (which the block Cholesky reads): on one rank thicken's block
-  // Cholesky (faster than PETSc's factorisation of the same matrix and than MUMPS at every size
-  // measured, docs/performance.md, "Measurements behind the code"); across ranks
-  // the subdomain Cholesky (each rank's interior by the block Cholesky, the separator dense)
-  // while the separator has at most -pc_subdomain_max_separator unknowns, else MUMPS, called
-  // directly to factorise in our nested-dissection order (its own, PORD or AMF without METIS,
-  // cost 19–22 % more flops; -pc_factor_mat_solver_type mumps is PETSc's interface). The
-  // -mat_mumps_* options apply to both MUMPS routes.
-  PetscBool pc_given = PETSC_FALSE, package_given = PETSC_FALSE, ordering_given = PETSC_FALSE, type_given = PETSC_FALSE;
-  check(PetscOptionsHasName(nullptr, nullptr, "-pc_type", &pc_given), "PetscOptionsHasName");
-  check(PetscOptionsHasName(nullptr, nullptr, "-pc_factor_mat_solver_type", &package_given), "PetscOptionsHasName");
-  check(PetscOptionsHasName(nullptr, nullptr, "-pc_factor_mat_ordering_type", &ordering_given), "PetscOptionsHasName");
-  char mat_type[64] = "";
-  check(PetscOptionsGetString(nullptr, nullptr, "-mat_type", mat_type, sizeof mat_type, &type_given),
-        "PetscOptionsGetString");
-  const bool sbaij = !type_given || std::strcmp(mat_type, MATSBAIJ) == 0 || std::strcmp(mat_type, MATSEQSBAIJ) == 0;
-  // The block Cholesky's supernodes, from a top separator of -pc_supernode_rows block rows.
-  PetscInt supernode_rows = BlockCholesky::kSupernodalRoot;
-  check(PetscOptionsGetInt(nullptr, nullptr, "-pc_supernode_rows", &supernode_rows, nullptr), "PetscOptionsGetInt");
-  if (supernode_rows < 0)
-    throw SolveError("option -pc_supernode_rows: " + std::to_string(supernode_rows) +
-                     " is outside the allowed range [0, inf) (block rows of the top separator from which the block "
-                     "Cholesky uses supernodes; 0: never)");
-  const int chain = BlockCholesky::kSupernodeChain, root = static_cast<int>(supernode_rows);
-  supernode_root_rows_ = root;
-  if (!pc_given && !package_given) {
-    if (size == 1) {
-      if (sbaij && !ordering_given) {
-        block_ = std::make_unique<BlockCholesky>();
-        block_->set_supernodes(chain, root);
-        use_block_cholesky(pc, block_.get());
-      }
-    } else if (sbaij) {
-      PetscInt max_separator = max_separator_;
-      PetscBool given = PETSC_FALSE;
-      check(PetscOptionsGetInt(nullptr, nullptr, "-pc_subdomain_max_separator", &max_separator, &given),
-            "PetscOptionsGetInt");
-      if (max_separator < 0)
-        throw SolveError("option -pc_subdomain_max_separator: " + std::to_string(max_separator) +
-                         " is outside the allowed range [0, inf) (unknowns of the separator; 0: always MUMPS)");
-      max_separator_ = max_separator;
-      subdomain_ = std::make_unique<SubdomainCholesky>(comm_);
-      subdomain_->set_supernodes(chain, root);
-      use_subdomain_cholesky(pc, subdomain_.get());
-      if (mumps_cholesky_available()) mumps_ = std::make_unique<MumpsCholesky>(comm_);
-    } else if (mumps_cholesky_available()) {
-      mumps_ = std::make_unique<MumpsCholesky>(comm_);
-      use_mumps_cholesky(pc, mumps_.get());
-    }
+  THICKEN_PETSC_CALL(KSPSetTolerances(ksp_, 1e-7, 1e-30, 1e300, 500));
+  THICKEN_PETSC_CALL(KSPSetFromOptions(ksp_));  // the thicken PC reads its -pc_thicken_* options
+  THICKEN_PETSC_CALL(KSPGetTolerances(ksp_, &rtol_, nullptr, nullptr, nullptr));
+  PC pc;
+  THICKEN_PETSC_CALL(KSPGetPC(ksp_, &pc));
+  int size = 1;
+  MPI_Comm_size(comm_, &size);
+  own_ = thicken_pc(pc);  // the default, or -pc_type thicken
+  if (own_) {
+    own_->check_options();
+    using Kernel = ThickenPC::Kernel;
+    const Kernel kernel = size == 1 ? Kernel::block : sbaij_requested() ? Kernel::subdomain : Kernel::mumps;
+    own_->use(kernel, kernel == Kernel::subdomain && mumps_cholesky_available());
   }
-  reorder_ = size == 1 && !mumps_ && !subdomain_;  // MUMPS takes the order as PERM_IN
-  factor_cost_given_ = factor_cost_ > 0;
-  PetscBool factor_pc = mumps_ || block_ || subdomain_ ? PETSC_TRUE : PETSC_FALSE;
-  if (!factor_pc)
-    check(PetscObjectTypeCompareAny((PetscObject)pc, &factor_pc, PCCHOLESKY, PCLU, ""), "PetscObjectTypeCompareAny");
+  reorder_ = size == 1;  // across ranks the order is the decomposition's (MUMPS takes ours as PERM_IN)
+  PetscBool factor_pc = own_ ? PETSC_TRUE : PETSC_FALSE;
+  if (!factor_pc) THICKEN_PETSC_CALL(PetscObjectTypeCompareAny((PetscObject)pc, &factor_pc, PCCHOLESKY, PCLU, ""));
   factor_pc_ = factor_pc;
   MatSolverType solver_type = nullptr;
-  if (factor_pc && !mumps_ && !block_ && !subdomain_)
-    check(PCFactorGetMatSolverType(pc, &solver_type), "PCFactorGetMatSolverType");
-  mumps_factor_ = uses_mumps() || (solver_type && std::strcmp(solver_type, MATSOLVERMUMPS) == 0);
+  if (factor_pc && !own_) THICKEN_PETSC_CALL(PCFactorGetMatSolverType(pc, &solver_type));
+  petsc_mumps_ = solver_type && std::strcmp(solver_type, MATSOLVERMUMPS) == 0;
   tolerance_ = rtol_;
   KSPType type;
-  check(KSPGetType(ksp_, &type), "KSPGetType");
+  THICKEN_PETSC_CALL(KSPGetType(ksp_, &type));
   direct_ = std::strcmp(type, KSPPREONLY) == 0;
-  if (direct_) pc_lag_ = 1;  // no Krylov correction: a lagged factor would be wrong
+  if (direct_) policy_->set_lag(1);  // no Krylov correction: a lagged factor would be wrong
   PetscBool norm_given = PETSC_FALSE;
-  check(PetscOptionsHasName(nullptr, nullptr, "-ksp_norm_type", &norm_given), "PetscOptionsHasName");
-  if (std::strcmp(type, KSPCG) == 0 && !norm_given)
-    check(KSPSetNormType(ksp_, KSP_NORM_UNPRECONDITIONED), "KSPSetNormType");
+  THICKEN_PETSC_CALL(PetscOptionsHasName(nullptr, nullptr, "-ksp_norm_type", &norm_given));
+  if (std::strcmp(type, KSPCG) == 0 && !norm_given) THICKEN_PETSC_CALL(KSPSetNormType(ksp_, KSP_NORM_UNPRECONDITIONED));
   KSPNormType norm;
-  check(KSPGetNormType(ksp_, &norm), "KSPGetNormType");
+  THICKEN_PETSC_CALL(KSPGetNormType(ksp_, &norm));
   // Warm start from the previous solution, except for a pure direct solve. With the true
   // residual as the stopping norm it is solved for as a correction from zero (krylov_solve);
   // otherwise KSP starts from it.
   correction_ = !direct_ && norm == KSP_NORM_UNPRECONDITIONED;
-  check(KSPSetInitialGuessNonzero(ksp_, direct_ || correction_ ? PETSC_FALSE : PETSC_TRUE),
-        "KSPSetInitialGuessNonzero");
-  // The lockstep CG's passes over a factor of at least -pc_single_precision_blocks strictly
-  // lower blocks read its single-precision copy (BlockCholesky::Precision); a fresh factor's
-  // own solve stays in double. Never without a Krylov method to correct it.
-  PetscInt single_from = kSinglePrecisionBlocks;
-  check(PetscOptionsGetInt(nullptr, nullptr, "-pc_single_precision_blocks", &single_from, nullptr),
-        "PetscOptionsGetInt");
-  if (single_from < -1)
-    throw SolveError("option -pc_single_precision_blocks: " + std::to_string(single_from) +
-                     " is outside the allowed range [-1, inf) (strictly lower blocks of the factor from which the "
-                     "lagged solves read it in single precision; -1: never)");
-  if (direct_) single_from = -1;
-  single_precision_blocks_ = single_from;
-  if (block_) block_->set_single_precision_from(single_from);
-  if (subdomain_) subdomain_->set_single_precision_from(single_from);
+  THICKEN_PETSC_CALL(KSPSetInitialGuessNonzero(ksp_, direct_ || correction_ ? PETSC_FALSE : PETSC_TRUE));
+  // The lockstep CG's passes over a factor of at least -pc_thicken_single_precision_blocks
+  // strictly lower blocks read its single-precision copy (BlockCholesky::Precision); a fresh
+  // factor's own solve stays in double. Never without a Krylov method to correct it.
+  if (own_) {
+    if (direct_) own_->disable_single_precision();
+    own_->set_lag_text(direct_ ? "" : policy_->adaptive() ? "adaptive lag" : "lag " + std::to_string(policy_->lag()));
+  }
+  PetscBool view = PETSC_FALSE;
+  THICKEN_PETSC_CALL(PetscOptionsHasName(nullptr, nullptr, "-ksp_view", &view));
+  view_ = view;
   install_petsc_stage_hook();
   guard.ksp = nullptr;
+}
+
+// Unless the options name a preconditioner or a factorisation package (or, on one rank, an
+// ordering or a matrix type other than SBAIJ, which the block Cholesky reads): the thicken PC
+// (thicken_pc.hpp). On one rank its block Cholesky (faster than PETSc's factorisation of the
+// same matrix and than MUMPS at every size measured, docs/performance.md, "Measurements behind
+// the code"); across ranks the subdomain Cholesky (each rank's interior by the block
+// Cholesky, the separator dense) while the separator has at most -pc_thicken_max_separator
+// unknowns, else MUMPS, called directly to factorise in our nested-dissection order (its own,
+// PORD or AMF without METIS, cost 19–22 % more flops; -pc_factor_mat_solver_type mumps is
+// PETSc's interface). The -mat_mumps_* options apply to both MUMPS routes. Otherwise PETSc's
+// Cholesky, which the options then configure.
+void PetscResistanceSolver::choose_pc() {
+  int size = 1;
+  MPI_Comm_size(comm_, &size);
+  PC pc;
+  THICKEN_PETSC_CALL(KSPGetPC(ksp_, &pc));
+  PetscBool pc_given = PETSC_FALSE, package_given = PETSC_FALSE, ordering_given = PETSC_FALSE;
+  THICKEN_PETSC_CALL(PetscOptionsHasName(nullptr, nullptr, "-pc_type", &pc_given));
+  THICKEN_PETSC_CALL(PetscOptionsHasName(nullptr, nullptr, "-pc_factor_mat_solver_type", &package_given));
+  THICKEN_PETSC_CALL(PetscOptionsHasName(nullptr, nullptr, "-pc_factor_mat_ordering_type", &ordering_given));
+  const bool sbaij = sbaij_requested();
+  const bool own =
+      !pc_given && !package_given && (size == 1 ? sbaij && !ordering_given : sbaij || mumps_cholesky_available());
+  if (own) {
+    THICKEN_PETSC_CALL(PCSetType(pc, kThickenPC));
+    return;
+  }
+  THICKEN_PETSC_CALL(PCSetType(pc, PCCHOLESKY));
+  if (size == 1) {
+    // For -pc_factor_mat_solver_type petsc: SBAIJ is factorised in its own order, and the
+    // particles are numbered by nested dissection.
+    THICKEN_PETSC_CALL(PCFactorSetMatSolverType(pc, MATSOLVERPETSC));
+    THICKEN_PETSC_CALL(PCFactorSetMatOrderingType(pc, MATORDERINGNATURAL));
+  } else {
+    THICKEN_PETSC_CALL(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
+  }
 }
 
 PetscResistanceSolver::~PetscResistanceSolver() {
@@ -203,7 +196,7 @@ PetscResistanceSolver::~PetscResistanceSolver() {
 void PetscResistanceSolver::create_lockstep_vectors() {
   if (!lock_[0][0])
     for (auto& side : lock_)
-      for (Vec& v : side) check(VecDuplicate(b_, &v), "VecDuplicate");
+      for (Vec& v : side) THICKEN_PETSC_CALL(VecDuplicate(b_, &v));
 }
 
 void PetscResistanceSolver::destroy_lockstep_vectors() {
@@ -217,7 +210,7 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   // resets when one must).
   int resize = A_ && n != n_ ? 1 : 0;
   MPI_Allreduce(MPI_IN_PLACE, &resize, 1, MPI_INT, MPI_MAX, comm_);
-  if (resize) check(KSPReset(ksp_), "KSPReset");
+  if (resize) THICKEN_PETSC_CALL(KSPReset(ksp_));
   MatDestroy(&A_);
   MatDestroy(&factored_);
   VecDestroy(&b_);
@@ -228,11 +221,9 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   MatDestroy(&x_two_);
   destroy_lockstep_vectors();
   n_ = n;
-  if (mumps_) mumps_->forget_pattern();
-  if (block_) block_->forget_pattern();
-  if (subdomain_) {
-    subdomain_->forget_pattern();
-    choose_distributed_factor(pattern);
+  if (own_) {
+    own_->forget_pattern();
+    if (own_->distributed()) choose_distributed_factor(pattern);
   }
   // Block nonzeros per block row of this rank, in the diagonal (owned columns) and off-diagonal
   // parts: upper triangle only for SBAIJ, both triangles otherwise.
@@ -246,57 +237,57 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
       if (rows_[k] < rows_[other]) ++(both ? d_upper[row] : o_upper[row]);
     }
   }
-  check(MatCreate(comm_, &A_), "MatCreate");
-  check(MatSetSizes(A_, 3 * n, 3 * n, PETSC_DETERMINE, PETSC_DETERMINE), "MatSetSizes");
-  check(MatSetType(A_, MATSBAIJ), "MatSetType");
-  check(MatSetBlockSize(A_, 3), "MatSetBlockSize");
-  check(MatSetFromOptions(A_), "MatSetFromOptions");  // -mat_type aij|baij for CHOLMOD, GAMG, ...
+  THICKEN_PETSC_CALL(MatCreate(comm_, &A_));
+  THICKEN_PETSC_CALL(MatSetSizes(A_, 3 * n, 3 * n, PETSC_DETERMINE, PETSC_DETERMINE));
+  THICKEN_PETSC_CALL(MatSetType(A_, MATSBAIJ));
+  THICKEN_PETSC_CALL(MatSetBlockSize(A_, 3));
+  THICKEN_PETSC_CALL(MatSetFromOptions(A_));  // -mat_type aij|baij for CHOLMOD, GAMG, ...
   PetscBool sym = PETSC_FALSE;
-  check(PetscObjectTypeCompareAny((PetscObject)A_, &sym, MATSBAIJ, MATSEQSBAIJ, MATMPISBAIJ, ""),
-        "PetscObjectTypeCompareAny");
+  THICKEN_PETSC_CALL(PetscObjectTypeCompareAny((PetscObject)A_, &sym, MATSBAIJ, MATSEQSBAIJ, MATMPISBAIJ, ""));
   upper_only_ = sym;
   if (upper_only_) {
-    check(MatSeqSBAIJSetPreallocation(A_, 3, 0, d_upper.data()), "MatSeqSBAIJSetPreallocation");
-    check(MatMPISBAIJSetPreallocation(A_, 3, 0, d_upper.data(), 0, o_upper.data()), "MatMPISBAIJSetPreallocation");
-    check(MatSetOption(A_, MAT_IGNORE_LOWER_TRIANGULAR, PETSC_TRUE), "MatSetOption");
+    THICKEN_PETSC_CALL(MatSeqSBAIJSetPreallocation(A_, 3, 0, d_upper.data()));
+    THICKEN_PETSC_CALL(MatMPISBAIJSetPreallocation(A_, 3, 0, d_upper.data(), 0, o_upper.data()));
+    THICKEN_PETSC_CALL(MatSetOption(A_, MAT_IGNORE_LOWER_TRIANGULAR, PETSC_TRUE));
   } else {
     std::vector<PetscInt> d_scalar(3 * n), o_scalar(3 * n);
     for (int k = 0; k < 3 * n; ++k) d_scalar[k] = 3 * d_full[k / 3], o_scalar[k] = 3 * o_full[k / 3];
-    check(MatSeqBAIJSetPreallocation(A_, 3, 0, d_full.data()), "MatSeqBAIJSetPreallocation");
-    check(MatMPIBAIJSetPreallocation(A_, 3, 0, d_full.data(), 0, o_full.data()), "MatMPIBAIJSetPreallocation");
-    check(MatSeqAIJSetPreallocation(A_, 0, d_scalar.data()), "MatSeqAIJSetPreallocation");
-    check(MatMPIAIJSetPreallocation(A_, 0, d_scalar.data(), 0, o_scalar.data()), "MatMPIAIJSetPreallocation");
-    check(MatSetOption(A_, MAT_SYMMETRIC, PETSC_TRUE), "MatSetOption");
+    THICKEN_PETSC_CALL(MatSeqBAIJSetPreallocation(A_, 3, 0, d_full.data()));
+    THICKEN_PETSC_CALL(MatMPIBAIJSetPreallocation(A_, 3, 0, d_full.data(), 0, o_full.data()));
+    THICKEN_PETSC_CALL(MatSeqAIJSetPreallocation(A_, 0, d_scalar.data()));
+    THICKEN_PETSC_CALL(MatMPIAIJSetPreallocation(A_, 0, d_scalar.data(), 0, o_scalar.data()));
+    THICKEN_PETSC_CALL(MatSetOption(A_, MAT_SYMMETRIC, PETSC_TRUE));
   }
   // Every rank sets only its own rows: nothing to communicate at assembly.
-  check(MatSetOption(A_, MAT_NO_OFF_PROC_ENTRIES, PETSC_TRUE), "MatSetOption");
+  THICKEN_PETSC_CALL(MatSetOption(A_, MAT_NO_OFF_PROC_ENTRIES, PETSC_TRUE));
   // Fix the pattern with explicit zero blocks, so pairs entering the lubrication range later
   // reuse it (and the symbolic factorisation).
   const PetscScalar zero[9] = {0};
   for (int i = 0; i < n; ++i)
-    check(MatSetValuesBlocked(A_, 1, &rows_[i], 1, &rows_[i], zero, INSERT_VALUES), "MatSetValuesBlocked");
+    THICKEN_PETSC_CALL(MatSetValuesBlocked(A_, 1, &rows_[i], 1, &rows_[i], zero, INSERT_VALUES));
   for (const auto& [i, j] : pattern)
     for (int k : {i, j}) {
       const int other = k == i ? j : i;
       if (mine(k) && (!upper_only_ || rows_[k] < rows_[other]))
-        check(MatSetValuesBlocked(A_, 1, &rows_[k], 1, &rows_[other], zero, INSERT_VALUES), "MatSetValuesBlocked");
+        THICKEN_PETSC_CALL(MatSetValuesBlocked(A_, 1, &rows_[k], 1, &rows_[other], zero, INSERT_VALUES));
     }
-  check(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
-  check(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
-  check(MatSetOption(A_, MAT_NEW_NONZERO_LOCATION_ERR, PETSC_TRUE), "MatSetOption");
-  if (block_) {  // one rank, SBAIJ: its products (KSP's, residuals) by the block Cholesky's kernel
-    PetscErrorCode (*product)(Mat, Vec, Vec) = multiply_symmetric_blocks;
-    check(MatSetOperation(A_, MATOP_MULT, reinterpret_cast<void (*)(void)>(product)), "MatSetOperation");
-  }
-  find_block_slots(pattern);
-  check(MatCreateVecs(A_, &x_, &b_), "MatCreateVecs");
-  cross_.reset();
+  THICKEN_PETSC_CALL(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY));
+  THICKEN_PETSC_CALL(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY));
+  THICKEN_PETSC_CALL(MatSetOption(A_, MAT_NEW_NONZERO_LOCATION_ERR, PETSC_TRUE));
   int ranks = 1;
   MPI_Comm_size(comm_, &ranks);
+  block_product_ = ranks == 1 && upper_only_ && own_ && own_->kernel() == ThickenPC::Kernel::block;
+  if (block_product_) {  // one rank, SBAIJ: its products (KSP's, residuals) by the block Cholesky's kernel
+    PetscErrorCode (*product)(Mat, Vec, Vec) = multiply_symmetric_blocks;
+    THICKEN_PETSC_CALL(MatSetOperation(A_, MATOP_MULT, reinterpret_cast<void (*)(void)>(product)));
+  }
+  find_block_slots(pattern);
+  THICKEN_PETSC_CALL(MatCreateVecs(A_, &x_, &b_));
+  cross_.reset();
   if (ranks > 1 && upper_only_) {
     // The fused product needs owned particle k at local block k of the vectors.
     PetscInt first;
-    check(MatGetOwnershipRange(A_, &first, nullptr), "MatGetOwnershipRange");
+    THICKEN_PETSC_CALL(MatGetOwnershipRange(A_, &first, nullptr));
     bool in_order = true;
     for (int k = 0; k < n && in_order; ++k) in_order = rows_[k] == first / 3 + k;
     if (in_order) {
@@ -304,11 +295,11 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
       cross_->create(b_, n, rows_, pattern);
     }
   }
-  check(VecDuplicate(b_, &r_), "VecDuplicate");
-  check(VecDuplicate(b_, &d_), "VecDuplicate");
-  check(MatCreateDense(comm_, 3 * n, PETSC_DECIDE, PETSC_DETERMINE, 2, nullptr, &rhs_two_), "MatCreateDense");
-  check(MatDuplicate(rhs_two_, MAT_DO_NOT_COPY_VALUES, &x_two_), "MatDuplicate");
-  unfactored_ = true;  // a new pattern is always factorised afresh
+  THICKEN_PETSC_CALL(VecDuplicate(b_, &r_));
+  THICKEN_PETSC_CALL(VecDuplicate(b_, &d_));
+  THICKEN_PETSC_CALL(MatCreateDense(comm_, 3 * n, PETSC_DECIDE, PETSC_DETERMINE, 2, nullptr, &rhs_two_));
+  THICKEN_PETSC_CALL(MatDuplicate(rhs_two_, MAT_DO_NOT_COPY_VALUES, &x_two_));
+  policy_->new_pattern();  // a new pattern is always factorised afresh
 }
 
 void PetscResistanceSolver::begin_assembly(int n, const std::vector<std::int64_t>& rows,
@@ -330,9 +321,9 @@ void PetscResistanceSolver::begin_assembly(int n, const std::vector<std::int64_t
     if (!pattern_changed) apply_lag(*pending_lag_);
     pending_lag_.reset();
   }
-  check(MatZeroEntries(A_), "MatZeroEntries");
+  THICKEN_PETSC_CALL(MatZeroEntries(A_));
   if (cross_) cross_->zero();
-  if (!diagonal_slot_.empty()) check(MatSeqSBAIJGetArray(stored_, &values_), "MatSeqSBAIJGetArray");
+  if (!diagonal_slot_.empty()) THICKEN_PETSC_CALL(MatSeqSBAIJGetArray(stored_, &values_));
 }
 
 void PetscResistanceSolver::find_block_slots(const std::vector<PairIndex>& pattern) {
@@ -340,19 +331,20 @@ void PetscResistanceSolver::find_block_slots(const std::vector<PairIndex>& patte
   pair_slot_.clear();
   stored_ = nullptr;
   PetscBool seq_sbaij = PETSC_FALSE, mpi_sbaij = PETSC_FALSE;
-  check(PetscObjectTypeCompare((PetscObject)A_, MATSEQSBAIJ, &seq_sbaij), "PetscObjectTypeCompare");
-  check(PetscObjectTypeCompare((PetscObject)A_, MATMPISBAIJ, &mpi_sbaij), "PetscObjectTypeCompare");
+  THICKEN_PETSC_CALL(PetscObjectTypeCompare((PetscObject)A_, MATSEQSBAIJ, &seq_sbaij));
+  THICKEN_PETSC_CALL(PetscObjectTypeCompare((PetscObject)A_, MATMPISBAIJ, &mpi_sbaij));
   Mat stored = A_;
-  if (mpi_sbaij) check(MatGetDiagonalBlock(A_, &stored), "MatGetDiagonalBlock");
+  if (mpi_sbaij)
+    THICKEN_PETSC_CALL(MatGetDiagonalBlock(A_, &stored));
   else if (!seq_sbaij) return;
   PetscInt first;  // this rank's first block row: the diagonal part's rows and columns are local
-  check(MatGetOwnershipRange(A_, &first, nullptr), "MatGetOwnershipRange");
+  THICKEN_PETSC_CALL(MatGetOwnershipRange(A_, &first, nullptr));
   first /= 3;
   // Block CSR of the stored (upper) blocks: the slot of block (r, c) is its index in ja.
   PetscInt rows;
   const PetscInt *ia, *ja;
   PetscBool done;
-  check(MatGetRowIJ(stored, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
+  THICKEN_PETSC_CALL(MatGetRowIJ(stored, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done));
   if (!done) return;
   auto slot = [&](PetscInt r, PetscInt c) {
     r -= first, c -= first;
@@ -365,69 +357,50 @@ void PetscResistanceSolver::find_block_slots(const std::vector<PairIndex>& patte
   pair_slot_.reserve(pattern.size());
   for (const auto& [i, j] : pattern)
     pair_slot_.push_back(mine(i) && mine(j) ? slot(std::min(rows_[i], rows_[j]), std::max(rows_[i], rows_[j])) : -1);
-  check(MatRestoreRowIJ(stored, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatRestoreRowIJ");
+  THICKEN_PETSC_CALL(MatRestoreRowIJ(stored, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done));
   stored_ = stored;
 }
 
-bool PetscResistanceSolver::reuse_factor_next() const {
-  if (unfactored_) return false;
-  if (pc_lag_ > 0) return lag_.since_factor % pc_lag_ != 0;
-  // Adaptive: the cost of a cycle of L assemblies on one factor is the factorisation (worth
-  // factor_cost CG iterations) plus the extra iterations of its lagged solves, which grow as
-  // the configuration drifts from the factored one. The mean cost per assembly falls as long as
-  // the last assembly's extra iterations stay below it: reuse while extra·L < cycle cost.
-  // Right after a factorisation, the first lagged assembly of the last cycle that tried one
-  // predicts whether lagging pays at all (with MUMPS across ranks it often does not); it is
-  // tried again after probe_interval cycles (8, doubled after each try that did not pay).
-  if (lag_.since_factor == 1)
-    return lag_.first_lag_extra < factor_cost() || lag_.cycles_unlagged >= lag_.probe_interval;
-  const long extra = extra_iterations();
-  return extra * lag_.since_factor < factor_cost() + lag_.lag_iterations + extra;
-}
-
-double PetscResistanceSolver::factor_cost() const {
-  if (factor_cost_given_) return factor_cost_;
-  if (mumps_factor_) return kMumpsFactorCost;
-  const double work = factor_work_per_block();
-  return single_precision_passes() ? std::max(kSingleFactorCost, kSingleCostPerWork * work)
-                                   : std::max(kFactorCost, kCostPerWork * work);
-}
+double PetscResistanceSolver::factor_cost() const { return policy_->factor_cost(); }
+bool PetscResistanceSolver::adaptive_lag() const { return policy_->adaptive(); }
+long PetscResistanceSolver::factorisations() const { return policy_->factorisations(); }
 
 void PetscResistanceSolver::keep_factored_matrix() {
-  if (pc_lag_ == 1) return;  // every assembly is factorised: nothing to save
-  if (factored_) check(MatCopy(A_, factored_, SAME_NONZERO_PATTERN), "MatCopy");
-  else check(MatDuplicate(A_, MAT_COPY_VALUES, &factored_), "MatDuplicate");
+  if (!policy_->keeps_factored_matrix()) return;  // every assembly is factorised: nothing to save
+  if (factored_)
+    THICKEN_PETSC_CALL(MatCopy(A_, factored_, SAME_NONZERO_PATTERN));
+  else
+    THICKEN_PETSC_CALL(MatDuplicate(A_, MAT_COPY_VALUES, &factored_));
 }
 
 SolverLag PetscResistanceSolver::lag_state() const {
   SolverLag lag;
-  lag.counts = lag_;
-  if (!reuse_factor_next() || !factored_) return lag;
+  lag.counts = policy_->counts();
+  if (!policy_->reuse_next() || !factored_) return lag;
   PetscInt first, last;
-  check(MatGetOwnershipRange(factored_, &first, &last), "MatGetOwnershipRange");
+  THICKEN_PETSC_CALL(MatGetOwnershipRange(factored_, &first, &last));
   lag.first_row = first;
   // SBAIJ hands out its stored (upper) rows only after this call.
-  if (upper_only_) check(MatGetRowUpperTriangular(factored_), "MatGetRowUpperTriangular");
+  if (upper_only_) THICKEN_PETSC_CALL(MatGetRowUpperTriangular(factored_));
   lag.row_start.push_back(0);
   for (PetscInt r = first; r < last; ++r) {
     PetscInt nc;
     const PetscInt* cols;
     const PetscScalar* vals;
-    check(MatGetRow(factored_, r, &nc, &cols, &vals), "MatGetRow");
+    THICKEN_PETSC_CALL(MatGetRow(factored_, r, &nc, &cols, &vals));
     lag.columns.insert(lag.columns.end(), cols, cols + nc);
     lag.values.insert(lag.values.end(), vals, vals + nc);
-    check(MatRestoreRow(factored_, r, &nc, &cols, &vals), "MatRestoreRow");
+    THICKEN_PETSC_CALL(MatRestoreRow(factored_, r, &nc, &cols, &vals));
     lag.row_start.push_back(static_cast<std::int64_t>(lag.columns.size()));
   }
-  if (upper_only_) check(MatRestoreRowUpperTriangular(factored_), "MatRestoreRowUpperTriangular");
+  if (upper_only_) THICKEN_PETSC_CALL(MatRestoreRowUpperTriangular(factored_));
   return lag;
 }
 
 void PetscResistanceSolver::apply_lag(const SolverLag& lag) {
-  lag_ = lag.counts;
-  if (lag.row_start.empty()) return;
+  if (lag.row_start.empty()) return policy_->restore(lag.counts, false);
   PetscInt first, last;
-  check(MatGetOwnershipRange(A_, &first, &last), "MatGetOwnershipRange");
+  THICKEN_PETSC_CALL(MatGetOwnershipRange(A_, &first, &last));
   // The saved rows may be those of every rank: take this rank's.
   const std::int64_t rows = static_cast<std::int64_t>(lag.row_start.size()) - 1;
   if (first < lag.first_row || last > lag.first_row + rows)
@@ -436,18 +409,16 @@ void PetscResistanceSolver::apply_lag(const SolverLag& lag) {
   for (PetscInt r = first; r < last; ++r) {
     const std::int64_t b = lag.row_start[r - lag.first_row], e = lag.row_start[r - lag.first_row + 1];
     cols.assign(lag.columns.begin() + b, lag.columns.begin() + e);
-    check(MatSetValues(A_, 1, &r, static_cast<PetscInt>(cols.size()), cols.data(), lag.values.data() + b,
-                       INSERT_VALUES),
-          "MatSetValues");
+    THICKEN_PETSC_CALL(
+        MatSetValues(A_, 1, &r, static_cast<PetscInt>(cols.size()), cols.data(), lag.values.data() + b, INSERT_VALUES));
   }
-  check(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
-  check(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
+  THICKEN_PETSC_CALL(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY));
+  THICKEN_PETSC_CALL(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY));
   // Factorise it now; the next assembly reuses this factor as the original run did.
-  check(KSPSetReusePreconditioner(ksp_, PETSC_FALSE), "KSPSetReusePreconditioner");
-  check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
-  check(KSPSetUp(ksp_), "KSPSetUp");
+  set_operators(false);
+  THICKEN_PETSC_CALL(KSPSetUp(ksp_));
   keep_factored_matrix();
-  unfactored_ = false;
+  policy_->restore(lag.counts, true);
 }
 
 void PetscResistanceSolver::add_self(int i, double translation, double rotation) {
@@ -459,7 +430,7 @@ void PetscResistanceSolver::add_self(int i, double translation, double rotation)
     return;
   }
   const PetscScalar d[9] = {translation, 0, 0, 0, translation, 0, 0, 0, rotation};
-  check(MatSetValuesBlocked(A_, 1, &rows_[i], 1, &rows_[i], d, ADD_VALUES), "MatSetValuesBlocked");
+  THICKEN_PETSC_CALL(MatSetValuesBlocked(A_, 1, &rows_[i], 1, &rows_[i], d, ADD_VALUES));
 }
 
 void PetscResistanceSolver::add_pair(int pair, int i, int j, const Mat6& block) {
@@ -471,7 +442,7 @@ void PetscResistanceSolver::add_pair(int pair, int i, int j, const Mat6& block) 
     if (!mine(r) || (upper_only_ && rows_[r] > rows_[c])) return;
     for (int a = 0; a < 3; ++a)
       for (int b = 0; b < 3; ++b) v[3 * a + b] = block(3 * br + a, 3 * bc + b);
-    check(MatSetValuesBlocked(A_, 1, &rows_[r], 1, &rows_[c], v, ADD_VALUES), "MatSetValuesBlocked");
+    THICKEN_PETSC_CALL(MatSetValuesBlocked(A_, 1, &rows_[r], 1, &rows_[c], v, ADD_VALUES));
   };
   if (values_) {
     // SBAIJ blocks are stored column by column; the diagonal ones in full, of the others the
@@ -502,46 +473,39 @@ void PetscResistanceSolver::add_pair(int pair, int i, int j, const Mat6& block) 
 }
 
 void PetscResistanceSolver::end_assembly() {
-  if (values_) check(MatSeqSBAIJRestoreArray(stored_, &values_), "MatSeqSBAIJRestoreArray");
+  if (values_) THICKEN_PETSC_CALL(MatSeqSBAIJRestoreArray(stored_, &values_));
   values_ = nullptr;
-  check(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyBegin");
-  check(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY), "MatAssemblyEnd");
-  // Lagged preconditioner: reuse the factor (fixed -pc_lag, or adaptive); CG corrects the
-  // difference.
-  const long extra = extra_iterations();
-  if (lag_.since_factor == 2) {  // the last assembly was a cycle's first lagged one
-    lag_.first_lag_extra = extra;
-    // A try that did not pay waits twice as long for the next (with MUMPS across ranks each
-    // costs several slow triangular solves); one that paid resets the wait.
-    lag_.probe_interval = extra < factor_cost() ? kProbeCycles : std::min(2 * lag_.probe_interval, kMaxProbeCycles);
-  }
-  lagged_ = reuse_factor_next();
-  if (lag_.since_factor == 1) lag_.cycles_unlagged = lagged_ ? 0 : lag_.cycles_unlagged + 1;
-  lag_.lag_iterations = lagged_ ? lag_.lag_iterations + extra : 0;
-  if (!lagged_) {
-    lag_.since_factor = 0;
-    ++factorisations_;
-  }
-  lag_.assembly_iterations = lag_.assembly_solves = 0;
-  unfactored_ = false;
-  check(KSPSetReusePreconditioner(ksp_, lagged_ ? PETSC_TRUE : PETSC_FALSE), "KSPSetReusePreconditioner");
-  check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
-  if (!lagged_) keep_factored_matrix();  // the next solve factorises these values
-  ++lag_.since_factor;
+  THICKEN_PETSC_CALL(MatAssemblyBegin(A_, MAT_FINAL_ASSEMBLY));
+  THICKEN_PETSC_CALL(MatAssemblyEnd(A_, MAT_FINAL_ASSEMBLY));
+  // Lagged preconditioner: reuse the factor (fixed -thicken_pc_lag, or adaptive); CG corrects
+  // the difference.
+  const bool lagged = policy_->end_assembly();
+  set_operators(lagged);
+  if (!lagged) keep_factored_matrix();  // the next solve factorises these values
+}
+
+// The pair's solves do not go through KSPSolve, which would show the KSP for -ksp_view.
+void PetscResistanceSolver::view_after_solve() {
+  if (view_) THICKEN_PETSC_CALL(KSPViewFromOptions(ksp_, nullptr, "-ksp_view"));
+}
+
+void PetscResistanceSolver::set_operators(bool lagged) {
+  THICKEN_PETSC_CALL(KSPSetReusePreconditioner(ksp_, lagged ? PETSC_TRUE : PETSC_FALSE));
+  THICKEN_PETSC_CALL(KSPSetOperators(ksp_, A_, A_));
 }
 
 PetscReal PetscResistanceSolver::residual_norm(Vec x, Vec b) {
   PetscReal norm;
-  check(MatMult(A_, x, r_), "MatMult");
-  check(VecAYPX(r_, -1.0, b), "VecAYPX");
-  check(VecNorm(r_, NORM_2, &norm), "VecNorm");
+  THICKEN_PETSC_CALL(MatMult(A_, x, r_));
+  THICKEN_PETSC_CALL(VecAYPX(r_, -1.0, b));
+  THICKEN_PETSC_CALL(VecNorm(r_, NORM_2, &norm));
   return norm;
 }
 
 KSPConvergedReason PetscResistanceSolver::krylov_solve(const std::vector<double>& x, PetscInt& its,
                                                       PetscReal& residual) {
   PetscReal bnorm = 0, rnorm = 0;
-  check(VecNorm(b_, NORM_2, &bnorm), "VecNorm");
+  THICKEN_PETSC_CALL(VecNorm(b_, NORM_2, &bnorm));
   bool warm = !direct_ && x.size() >= static_cast<std::size_t>(3 * n_) && bnorm > 0;
   if (warm) {
     to_vec(x, x_);
@@ -560,18 +524,17 @@ KSPConvergedReason PetscResistanceSolver::krylov_solve(const std::vector<double>
       residual = rnorm;
       return KSP_CONVERGED_RTOL;
     }
-    check(KSPSetTolerances(ksp_, tolerance_ * bnorm / rnorm, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT),
-          "KSPSetTolerances");
-    check(KSPSolve(ksp_, r_, d_), "KSPSolve");
-    check(VecAXPY(x_, 1.0, d_), "VecAXPY");
+    THICKEN_PETSC_CALL(KSPSetTolerances(ksp_, tolerance_ * bnorm / rnorm, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT));
+    THICKEN_PETSC_CALL(KSPSolve(ksp_, r_, d_));
+    THICKEN_PETSC_CALL(VecAXPY(x_, 1.0, d_));
   } else {
-    if (!warm) check(VecSet(x_, 0.0), "VecSet");
-    check(KSPSetTolerances(ksp_, tolerance_, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT), "KSPSetTolerances");
-    check(KSPSolve(ksp_, b_, x_), "KSPSolve");
+    if (!warm) THICKEN_PETSC_CALL(VecSet(x_, 0.0));
+    THICKEN_PETSC_CALL(KSPSetTolerances(ksp_, tolerance_, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT));
+    THICKEN_PETSC_CALL(KSPSolve(ksp_, b_, x_));
   }
-  check(KSPGetConvergedReason(ksp_, &reason), "KSPGetConvergedReason");
-  check(KSPGetIterationNumber(ksp_, &its), "KSPGetIterationNumber");
-  check(KSPGetResidualNorm(ksp_, &residual), "KSPGetResidualNorm");
+  THICKEN_PETSC_CALL(KSPGetConvergedReason(ksp_, &reason));
+  THICKEN_PETSC_CALL(KSPGetIterationNumber(ksp_, &its));
+  THICKEN_PETSC_CALL(KSPGetResidualNorm(ksp_, &residual));
   return reason;
 }
 
@@ -581,19 +544,15 @@ SolveStats PetscResistanceSolver::solve(const std::vector<double>& rhs, std::vec
   PetscInt its;
   SolveStats st;
   KSPConvergedReason reason = krylov_solve(x, its, st.residual);
-  if (reason < 0 && lagged_) {
+  if (reason < 0 && policy_->lagged()) {
     // The lagged factor was not good enough: refactorise now and solve again.
-    lagged_ = false;
-    lag_.since_factor = 1;
-    lag_.lag_iterations = 0;
-    ++factorisations_;
-    check(KSPSetReusePreconditioner(ksp_, PETSC_FALSE), "KSPSetReusePreconditioner");
-    check(KSPSetOperators(ksp_, A_, A_), "KSPSetOperators");
+    policy_->refactorised();
+    set_operators(false);
     keep_factored_matrix();
     reason = krylov_solve(x, its, st.residual);
   }
   st.iterations = static_cast<int>(its);
-  count_solve(its);
+  policy_->count_solve(its);
   if (reason < 0)
     throw SolveError(std::string("the ") + what + " solve failed: KSP reason " +
                      KSPConvergedReasons[reason] + " after " + std::to_string(its) +
@@ -608,10 +567,13 @@ std::pair<SolveStats, SolveStats> PetscResistanceSolver::solve_two(const std::ve
                                                                    const std::vector<double>& rhs2,
                                                                    std::vector<double>& x2, const char* what2) {
   if (!factor_pc_) return ResistanceSolver::solve_two(rhs1, x1, what1, rhs2, x2, what2);
-  if (lagged_) {
+  if (policy_->lagged()) {
     if (correction_) {
       std::pair<SolveStats, SolveStats> st;
-      if (lockstep_cg(rhs1, x1, rhs2, x2, st)) return st;
+      if (lockstep_cg(rhs1, x1, rhs2, x2, st)) {
+        view_after_solve();
+        return st;
+      }
     }
     return ResistanceSolver::solve_two(rhs1, x1, what1, rhs2, x2, what2);  // refactorises if need be
   }
@@ -622,32 +584,32 @@ std::pair<SolveStats, SolveStats> PetscResistanceSolver::solve_two(const std::ve
   const char* what[2] = {what1, what2};
   Vec column;
   for (PetscInt k = 0; k < 2; ++k) {
-    check(MatDenseGetColumnVecWrite(rhs_two_, k, &column), "MatDenseGetColumnVecWrite");
+    THICKEN_PETSC_CALL(MatDenseGetColumnVecWrite(rhs_two_, k, &column));
     to_vec(*rhs[k], column);
-    check(MatDenseRestoreColumnVecWrite(rhs_two_, k, &column), "MatDenseRestoreColumnVecWrite");
+    THICKEN_PETSC_CALL(MatDenseRestoreColumnVecWrite(rhs_two_, k, &column));
   }
-  check(KSPSetUp(ksp_), "KSPSetUp");
+  THICKEN_PETSC_CALL(KSPSetUp(ksp_));
   PC pc;
-  check(KSPGetPC(ksp_, &pc), "KSPGetPC");
+  THICKEN_PETSC_CALL(KSPGetPC(ksp_, &pc));
   PCFailedReason failed;
-  check(PCGetFailedReason(pc, &failed), "PCGetFailedReason");
+  THICKEN_PETSC_CALL(PCGetFailedReason(pc, &failed));
   if (failed != PC_NOERROR)
     throw SolveError(std::string("the factorisation for the ") + what1 + " and " + what2 +
                      " solves failed: " + PCFailedReasons[failed] +
                      (factor_failure().empty() ? "" : ": " + factor_failure()));
-  check(PCMatApply(pc, rhs_two_, x_two_), "PCMatApply");
+  THICKEN_PETSC_CALL(PCMatApply(pc, rhs_two_, x_two_));
   SolveStats st[2];
   Vec rhs_column;
   for (PetscInt k = 0; k < 2; ++k) {
     // The true residual, as the Krylov solves report it.
     PetscReal bnorm;
-    check(MatDenseGetColumnVecRead(x_two_, k, &column), "MatDenseGetColumnVecRead");
-    check(MatDenseGetColumnVecRead(rhs_two_, k, &rhs_column), "MatDenseGetColumnVecRead");
+    THICKEN_PETSC_CALL(MatDenseGetColumnVecRead(x_two_, k, &column));
+    THICKEN_PETSC_CALL(MatDenseGetColumnVecRead(rhs_two_, k, &rhs_column));
     st[k].residual = residual_norm(column, rhs_column);
-    check(VecNorm(rhs_column, NORM_2, &bnorm), "VecNorm");
+    THICKEN_PETSC_CALL(VecNorm(rhs_column, NORM_2, &bnorm));
     from_vec(column, *x[k]);
-    check(MatDenseRestoreColumnVecRead(rhs_two_, k, &rhs_column), "MatDenseRestoreColumnVecRead");
-    check(MatDenseRestoreColumnVecRead(x_two_, k, &column), "MatDenseRestoreColumnVecRead");
+    THICKEN_PETSC_CALL(MatDenseRestoreColumnVecRead(rhs_two_, k, &rhs_column));
+    THICKEN_PETSC_CALL(MatDenseRestoreColumnVecRead(x_two_, k, &column));
     if (!std::isfinite(st[k].residual))
       throw SolveError(std::string("the ") + what[k] + " solve failed: residual " + std::to_string(st[k].residual));
     if (st[k].residual > tolerance_ * bnorm) {
@@ -658,8 +620,9 @@ std::pair<SolveStats, SolveStats> PetscResistanceSolver::solve_two(const std::ve
       continue;
     }
     st[k].iterations = 1;  // one application of the factor
-    count_solve(1);
+    policy_->count_solve(1);
   }
+  view_after_solve();
   return {st[0], st[1]};
 }
 
@@ -676,51 +639,38 @@ class PetscResistanceSolver::LockstepOperator : public TwoColumnOperator {
     for (int c = 0; c < 2; ++c) {  // a full-storage matrix (-mat_type): PETSc's product, column by column
       if (!use[c]) continue;
       column_to_vec(p, c, s_.lock_[0][c]);
-      check(MatMult(s_.A_, s_.lock_[0][c], s_.lock_[1][c]), "MatMult");
+      THICKEN_PETSC_CALL(MatMult(s_.A_, s_.lock_[0][c], s_.lock_[1][c]));
       vec_to_column(s_.lock_[1][c], c, w);
     }
   }
   void precondition(const double* r, double* z, const bool use[2]) override {
     const std::size_t unknowns = 3 * static_cast<std::size_t>(s_.n_);
-    if (s_.block_) {
-      if (use[0] && use[1]) {
-        std::copy(r, r + 2 * unknowns, z);
-        return s_.block_->solve(z, 2, kSingle);
-      }
-      const int c = use[0] ? 0 : 1;
-      for (std::size_t u = 0; u < unknowns; ++u) z[2 * u + c] = r[2 * u + c];
-      return s_.block_->solve_one_of_two(z, c, kSingle);
-    }
-    if (s_.subdomain_in_use()) {
-      if (use[0] && use[1]) return s_.subdomain_->solve_interleaved(r, z, kSingle);
-      return s_.subdomain_->solve_one_of_two(r, z, use[0] ? 0 : 1, kSingle);
-    }
+    if (s_.own_ && s_.own_->solve_interleaved(r, z, use, unknowns)) return;
     PC pc;
-    check(KSPGetPC(s_.ksp_, &pc), "KSPGetPC");
+    THICKEN_PETSC_CALL(KSPGetPC(s_.ksp_, &pc));
     if (use[0] && use[1]) {
       Vec column;
       for (PetscInt c = 0; c < 2; ++c) {
-        check(MatDenseGetColumnVecWrite(s_.rhs_two_, c, &column), "MatDenseGetColumnVecWrite");
+        THICKEN_PETSC_CALL(MatDenseGetColumnVecWrite(s_.rhs_two_, c, &column));
         column_to_vec(r, static_cast<int>(c), column);
-        check(MatDenseRestoreColumnVecWrite(s_.rhs_two_, c, &column), "MatDenseRestoreColumnVecWrite");
+        THICKEN_PETSC_CALL(MatDenseRestoreColumnVecWrite(s_.rhs_two_, c, &column));
       }
-      check(PCMatApply(pc, s_.rhs_two_, s_.x_two_), "PCMatApply");
+      THICKEN_PETSC_CALL(PCMatApply(pc, s_.rhs_two_, s_.x_two_));
       for (PetscInt c = 0; c < 2; ++c) {
-        check(MatDenseGetColumnVecRead(s_.x_two_, c, &column), "MatDenseGetColumnVecRead");
+        THICKEN_PETSC_CALL(MatDenseGetColumnVecRead(s_.x_two_, c, &column));
         vec_to_column(column, static_cast<int>(c), z);
-        check(MatDenseRestoreColumnVecRead(s_.x_two_, c, &column), "MatDenseRestoreColumnVecRead");
+        THICKEN_PETSC_CALL(MatDenseRestoreColumnVecRead(s_.x_two_, c, &column));
       }
       return;
     }
     const int c = use[0] ? 0 : 1;
     column_to_vec(r, c, s_.lock_[0][c]);
-    check(PCApply(pc, s_.lock_[0][c], s_.lock_[1][c]), "PCApply");
+    THICKEN_PETSC_CALL(PCApply(pc, s_.lock_[0][c], s_.lock_[1][c]));
     vec_to_column(s_.lock_[1][c], c, z);
   }
 
  private:
   PetscResistanceSolver& s_;
-  static constexpr BlockCholesky::Precision kSingle = BlockCholesky::Precision::single;  // where a copy is kept
 };
 
 void PetscResistanceSolver::interleave(const std::vector<double>* const in[2], std::vector<double>& out) const {
@@ -757,47 +707,33 @@ bool PetscResistanceSolver::lockstep_cg(const std::vector<double>& rhs1, std::ve
   interleave(rhs, lock_rhs_);
   interleave(start, lock_x_);
   PetscInt max_its;
-  check(KSPGetTolerances(ksp_, nullptr, nullptr, nullptr, &max_its), "KSPGetTolerances");
+  THICKEN_PETSC_CALL(KSPGetTolerances(ksp_, nullptr, nullptr, nullptr, &max_its));
   LockstepOperator op(*this);
-  const LockstepResult result = lockstep_.solve(comm_, 3 * static_cast<std::size_t>(n_), lock_rhs_.data(),
-                                                lock_x_.data(), warm, tolerance_, static_cast<int>(max_its), op);
+  const LockstepResult result = lockstep_->solve(comm_, 3 * static_cast<std::size_t>(n_), lock_rhs_.data(),
+                                                 lock_x_.data(), warm, tolerance_, static_cast<int>(max_its), op);
   ++(result.converged ? lockstep_counts_.solved : lockstep_counts_.failed);
   if (!result.converged) return false;
   deinterleave(lock_x_, x);
   SolveStats out[2];
   for (int k = 0; k < 2; ++k) {
     out[k] = {result.iterations[k], result.residual[k]};
-    count_solve(result.iterations[k]);
+    policy_->count_solve(result.iterations[k]);
   }
   st = {out[0], out[1]};
   return true;
 }
 
-bool PetscResistanceSolver::subdomain_in_use() const {
-  return subdomain_ && distributed_is_mumps_ && !*distributed_is_mumps_;
+long PetscResistanceSolver::supernode_rows() const { return own_ ? own_->supernode_rows() : 0; }
+long PetscResistanceSolver::supernode_root_rows() const { return own_ ? own_->supernode_root_rows() : 0; }
+long PetscResistanceSolver::factor_blocks() const { return own_ ? own_->factor_blocks() : 0; }
+double PetscResistanceSolver::factor_work_per_block() const { return own_ ? own_->factor_work_per_block() : 0; }
+bool PetscResistanceSolver::single_precision_passes() const { return own_ && own_->single_precision_passes(); }
+long PetscResistanceSolver::single_precision_blocks() const { return own_ ? own_->single_precision_blocks() : -1; }
+long PetscResistanceSolver::separator_unknowns() const {
+  return own_ && own_->distributed() ? own_->separator_unknowns() : 0;
 }
-
-template <class R, class F>
-R PetscResistanceSolver::of_own_cholesky(F f, R otherwise) const {
-  if (block_) return f(*block_);
-  if (subdomain_in_use()) return f(*subdomain_);
-  return otherwise;
-}
-
-long PetscResistanceSolver::supernode_rows() const {
-  return of_own_cholesky([](const auto& c) -> long { return c.supernode_rows(); }, 0L);
-}
-
-long PetscResistanceSolver::factor_blocks() const {
-  return of_own_cholesky([](const auto& c) { return c.factor_blocks(); }, 0L);
-}
-
-double PetscResistanceSolver::factor_work_per_block() const {
-  return of_own_cholesky([](const auto& c) { return c.factor_work_per_block(); }, 0.0);
-}
-
-bool PetscResistanceSolver::single_precision_passes() const {
-  return of_own_cholesky([](const auto& c) { return c.has_single_precision(); }, false);
+long PetscResistanceSolver::max_separator_unknowns() const {
+  return own_ && own_->distributed() ? own_->max_separator() : 0;
 }
 
 void PetscResistanceSolver::choose_distributed_factor(const std::vector<PairIndex>& pattern) {
@@ -810,43 +746,33 @@ void PetscResistanceSolver::choose_distributed_factor(const std::vector<PairInde
     }
   long unknowns = 3 * static_cast<long>(std::count(in_separator.begin(), in_separator.end(), 1));
   MPI_Allreduce(MPI_IN_PLACE, &unknowns, 1, MPI_LONG, MPI_SUM, comm_);
-  separator_unknowns_ = unknowns;
-  const bool mumps = mumps_ && unknowns > max_separator_;
-  if (distributed_is_mumps_ && *distributed_is_mumps_ == mumps) return;
-  PC pc;
-  check(KSPGetPC(ksp_, &pc), "KSPGetPC");
-  if (mumps) use_mumps_cholesky(pc, mumps_.get());
-  else use_subdomain_cholesky(pc, subdomain_.get());
-  distributed_is_mumps_ = mumps;
-  mumps_factor_ = mumps;
+  own_->choose_by_separator(unknowns);
 }
 
-bool PetscResistanceSolver::uses_mumps() const { return mumps_ && (!subdomain_ || distributed_is_mumps_.value_or(false)); }
-
-std::string PetscResistanceSolver::factor_failure() const {
-  return uses_mumps() ? mumps_->failure() : subdomain_ ? subdomain_->failure() : block_ ? block_->failure() : std::string();
-}
+std::string PetscResistanceSolver::factor_failure() const { return own_ ? own_->failure() : std::string(); }
 
 std::string PetscResistanceSolver::description() const {
   KSPType ksp_type;
-  check(KSPGetType(ksp_, &ksp_type), "KSPGetType");
+  THICKEN_PETSC_CALL(KSPGetType(ksp_, &ksp_type));
   PC pc;
-  check(KSPGetPC(ksp_, &pc), "KSPGetPC");
+  THICKEN_PETSC_CALL(KSPGetPC(ksp_, &pc));
   std::string pc_name;
-  if (mumps_ || block_ || subdomain_) {
-    pc_name = uses_mumps() ? kMumpsCholeskyName : subdomain_ ? kSubdomainCholeskyName : kBlockCholeskyName;
+  if (own_) {
+    pc_name = own_->name();
   } else {
     PCType pc_type;
-    check(PCGetType(pc, &pc_type), "PCGetType");
+    THICKEN_PETSC_CALL(PCGetType(pc, &pc_type));
     pc_name = pc_type;
     MatSolverType package = nullptr;
-    if (factor_pc_) check(PCFactorGetMatSolverType(pc, &package), "PCFactorGetMatSolverType");
+    if (factor_pc_) THICKEN_PETSC_CALL(PCFactorGetMatSolverType(pc, &package));
     // PETSc's own factorisation keeps the matrix's (nested-dissection) order; the packages reorder.
     if (package)
       pc_name += std::string(" (") + package +
                  (std::strcmp(package, MATSOLVERPETSC) == 0 && reorder_ ? ", nested-dissection order)" : ")");
   }
-  const std::string lag = direct_ ? "" : pc_lag_ == 0 ? ", adaptive lag" : ", lag " + std::to_string(pc_lag_);
+  const std::string lag = direct_               ? ""
+                          : policy_->adaptive() ? ", adaptive lag"
+                                                : ", lag " + std::to_string(policy_->lag());
   return std::string(ksp_type) + " + " + pc_name + lag;
 }
 
@@ -856,14 +782,15 @@ void PetscResistanceSolver::set_relative_tolerance(double rtol, double looser) {
 
 void PetscResistanceSolver::multiply(const std::vector<double>& x, std::vector<double>& y) {
   to_vec(x, x_);
-  check(MatMult(A_, x_, b_), "MatMult");
+  THICKEN_PETSC_CALL(MatMult(A_, x_, b_));
   from_vec(b_, y);
 }
 
-bool PetscResistanceSolver::fuses_products() const { return block_ || cross_; }
+bool PetscResistanceSolver::fuses_products() const { return block_product_ || cross_; }
 
 void PetscResistanceSolver::multiply_interleaved(const double* x, double* y) {
-  if (block_) multiply_symmetric_blocks(A_, x, y);
+  if (block_product_)
+    multiply_symmetric_blocks(A_, x, y);
   else if (cross_) cross_->multiply(A_, x, y);
   else throw SolveError("two-column product: not available with this matrix type");
 }
@@ -902,7 +829,7 @@ void install_petsc_stage_hook() {
 void set_stage_logging(bool active) {
   install_petsc_stage_hook();
   for (int k = 0; k < kStageCount; ++k)
-    check(PetscLogStageSetActive(stage_ids[k], active ? PETSC_TRUE : PETSC_FALSE), "PetscLogStageSetActive");
+    THICKEN_PETSC_CALL(PetscLogStageSetActive(stage_ids[k], active ? PETSC_TRUE : PETSC_FALSE));
 }
 
 }  // namespace thicken

@@ -1,6 +1,6 @@
-#include "thicken/subdomain_cholesky.hpp"
+#include "subdomain_cholesky.hpp"
 #include "petsc_check.hpp"
-#include "thicken/ordering.hpp"
+#include "ordering.hpp"
 #include <algorithm>
 #include <cstring>
 #include <functional>
@@ -23,8 +23,8 @@ struct DiagonalPattern {
   const PetscInt *ia = nullptr, *ja = nullptr;
   explicit DiagonalPattern(Mat A) {
     PetscBool done;
-    check(MatGetDiagonalBlock(A, &Ad), "MatGetDiagonalBlock");
-    check(MatGetRowIJ(Ad, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done), "MatGetRowIJ");
+    THICKEN_PETSC_CALL(MatGetDiagonalBlock(A, &Ad));
+    THICKEN_PETSC_CALL(MatGetRowIJ(Ad, 0, PETSC_FALSE, PETSC_TRUE, &rows, &ia, &ja, &done));
     if (!done) throw SolveError("subdomain Cholesky: MatGetRowIJ gave no block pattern");
   }
   ~DiagonalPattern() {
@@ -66,7 +66,7 @@ std::string SubdomainCholesky::agree(const std::string& local) {
 void SubdomainCholesky::analyse(Mat A) {
   analysed_ = false;
   PetscInt first, last;
-  check(MatGetOwnershipRange(A, &first, &last), "MatGetOwnershipRange");
+  THICKEN_PETSC_CALL(MatGetOwnershipRange(A, &first, &last));
   first /= 3, last /= 3;  // block rows
   const DiagonalPattern diagonal(A);
   const PetscInt* ia = diagonal.ia;
@@ -77,21 +77,21 @@ void SubdomainCholesky::analyse(Mat A) {
   coupled_rows_.clear();
   coupled_start_.assign(1, 0);
   std::vector<int> ghost_columns;  // global block columns, per coupled row in order
-  check(MatGetRowUpperTriangular(A), "MatGetRowUpperTriangular");
+  THICKEN_PETSC_CALL(MatGetRowUpperTriangular(A));
   for (int r = 0; r < owned_; ++r) {
     PetscInt nc;
     const PetscInt* cols;
-    check(MatGetRow(A, 3 * (first + r), &nc, &cols, nullptr), "MatGetRow");
+    THICKEN_PETSC_CALL(MatGetRow(A, 3 * (first + r), &nc, &cols, nullptr));
     const std::size_t before = ghost_columns.size();
     for (PetscInt e = 0; e < nc; ++e)
       if (cols[e] >= 3 * last && cols[e] % 3 == 0) ghost_columns.push_back(static_cast<int>(cols[e] / 3));
-    check(MatRestoreRow(A, 3 * (first + r), &nc, &cols, nullptr), "MatRestoreRow");
+    THICKEN_PETSC_CALL(MatRestoreRow(A, 3 * (first + r), &nc, &cols, nullptr));
     if (ghost_columns.size() > before) {
       coupled_rows_.push_back(r);
       coupled_start_.push_back(static_cast<int>(ghost_columns.size()));
     }
   }
-  check(MatRestoreRowUpperTriangular(A), "MatRestoreRowUpperTriangular");
+  THICKEN_PETSC_CALL(MatRestoreRowUpperTriangular(A));
   // The separator on every rank: the union of all ranks' higher-rank columns, ascending.
   std::vector<int> mine = ghost_columns;
   std::sort(mine.begin(), mine.end());
@@ -242,7 +242,7 @@ const std::vector<int>& SubdomainCholesky::gather_separator_parts(const double* 
 
 std::string SubdomainCholesky::factorise(Mat A) {
   PetscInt first, last;
-  check(MatGetOwnershipRange(A, &first, &last), "MatGetOwnershipRange");
+  THICKEN_PETSC_CALL(MatGetOwnershipRange(A, &first, &last));
   // A pattern other than the analysed one (the caller did not forget_pattern) is an error on
   // every rank, found before any rank factorises.
   Mat Ad;
@@ -253,7 +253,7 @@ std::string SubdomainCholesky::factorise(Mat A) {
     changed = diagonal.rows != owned_ || static_cast<std::size_t>(diagonal.ia[diagonal.rows]) != diagonal_source_.size();
   }
   PetscScalar* v;
-  check(MatSeqSBAIJGetArray(Ad, &v), "MatSeqSBAIJGetArray");
+  THICKEN_PETSC_CALL(MatSeqSBAIJGetArray(Ad, &v));
   for (std::size_t s = 0; !changed && s < diagonal_source_.size(); ++s) {
     const int to = diagonal_source_[s];
     const double* from = v + 9 * s;
@@ -263,15 +263,15 @@ std::string SubdomainCholesky::factorise(Mat A) {
       for (int a = 0; a < 3; ++a)
         for (int b = 0; b < 3; ++b) w[a + 3 * b] = from[b + 3 * a];  // blocks column by column
   }
-  check(MatSeqSBAIJRestoreArray(Ad, &v), "MatSeqSBAIJRestoreArray");
-  check(MatGetRowUpperTriangular(A), "MatGetRowUpperTriangular");
+  THICKEN_PETSC_CALL(MatSeqSBAIJRestoreArray(Ad, &v));
+  THICKEN_PETSC_CALL(MatGetRowUpperTriangular(A));
   for (std::size_t k = 0; !changed && k < coupled_rows_.size(); ++k)
     for (int a = 0; a < 3; ++a) {
       const PetscInt row = 3 * (first / 3 + coupled_rows_[k]) + a;
       PetscInt nc;
       const PetscInt* cols;
       const PetscScalar* vals;
-      check(MatGetRow(A, row, &nc, &cols, &vals), "MatGetRow");
+      THICKEN_PETSC_CALL(MatGetRow(A, row, &nc, &cols, &vals));
       int e_off = 0;
       const int blocks = coupled_start_[k + 1] - coupled_start_[k];
       for (PetscInt e = 0; e < nc; ++e) {
@@ -285,10 +285,10 @@ std::string SubdomainCholesky::factorise(Mat A) {
         else values_[9 * static_cast<std::size_t>(-1 - slot) + c + 3 * a] = vals[e];  // the transpose
         ++e_off;
       }
-      check(MatRestoreRow(A, row, &nc, &cols, &vals), "MatRestoreRow");
+      THICKEN_PETSC_CALL(MatRestoreRow(A, row, &nc, &cols, &vals));
       if (e_off != 3 * blocks) changed = 1;
     }
-  check(MatRestoreRowUpperTriangular(A), "MatRestoreRowUpperTriangular");
+  THICKEN_PETSC_CALL(MatRestoreRowUpperTriangular(A));
   MPI_Allreduce(MPI_IN_PLACE, &changed, 1, MPI_INT, MPI_MAX, comm_);
   if (changed) throw SolveError("subdomain Cholesky: the matrix's pattern changed without forget_pattern");
   const int failed = local_.factorise(values_.data());
@@ -347,9 +347,9 @@ std::string SubdomainCholesky::factorise(Mat A) {
 
 std::string SubdomainCholesky::factor(Mat A) {
   PetscInt bs;
-  check(MatGetBlockSize(A, &bs), "MatGetBlockSize");
+  THICKEN_PETSC_CALL(MatGetBlockSize(A, &bs));
   PetscBool sbaij = PETSC_FALSE;
-  check(PetscObjectTypeCompareAny((PetscObject)A, &sbaij, MATMPISBAIJ, MATSEQSBAIJ, ""), "PetscObjectTypeCompareAny");
+  THICKEN_PETSC_CALL(PetscObjectTypeCompareAny((PetscObject)A, &sbaij, MATMPISBAIJ, MATSEQSBAIJ, ""));
   if (!sbaij || bs != 3) throw SolveError("subdomain Cholesky: the matrix must be SBAIJ with 3×3 blocks");
   if (!analysed_) analyse(A);
   failure_ = factorise(A);
@@ -427,32 +427,6 @@ void SubdomainCholesky::solve_work(int M, BlockCholesky::Precision p) {
   for (int k = 0; k < boundary; ++k)
     std::memcpy(wb + per_block * k, separator_rhs_.data() + per_block * boundary_[k], per_block * sizeof(double));
   local_.backward(w, M, p);
-}
-
-namespace {
-
-SubdomainCholesky* context(PC pc) { return shell_context<SubdomainCholesky>(pc); }
-
-PetscErrorCode set_up(PC pc) { return factor_set_up<SubdomainCholesky>(pc, "SubdomainCholesky"); }
-
-PetscErrorCode apply(PC pc, Vec b, Vec x) {
-  return guarded("SubdomainCholesky", [&] {
-    with_arrays(b, x, [&](const PetscScalar* in, PetscScalar* out) { context(pc)->solve(&in, &out, 1); });
-  });
-}
-
-PetscErrorCode apply_columns(PC pc, Mat B, Mat X) {
-  return guarded("SubdomainCholesky", [&] {
-    with_dense_columns(B, X, "subdomain Cholesky", [&](const double* const* b, double* const* x, int columns) {
-      context(pc)->solve(b, x, columns);
-    });
-  });
-}
-
-}  // namespace
-
-void use_subdomain_cholesky(PC pc, SubdomainCholesky* f) {
-  make_shell(pc, f, kSubdomainCholeskyName, set_up, apply, apply_columns);
 }
 
 }  // namespace thicken

@@ -3,7 +3,7 @@
 // single products (PETSc's MatMult) to round-off, after a new pattern and after a reassembly
 // on the same pattern, and a full-storage matrix falls back to MatMult; and the lockstep CG
 // that uses it (with the subdomain Cholesky's interleaved solves) takes the iterations of two
-// separate KSP solves and gives their solutions; with -pc_single_precision_blocks 0 its passes
+// separate KSP solves and gives their solutions; with -pc_thicken_single_precision_blocks 0 its passes
 // read the factor's single-precision copy and still meet the tolerance, a fresh factor's solve
 // staying in double.
 #include "thicken/petsc_solver.hpp"
@@ -105,9 +105,9 @@ TEST(CrossRankProduct, TwoLaggedSolvesInLockstepAreThoseOfTwoSeparateSolves) {
 }
 
 TEST(CrossRankProduct, LaggedSolvesInSinglePrecisionMeetTheTolerance) {
-  PetscOptionsSetValue(nullptr, "-pc_single_precision_blocks", "0");
+  PetscOptionsSetValue(nullptr, "-pc_thicken_single_precision_blocks", "0");
   PetscResistanceSolver single(PETSC_COMM_WORLD, 1000);
-  PetscOptionsClearValue(nullptr, "-pc_single_precision_blocks");
+  PetscOptionsClearValue(nullptr, "-pc_thicken_single_precision_blocks");
   PetscResistanceSolver plain(PETSC_COMM_WORLD, 1000);  // the default: a factor this small has no copy
   const int unknowns = 12, rank = world_rank();
   std::vector<double> b1(unknowns), b2(unknowns), x1, x2, y1, y2;
@@ -159,19 +159,19 @@ TEST(CrossRankProduct, LaggedSolvesInSinglePrecisionMeetTheTolerance) {
   EXPECT_LT(std::sqrt(d[4] / d[5]), 2e-7);
 }
 
-// The option's range; a given -pc_lag_factor_cost stays, and MUMPS's is 5; never without a
+// The option's range; a given -thicken_pc_lag_factor_cost stays, and MUMPS's is 5; never without a
 // Krylov method (-ksp_type preonly).
 TEST(CrossRankProduct, SinglePrecisionPassesNeedAKrylovMethod) {
-  expect_solver_refuses("-pc_single_precision_blocks", "-2",
-                        "-pc_single_precision_blocks: -2 is outside the allowed range [-1, inf)");
+  expect_solver_refuses("-pc_thicken_single_precision_blocks", "-2",
+                        "-pc_thicken_single_precision_blocks: -2 is outside the allowed range [-1, inf)");
   auto factorised = [](PetscResistanceSolver& solver) {  // one assembly and solve
     assemble_chain(solver, 1.0, 2);
     std::vector<double> b(12, 1.0), x;
     solver.solve(b, x, "only");
   };
-  PetscOptionsSetValue(nullptr, "-pc_single_precision_blocks", "0");
+  PetscOptionsSetValue(nullptr, "-pc_thicken_single_precision_blocks", "0");
   {
-    PetscResistanceSolver given(PETSC_COMM_WORLD, 0, 9);  // -pc_lag_factor_cost 9
+    PetscResistanceSolver given(PETSC_COMM_WORLD, 0, 9);  // -thicken_pc_lag_factor_cost 9
     factorised(given);
     EXPECT_TRUE(given.single_precision_passes());
     EXPECT_EQ(given.factor_cost(), 9);
@@ -192,5 +192,5 @@ TEST(CrossRankProduct, SinglePrecisionPassesNeedAKrylovMethod) {
     EXPECT_FALSE(solver.single_precision_passes());
   }
   PetscOptionsClearValue(nullptr, "-ksp_type");
-  PetscOptionsClearValue(nullptr, "-pc_single_precision_blocks");
+  PetscOptionsClearValue(nullptr, "-pc_thicken_single_precision_blocks");
 }

@@ -5,9 +5,10 @@
 // interface fixes are refused), and the resistance solver uses it by default across ranks and
 // reports its failures.
 #include "thicken/options.hpp"
-#include "thicken/ordering.hpp"
-#include "thicken/block_cholesky.hpp"
-#include "thicken/mumps_cholesky.hpp"
+#include "solver/ordering.hpp"
+#include "solver/block_cholesky.hpp"
+#include "solver/mumps_cholesky.hpp"
+#include "solver/thicken_pc.hpp"
 #include "thicken/petsc_solver.hpp"
 #include "systems.hpp"
 #include "mpi_world.hpp"
@@ -147,8 +148,8 @@ void check_solver_failure_report(const std::string& which) {
   PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
   PC pc;
   KSPGetPC(solver.ksp(), &pc);
-  PetscBool shell = PETSC_FALSE;
-  PetscObjectTypeCompare((PetscObject)pc, PCSHELL, &shell);
+  PetscBool shell = PETSC_FALSE;  // the thicken PC
+  PetscObjectTypeCompare((PetscObject)pc, kThickenPC, &shell);
   EXPECT_EQ(shell == PETSC_TRUE, world_size() == 1 || which == "default" || mumps_cholesky_available());
 
   assemble_chain(solver, 1.0);
@@ -171,12 +172,12 @@ void check_solver_failure_report(const std::string& which) {
 }  // namespace
 
 // The resistance solver's shells diagnose a failure: thicken's block Cholesky on one rank;
-// across ranks the subdomain Cholesky and, with -pc_subdomain_max_separator 0, MUMPS.
+// across ranks the subdomain Cholesky and, with -pc_thicken_max_separator 0, MUMPS.
 TEST(MumpsCholesky, TheResistanceSolverUsesItAcrossRanksAndReportsItsFailures) {
   for (const char* limit : {"", "0"}) {
-    if (*limit) PetscOptionsSetValue(nullptr, "-pc_subdomain_max_separator", limit);
+    if (*limit) PetscOptionsSetValue(nullptr, "-pc_thicken_max_separator", limit);
     check_solver_failure_report(*limit ? "MUMPS" : "default");
-    PetscOptionsClearValue(nullptr, "-pc_subdomain_max_separator");
+    PetscOptionsClearValue(nullptr, "-pc_thicken_max_separator");
   }
 }
 
@@ -193,15 +194,15 @@ TEST(MumpsCholesky, IsTheFactorisationAcrossRanks) {
     return std::string(type) + ": " + solver.description();
   };
   if (world_size() == 1) {
-    EXPECT_EQ(pc_type(), std::string("shell: cg + ") + kBlockCholeskyName + ", adaptive lag");
+    EXPECT_EQ(pc_type(), std::string("thicken: cg + ") + kBlockCholeskyName + ", adaptive lag");
   } else if (mumps_cholesky_available()) {
-    // The subdomain Cholesky, unless the separator is larger than -pc_subdomain_max_separator
+    // The subdomain Cholesky, unless the separator is larger than -pc_thicken_max_separator
     // (test_subdomain_cholesky); with the limit at zero always MUMPS.
-    PetscOptionsSetValue(nullptr, "-pc_subdomain_max_separator", "0");
+    PetscOptionsSetValue(nullptr, "-pc_thicken_max_separator", "0");
     PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
     assemble_chain(solver, 1.0);
     EXPECT_EQ(solver.description(), "cg + MUMPS Cholesky in thicken's nested-dissection order, adaptive lag");
-    PetscOptionsClearValue(nullptr, "-pc_subdomain_max_separator");
+    PetscOptionsClearValue(nullptr, "-pc_thicken_max_separator");
   }
   PetscOptionsSetValue(nullptr, "-pc_factor_mat_solver_type", "mumps");
   EXPECT_EQ(pc_type(), "cholesky: cg + cholesky (mumps), adaptive lag");  // PETSc's interface
@@ -227,7 +228,7 @@ TEST(MumpsCholesky, MumpsOptionsApplyAndThoseItFixesAreRefused) {
   try {
     MumpsCholesky f(PETSC_COMM_WORLD);
     ADD_FAILURE() << "-mat_mumps_icntl_20 was accepted";
-  } catch (const OptionError& e) {
+  } catch (const SolverOptionError& e) {
     EXPECT_NE(std::string(e.what()).find("-mat_mumps_icntl_20"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("-pc_factor_mat_solver_type mumps"), std::string::npos) << e.what();
   }

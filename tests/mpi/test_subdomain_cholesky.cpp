@@ -7,11 +7,12 @@
 // analysed after forget_pattern, a matrix that is not positive definite names the rank or the
 // separator (the same text on every rank) and makes KSP stop with DIVERGED_PC_FAILED, and the
 // resistance solver uses it across ranks, switching to MUMPS for a separator above its limit;
-// negative limits (-pc_subdomain_max_separator, -pc_supernode_rows) are refused.
-#include "thicken/mumps_cholesky.hpp"
+// negative limits (-pc_thicken_max_separator, -pc_thicken_supernode_rows) are refused.
+#include "solver/mumps_cholesky.hpp"
 #include "thicken/options.hpp"
 #include "thicken/petsc_solver.hpp"
-#include "thicken/subdomain_cholesky.hpp"
+#include "solver/subdomain_cholesky.hpp"
+#include "solver/thicken_pc.hpp"
 #include "systems.hpp"
 #include "mpi_world.hpp"
 #include <gtest/gtest.h>
@@ -233,8 +234,10 @@ TEST(SubdomainCholesky, AMatrixThatIsNotPositiveDefiniteSaysWhere) {
   KSPSetType(ksp, KSPPREONLY);
   PC pc;
   KSPGetPC(ksp, &pc);
-  SubdomainCholesky g(PETSC_COMM_WORLD);
-  use_subdomain_cholesky(pc, &g);
+  register_thicken_pc();  // the registered PC type "thicken" with its subdomain kernel
+  PCSetType(pc, kThickenPC);
+  ThickenPC& g = *thicken_pc(pc);
+  g.use(ThickenPC::Kernel::subdomain);
   KSPSetOperators(ksp, A, A);
   Vec b, x;
   MatCreateVecs(A, &x, &b);
@@ -269,18 +272,19 @@ TEST(SubdomainCholesky, AMatrixThatIsNotPositiveDefiniteSaysWhere) {
 }
 
 // Across ranks the resistance solver factorises by subdomains unless the separator exceeds
-// -pc_subdomain_max_separator (then MUMPS: test_mumps_cholesky); a negative limit is refused,
-// and so is a negative -pc_supernode_rows.
+// -pc_thicken_max_separator (then MUMPS: test_mumps_cholesky); a negative limit is refused,
+// and so is a negative -pc_thicken_supernode_rows.
 TEST(SubdomainCholesky, TheResistanceSolverUsesItAcrossRanks) {
   if (world_size() > 1) {
     PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
     EXPECT_EQ(solver.description(), std::string("cg + ") + kSubdomainCholeskyName + ", adaptive lag");
   }
   if (world_size() > 1)
-    expect_solver_refuses("-pc_subdomain_max_separator", "-1",
-                          "-pc_subdomain_max_separator: -1 is outside the allowed range [0, inf)");
-  // The block Cholesky's -pc_supernode_rows, on one rank and across ranks.
-  expect_solver_refuses("-pc_supernode_rows", "-1", "-pc_supernode_rows: -1 is outside the allowed range [0, inf)");
+    expect_solver_refuses("-pc_thicken_max_separator", "-1",
+                          "-pc_thicken_max_separator: -1 is outside the allowed range [0, inf)");
+  // The block Cholesky's -pc_thicken_supernode_rows, on one rank and across ranks.
+  expect_solver_refuses("-pc_thicken_supernode_rows", "-1",
+                        "-pc_thicken_supernode_rows: -1 is outside the allowed range [0, inf)");
 }
 
 // The choice is made again at every new pattern: with the limit at 3 unknowns per rank
@@ -289,9 +293,9 @@ TEST(SubdomainCholesky, TheResistanceSolverUsesItAcrossRanks) {
 TEST(SubdomainCholesky, TheSolverSwitchesToMumpsForALargeSeparatorAndBack) {
   if (world_size() == 1 || !mumps_cholesky_available()) GTEST_SKIP() << "needs several ranks and MUMPS";
   const std::string limit = std::to_string(3 * (world_size() - 1));
-  PetscOptionsSetValue(nullptr, "-pc_subdomain_max_separator", limit.c_str());
+  PetscOptionsSetValue(nullptr, "-pc_thicken_max_separator", limit.c_str());
   PetscResistanceSolver solver(PETSC_COMM_WORLD, 0);
-  PetscOptionsClearValue(nullptr, "-pc_subdomain_max_separator");
+  PetscOptionsClearValue(nullptr, "-pc_thicken_max_separator");
   for (int cross : {1, 2, 1}) {
     assemble_chain(solver, 1.0, cross);
     std::vector<double> b(12), x;

@@ -8,10 +8,11 @@
 // solves an SBAIJ matrix, refactorises a changed pattern when told, and fails KSP cleanly; with
 // a lagged factor the resistance solver's lockstep CG for two systems gives the iterates of two
 // separate CG solves; a single-precision copy of L serves the passes that ask for it.
-#include "thicken/block_cholesky.hpp"
+#include "solver/block_cholesky.hpp"
 #include "thicken/drag.hpp"
 #include "thicken/lubrication.hpp"
-#include "thicken/ordering.hpp"
+#include "solver/ordering.hpp"
+#include "solver/thicken_pc.hpp"
 #include "thicken/petsc_solver.hpp"
 #include "../support/lockstep_comparison.hpp"
 #include <chrono>
@@ -496,13 +497,15 @@ TEST(BlockCholesky, DISABLED_SupernodeTiming) {
 TEST(BlockCholesky, AsAPreconditionerItSolvesSbaijAndFailsKspCleanly) {
   const BlockMatrix m = random_matrix(50, 90, 5);
   Mat A = sbaij(m);
-  BlockCholesky f;
   KSP ksp;
   KSPCreate(PETSC_COMM_SELF, &ksp);
   KSPSetType(ksp, KSPPREONLY);
   PC pc;
   KSPGetPC(ksp, &pc);
-  use_block_cholesky(pc, &f);
+  register_thicken_pc();  // the registered PC type "thicken" with its block Cholesky kernel
+  PCSetType(pc, kThickenPC);
+  ThickenPC& f = *thicken_pc(pc);
+  f.use(ThickenPC::Kernel::block);
   KSPSetOperators(ksp, A, A);
   Vec b, x;
   MatCreateVecs(A, &x, &b);
@@ -642,7 +645,7 @@ TEST(BlockCholesky, TheLagPricesALargerFactorisationHigher) {
   };
   PetscResistanceSolver small(PETSC_COMM_SELF, 0), large(PETSC_COMM_SELF, 0);
   factorised(small, 12);
-  factorised(large, 100);  // 10⁴ particles: a factor above -pc_single_precision_blocks
+  factorised(large, 100);  // 10⁴ particles: a factor above -pc_thicken_single_precision_blocks
   EXPECT_FALSE(small.single_precision_passes());
   EXPECT_TRUE(large.single_precision_passes());
   const double w_small = small.factor_work_per_block(), w = large.factor_work_per_block();
@@ -653,14 +656,14 @@ TEST(BlockCholesky, TheLagPricesALargerFactorisationHigher) {
   EXPECT_GT(w, 3 * w_small) << "the work per block grows with the factor";
   EXPECT_GT(0.4 * w, 20) << "above the floor";
   EXPECT_DOUBLE_EQ(large.factor_cost(), 0.4 * w);
-  PetscOptionsSetValue(nullptr, "-pc_single_precision_blocks", "-1");
+  PetscOptionsSetValue(nullptr, "-pc_thicken_single_precision_blocks", "-1");
   PetscResistanceSolver in_double(PETSC_COMM_SELF, 0);
-  PetscOptionsClearValue(nullptr, "-pc_single_precision_blocks");
+  PetscOptionsClearValue(nullptr, "-pc_thicken_single_precision_blocks");
   factorised(in_double, 100);
   EXPECT_FALSE(in_double.single_precision_passes());
   EXPECT_DOUBLE_EQ(in_double.factor_work_per_block(), w);
   EXPECT_DOUBLE_EQ(in_double.factor_cost(), std::max(14.0, 0.28 * w));
-  PetscResistanceSolver given(PETSC_COMM_SELF, 0, 9);  // -pc_lag_factor_cost 9
+  PetscResistanceSolver given(PETSC_COMM_SELF, 0, 9);  // -thicken_pc_lag_factor_cost 9
   factorised(given, 100);
   EXPECT_EQ(given.factor_cost(), 9);
 }

@@ -117,11 +117,11 @@ TEST_F(Checkpoints, ExtendedRunEqualsUninterruptedBitForBit) {
 }
 
 // The continuation also reproduces a step whose factor is reused from before the checkpoint:
-// with -pc_lag 3 (two assemblies per step) the restart point reuses a lagged factor, whose
+// with -thicken_pc_lag 3 (two assemblies per step) the restart point reuses a lagged factor, whose
 // matrix the checkpoint carries.
 // The first split that lands on a lagged factor is used.
 TEST_F(Checkpoints, RestartThroughALaggedFactorIsBitForBit) {
-  const std::string args = "run " + kArgs + " -pc_lag 3";
+  const std::string args = "run " + kArgs + " -thicken_pc_lag 3";
   ASSERT_EQ(run(args + " -strain 0.1 -output ref3").status, 0);
   for (const char* split : {"0.05", "0.052", "0.054", "0.056", "0.058", "0.06"}) {
     ASSERT_EQ(run(args + " -strain " + split + " -output b3 -force").status, 0);
@@ -137,6 +137,33 @@ TEST_F(Checkpoints, RestartThroughALaggedFactorIsBitForBit) {
     return;
   }
   FAIL() << "no split landed on a lagged factor";
+}
+
+// A checkpoint written before the solver's options left PETSc's -pc_ namespace (its
+// /parameters, and so its hash, name -thicken_pc_lag `pc_lag`): tests/regression/data holds
+// one, with its run file and the previous checkpoint (from which an extended run continues),
+// from a thicken of that time (`run <kArgs> -pc_lag 3 -strain 0.052 -output old`; the final
+// state reuses a lagged factor, whose matrix it carries). It still reads and restarts, and the
+// continued run equals today's uninterrupted run bit for bit.
+TEST_F(Checkpoints, ACheckpointFromBeforeTheOptionRenameRestartsBitForBit) {
+  const std::string src = THICKEN_SOURCE_DIR, args = "run " + kArgs;
+  for (const char* suffix : {".h5", ".chk.h5", ".chk.prev.h5"}) {
+    const std::string cmd =
+        "cp '" + src + "/tests/regression/data/pre_rename_lag3" + suffix + "' '" + dir + "/old" + suffix + "'";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  }
+  const Checkpoint c = thicken::read_checkpoint_file(dir + "/old.chk.h5");
+  EXPECT_EQ(c.params.pc_lag, 3);
+  EXPECT_NE(c.solver.counts.since_factor % 3, 0);
+  EXPECT_FALSE(c.solver.values.empty());
+  ASSERT_EQ(run(args + " -thicken_pc_lag 3 -strain 0.1 -output ref").status, 0);
+  const Result r = run(args + " -strain 0.1 -restart old.chk.h5");  // -thicken_pc_lag 3 from the checkpoint
+  ASSERT_EQ(r.status, 0) << r.output;
+  expect_identical(read_run(dir + "/ref.h5"), read_run(dir + "/old.h5"));
+  // Another lag contradicts the checkpoint's, under its new name.
+  const Result other = run(args + " -strain 0.2 -restart old.chk.h5 -thicken_pc_lag 2");
+  EXPECT_NE(other.status, 0);
+  EXPECT_NE(other.output.find("thicken_pc_lag"), std::string::npos) << other.output;
 }
 
 // The same with the adaptive lag (the default): a checkpoint taken in the middle of a reuse
@@ -634,7 +661,7 @@ TEST_F(ParallelRuns, BenchReportsTheSeparatorAcrossRanks) {
   std::istringstream(two.output.substr(at + 12)) >> unknowns;
   EXPECT_GT(unknowns, 0) << two.output;
   EXPECT_EQ(unknowns % 3, 0) << two.output;  // whole particles
-  EXPECT_NE(two.output.find("dense on rank 0; -pc_subdomain_max_separator 2500)"), std::string::npos) << two.output;
+  EXPECT_NE(two.output.find("dense on rank 0; -pc_thicken_max_separator 2500)"), std::string::npos) << two.output;
   const Result one = run_ranks(dir, 1, args);
   ASSERT_EQ(one.status, 0) << one.output;
   EXPECT_EQ(one.output.find("  separator "), std::string::npos) << one.output;

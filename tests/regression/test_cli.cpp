@@ -2,7 +2,7 @@
 // pack → run chain and the layout of the run file, and validation of text configurations.
 // The binary is found next to the tests directory: <build>/tests/test_cli → <build>/thicken.
 // Every test works in a fresh temporary directory.
-#include "thicken/block_cholesky.hpp"
+#include "solver/thicken_pc.hpp"
 #include <gtest/gtest.h>
 #include <hdf5.h>
 
@@ -136,24 +136,80 @@ TEST_F(Cli, BenchReportsTheSolverTheBuildAndItsBenchLine) {
   EXPECT_GE(its_P, 1);
   EXPECT_NEAR(its, 0.5 * (its_E + its_P), 0.01) << r.output.substr(its_at, 80);
   // With supernodes from a top separator of one row, bench says how many rows they hold.
-  const Result s = run("bench -N 3000 -bench_steps 1 -bench_warmup_strain 0 -pc_supernode_rows 1");
+  const Result s = run("bench -N 3000 -bench_steps 1 -bench_warmup_strain 0 -pc_thicken_supernode_rows 1");
   ASSERT_EQ(s.status, 0) << s.output;
   const double rows = number_after(s.output, "  supernodes ");
   EXPECT_GT(rows, 32) << s.output;  // at least one chain of 32
   EXPECT_LT(rows, 3000) << s.output;
-  EXPECT_NE(s.output.find("block rows of the factor in dense panels (-pc_supernode_rows 1)"), std::string::npos)
+  EXPECT_NE(s.output.find("block rows of the factor in dense panels (-pc_thicken_supernode_rows 1)"), std::string::npos)
       << s.output;
 }
 
 // bench -log_view covers the timed steps only, not the warm-up: with a factorisation at every
-// assembly (-pc_lag 1), 3 timed steps make 6 (more if a predictor is redone at half the step),
+// assembly (-thicken_pc_lag 1), 3 timed steps make 6 (more if a predictor is redone at half the step),
 // where the warm-up to strain 0.01 makes over a hundred.
 TEST_F(Cli, BenchLogViewCountsTheTimedStepsOnly) {
-  const Result r = run("bench -N 30 -bench_steps 3 -bench_warmup_strain 0.01 -pc_lag 1 -log_view");
+  const Result r = run("bench -N 30 -bench_steps 3 -bench_warmup_strain 0.01 -thicken_pc_lag 1 -log_view");
   ASSERT_EQ(r.status, 0) << r.output;
   const double factorisations = number_after(r.output, "\nBlockCholFactor ");
   EXPECT_GE(factorisations, 6) << r.output;
   EXPECT_LE(factorisations, 12) << r.output;
+}
+
+// The factorisation is PETSc's registered PC type "thicken": -ksp_view describes it (kernel,
+// ordering, size of L, supernodes, precision of the passes, factorisations and lag), -pc_type
+// thicken names it, -help_petsc lists its options, and the PETSc preconditioners stay available.
+TEST_F(Cli, KspViewDescribesTheThickenFactorisation) {
+  const Result r = run("run -N 30 -strain 0.0006 -output v -ksp_view");
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const std::string& text :
+       {std::string("type: thicken"), std::string("factorisation: ") + thicken::kBlockCholeskyName,
+        std::string("ordering: METIS nested dissection"), std::string("strictly lower blocks"),
+        std::string("-pc_thicken_supernode_rows 300"), std::string("lagged passes in double"),
+        std::string("-pc_thicken_single_precision_blocks 70000"), std::string("factorisations: "),
+        std::string("adaptive lag")})
+    EXPECT_NE(r.output.find(text), std::string::npos) << text << "\n" << r.output;
+  const Result lag = run("run -N 30 -strain 0.0006 -output w -ksp_view -thicken_pc_lag 2 -pc_type thicken");
+  ASSERT_EQ(lag.status, 0) << lag.output;
+  EXPECT_NE(lag.output.find("lag 2"), std::string::npos) << lag.output;
+  EXPECT_NE(lag.output.find(std::string("factorisation: ") + thicken::kBlockCholeskyName), std::string::npos);
+  const Result help = run("bench -help_petsc");
+  for (const char* option :
+       {"-pc_thicken_supernode_rows", "-pc_thicken_single_precision_blocks", "-pc_thicken_max_separator"})
+    EXPECT_NE(help.output.find(option), std::string::npos) << option << "\n" << help.output;
+  const Result cholesky = run("run -N 30 -strain 0.0006 -output c -ksp_view -pc_type cholesky");
+  ASSERT_EQ(cholesky.status, 0) << cholesky.output;
+  EXPECT_EQ(cholesky.output.find("type: thicken"), std::string::npos) << cholesky.output;
+  EXPECT_NE(cholesky.output.find("solver: cg + cholesky (petsc, nested-dissection order)"), std::string::npos)
+      << cholesky.output;
+}
+
+// The solver's options left PETSc's -pc_ namespace: an old name, on the command line or in an
+// options file, fails with one line naming the new one.
+TEST_F(Cli, AnOldSolverOptionNameFailsNamingTheNewOne) {
+  const std::pair<const char*, const char*> renamed[] = {
+      {"pc_lag", "thicken_pc_lag"},
+      {"pc_lag_factor_cost", "thicken_pc_lag_factor_cost"},
+      {"pc_supernode_rows", "pc_thicken_supernode_rows"},
+      {"pc_single_precision_blocks", "pc_thicken_single_precision_blocks"},
+      {"pc_subdomain_max_separator", "pc_thicken_max_separator"}};
+  for (const auto& [old_name, new_name] : renamed) {
+    const Result r = run(std::string("run -N 30 -strain 0.001 -output o -") + old_name + " 2");
+    EXPECT_EQ(r.status, 1) << r.output;
+    const std::string line = std::string("thicken: error: option -") + old_name + " was renamed -" + new_name + "\n";
+    EXPECT_NE(r.output.find(line), std::string::npos) << r.output;
+    EXPECT_EQ(r.output.find("PETSC ERROR"), std::string::npos) << r.output;
+    EXPECT_TRUE(h5_files().empty()) << "nothing is written";
+  }
+  write("old.yaml", "pc_lag: 3\n");
+  const Result file = run("run -N 30 -strain 0.001 -output o -options_file_yaml old.yaml");
+  EXPECT_EQ(file.status, 1) << file.output;
+  EXPECT_NE(file.output.find("option -pc_lag was renamed -thicken_pc_lag (old.yaml"), std::string::npos) << file.output;
+  // bench reads the same table.
+  const Result bench = run("bench -N 30 -bench_steps 1 -bench_warmup_strain 0 -pc_supernode_rows 1");
+  EXPECT_EQ(bench.status, 1) << bench.output;
+  EXPECT_NE(bench.output.find("option -pc_supernode_rows was renamed -pc_thicken_supernode_rows"), std::string::npos)
+      << bench.output;
 }
 
 TEST_F(Cli, OutOfRangePhiIsNamedWithItsRangeAndWritesNothing) {

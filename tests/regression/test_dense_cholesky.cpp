@@ -4,7 +4,7 @@
 // 10⁶; the blocked U⁻ᵀ X equals a triangular solve; a pivot that is not positive, or not
 // finite, is named as LAPACK's potrf names it (1-based); the interleaved solves of 1, 2 and
 // 4 columns solve A x = b.
-#include "thicken/dense_cholesky.hpp"
+#include "solver/dense_cholesky.hpp"
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
 #include <cmath>

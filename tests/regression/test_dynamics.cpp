@@ -964,7 +964,7 @@ double residual(ResistanceSolver& solver, const std::vector<double>& b, const st
 
 }  // namespace
 
-// The adaptive lag (-pc_lag 0) on a chain whose gaps close a little at every assembly: a
+// The adaptive lag (-thicken_pc_lag 0) on a chain whose gaps close a little at every assembly: a
 // factorisation counted as `cost` CG iterations, the rule keeps a factor while its lagged solves
 // cost less than refactorising. A negligible cost refactorises at every assembly but the probes
 // (lagged tries, rarer each time one does not pay), a huge one never; cost 10 lies between and is cheaper,

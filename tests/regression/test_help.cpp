@@ -75,9 +75,10 @@ TEST_F(Help, EveryFormPrintsTheGroupedSortedOptionsWithoutPetsc) {
     EXPECT_TRUE(std::is_sorted(options.begin(), options.end())) << g;
   }
   EXPECT_EQ(names, (std::vector<std::string>{"system:", "physics:", "control:", "numerics:", "output:", "MPI:"}));
-  for (const char* o : {"-phi <0.76>", "-stress <10> sigma0", "-h_r <0.005> a_s", "0 < phi < 0.84", "2 <= N <= 100000000",
-                        "-pc_supernode_rows <300>", "-pc_single_precision_blocks", "-pc_lag <0>", "-pc_lag_factor_cost",
-                        "-partition <auto>  [auto | slabs | metis"})
+  for (const char* o :
+       {"-phi <0.76>", "-stress <10> sigma0", "-h_r <0.005> a_s", "0 < phi < 0.84", "2 <= N <= 100000000",
+        "-pc_thicken_supernode_rows <300>", "-pc_thicken_single_precision_blocks", "-thicken_pc_lag <0>",
+        "-thicken_pc_lag_factor_cost", "-partition <auto>  [auto | slabs | metis"})
     EXPECT_NE(ref.output.find(o), std::string::npos) << o;
   const Result petsc = run("run -help_petsc -N 20 -phi 0.5");
   EXPECT_NE(petsc.output.find("-ksp_type"), std::string::npos) << "PETSc's own options under -help_petsc";

@@ -13,11 +13,11 @@
 // sweeps on the columns interleaved, as the ranks' sweeps hold them.
 //
 // The separator grows with the rank count (on slabs about one particle layer per slab
-// boundary), so the dense Ŝ pays for few ranks; beyond -pc_subdomain_max_separator unknowns the
+// boundary), so the dense Ŝ pays for few ranks; beyond -pc_thicken_max_separator unknowns the
 // resistance solver uses MUMPS instead (docs/performance.md).
 #pragma once
-#include "thicken/block_cholesky.hpp"
-#include "thicken/dense_cholesky.hpp"
+#include "block_cholesky.hpp"
+#include "dense_cholesky.hpp"
 #include <petscksp.h>
 #include <functional>
 #include <string>
@@ -92,12 +92,5 @@ class SubdomainCholesky {
   // part starts there (rank 0 only).
   const std::vector<int>& gather_separator_parts(const double* part, const std::function<int(int)>& per_rank);
 };
-
-// Makes pc a shell whose set-up factorises its operator with f and whose application solves
-// with it (one column, or up to four in one pass). A factorisation that fails sets
-// PC_FACTOR_NUMERIC_ZEROPIVOT, so KSP stops with DIVERGED_PC_FAILED; the text is in f->failure().
-void use_subdomain_cholesky(PC pc, SubdomainCholesky* f);
-inline constexpr const char* kSubdomainCholeskyName =
-    "thicken block Cholesky of each rank's interior, dense separator";
 
 }  // namespace thicken

@@ -9,8 +9,8 @@
 // loaded once for all of them (the passes wait on memory, so a second column costs little
 // more than the first), which the lockstep CG of the resistance solver uses.
 #pragma once
-#include "thicken/dense_cholesky.hpp"
-#include "thicken/huge_pages.hpp"
+#include "dense_cholesky.hpp"
+#include "huge_pages.hpp"
 #include <petscksp.h>
 #include <string>
 #include <vector>
@@ -173,13 +173,5 @@ void multiply_symmetric_blocks(Mat A, const double* x, double* y, int columns = 
 // MatMult of such a matrix, as MATOP_MULT: no slower than PETSc's SBAIJ product at any size
 // measured, and faster at most (docs/performance.md, "Measurements behind the code").
 PetscErrorCode multiply_symmetric_blocks(Mat A, Vec x, Vec y);
-
-// Makes pc a shell whose set-up factorises its operator (sequential SBAIJ, block size 3) with f,
-// analysing first when f has no pattern (BlockCholesky::forget_pattern after the pattern
-// changed), and whose application solves with it, one column or several in one pass. A
-// factorisation that fails sets PC_FACTOR_NUMERIC_ZEROPIVOT, so KSP stops with
-// DIVERGED_PC_FAILED.
-void use_block_cholesky(PC pc, BlockCholesky* f);
-inline constexpr const char* kBlockCholeskyName = "thicken block Cholesky (nested-dissection order)";
 
 }  // namespace thicken

@@ -42,12 +42,4 @@ class MumpsCholesky {
   std::unique_ptr<State> s_;
 };
 
-// The name of that shell, which solver descriptions show.
-inline constexpr const char* kMumpsCholeskyName = "MUMPS Cholesky in thicken's nested-dissection order";
-
-// Makes pc a shell whose set-up factorises its operator with f and whose application solves
-// with it (one or several columns). A factorisation that fails sets PC_FACTOR_NUMERIC_ZEROPIVOT,
-// so KSP stops with DIVERGED_PC_FAILED; the text is in f->failure().
-void use_mumps_cholesky(PC pc, MumpsCholesky* f);
-
 }  // namespace thicken
