@@ -568,6 +568,11 @@ std::pair<SolveStats, SolveStats> PetscResistanceSolver::solve_two(const std::ve
                                                                    std::vector<double>& x2, const char* what2) {
   if (!factor_pc_) return ResistanceSolver::solve_two(rhs1, x1, what1, rhs2, x2, what2);
   if (policy_->lagged()) {
+    // The lockstep CG, not KSPMatSolve: PETSc 3.18's KSPMatSolve has a block method for
+    // KSPHPDDM and KSPPREONLY only, and for KSPCG solves the columns one after the other, so
+    // each PC application would be a one-column pass over the factor and each product a
+    // one-column MatMult. Solved that way (as solve() one by one does) the Solve stage took 27%
+    // more time at N = 10⁴ (docs/performance.md, "Measurements behind the code").
     if (correction_) {
       std::pair<SolveStats, SolveStats> st;
       if (lockstep_cg(rhs1, x1, rhs2, x2, st)) {
@@ -578,7 +583,8 @@ std::pair<SolveStats, SolveStats> PetscResistanceSolver::solve_two(const std::ve
     return ResistanceSolver::solve_two(rhs1, x1, what1, rhs2, x2, what2);  // refactorises if need be
   }
   // A fresh factor solves exactly (CG would stop after its first iteration): both systems in
-  // one application of it, no warm start needed. KSPSetUp factorises.
+  // one application of it (PCMatApply: the thicken PC's one pass for both columns), no warm
+  // start needed. KSPSetUp factorises.
   const std::vector<double>* rhs[2] = {&rhs1, &rhs2};
   std::vector<double>* x[2] = {&x1, &x2};
   const char* what[2] = {what1, what2};
