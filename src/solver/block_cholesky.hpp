@@ -77,7 +77,7 @@ class BlockCholesky {
   long factor_blocks() const { return static_cast<long>(row_.size()); }  // strictly lower blocks of L
   // Σ_j c_j² / Σ_j c_j over the eliminated block columns j, c_j the blocks of L's column j with
   // its diagonal: a factorisation's block multiply-adds per block that a pass reads, the
-  // factorisation's price in passes up to a factor (PetscResistanceSolver::factor_cost). After
+  // factorisation's price in passes up to a factor (LagPolicy::default_factor_cost). After
   // analyse.
   double factor_work_per_block() const { return factor_work_per_block_; }
 

@@ -20,8 +20,8 @@ inline void petsc_call(PetscErrorCode ierr, const char* file, int line, const ch
   if (ierr) petsc_call_failed(ierr, file, line, call);
 }
 
-// For callbacks PETSc calls from C (a preconditioner shell's set-up and application): an
-// exception becomes a PETSc error carrying its message.
+// For callbacks PETSc calls from C (the thicken PC's operations, a MATOP_MULT): an exception
+// becomes a PETSc error carrying its message.
 template <class F>
 PetscErrorCode guarded(const char* who, F&& f) {
   try {
@@ -42,7 +42,7 @@ struct FactorEvents {
 };
 
 // f(b, x, columns) with this rank's part of the columns of the dense B (read) and X (written)
-// as plain arrays, at most 4 (the shells' multi-column solves); `who` names the factorisation.
+// as plain arrays, at most 4 (the thicken PC's multi-column solves); `who` names the factorisation.
 template <class F>
 void with_dense_columns(Mat B, Mat X, const char* who, F&& f) {
   PetscInt columns, ldb, ldx;

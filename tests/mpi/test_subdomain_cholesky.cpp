@@ -228,7 +228,7 @@ TEST(SubdomainCholesky, AMatrixThatIsNotPositiveDefiniteSaysWhere) {
   MPI_Allreduce(&length, &longest, 1, MPI_INT, MPI_MAX, PETSC_COMM_WORLD);
   EXPECT_EQ(shortest, longest);
 
-  // Through the PETSc shell, KSP stops with DIVERGED_PC_FAILED.
+  // Through the thicken PC, KSP stops with DIVERGED_PC_FAILED.
   KSP ksp;
   KSPCreate(PETSC_COMM_WORLD, &ksp);
   KSPSetType(ksp, KSPPREONLY);
@@ -256,7 +256,7 @@ TEST(SubdomainCholesky, AMatrixThatIsNotPositiveDefiniteSaysWhere) {
     EXPECT_NE(separator.find("not positive definite"), std::string::npos) << separator;
     MatDestroy(&B);
   }
-  // A good matrix through the shell solves.
+  // A good matrix through the PC solves.
   Mat good = lattice(m, false);
   g.forget_pattern();
   KSPSetOperators(ksp, good, good);
