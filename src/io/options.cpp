@@ -130,6 +130,8 @@ void reject_unused_options() {
     unused += (unused.empty() ? " -" : ", -") + name;
     if (const ParamSpec* s = find_renamed_parameter(name))
       unused += std::string(" (renamed -") + s->name + ")";
+    else if (name.rfind("pc_thicken_", 0) == 0 && find_parameter(name))
+      unused += " (an option of the thicken preconditioner, which the other options replace)";
     else if (const std::string near = nearest_option(name); !near.empty())
       unused += " (did you mean -" + near + "?)";
     if (const std::string at = on_command_line(name) ? "" : options_file_location(name); !at.empty())

@@ -171,7 +171,7 @@ void check_solver_failure_report(const std::string& which) {
 
 }  // namespace
 
-// The resistance solver's shells diagnose a failure: thicken's block Cholesky on one rank;
+// The resistance solver's thicken PC diagnoses a failure: thicken's block Cholesky on one rank;
 // across ranks the subdomain Cholesky and, with -pc_thicken_max_separator 0, MUMPS.
 TEST(MumpsCholesky, TheResistanceSolverUsesItAcrossRanksAndReportsItsFailures) {
   for (const char* limit : {"", "0"}) {

@@ -182,6 +182,13 @@ TEST_F(Cli, KspViewDescribesTheThickenFactorisation) {
   EXPECT_EQ(cholesky.output.find("type: thicken"), std::string::npos) << cholesky.output;
   EXPECT_NE(cholesky.output.find("solver: cg + cholesky (petsc, nested-dissection order)"), std::string::npos)
       << cholesky.output;
+  // The thicken PC's options do not apply to another preconditioner: refused as unused, saying why.
+  const Result unused = run("run -N 30 -strain 0.0006 -output u -pc_type cholesky -pc_thicken_supernode_rows 5");
+  EXPECT_EQ(unused.status, 1) << unused.output;
+  EXPECT_NE(unused.output.find("-pc_thicken_supernode_rows (an option of the thicken preconditioner, which the "
+                               "other options replace)"),
+            std::string::npos)
+      << unused.output;
 }
 
 // The solver's options left PETSc's -pc_ namespace: an old name, on the command line or in an
