@@ -1,7 +1,7 @@
 // The subcommands of the `thicken` executable. Each returns the process exit status.
 #pragma once
-#include "run/exit_status.hpp"
-#include "run/ranks.hpp"
+#include "thicken/exit_status.hpp"
+#include "thicken/ranks.hpp"
 #include "thicken/params.hpp"
 #include "thicken/runfile.hpp"
 #include <functional>
