@@ -34,6 +34,11 @@ struct Fnv1a {
     }
   }
   void add(const std::string& s) { add(s.data(), s.size() + 1); }
+  // A named entry: its name, then its bytes.
+  void add(const char* name, const void* data, std::size_t n) {
+    add(name, std::strlen(name));
+    add(data, n);
+  }
 };
 
 using h5::exists;
@@ -49,10 +54,8 @@ void write_text_attr(hid_t obj, const char* name, const std::string& v) {
 }
 
 void read_attr(hid_t obj, const char* name, hid_t type, void* v) {
-  hid_t a = H5Aopen(obj, name, H5P_DEFAULT);
-  const bool ok = a >= 0 && H5Aread(a, type, v) >= 0;
-  if (a >= 0) H5Aclose(a);
-  if (!ok) throw CheckpointError(std::string("attribute ") + name + " missing or unreadable");
+  const h5::Id a(H5Aopen(obj, name, H5P_DEFAULT));
+  if (!a.valid() || H5Aread(a, type, v) < 0) throw CheckpointError(std::string("attribute ") + name + " missing or unreadable");
 }
 
 std::string read_text_attr(hid_t obj, const char* name) { return h5::read_text_attr<CheckpointError>(obj, name); }
@@ -61,22 +64,18 @@ std::string read_text_attr(hid_t obj, const char* name) { return h5::read_text_a
 class Writer {
  public:
   explicit Writer(hid_t file) : file_(file) {}
-  ~Writer() { close_group(); }
   void group(const char* name) {
-    close_group();
-    g_ = H5Gcreate2(file_, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    if (g_ < 0) throw CheckpointError(std::string("cannot create group ") + name);
+    g_ = h5::Id(H5Gcreate2(file_, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+    if (!g_.valid()) throw CheckpointError(std::string("cannot create group ") + name);
   }
   void number(const char* name, const double& v) {
-    hash.add(name, std::strlen(name));
-    hash.add(&v, sizeof v);
+    hash.add(name, &v, sizeof v);
     write_attr(g_, name, H5T_NATIVE_DOUBLE, &v);
   }
   template <class Int>
   void integer(const char* name, const Int& v) {
     const std::int64_t w = v;
-    hash.add(name, std::strlen(name));
-    hash.add(&w, sizeof w);
+    hash.add(name, &w, sizeof w);
     write_attr(g_, name, H5T_NATIVE_INT64, &w);
   }
   template <class Int>
@@ -88,42 +87,34 @@ class Writer {
   }
   template <class T>
   void array(const char* name, const std::vector<T>& v, hsize_t cols = 1) {
-    hash.add(name, std::strlen(name));
-    hash.add(v.data(), v.size() * sizeof(T));
+    hash.add(name, v.data(), v.size() * sizeof(T));
     h5::write_dataset<CheckpointError>(g_, name, v, cols);
   }
   void vec2s(const char* name, const std::vector<Vec2>& v) { array(name, flat(v), 2); }
   Fnv1a hash;
 
  private:
-  hid_t file_, g_ = -1;
-  void close_group() {
-    if (g_ >= 0) H5Gclose(g_);
-    g_ = -1;
-  }
+  hid_t file_;
+  h5::Id g_;
 };
 
 class Reader {
  public:
   Reader(hid_t file, std::uint64_t file_bytes) : file_(file), file_bytes_(file_bytes) {}
-  ~Reader() { close_group(); }
   void group(const char* name) {
-    close_group();
-    g_ = H5Gopen2(file_, name, H5P_DEFAULT);
+    g_ = h5::Id(H5Gopen2(file_, name, H5P_DEFAULT));
     group_ = name;
-    if (g_ < 0) throw CheckpointError(std::string("group /") + name + " missing");
+    if (!g_.valid()) throw CheckpointError(std::string("group /") + name + " missing");
   }
   void number(const char* name, double& v) {
     read_attr(g_, name, H5T_NATIVE_DOUBLE, &v);
-    hash.add(name, std::strlen(name));
-    hash.add(&v, sizeof v);
+    hash.add(name, &v, sizeof v);
   }
   template <class Int>
   void integer(const char* name, Int& v) {
     std::int64_t w = 0;
     read_attr(g_, name, H5T_NATIVE_INT64, &w);
-    hash.add(name, std::strlen(name));
-    hash.add(&w, sizeof w);
+    hash.add(name, &w, sizeof w);
     v = static_cast<Int>(w);
   }
   // An attribute added within a format version: 0 where an older writer left it out.
@@ -140,26 +131,20 @@ class Reader {
   template <class T>
   void array(const char* name, std::vector<T>& v, hsize_t cols = 1) {
     const std::string where = "/" + group_ + "/" + name;
-    hid_t d = H5Dopen2(g_, name, H5P_DEFAULT);
-    if (d < 0) throw CheckpointError("dataset " + where + " missing");
-    hid_t sp = H5Dget_space(d);
+    const h5::Id d(H5Dopen2(g_, name, H5P_DEFAULT));
+    if (!d.valid()) throw CheckpointError("dataset " + where + " missing");
     hsize_t dims[2] = {0, 1};
     // The rank first: dims holds two. A damaged dataspace may claim any size; the data of a
     // checkpoint's dataset (contiguous, uncompressed) cannot be larger than the file.
+    const h5::Id sp(H5Dget_space(d));
     const int rank = H5Sget_simple_extent_ndims(sp);
     if (rank >= 1 && rank <= 2) H5Sget_simple_extent_dims(sp, dims, nullptr);
-    H5Sclose(sp);
     if (rank < 1 || rank > 2 || (rank == 2) != (cols > 1) || (rank == 2 && dims[1] != cols) ||
-        dims[0] > file_bytes_ / sizeof(T) / cols) {
-      H5Dclose(d);
+        dims[0] > file_bytes_ / sizeof(T) / cols)
       throw CheckpointError("dataset " + where + " has the wrong shape");
-    }
     v.resize(dims[0] * cols);
-    const bool ok = v.empty() || H5Dread(d, native<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) >= 0;
-    H5Dclose(d);
-    if (!ok) throw CheckpointError("dataset " + where + " unreadable");
-    hash.add(name, std::strlen(name));
-    hash.add(v.data(), v.size() * sizeof(T));
+    if (!v.empty() && H5Dread(d, native<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0) throw CheckpointError("dataset " + where + " unreadable");
+    hash.add(name, v.data(), v.size() * sizeof(T));
   }
   void vec2s(const char* name, std::vector<Vec2>& v) {
     std::vector<double> f;
@@ -169,13 +154,10 @@ class Reader {
   Fnv1a hash;
 
  private:
-  hid_t file_, g_ = -1;
+  hid_t file_;
+  h5::Id g_;
   std::uint64_t file_bytes_;
   std::string group_;
-  void close_group() {
-    if (g_ >= 0) H5Gclose(g_);
-    g_ = -1;
-  }
 };
 
 // The layout of the checkpoint (docs/file-format.md): one walk for writing and reading.
@@ -215,37 +197,10 @@ void visit(Io& io, C& c) {
   io.number("strain_at_build", c.strain_at_build);
   io.integer("rebuilds", c.rebuilds);
 
-  io.group("dynamics");
-  io.number("dt_limit", c.dynamics.dt_limit);
-  io.number("dt_failed", c.dynamics.dt_failed);
-  io.array("start_VE", c.dynamics.start_VE, 3);
-  io.array("start_VP", c.dynamics.start_VP, 3);
-  io.array("start_V", c.dynamics.start_V, 3);
-  io.array("predictor_VE", c.dynamics.predictor_VE, 3);
-  io.array("predictor_VP", c.dynamics.predictor_VP, 3);
-  io.array("predictor_V", c.dynamics.predictor_V, 3);
-
-  io.group("solver");
-  io.integer("since_factor", c.solver.counts.since_factor);
-  io.optional_integer("lag_iterations", c.solver.counts.lag_iterations);
-  io.optional_integer("assembly_iterations", c.solver.counts.assembly_iterations);
-  io.optional_integer("assembly_solves", c.solver.counts.assembly_solves);
-  io.optional_integer("first_lag_extra", c.solver.counts.first_lag_extra);
-  io.optional_integer("cycles_unlagged", c.solver.counts.cycles_unlagged);
-  io.optional_integer("probe_interval", c.solver.counts.probe_interval);
-  io.array("factor_row_start", c.solver.row_start);
-  io.array("factor_columns", c.solver.columns);
-  io.array("factor_values", c.solver.values);
-
-  io.group("run");
-  io.number("next_snapshot", c.run.next_snapshot);
-  io.number("next_progress", c.run.next_progress);
-  io.number("strain_sum_rate", c.run.strain_sum_rate);
-  io.number("time_steady", c.run.time_steady);
-  io.number("stress_sum", c.run.stress_sum);
-  io.integer("jam_slow_steps", c.run.jam_slow_steps);
-  io.integer("timeseries_rows", c.run.timeseries_rows);
-  io.integer("snapshots", c.run.snapshots);
+  // The sections of the modules that own them.
+  DynamicsMemory::checkpoint_section(io, c.dynamics);
+  SolverLag::checkpoint_section(io, c.solver);
+  RunBookkeeping::checkpoint_section(io, c.run);
 }
 
 // A checkpoint whose stresses are in F0/a_s: it cannot continue under σ0, whose σ̃ for the same
@@ -253,9 +208,8 @@ void visit(Io& io, C& c) {
 CheckpointError legacy_stress_unit(hid_t f) {
   double stress = NAN;
   if (H5Aexists_by_name(f, "parameters/", "stress", H5P_DEFAULT) > 0) {
-    const hid_t a = H5Aopen_by_name(f, "parameters/", "stress", H5P_DEFAULT, H5P_DEFAULT);
-    if (a < 0 || H5Aread(a, H5T_NATIVE_DOUBLE, &stress) < 0) stress = NAN;
-    if (a >= 0) H5Aclose(a);
+    const h5::Id a(H5Aopen_by_name(f, "parameters/", "stress", H5P_DEFAULT, H5P_DEFAULT));
+    if (!a.valid() || H5Aread(a, H5T_NATIVE_DOUBLE, &stress) < 0) stress = NAN;
   }
   std::ostringstream m;
   m << "written by a thicken whose stress unit was F0/a_s; stresses are now in sigma0 = F0/(6 pi a_s), "
@@ -498,8 +452,8 @@ void write_checkpoint(const std::string& output, const Checkpoint& c) {
                            (os.empty() ? "disk full, or over a file-size limit?" : os));
   };
   std::remove(tmp.c_str());
-  hid_t f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (f < 0) {
+  h5::Id f(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
+  if (!f.valid()) {
     const CheckpointError error = failure("cannot create it");
     std::remove(tmp.c_str());
     throw error;
@@ -514,22 +468,18 @@ void write_checkpoint(const std::string& output, const Checkpoint& c) {
     write_text_attr(f, "written_at", buf);
     Writer w(f);
     visit(w, c);
+    // Lees–Edwards offset, for readers; it follows from strain, L_x and L_y.
+    const double le = c.box.offset();
+    write_attr(h5::Id(H5Gopen2(f, "state", H5P_DEFAULT)), "le_offset", H5T_NATIVE_DOUBLE, &le);
     {
-      // Lees–Edwards offset, for readers; it follows from strain, L_x and L_y.
-      hid_t g = H5Gopen2(f, "state", H5P_DEFAULT);
-      const double le = c.box.offset();
-      write_attr(g, "le_offset", H5T_NATIVE_DOUBLE, &le);
-      H5Gclose(g);
+      const h5::Id g(H5Gcreate2(f, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+      if (!g.valid()) throw CheckpointError("cannot create /parameters");
+      try {
+        write_parameter_attributes(g, c.params, c.ranks);
+      } catch (const RunFileError& e) {
+        throw CheckpointError(e.what());
+      }
     }
-    hid_t g = H5Gcreate2(f, "parameters", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    if (g < 0) throw CheckpointError("cannot create /parameters");
-    try {
-      write_parameter_attributes(g, c.params, c.ranks);
-    } catch (const RunFileError& e) {
-      H5Gclose(g);
-      throw CheckpointError(e.what());
-    }
-    H5Gclose(g);
     hash_parameters(w.hash, c.params);
     const std::uint64_t sum = w.hash.h;
     write_attr(f, "checksum", H5T_NATIVE_UINT64, &sum);
@@ -538,16 +488,16 @@ void write_checkpoint(const std::string& output, const Checkpoint& c) {
     write_attr(f, "complete", H5T_NATIVE_INT64, &complete);
   } catch (const CheckpointError& e) {
     const CheckpointError error = failure(e.what());
-    H5Fclose(f);
+    f.close();
     std::remove(tmp.c_str());
     throw error;
   } catch (...) {
-    H5Fclose(f);
+    f.close();
     std::remove(tmp.c_str());
     throw;
   }
   try {
-    if (H5Fclose(f) < 0) throw failure("cannot close it");
+    if (f.close() < 0) throw failure("cannot close it");
     append_checksum_trailer(tmp);
     fsync_path(tmp, O_RDONLY);
   } catch (const CheckpointError&) {
@@ -576,8 +526,8 @@ Checkpoint read_checkpoint_file(const std::string& path) {
     throw CheckpointError("'" + path + "': " + e.what());
   }
   if (H5Fis_hdf5(path.c_str()) <= 0) throw CheckpointError("'" + path + "' is not a readable HDF5 file (truncated?)");
-  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) throw CheckpointError("cannot open '" + path + "' (truncated or damaged?)");
+  const h5::Id f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
+  if (!f.valid()) throw CheckpointError("cannot open '" + path + "' (truncated or damaged?)");
   Checkpoint c;
   try {
     std::int64_t complete = 0, version = 0;
@@ -596,26 +546,24 @@ Checkpoint read_checkpoint_file(const std::string& path) {
     Reader r(f, stat(path.c_str(), &st) == 0 ? static_cast<std::uint64_t>(st.st_size) : 0);
     visit(r, c);
     if (legacy) throw legacy_stress_unit(f);
-    hid_t g = H5Gopen2(f, "parameters", H5P_DEFAULT);
-    if (g < 0) throw CheckpointError("group /parameters missing");
     std::vector<std::string> stored_names;
-    try {
-      c.params = read_parameter_attributes(g, &stored_names);
-    } catch (const RunFileError& e) {
-      H5Gclose(g);
-      throw CheckpointError(std::string("/parameters: ") + e.what());
+    {
+      const h5::Id g(H5Gopen2(f, "parameters", H5P_DEFAULT));
+      if (!g.valid()) throw CheckpointError("group /parameters missing");
+      try {
+        c.params = read_parameter_attributes(g, &stored_names);
+      } catch (const RunFileError& e) {
+        throw CheckpointError(std::string("/parameters: ") + e.what());
+      }
     }
-    H5Gclose(g);
     hash_parameters(r.hash, c.params, &stored_names);
     std::uint64_t sum = 0;
     read_attr(f, "checksum", H5T_NATIVE_UINT64, &sum);
     if (sum != r.hash.h) throw CheckpointError("checksum mismatch: the contents are damaged");
     check_consistent(c);
   } catch (const CheckpointError& e) {
-    H5Fclose(f);
     throw CheckpointError("'" + path + "': " + e.what());
   }
-  H5Fclose(f);
   return c;
 }
 

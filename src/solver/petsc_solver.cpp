@@ -182,6 +182,10 @@ void PetscResistanceSolver::choose_pc() {
 
 PetscResistanceSolver::~PetscResistanceSolver() {
   KSPDestroy(&ksp_);
+  destroy_operators();
+}
+
+void PetscResistanceSolver::destroy_operators() {
   MatDestroy(&A_);
   MatDestroy(&factored_);
   VecDestroy(&b_);
@@ -211,15 +215,7 @@ void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& p
   int resize = A_ && n != n_ ? 1 : 0;
   MPI_Allreduce(MPI_IN_PLACE, &resize, 1, MPI_INT, MPI_MAX, comm_);
   if (resize) THICKEN_PETSC_CALL(KSPReset(ksp_));
-  MatDestroy(&A_);
-  MatDestroy(&factored_);
-  VecDestroy(&b_);
-  VecDestroy(&x_);
-  VecDestroy(&r_);
-  VecDestroy(&d_);
-  MatDestroy(&rhs_two_);
-  MatDestroy(&x_two_);
-  destroy_lockstep_vectors();
+  destroy_operators();
   n_ = n;
   if (own_) {
     own_->forget_pattern();

@@ -78,6 +78,21 @@ class StabilityLimit {
 struct DynamicsMemory {
   double dt_limit = HUGE_VAL, dt_failed = HUGE_VAL;
   std::vector<double> start_VE, start_VP, start_V, predictor_VE, predictor_VP, predictor_V;
+
+  // The checkpoint's /dynamics section through io (io/checkpoint.cpp); M is DynamicsMemory
+  // or const DynamicsMemory.
+  template <class Io, class M>
+  static void checkpoint_section(Io& io, M& m) {
+    io.group("dynamics");
+    io.number("dt_limit", m.dt_limit);
+    io.number("dt_failed", m.dt_failed);
+    io.array("start_VE", m.start_VE, 3);
+    io.array("start_VP", m.start_VP, 3);
+    io.array("start_V", m.start_V, 3);
+    io.array("predictor_VE", m.predictor_VE, 3);
+    io.array("predictor_VP", m.predictor_VP, 3);
+    io.array("predictor_V", m.predictor_V, 3);
+  }
 };
 
 // The bound that set a step's dt (docs/numerics.md, "Time-step rule"): the largest non-affine

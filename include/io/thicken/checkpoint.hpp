@@ -29,6 +29,20 @@ struct RunBookkeeping {
   int jam_slow_steps = 0;     // consecutive slow steps counted by the jam detector
   std::int64_t timeseries_rows = 0;  // rows of /timeseries written
   int snapshots = 0;          // /snapshots/<k> written
+
+  // The checkpoint's /run section through io; R is RunBookkeeping or const RunBookkeeping.
+  template <class Io, class R>
+  static void checkpoint_section(Io& io, R& r) {
+    io.group("run");
+    io.number("next_snapshot", r.next_snapshot);
+    io.number("next_progress", r.next_progress);
+    io.number("strain_sum_rate", r.strain_sum_rate);
+    io.number("time_steady", r.time_steady);
+    io.number("stress_sum", r.stress_sum);
+    io.integer("jam_slow_steps", r.jam_slow_steps);
+    io.integer("timeseries_rows", r.timeseries_rows);
+    io.integer("snapshots", r.snapshots);
+  }
 };
 
 // The pair list by global ids, one entry per pair. The list order is kept: it fixes the

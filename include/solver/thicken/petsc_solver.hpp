@@ -38,6 +38,24 @@ struct SolverLag {
   std::int64_t first_row = 0;  // global (scalar) row of row_start[0]
   std::vector<std::int64_t> row_start, columns;  // empty: the next assembly refactorises
   std::vector<double> values;
+
+  // The checkpoint's /solver section, written or read through io (its number, integer,
+  // optional_integer and array; io/checkpoint.cpp): S is SolverLag or const SolverLag. The
+  // optional counts came within one format version and read as 0 where absent.
+  template <class Io, class S>
+  static void checkpoint_section(Io& io, S& s) {
+    io.group("solver");
+    io.integer("since_factor", s.counts.since_factor);
+    io.optional_integer("lag_iterations", s.counts.lag_iterations);
+    io.optional_integer("assembly_iterations", s.counts.assembly_iterations);
+    io.optional_integer("assembly_solves", s.counts.assembly_solves);
+    io.optional_integer("first_lag_extra", s.counts.first_lag_extra);
+    io.optional_integer("cycles_unlagged", s.counts.cycles_unlagged);
+    io.optional_integer("probe_interval", s.counts.probe_interval);
+    io.array("factor_row_start", s.row_start);
+    io.array("factor_columns", s.columns);
+    io.array("factor_values", s.values);
+  }
 };
 
 class PetscResistanceSolver : public ResistanceSolver {
@@ -150,6 +168,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   // y = R x for two interleaved columns in one pass (only where fuses_products()).
   void multiply_interleaved(const double* x, double* y);
   void create_lockstep_vectors();  // lock_, made once per matrix size
+  void destroy_operators();  // the matrix, its factor, the vectors
   void destroy_lockstep_vectors();
   // Both systems by CG with the lagged factor, in lockstep (see the definition); false if either
   // broke down or did not converge, for the caller to solve them one by one.
