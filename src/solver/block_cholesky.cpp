@@ -43,6 +43,9 @@ std::string pivot_failure(int k, int n) {
 
 BlockCholesky::BlockCholesky() { events(); }
 
+// One function on purpose: from the pattern to the elimination plan (the upper triangle by
+// columns, the elimination tree, the column counts of L, the supernodes and the separator's
+// rows) is one chain in which each phase reads the arrays of the one before.
 void BlockCholesky::analyse(int n, const PetscInt* ia, const PetscInt* ja, int interior) {
   n_ = -1;
   const int m = interior < 0 || interior > n ? n : interior;
@@ -272,6 +275,8 @@ int BlockCholesky::factorise_rows(const double* values) {
   return -1;
 }
 
+// One function on purpose: its numbered stages share the lane buffers and the panels that
+// the inner loops fill, and the whole is the hot kernel of a factorisation.
 int BlockCholesky::factorise_supernodes(const double* values) {
   // 1. The supernodes' rows and a separator's in their columns eliminated by blocks, and their
   //    Schur complement A_BB − L_BS L_BSᵀ (B these rows, S the others) into the panels, block

@@ -208,6 +208,8 @@ void PetscResistanceSolver::destroy_lockstep_vectors() {
     for (Vec& v : side) VecDestroy(&v);
 }
 
+// One function on purpose: the matrix of a new pattern is created, preallocated, fixed with
+// explicit zero blocks and handed to KSP and the PC in the order PETSc requires of them.
 void PetscResistanceSolver::create_matrix(int n, const std::vector<PairIndex>& pattern) {
   // Migration changes this rank's share of the rows: KSP cannot take operators of another
   // local size without a reset (which keeps its type and options; collective, so every rank

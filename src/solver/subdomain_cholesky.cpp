@@ -63,6 +63,10 @@ std::string SubdomainCholesky::agree(const std::string& local) {
   return text;
 }
 
+// One function on purpose: its phases (this rank's blocks in higher ranks' columns, the
+// separator on every rank, the local order, the local pattern with the sources of its
+// blocks, rank 0's view of every rank's separator blocks) are collective in this order and
+// each reads the arrays of the ones before.
 void SubdomainCholesky::analyse(Mat A) {
   analysed_ = false;
   PetscInt first, last;
@@ -240,6 +244,9 @@ const std::vector<int>& SubdomainCholesky::gather_separator_parts(const double* 
   return part_offsets_;
 }
 
+// One function on purpose: the values into the analysed local pattern, the interior's
+// factorisation, and the Schur complement summed on rank 0 and factorised there are
+// collective steps in this order over the same buffers.
 std::string SubdomainCholesky::factorise(Mat A) {
   PetscInt first, last;
   THICKEN_PETSC_CALL(MatGetOwnershipRange(A, &first, &last));
