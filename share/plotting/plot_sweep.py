@@ -614,18 +614,21 @@ def fig_contact_friction(s):
         if common is None:
             ax.set_visible(False)
             continue
+        drawn = None  # the last stress drawn: its bins carry the random-pairing prediction
         for k, stress in enumerate(wanted):
             a = seed_mean(s, surface, stress, common, ("contacts/mu_r",))
             if not a:
                 continue
-            m = a["contacts/mu_r"]
-            mid = 0.5 * (m["bin_lo"] + m["bin_hi"])
-            c = SURFACE_COLORS[k % len(SURFACE_COLORS)]
-            mean = m["attrs"].get("mean", float("nan"))
-            ax.step(mid, m["density"], where="mid", color=c,
+            drawn = a["contacts/mu_r"]
+            mid = 0.5 * (drawn["bin_lo"] + drawn["bin_hi"])
+            mean = drawn["attrs"].get("mean", float("nan"))
+            ax.step(mid, drawn["density"], where="mid", color=SURFACE_COLORS[k % len(SURFACE_COLORS)],
                     label=rf"{stress_text(stress)}: $\langle\mu_r^{{ij}}\rangle = {mean:.3f}$")
-        pred_mean = m["attrs"].get("predicted_mean", float("nan")) if a else float("nan")
-        ax.plot(mid, m["predicted"], color="0.2", ls="--",
+        if drawn is None:
+            ax.set_visible(False)
+            continue
+        pred_mean = drawn["attrs"].get("predicted_mean", float("nan"))
+        ax.plot(0.5 * (drawn["bin_lo"] + drawn["bin_hi"]), drawn["predicted"], color="0.2", ls="--",
                 label=rf"random pairing: $\langle\mu_r^{{ij}}\rangle = {pred_mean:.3f}$")
         ax.set_xlabel(r"$\mu_r^{ij}$ at contacts")
         ax.set_ylabel("probability density")
