@@ -426,9 +426,10 @@ struct SnapshotRows {
   hid_t transfer = H5P_DEFAULT;  // collective MPI-IO transfer in the parallel case
 };
 
-// Creates `name` as total × cols (1-D for cols = 1) and writes this process's rows of it.
+// Creates `name` as total × cols (1-D for cols = 1) with its `units` attribute (collectively:
+// each process writes the same one) and writes this process's rows of it.
 template <class T>
-void write_rows(hid_t loc, const char* name, const std::vector<T>& v, hsize_t cols, hsize_t total,
+void write_rows(hid_t loc, const char* name, const char* unit, const std::vector<T>& v, hsize_t cols, hsize_t total,
                 const std::vector<hsize_t>* rows, hsize_t first, hid_t transfer) {
   const hsize_t dims[2] = {total, cols};
   const h5::Id fs(H5Screate_simple(cols == 1 ? 1 : 2, dims, nullptr));
@@ -454,6 +455,7 @@ void write_rows(hid_t loc, const char* name, const std::vector<T>& v, hsize_t co
   const bool ok =
       d.valid() && (total == 0 || H5Dwrite(d, h5::native<T>(), ms, fs, transfer, v.empty() ? nullptr : v.data()) >= 0);
   if (!ok) throw RunFileError(std::string("HDF5: cannot write dataset '") + name + "'");
+  attr(d, "units", std::string(unit));
 }
 
 // A snapshot's contact datasets: the contacts this process counts (domain.hpp), each also as
@@ -501,11 +503,6 @@ SnapshotContacts snapshot_contacts(const State& s, const Evaluation* e, hsize_t 
   return c;
 }
 
-// Every dataset says its unit (collectively: each process writes the same attribute).
-void write_units(hid_t group, const char* what, const char* unit) {
-  attr(h5::Id(ensure_id(H5Dopen2(group, what, H5P_DEFAULT), std::string("open ") + what)), "units", std::string(unit));
-}
-
 // /snapshots/<k> for the owned particles of s and the contacts it counts (domain.hpp): the
 // whole system when s is one rank's or a gathered state. Velocities are lab-frame: U = Ũ + γ̇ y x̂,
 // Ω = W̃ − γ̇/2 (ẑ out of the plane, flow along x).
@@ -531,8 +528,7 @@ void write_snapshot_group(hid_t file, int k, const State& s, const Evaluation* e
   const SnapshotContacts c = snapshot_contacts(s, e, rows.contact_first);
   const std::vector<hsize_t>* at = rows.particle_rows.empty() ? nullptr : &rows.particle_rows;
   auto particles = [&](const char* what, const auto& v, hsize_t cols, const char* unit) {
-    write_rows(g, what, v, cols, rows.particles, at, 0, rows.transfer);
-    write_units(g, what, unit);
+    write_rows(g, what, unit, v, cols, rows.particles, at, 0, rows.transfer);
   };
   particles("id", std::vector<std::int64_t>(p.id.begin(), p.id.begin() + n), 1, "1");
   particles("position", flat(std::vector<Vec2>(p.pos.begin(), p.pos.begin() + n)), 2, "a_s");
@@ -545,8 +541,7 @@ void write_snapshot_group(hid_t file, int k, const State& s, const Evaluation* e
   const h5::Id cg(ensure_id(H5Gcreate2(g, "contacts", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                             "create group " + name + "/contacts"));
   auto contacts = [&](const char* what, const auto& v, hsize_t cols, const char* unit) {
-    write_rows(cg, what, v, cols, rows.contacts, nullptr, rows.contact_first, rows.transfer);
-    write_units(cg, what, unit);
+    write_rows(cg, what, unit, v, cols, rows.contacts, nullptr, rows.contact_first, rows.transfer);
   };
   contacts("i", c.i, 1, "1");
   contacts("j", c.j, 1, "1");
@@ -561,8 +556,8 @@ void write_snapshot_group(hid_t file, int k, const State& s, const Evaluation* e
   contacts("sliding", c.sliding, 1, "1");
   contacts("rolling", c.rolling, 1, "1");
   contacts("segment_nodes", c.segment_nodes, 2, "1");
-  write_rows(cg, "segment", flat(c.segment), 2, 2 * rows.contacts, nullptr, 2 * rows.contact_first, rows.transfer);
-  write_units(cg, "segment", "a_s");
+  write_rows(cg, "segment", "a_s", flat(c.segment), 2, 2 * rows.contacts, nullptr, 2 * rows.contact_first,
+             rows.transfer);
 }
 
 }  // namespace
