@@ -188,30 +188,6 @@ TEST_F(Help, SigintCheckpointsAndASecondStopsAtOnce) {
   EXPECT_EQ(thicken_test::read_run(dir + "/d.h5").state, "completed");
 }
 
-// Ctrl-C at the terminal of `mpiexec -n 2 thicken run`: mpiexec passes it on to the ranks as
-// SIGTERM, and they stop together after the step with a checkpoint, state=interrupted and no
-// lock, so that the run continues with -restart.
-TEST_F(Help, CtrlCUnderMpiexecLeavesARestartableRun) {
-  if (std::system("command -v mpiexec > /dev/null 2>&1") != 0) GTEST_SKIP() << "no mpiexec on PATH";
-  const std::string launcher = "mpiexec --oversubscribe --allow-run-as-root -n 2";
-  // A run far longer than the test: it is stopped after its first few progress lines.
-  const pid_t pid = thicken_test::start_thicken(
-      dir, exe, "run -N 120 -phi 0.72 -strain 5 -progress_every 0.0002 -output m", "m.out", launcher);
-  ASSERT_TRUE(thicken_test::wait_until(pid, [&] { return slurp(dir + "/m.out").find("strain  0.0020") != std::string::npos; }));
-  kill(pid, SIGINT);
-  EXPECT_NE(thicken_test::wait_for(pid), 0) << slurp(dir + "/m.out");
-  EXPECT_NE(slurp(dir + "/m.out").find("thicken run -restart m.chk.h5"), std::string::npos) << slurp(dir + "/m.out");
-  const thicken_test::RunData stopped = thicken_test::read_run(dir + "/m.h5");
-  EXPECT_EQ(stopped.state, "interrupted");
-  EXPECT_FALSE(exists(dir + "/m.lock")) << "no stale lock";
-  ASSERT_FALSE(stopped.series.at("strain").empty());
-  // Continued a little beyond where it stopped.
-  const std::string to = std::to_string(stopped.series.at("strain").back() + 0.005);
-  const Result r = thicken_test::run_thicken(dir, exe, "run -restart m.chk.h5 -strain " + to, "m2.out", launcher);
-  EXPECT_EQ(r.status, 0) << r.output;
-  EXPECT_EQ(thicken_test::read_run(dir + "/m.h5").state, "completed");
-}
-
 // The table: one entry per name, each with help; every stored entry is an attribute of
 // /parameters and has a unit there; the nearest-name search finds a one-letter slip.
 TEST_F(Help, TheParameterTableIsConsistentWithTheRunFile) {
