@@ -40,7 +40,7 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
     evaluate_forces(s.box, p, s.pairs, prm_, e.forces);
     s.pairs.indices(pattern_);
     solver_.begin_assembly(owned, domain_.rows(), pattern_, pattern_changed);
-    assemble_resistance(p, s.pairs, e.forces, prm_, solver_, e.rhs_E, e.stresslets);
+    assemble_resistance(p, s.pairs, e.forces, prm_, solver_, e.rhs_E, e.stresslets, spring_dt());
     solver_.end_assembly();
   }
   StageScope stage(Stage::solve);  // the solves and the stresses that follow from them
@@ -52,8 +52,8 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
   // Sums over the system: this rank's share, then the sum over ranks.
   e.forces.contact_moment = global_sum(domain_, e.forces.contact_moment);
   e.forces.repulsion_moment = global_sum(domain_, e.forces.repulsion_moment);
-  if (prm_.control == Control::stress) solve_at_stress(A, e);
-  else solve_at_rate(A, n, e);
+  if (prm_.control == Control::stress) solve_at_stress(s, A, e);
+  else solve_at_rate(s, A, n, e);
 
   // Stresses in σ0 (types.hpp): the solvent's η0 ℓ_z γ̇ is γ̇ t0 σ0.
   StressParts& st = e.stress;
@@ -72,7 +72,9 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
   if (with_power) power_balance(s, A, e);
 }
 
-void Dynamics::solve_at_stress(double A, Evaluation& e) {
+double Dynamics::spring_dt() const { return prm_.contact_springs == "implicit" ? last_dt_ : 0.0; }
+
+void Dynamics::solve_at_stress(const State& s, double A, Evaluation& e) {
   // γ̇ = (σ − σ^P)/η^E with σ_xy = γ̇ η^E + σ^P (model.md §7): two solves, one matrix.
   const Stress3 moments = e.forces.contact_moment + e.forces.repulsion_moment;
   std::tie(e.solve_E, e.solve_P) = solver_.solve_two(e.rhs_E, e.VE, "strain-driven (R_FU V^E = R_FE:E)",
@@ -81,15 +83,22 @@ void Dynamics::solve_at_stress(double A, Evaluation& e) {
   domain_.refresh_field(e.VP);
   const Stress3 SE = global_sum(domain_, hydrodynamic_stresslet(e.stresslets, e.VE, 1.0));
   const Stress3 SP = global_sum(domain_, hydrodynamic_stresslet(e.stresslets, e.VP, 0.0));
-  e.eta_E = (kEta0 + SE.y() / A) / kStressUnit;
-  e.sigma_P = (SP.y() + moments.y()) / (A * kStressUnit);
+  // The implicit springs' force moments, linear in (V, γ̇) like the stresslets.
+  Stress3 CE = Stress3::Zero(), CP = Stress3::Zero();
+  if (spring_dt() > 0) {
+    CE = global_sum(domain_, implicit_spring_sums(s.particles, s.pairs, e.forces, spring_dt(), e.VE, 1.0).moment);
+    CP = global_sum(domain_, implicit_spring_sums(s.particles, s.pairs, e.forces, spring_dt(), e.VP, 0.0).moment);
+  }
+  e.eta_E = (kEta0 + (SE.y() + CE.y()) / A) / kStressUnit;
+  e.sigma_P = (SP.y() + CP.y() + moments.y()) / (A * kStressUnit);
   e.rate = (prm_.stress - e.sigma_P) / e.eta_E;
   combine(e.VE, e.rate, e.VP, e.V);
+  if (spring_dt() > 0) e.forces.contact_moment += e.rate * CE + CP;
   // The stresslets are linear in (V, γ̇).
   e.stress.hydrodynamic = (e.rate * SE + SP) / (A * kStressUnit);
 }
 
-void Dynamics::solve_at_rate(double A, int n, Evaluation& e) {
+void Dynamics::solve_at_rate(const State& s, double A, int n, Evaluation& e) {
   // One solve with the combined right-hand side (n: the local particles, ghosts included).
   e.rate = prm_.shear_rate;
   combine(e.rhs_E, e.rate, e.forces.FP, e.VP);  // VP as scratch for the rhs
@@ -99,6 +108,9 @@ void Dynamics::solve_at_rate(double A, int n, Evaluation& e) {
   e.solve_E = {};
   std::fill(e.VP.begin(), e.VP.end(), 0.0);
   e.stress.hydrodynamic = global_sum(domain_, hydrodynamic_stresslet(e.stresslets, e.V, e.rate)) / (A * kStressUnit);
+  if (spring_dt() > 0)
+    e.forces.contact_moment +=
+        global_sum(domain_, implicit_spring_sums(s.particles, s.pairs, e.forces, spring_dt(), e.V, e.rate).moment);
 }
 
 void Dynamics::power_balance(const State& s, double A, Evaluation& e) {
@@ -115,9 +127,10 @@ void Dynamics::power_balance(const State& s, double A, Evaluation& e) {
     const PairGeometry& g = e.forces.geometry[c.pair];
     lever += 0.5 * e.rate * g.h * cross(g.n, c.Ft);
   }
+  const ImplicitSpringSums springs = implicit_spring_sums(p, s.pairs, e.forces, spring_dt(), e.V, e.rate);
   double terms[4] = {dot(e.V, RV, 3 * owned) - 2 * e.rate * dot(e.V, e.rhs_E, 3 * owned),
-                     strain_dissipation(e.stresslets), interaction_power(p, s.pairs, e.forces, prm_, e.V, e.rate),
-                     lever};
+                     strain_dissipation(e.stresslets) + springs.strain_dissipation,
+                     interaction_power(p, s.pairs, e.forces, prm_, e.V, e.rate), lever + springs.lever};
   domain_.sum(terms, 4);
   e.dissipation = terms[0] + e.rate * e.rate * terms[1];
   e.interaction_power = terms[2];
@@ -219,7 +232,10 @@ double Dynamics::predictor_change(const Particles& p, const Evaluation& a,
 double Dynamics::finish_step(State& s, double strain_target) {
   StageScope stage(Stage::update);
   const StepChoice choice = choose_step(s, e0_);
-  double dt = std::min(choice.dt, limit_.cap());
+  // With implicit springs a step much longer than the springs' dt would be unstable again
+  // (docs/numerics.md): it grows from the last one by at most StabilityLimit's factor.
+  const double implicit_cap = spring_dt() > 0 ? StabilityLimit::kGrowth * spring_dt() : HUGE_VAL;
+  double dt = std::min({choice.dt, limit_.cap(), implicit_cap});
   rule_ = dt < choice.dt ? StepRule::stability : choice.rule;
   const double remaining = strain_target - s.box.strain;
   bool landing = e0_.rate > 0 && dt * e0_.rate >= remaining;
@@ -247,6 +263,7 @@ double Dynamics::finish_step(State& s, double strain_target) {
   domain_.refresh_ghosts(p);
   s.time += dt;
   ++s.step;
+  last_dt_ = dt;
   return dt;
 }
 
@@ -310,6 +327,14 @@ void Dynamics::heun_corrector(State& s, const State& q, double dt) {
       pairs[k].springs = ContactSprings{};
       continue;
     }
+    if (spring_dt() > 0) {
+      // Implicit springs: linearly implicit Euler with the start rates (whose solve held
+      // dt k_t), which damps a stiff spring mode at once; the Heun mean would only halve it
+      // per step, and its lag behind a driven spring would enter the stress.
+      pairs[k].springs.xi_t += dt * rt0_[k];
+      pairs[k].springs.xi_r += dt * rr0_[k];
+      continue;
+    }
     pairs[k].springs.xi_t += 0.5 * dt * (rt0_[k] + rt1_[k]);
     pairs[k].springs.xi_r += 0.5 * dt * (rr0_[k] + rr1_[k]);
   }
@@ -320,11 +345,12 @@ void Dynamics::heun_corrector(State& s, const State& q, double dt) {
 }
 
 DynamicsMemory Dynamics::memory() const {
-  return {limit_.cap(), limit_.failed(), e0_.VE, e0_.VP, e0_.V, e1_.VE, e1_.VP, e1_.V};
+  return {limit_.cap(), limit_.failed(), last_dt_, e0_.VE, e0_.VP, e0_.V, e1_.VE, e1_.VP, e1_.V};
 }
 
 void Dynamics::restore(const DynamicsMemory& m) {
   limit_.restore(m.dt_limit, m.dt_failed);
+  last_dt_ = m.spring_dt;
   e0_.VE = m.start_VE;
   e0_.VP = m.start_VP;
   e0_.V = m.start_V;

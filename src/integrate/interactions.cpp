@@ -117,17 +117,76 @@ void evaluate_forces(const Box& box, const Particles& p, PairList& list, const P
   }
 }
 
+namespace {
+
+
+// Calls visit(contact, geometry, K, g, v_E, sliding) for each spring of an uncapped contact
+// (a cap of 0, μ = 0, holds no spring): K = dt k_t; g maps the pair's (Ũ_i, W̃_i, Ũ_j, W̃_j) to
+// the spring's rate along t = ẑ × n, v_E is that rate per unit γ̇ of the affine flow.
+// Sliding: v = t·(U_i − U_j') + a_i Ω_i + a_j Ω_j (sliding_spring_rate), the force −K v t on i
+// and +K v t on j, torques −a_i K v and −a_j K v. Rolling: v = ã (Ω_i − Ω_j), torques −ã K v
+// and +ã K v (contact.cpp).
+template <class Visit>
+void for_each_implicit_spring(const Particles& p, const PairList& list, const ForceField& f, double spring_dt,
+                              Visit visit) {
+  if (!(spring_dt > 0)) return;
+  for (const ContactRecord& c : f.contacts) {
+    const Pair& q = list.pairs()[c.pair];
+    const PairGeometry& geo = f.geometry[c.pair];
+    const double ai = p.radius[q.i], aj = p.radius[q.j], K = spring_dt * tangential_stiffness(c.fn, c.delta);
+    const Vec2 t = perp(geo.n);
+    if (!c.sliding_capped && c.mu_s * c.fn > 0) {
+      Vec6 g;
+      g << t.x(), t.y(), ai, -t.x(), -t.y(), aj;
+      // U∞_i − U∞_j' = −γ̇ d_y x̂ and Ω∞ = −γ̇/2.
+      visit(c, geo, K, g, -geo.d.y() * t.x() - 0.5 * (ai + aj), true);
+    }
+    if (!c.rolling_capped && c.mu_r * c.fn > 0) {
+      const double a_red = ai * aj / (ai + aj);
+      Vec6 g;
+      g << 0, 0, a_red, 0, 0, -a_red;
+      visit(c, geo, K, g, 0.0, false);
+    }
+  }
+}
+
+double pair_product(const Vec6& g, const std::vector<double>& V, int i, int j) {
+  double s = 0;
+  for (int k = 0; k < 3; ++k) s += g[k] * V[3 * i + k] + g[3 + k] * V[3 * j + k];
+  return s;
+}
+
+}  // namespace
+
 void assemble_resistance(const Particles& p, const PairList& list, const ForceField& f,
                          const Params& prm, ResistanceSolver& solver, std::vector<double>& rhs_E,
-                         StressletOperator& S) {
+                         StressletOperator& S, double spring_dt) {
   rhs_E.assign(3 * p.size(), 0.0);
   S.clear();
   S.pairs.reserve(list.pairs().size());  // at most one per pair: no regrowth within a pattern
   add_isolated_stresslets(p, S);
   for (int i = 0; i < p.owned(); ++i)
     solver.add_self(i, drag_translation(p.radius[i]), drag_rotation(p.radius[i]));
+  // The springs' blocks by pair, added to the pair's lubrication block (every contact is in
+  // the lubrication range).
+  std::vector<int> springs_of(spring_dt > 0 ? list.pairs().size() : 0, -1);
+  std::vector<std::pair<Mat6, Vec6>> springs;  // K g gᵀ and −K v_E g
+  for_each_implicit_spring(p, list, f, spring_dt,
+                           [&](const ContactRecord& c, const PairGeometry&, double K, const Vec6& g, double vE, bool) {
+                             if (springs_of[c.pair] < 0) {
+                               springs_of[c.pair] = static_cast<int>(springs.size());
+                               springs.emplace_back(Mat6::Zero(), Vec6::Zero());
+                             }
+                             auto& [block, strain] = springs[springs_of[c.pair]];
+                             block += K * g * g.transpose();
+                             strain -= K * vE * g;
+                           });
   for_each_lubricated_pair(p, list, f, prm, [&](int k, const Pair& q, const LubricationFunctions& fn, const Vec2& n) {
-    const PairResistance r = lubrication_pair(fn, n, LubricationBlocks::force);
+    PairResistance r = lubrication_pair(fn, n, LubricationBlocks::force);
+    if (!springs_of.empty() && springs_of[k] >= 0) {
+      r.R_FU += springs[springs_of[k]].first;
+      for (int c = 0; c < 6; ++c) r.R_FE[c] += springs[springs_of[k]].second[c];
+    }
     solver.add_pair(k, q.i, q.j, r.R_FU);
     for (int c = 0; c < 3; ++c) {
       rhs_E[3 * q.i + c] += r.R_FE[c];
@@ -135,6 +194,23 @@ void assemble_resistance(const Particles& p, const PairList& list, const ForceFi
     }
     add_stresslet(p, q, fn, n, S);
   });
+}
+
+ImplicitSpringSums implicit_spring_sums(const Particles& p, const PairList& list, const ForceField& f,
+                                        double spring_dt, const std::vector<double>& V, double c) {
+  ImplicitSpringSums sums;
+  for_each_implicit_spring(p, list, f, spring_dt,
+                           [&](const ContactRecord& rec, const PairGeometry& geo, double K, const Vec6& g, double vE,
+                               bool sliding) {
+                             const Pair& q = list.pairs()[rec.pair];
+                             if (!sliding || !counted_here(p, q)) return;
+                             const double v = pair_product(g, V, q.i, q.j) + c * vE;
+                             const Vec2 dF = -K * v * perp(geo.n);  // on i
+                             sums.moment += force_moment(dF, geo.d);
+                             sums.strain_dissipation += K * vE * vE;
+                             sums.lever += 0.5 * c * geo.h * cross(geo.n, dF);
+                           });
+  return sums;
 }
 
 StressletOperator stresslet_operator(const Particles& p, const PairList& list, const ForceField& f,

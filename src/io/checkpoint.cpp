@@ -80,6 +80,7 @@ class Writer {
   }
   template <class Int>
   void optional_integer(const char* name, const Int& v) { integer(name, v); }
+  void optional_number(const char* name, const double& v) { number(name, v); }
   void text(const char* name, const std::string& v) {
     hash.add(name, std::strlen(name));
     hash.add(v);
@@ -122,6 +123,10 @@ class Reader {
   void optional_integer(const char* name, Int& v) {
     v = 0;
     if (H5Aexists(g_, name) > 0) integer(name, v);
+  }
+  void optional_number(const char* name, double& v) {
+    v = 0;
+    if (H5Aexists(g_, name) > 0) number(name, v);
   }
   void text(const char* name, std::string& v) {
     v = read_text_attr(g_, name);
@@ -225,9 +230,11 @@ CheckpointError legacy_stress_unit(hid_t f) {
 void hash_parameters(Fnv1a& h, const Params& p, const std::vector<std::string>* names = nullptr) {
   std::size_t k = 0;
   for (const auto& [name, value] : parameter_values(p)) {
-    h.add(names && k < names->size() ? (*names)[k] : name);
-    h.add(value);
+    const std::string stored = names && k < names->size() ? (*names)[k] : name;
     ++k;
+    if (stored.empty()) continue;  // a parameter the file predates
+    h.add(stored);
+    h.add(value);
   }
 }
 
@@ -365,6 +372,7 @@ Checkpoint capture_checkpoint(const Params& p, const std::string& run_id, const 
   c.rebuilds = g.state.pairs.rebuilds();
   c.dynamics.dt_limit = m.dt_limit;
   c.dynamics.dt_failed = m.dt_failed;
+  c.dynamics.spring_dt = m.spring_dt;
   // Vectors that did not exist yet (before the first solve) stay empty.
   std::vector<double>* fields[] = {&c.dynamics.start_VE, &c.dynamics.start_VP, &c.dynamics.start_V,
                                    &c.dynamics.predictor_VE, &c.dynamics.predictor_VP, &c.dynamics.predictor_V};

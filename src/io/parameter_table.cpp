@@ -46,6 +46,10 @@ ParamSpec renamed(ParamSpec s, const char* former) {
   s.former_name = former;
   return s;
 }
+ParamSpec added_later(ParamSpec s) {
+  s.absent_means_default = true;
+  return s;
+}
 
 // The stored entries keep the order of the earlier /parameters list: the checkpoint's hash
 // runs over them in this order, so that older checkpoints still verify.
@@ -122,6 +126,9 @@ std::vector<ParamSpec> make_table() {
                             "subdomain Cholesky while the separator has at most this many unknowns, else MUMPS (0: always "
                             "MUMPS)"),
               "pc_subdomain_max_separator"),
+      added_later(words("contact_springs", &P::contact_springs, G::numerics, "explicit|implicit",
+                        "sliding and rolling springs in the step: explicit, or linearly implicit (dt k_t in R_FU, "
+                        "which lifts their stability bound on dt)")),
   };
 }
 

@@ -238,6 +238,10 @@ Params read_parameter_attributes(hid_t g, std::vector<std::string>* names) {
     // A file written before the entry's rename stores it under its former name.
     const char* name =
         s.former_name && H5Aexists(g, s.name) <= 0 && H5Aexists(g, s.former_name) > 0 ? s.former_name : s.name;
+    if (s.absent_means_default && H5Aexists(g, name) <= 0) {
+      if (names) names->push_back("");  // not in the file, nor in its checkpoint's hash
+      continue;
+    }
     if (names) names->push_back(name);
     if (is_number(s)) {
       set_number(s, p, read_attr(g, name));

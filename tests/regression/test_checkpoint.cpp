@@ -120,6 +120,21 @@ TEST_F(Checkpoints, ExtendedRunEqualsUninterruptedBitForBit) {
 // with -thicken_pc_lag 3 (two assemblies per step) the restart point reuses a lagged factor, whose
 // matrix the checkpoint carries.
 // The first split that lands on a lagged factor is used.
+// With implicit springs the step depends on the last step's dt, which the checkpoint carries.
+TEST_F(Checkpoints, RestartWithImplicitSpringsIsBitForBit) {
+  const std::string args = "run -N 100 -phi 0.76 -stress 100 -mu_r 0.5 -contact_springs implicit";
+  ASSERT_EQ(run(args + " -strain 0.02 -output refi").status, 0);
+  ASSERT_EQ(run(args + " -strain 0.01 -output bi").status, 0);
+  EXPECT_GT(thicken::read_checkpoint_file(dir + "/bi.chk.h5").dynamics.spring_dt, 0);
+  const Result r = run(args + " -strain 0.02 -restart bi.chk.h5");
+  ASSERT_EQ(r.status, 0) << r.output;
+  expect_identical(read_run(dir + "/refi.h5"), read_run(dir + "/bi.h5"));
+  // The scheme is part of the run: a restart cannot change it.
+  const Result other = run("run -N 100 -phi 0.76 -stress 100 -mu_r 0.5 -strain 0.03 -restart bi.chk.h5");
+  EXPECT_NE(other.status, 0);
+  EXPECT_NE(other.output.find("contact_springs"), std::string::npos) << other.output;
+}
+
 TEST_F(Checkpoints, RestartThroughALaggedFactorIsBitForBit) {
   const std::string args = "run " + kArgs + " -thicken_pc_lag 3";
   ASSERT_EQ(run(args + " -strain 0.1 -output ref3").status, 0);

@@ -212,6 +212,52 @@ constexpr unsigned kDenseSeed = 3;
 }  // namespace
 
 // 1. Stress identity under stress control (model.md §7).
+// -contact_springs implicit (docs/numerics.md, "Implicit contact springs"): the springs' dt k_t
+// in R_FU keeps the stress balance exact and the power identity closed, and lifts the stability
+// bound that the explicit springs put on dt in a dense frictional state. Each would fail if a
+// part of the implicit force (its moment, its strain forcing, its strain dissipation or lever
+// term) were left out or had its sign flipped.
+TEST(ImplicitSprings, KeepTheStressBalanceAndThePowerIdentityAndLiftTheStabilityBound) {
+  struct Outcome {
+    double strain = 0, worst_stress = 0, worst_power = 0, half = 0;
+    int rejections = 0, stability = 0, steps = 0;
+  };
+  // A dense state with rolling friction at σ̃ = 100, where the explicit springs bound dt.
+  auto simulate = [](const std::string& springs, int steps) {
+    Params prm = stress_params(100, 1.0, 0.5);
+    prm.contact_springs = springs;
+    PetscResistanceSolver solver(PETSC_COMM_WORLD, prm.pc_lag);
+    Dynamics dyn(prm, solver);
+    State s = packed_state(prm, 100, 0.76, 1);
+    Outcome o;
+    run(dyn, s, steps, [&](int k, const Evaluation& e, double dt) {
+      for (const auto& [name, v] : timeseries_row(s, e, dt, prm.h_r, 0.0))
+        if (std::string(name) == "stress_xy") o.worst_stress = std::max(o.worst_stress, std::abs(v / prm.stress - 1));
+      o.worst_power = std::max(o.worst_power, std::abs(e.power_residual));
+      if (k == steps / 2) o.half = s.box.strain;
+      if (k >= steps / 2) {  // the second half: the contact network has formed
+        o.rejections += dyn.rejections();
+        o.stability += dyn.step_rule() == StepRule::stability;
+        ++o.steps;
+      }
+    });
+    o.strain = s.box.strain - o.half;  // over the second half
+    return o;
+  };
+  const Outcome ex = simulate("explicit", 1200), im = simulate("implicit", 1200);
+  std::printf("[measured] 1200 steps, explicit / implicit springs: strain of the second half %.4g / %.4g, stability-bound steps "
+              "%d / %d, rejected predictors %d / %d, max |power residual| %.2e / %.2e, max |stress/imposed - 1| "
+              "%.2e / %.2e\n",
+              ex.strain, im.strain, ex.stability, im.stability, ex.rejections, im.rejections, ex.worst_power,
+              im.worst_power, ex.worst_stress, im.worst_stress);
+  EXPECT_LT(im.worst_stress, 1e-8);
+  EXPECT_LT(im.worst_power, 1e-6);
+  EXPECT_GT(ex.stability, ex.steps / 2) << "the explicit springs bound dt in this state";
+  EXPECT_LT(im.stability, im.steps / 10);
+  EXPECT_LE(im.rejections, ex.rejections / 10);
+  EXPECT_GT(im.strain, 1.5 * ex.strain) << "longer steps: more strain in as many steps (second half)";
+}
+
 TEST(StressControl, TotalStressEqualsImposedEveryStep) {
   const Params prm = stress_params(kFrictionalStress, 1.0, 0.3);
   PetscResistanceSolver solver(PETSC_COMM_WORLD, prm.pc_lag);

@@ -77,6 +77,7 @@ class StabilityLimit {
 // predictor (V is an initial guess only under rate control).
 struct DynamicsMemory {
   double dt_limit = HUGE_VAL, dt_failed = HUGE_VAL;
+  double spring_dt = 0;  // the dt of the implicit springs' next evaluations (the last step's)
   std::vector<double> start_VE, start_VP, start_V, predictor_VE, predictor_VP, predictor_V;
 
   // The checkpoint's /dynamics section through io (io/checkpoint.cpp); M is DynamicsMemory
@@ -86,6 +87,7 @@ struct DynamicsMemory {
     io.group("dynamics");
     io.number("dt_limit", m.dt_limit);
     io.number("dt_failed", m.dt_failed);
+    io.optional_number("spring_dt", m.spring_dt);
     io.array("start_VE", m.start_VE, 3);
     io.array("start_VP", m.start_VP, 3);
     io.array("start_V", m.start_V, 3);
@@ -152,13 +154,16 @@ class Dynamics {
   std::vector<double> product_;              // R_FU·Ṽ for the dissipation
   std::unique_ptr<State> pred_storage_;
   StabilityLimit limit_;  // learnt from rejected predictors
+  double last_dt_ = 0;    // the last step's dt: the implicit springs' dt in the next one
   int rejections_ = 0;
   StepRule rule_ = StepRule::displacement;
 
   // The solves of an evaluation and the stresses that follow: under stress control the two
   // systems V^E, V^P and γ̇ from the stress balance, under rate control one system.
-  void solve_at_stress(double A, Evaluation& e);
-  void solve_at_rate(double A, int n, Evaluation& e);
+  void solve_at_stress(const State& s, double A, Evaluation& e);
+  void solve_at_rate(const State& s, double A, int n, Evaluation& e);
+  // The dt over which the springs are implicit in this step's evaluations (0: explicit).
+  double spring_dt() const;
   // Heun's predictor from s with the start rates, halving dt while it reveals an unstable
   // step (StabilityLimit); the predicted state, valid until the next call.
   const State& heun_predictor(const State& s, double& dt);

@@ -52,9 +52,23 @@ struct StressletOperator {
 
 // Assembles R_FU (drag + lubrication) into the solver, returns R_FE:Ê in rhs_E (3N) and the
 // stresslet operator of the same pair blocks (one evaluation of the lubrication functions).
+// spring_dt > 0: the sliding and rolling springs of the uncapped contacts linearly implicit
+// over that step (docs/numerics.md, "Implicit contact springs"): dt k_t g gᵀ joins R_FU and
+// −dt k_t v_E g the strain forcing, g mapping the pair's velocities to the spring's rate.
 void assemble_resistance(const Particles& p, const PairList& list, const ForceField& f,
                          const Params& prm, ResistanceSolver& solver, std::vector<double>& rhs_E,
-                         StressletOperator& S);
+                         StressletOperator& S, double spring_dt = 0);
+
+// What the implicit springs add to the sums over the system, for velocities V (3N, = Ṽ) and
+// strain factor c, over the contacts this rank counts: the force moment Σ sym(ΔF^t ⊗ d) with
+// ΔF^t = −dt k_t v t on i, v = g·V + c v_E the sliding rate; the strain part Σ dt k_t v_E² of
+// the dissipation; and the lever-arm term (c/2) Σ h n × ΔF^t (as for F^t, dynamics.cpp).
+struct ImplicitSpringSums {
+  Stress3 moment = Stress3::Zero();
+  double strain_dissipation = 0, lever = 0;
+};
+ImplicitSpringSums implicit_spring_sums(const Particles& p, const PairList& list, const ForceField& f,
+                                        double spring_dt, const std::vector<double>& V, double c);
 
 // The stresslet operator alone, as assemble_resistance returns it.
 StressletOperator stresslet_operator(const Particles& p, const PairList& list, const ForceField& f,

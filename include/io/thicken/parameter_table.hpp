@@ -40,6 +40,9 @@ struct ParamSpec {
   bool option;           // read from the options database (false: derived, e.g. control)
   std::string fixed_default;  // the default the help shows for a monostate member
   const char* former_name = nullptr;  // its name before a rename (files written then store that)
+  // Stored since after files exist: one without it holds the default (and its checkpoint's hash
+  // does not cover it).
+  bool absent_means_default = false;
 };
 
 const std::vector<ParamSpec>& parameter_table();

@@ -53,6 +53,9 @@ struct Params {
 
   // Parallel decomposition (spatial_domain.hpp)
   double balance_tolerance = 0.1;  // recut the slabs when max/mean owned particles exceeds 1 + this
+  // explicit | implicit: the sliding and rolling springs integrated explicitly, or linearly
+  // implicitly (docs/numerics.md, "Implicit contact springs").
+  std::string contact_springs = "explicit";
   std::string partition = "auto";  // slabs | metis | auto (slabs unless thinner than the pair reach)
 
   // Output
