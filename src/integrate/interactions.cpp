@@ -178,7 +178,10 @@ void assemble_resistance(const Particles& p, const PairList& list, const ForceFi
                                springs.emplace_back(Mat6::Zero(), Vec6::Zero());
                              }
                              auto& [block, strain] = springs[springs_of[c.pair]];
-                             block += K * g * g.transpose();
+                             // K (g_a g_b), not (K g_a) g_b: the block is then symmetric to the
+                             // last bit, as the factor and a restart's saved matrix assume.
+                             for (int a = 0; a < 6; ++a)
+                               for (int b = 0; b < 6; ++b) block(a, b) += K * (g[a] * g[b]);
                              strain -= K * vE * g;
                            });
   for_each_lubricated_pair(p, list, f, prm, [&](int k, const Pair& q, const LubricationFunctions& fn, const Vec2& n) {

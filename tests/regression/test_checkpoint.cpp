@@ -116,11 +116,8 @@ TEST_F(Checkpoints, ExtendedRunEqualsUninterruptedBitForBit) {
               reference_.series.at("step").size(), reference_.series.size());
 }
 
-// The continuation also reproduces a step whose factor is reused from before the checkpoint:
-// with -thicken_pc_lag 3 (two assemblies per step) the restart point reuses a lagged factor, whose
-// matrix the checkpoint carries.
-// The first split that lands on a lagged factor is used.
-// With implicit springs the step depends on the last step's dt, which the checkpoint carries.
+// With implicit springs the step depends on the last step's dt, which the checkpoint carries, and
+// the saved factor's matrix is exact only if the spring blocks are symmetric to the last bit.
 TEST_F(Checkpoints, RestartWithImplicitSpringsIsBitForBit) {
   const std::string args = "run -N 100 -phi 0.76 -stress 100 -mu_r 0.5 -contact_springs implicit";
   ASSERT_EQ(run(args + " -strain 0.02 -output refi").status, 0);
@@ -130,11 +127,16 @@ TEST_F(Checkpoints, RestartWithImplicitSpringsIsBitForBit) {
   ASSERT_EQ(r.status, 0) << r.output;
   expect_identical(read_run(dir + "/refi.h5"), read_run(dir + "/bi.h5"));
   // The scheme is part of the run: a restart cannot change it.
-  const Result other = run("run -N 100 -phi 0.76 -stress 100 -mu_r 0.5 -strain 0.03 -restart bi.chk.h5");
+  const Result other =
+      run("run -N 100 -phi 0.76 -stress 100 -mu_r 0.5 -contact_springs explicit -strain 0.03 -restart bi.chk.h5");
   EXPECT_NE(other.status, 0);
   EXPECT_NE(other.output.find("contact_springs"), std::string::npos) << other.output;
 }
 
+// The continuation also reproduces a step whose factor is reused from before the checkpoint:
+// with -thicken_pc_lag 3 (two assemblies per step) the restart point reuses a lagged factor, whose
+// matrix the checkpoint carries.
+// The first split that lands on a lagged factor is used.
 TEST_F(Checkpoints, RestartThroughALaggedFactorIsBitForBit) {
   const std::string args = "run " + kArgs + " -thicken_pc_lag 3";
   ASSERT_EQ(run(args + " -strain 0.1 -output ref3").status, 0);
@@ -620,6 +622,30 @@ TEST_F(ParallelRuns, DefaultSolverDiffersByItsTolerance) {
   const double worst = worst_relative(one, two, &where);
   EXPECT_LT(worst, 1e-5) << "at " << where;
   std::printf("[measured] default solver, 2 ranks vs 1: largest relative difference %.2g (%s)\n", worst, where.c_str());
+}
+
+// Implicit contact springs across ranks: a pair's spring block joins its lubrication block on
+// the rank that assembles it, and its force moment is counted once, so 2 and 4 ranks equal one
+// to round-off (solved to 10⁻¹²), with the same contacts at every step.
+TEST_F(ParallelRuns, ImplicitSpringsOnTwoAndFourRanksReproduceOneRank) {
+  const std::string args = "run " + kParallelArgs + " -ksp_rtol 1e-12 -contact_springs implicit -strain 0.012 -output i";
+  ASSERT_EQ(run_ranks(dir, 1, args + "1").status, 0);
+  const RunData one = read_run(dir + "/i1.h5");
+  double contacts = 0;
+  for (double c : one.series.at("contacts")) contacts += c;
+  ASSERT_GT(contacts, 0) << "no contact: the springs would not be tested";
+  for (int ranks : {2, 4}) {
+    const Result r = run_ranks(dir, ranks, args + std::to_string(ranks));
+    ASSERT_EQ(r.status, 0) << r.output;
+    const RunData many = read_run(dir + "/i" + std::to_string(ranks) + ".h5");
+    ASSERT_EQ(many.series.at("step").size(), one.series.at("step").size());
+    EXPECT_EQ(many.series.at("contacts"), one.series.at("contacts"));
+    std::string where;
+    const double worst = worst_relative(one, many, &where);
+    EXPECT_LT(worst, 1e-9) << "at " << where;
+    std::printf("[measured] implicit springs, %d ranks vs 1: largest relative difference %.2g (%s)\n", ranks, worst,
+                where.c_str());
+  }
 }
 
 // Restart on the rank count of the checkpoint: bit for bit with the default solver (the
