@@ -79,15 +79,20 @@ RunEnd Runner::run() {
 // The steps, until the target strain is reached (the end state evaluated) or a stop.
 void Runner::steps(RunEnd& end) {
   end.evaluation = e_;
+  // A step's wall time runs from the end of the previous one's: the output and checkpoint
+  // between them and the evaluation of its start state count with it, so the rows add up to
+  // the run's time.
+  double t0 = wall_seconds();
   while (s_.box.strain < p_.strain) {
-    const double t0 = wall_seconds();
     for (RunObserver* o : observers_) o->before_step(s_, *e_);
     Row row = timeseries_row(s_, *e_, 0.0, p_.h_r, 0.0, domain_);
     const double start_rate = e_->rate, start_viscosity = relative_viscosity(e_->stress.total_xy(), e_->rate);
     const double strain_before = s_.box.strain;
     const double dt = dyn_.finish_step(s_, p_.strain);  // the last step ends on -strain
     set_value(row, "dt", dt);
-    set_value(row, "wall_time", wall_seconds() - t0);
+    const double t1 = wall_seconds();
+    set_value(row, "wall_time", t1 - t0);
+    t0 = t1;
     set_value(row, "step_rejections", dyn_.rejections());
     set_value(row, "dt_rule", static_cast<double>(dyn_.step_rule()));
     const StepContext c{s_, row, strain_before, dt, (s_.box.strain - strain_before) / dt,
