@@ -5,6 +5,7 @@
 #include "thicken/packing.hpp"
 #include "thicken/parameter_table.hpp"
 #include "h5.hpp"
+#include <algorithm>
 #include <cmath>
 #include <ctime>
 #include <cstdio>
@@ -332,6 +333,9 @@ void RunFile::reopen(const std::string& path, const RunFileAppend& keep) {
   {
     const h5::Id g(H5Gopen2(file_, "timeseries", H5P_DEFAULT));
     if (!g.valid()) fail("no /timeseries group");
+    for (auto& [name, d] : series_) H5Dclose(d);  // of an attempt on a damaged file
+    series_.clear();
+    columns_.clear();
     H5Gget_info(g, &info);
     for (hsize_t k = 0; k < info.nlinks; ++k) {
       char name[256];
@@ -349,7 +353,7 @@ void RunFile::reopen(const std::string& path, const RunFileAppend& keep) {
     }
   }
   if (rows > 0 && columns_.empty()) fail("/timeseries is empty, the checkpoint recorded rows");
-  rows_ = rows;
+  rows_ = written_ = rows;
   {
     const h5::Id snaps(H5Gopen2(file_, "snapshots", H5P_DEFAULT));
     if (!snaps.valid()) fail("no /snapshots group");
@@ -378,6 +382,10 @@ void RunFile::reopen(const std::string& path, const RunFileAppend& keep) {
 RunFile::~RunFile() { close_file(); }
 
 herr_t RunFile::close_file() {
+  try {
+    write_pending();  // rows a normal end has flushed already; on an error path, what can be
+  } catch (const RunFileError&) {
+  }
   for (auto& [name, d] : series_) H5Dclose(d);
   series_.clear();
   const herr_t status = file_ >= 0 ? H5Fclose(file_) : 0;
@@ -407,16 +415,43 @@ void RunFile::append_row(const std::vector<std::pair<const char*, double>>& row)
       columns_.push_back(name);
     }
   }
-  const hsize_t one = 1, newsize = rows_ + 1;
-  for (const auto& [name, v] : row) {
-    hid_t d = series_.at(name);
-    ensure(H5Dset_extent(d, &newsize), std::string("extend dataset timeseries/") + name);
-    const h5::Id fs(H5Dget_space(d));
-    H5Sselect_hyperslab(fs, H5S_SELECT_SET, &rows_, nullptr, &one, nullptr);
-    const h5::Id ms(H5Screate_simple(1, &one, nullptr));
-    ensure(H5Dwrite(d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, &v), std::string("append to dataset timeseries/") + name);
+  if (row.size() != columns_.size())
+    throw RunFileError(path_ + ": a time-series row of " + std::to_string(row.size()) + " columns, the file has " +
+                       std::to_string(columns_.size()));
+  // Which column each entry of the row fills: found by name once, then checked by pointer
+  // (the names are the same literals from row to row), and found again if one differs.
+  bool same = row_names_.size() == row.size();
+  for (std::size_t k = 0; same && k < row.size(); ++k) same = row[k].first == row_names_[k];
+  if (!same) {
+    row_names_.clear();
+    row_column_.clear();
+    for (const auto& [name, v] : row) {
+      const auto it = std::find(columns_.begin(), columns_.end(), name);
+      if (it == columns_.end()) throw RunFileError(path_ + ": no time-series column " + name);
+      row_names_.push_back(name);
+      row_column_.push_back(static_cast<std::size_t>(it - columns_.begin()));
+    }
   }
-  rows_ = newsize;
+  pending_.resize(columns_.size());
+  for (std::size_t k = 0; k < row.size(); ++k) pending_[row_column_[k]].push_back(row[k].second);
+  ++rows_;
+  if (rows_ - written_ >= kRowsPerWrite) write_pending();
+}
+
+void RunFile::write_pending() {
+  const hsize_t n = rows_ - written_;
+  if (n == 0 || file_ < 0) return;
+  const h5::Id ms(H5Screate_simple(1, &n, nullptr));
+  for (std::size_t k = 0; k < columns_.size(); ++k) {
+    const hid_t d = series_.at(columns_[k]);
+    ensure(H5Dset_extent(d, &rows_), "extend dataset timeseries/" + columns_[k]);
+    const h5::Id fs(H5Dget_space(d));
+    H5Sselect_hyperslab(fs, H5S_SELECT_SET, &written_, nullptr, &n, nullptr);
+    ensure(H5Dwrite(d, H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, pending_[k].data()),
+           "append to dataset timeseries/" + columns_[k]);
+    pending_[k].clear();
+  }
+  written_ = rows_;
 }
 
 namespace {
@@ -575,6 +610,7 @@ void RunFile::write_snapshot(const State& s, const Evaluation* e) {
 }
 
 void RunFile::suspend() {
+  write_pending();
   if (close_file() < 0) throw write_error(path_, "closing it failed");
 }
 
@@ -649,6 +685,7 @@ void RunFile::set_state(const std::string& state, const std::string& message) {
 }
 
 void RunFile::flush() {
+  write_pending();
   if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0) throw write_error(path_);
 }
 

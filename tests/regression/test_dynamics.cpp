@@ -211,7 +211,6 @@ constexpr unsigned kDenseSeed = 3;
 
 }  // namespace
 
-// 1. Stress identity under stress control (model.md §7).
 // -contact_springs implicit (docs/numerics.md, "Implicit contact springs"): the springs' dt k_t
 // in R_FU keeps the stress balance exact and the power identity closed, and lifts the stability
 // bound that the explicit springs put on dt in a dense frictional state. Each would fail if a
@@ -258,6 +257,7 @@ TEST(ImplicitSprings, KeepTheStressBalanceAndThePowerIdentityAndLiftTheStability
   EXPECT_GT(im.strain, 1.5 * ex.strain) << "longer steps: more strain in as many steps (second half)";
 }
 
+// 1. Stress identity under stress control (model.md §7).
 TEST(StressControl, TotalStressEqualsImposedEveryStep) {
   const Params prm = stress_params(kFrictionalStress, 1.0, 0.3);
   PetscResistanceSolver solver(PETSC_COMM_WORLD, prm.pc_lag);

@@ -48,7 +48,8 @@ class RunFile {
 
   // /parameters; on a reopened file it updates the values and adds restart_time.
   void write_parameters(const Params& p, int ranks);
-  // Appends one row; the first call fixes the columns.
+  // Appends one row; the first call fixes the columns. Rows are written in batches of
+  // kRowsPerWrite, and by flush() (which a checkpoint precedes), suspend() and closing.
   void append_row(const std::vector<std::pair<const char*, double>>& row);
   // Writes /snapshots/<k> for the state and (if given) its evaluation, and rewrites the
   // XDMF sidecar <name>.xdmf (ParaView) to list it.
@@ -76,7 +77,15 @@ class RunFile {
   std::string run_id_;
   std::map<std::string, hid_t> series_;
   std::vector<std::string> columns_;
-  hsize_t rows_ = 0;
+  hsize_t rows_ = 0;     // rows appended
+  hsize_t written_ = 0;  // rows in the file; the rest wait in pending_
+  // One H5Dwrite per column and batch instead of per row: at N = 256 the per-row writes were
+  // about half of a run's time (docs/performance.md, "Measurements behind the code").
+  static constexpr hsize_t kRowsPerWrite = 512;
+  std::vector<std::vector<double>> pending_;  // by column, in columns_ order
+  std::vector<const char*> row_names_;        // the last row's names, by position
+  std::vector<std::size_t> row_column_;       // the column of each position
+  void write_pending();
   int snapshots_ = 0;
 };
 
