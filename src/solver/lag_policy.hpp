@@ -24,7 +24,7 @@ class LagPolicy {
   // The floors hold for small factors; a larger factor's price grows with its work per block w
   // (BlockCholesky::factor_work_per_block), since a factorisation's work grows faster with N
   // than a pass's. Floors and slopes are the fastest prices measured (docs/performance.md,
-  // "Solver configurations" and "Measurements behind the code").
+  // "The solver against the libraries" and "Measurements behind the code").
   static double default_factor_cost(bool mumps, bool single_precision_passes, double work_per_block);
   static constexpr double kFactorCost = 14, kMumpsFactorCost = 5, kSingleFactorCost = 20;
   static constexpr double kCostPerWork = 0.28, kSingleCostPerWork = 0.4;

@@ -79,8 +79,8 @@ class RunFile {
   std::vector<std::string> columns_;
   hsize_t rows_ = 0;     // rows appended
   hsize_t written_ = 0;  // rows in the file; the rest wait in pending_
-  // One H5Dwrite per column and batch instead of per row: at N = 256 the per-row writes were
-  // about half of a run's time (docs/performance.md, "Measurements behind the code").
+  // One H5Dwrite per column and batch instead of per row, which dominated small runs
+  // (docs/performance.md, "Measurements behind the code").
   static constexpr hsize_t kRowsPerWrite = 512;
   std::vector<std::vector<double>> pending_;  // by column, in columns_ order
   std::vector<const char*> row_names_;        // the last row's names, by position
