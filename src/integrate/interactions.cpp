@@ -171,6 +171,7 @@ void assemble_resistance(const Particles& p, const PairList& list, const ForceFi
   // the lubrication range).
   std::vector<int> springs_of(spring_dt > 0 ? list.pairs().size() : 0, -1);
   std::vector<std::pair<Mat6, Vec6>> springs;  // K g gᵀ and −K v_E g
+  springs.reserve(spring_dt > 0 ? f.contacts.size() : 0);
   for_each_implicit_spring(p, list, f, spring_dt,
                            [&](const ContactRecord& c, const PairGeometry&, double K, const Vec6& g, double vE, bool) {
                              if (springs_of[c.pair] < 0) {

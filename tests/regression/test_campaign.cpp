@@ -213,9 +213,14 @@ TEST(CampaignFile, ShippedCampaignsParse) {
   EXPECT_TRUE(study.refine.enabled);
   EXPECT_EQ(study.refine.size_N, "1024");
   EXPECT_EQ(option(study.runs.front(), "N"), "256");
-  const Campaign timestep = thicken::read_campaign(src + "/share/campaigns/timestep.yaml");
-  EXPECT_EQ(timestep.runs.size(), 28u);
-  EXPECT_EQ(thicken::read_campaign(src + "/share/campaigns/timestep_mu_r0.5.yaml").runs.size(), 28u);
+  // The time-step studies: 10 settings (7 explicit, 3 with implicit springs) x 4 seeds.
+  for (const char* name : {"timestep.yaml", "timestep_mu_r0.5.yaml"}) {
+    const Campaign timestep = thicken::read_campaign(src + "/share/campaigns/" + name);
+    EXPECT_EQ(timestep.runs.size(), 40u) << name;
+    int implicit = 0;
+    for (const auto& r : timestep.runs) implicit += option(r, "contact_springs") == "implicit";
+    EXPECT_EQ(implicit, 12) << name;
+  }
 }
 
 // ---- end to end -----------------------------------------------------------------------------
