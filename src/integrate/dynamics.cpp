@@ -72,7 +72,7 @@ void Dynamics::evaluate(State& s, bool pattern_changed, bool with_power, Evaluat
   if (with_power) power_balance(s, A, e);
 }
 
-double Dynamics::spring_dt() const { return prm_.contact_springs == "implicit" ? last_dt_ : 0.0; }
+double Dynamics::spring_dt() const { return implicit_springs_ ? last_dt_ : 0.0; }
 
 void Dynamics::solve_at_stress(const State& s, double A, Evaluation& e) {
   // γ̇ = (σ − σ^P)/η^E with σ_xy = γ̇ η^E + σ^P (model.md §7): two solves, one matrix.

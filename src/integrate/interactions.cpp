@@ -119,7 +119,6 @@ void evaluate_forces(const Box& box, const Particles& p, PairList& list, const P
 
 namespace {
 
-
 // Calls visit(contact, geometry, K, g, v_E, sliding) for each spring of an uncapped contact
 // (a cap of 0, μ = 0, holds no spring): K = dt k_t; g maps the pair's (Ũ_i, W̃_i, Ũ_j, W̃_j) to
 // the spring's rate along t = ẑ × n, v_E is that rate per unit γ̇ of the affine flow.

@@ -114,7 +114,7 @@ class Dynamics {
   // Without a domain the dynamics run on one rank (every particle owned).
   Dynamics(const Params& prm, ResistanceSolver& solver) : Dynamics(prm, solver, serial_) {}
   Dynamics(const Params& prm, ResistanceSolver& solver, Domain& domain)
-      : prm_(prm), solver_(solver), domain_(domain) {}
+      : prm_(prm), solver_(solver), domain_(domain), implicit_springs_(prm.contact_springs == "implicit") {}
 
   // Updates the pair list, solves at the current configuration, stores Ũ, W̃ in the
   // particles, and returns the evaluation (valid until the next call).
@@ -147,6 +147,7 @@ class Dynamics {
   ResistanceSolver& solver_;
   Domain serial_;
   Domain& domain_;
+  const bool implicit_springs_;  // -contact_springs implicit
   Evaluation e0_, e1_;
   std::vector<Vec2> rt0_, rr0_, rt1_, rr1_;  // spring rates per pair at start and predictor
   std::vector<Vec2> contact_rt_, contact_rr_;  // the same per contact (scratch, kept to reuse its storage)
