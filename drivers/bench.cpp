@@ -58,7 +58,8 @@ struct BenchResult {
   long factor_blocks = 0, single_blocks = -1;  // blocks of L in thicken's Cholesky (all ranks), -pc_thicken_single_precision_blocks
   int single_ranks = 0;                           // ranks whose lagged passes read L in single precision
   double factor_cost = 0, factor_work = 0;        // the adaptive lag's price of a factorisation, and its basis
-  long separator = 0, max_separator = 0;  // across ranks: unknowns coupled to a lower rank's, and the limit
+  PetscResistanceSolver::SeparatorFronts separator;  // across ranks: its tree's fronts
+  long max_separator = 0;                            // the limit on the largest front
   double rule_fraction[kStepRules] = {};  // the timed steps whose dt each rule set
   double rejections_per_step = 0;         // predictors redone with a halved dt
   // Per rank and step: compute (every stage but Comm and IO) slowest, mean and fastest; what
@@ -135,7 +136,7 @@ BenchResult time_steps(const Params& p, const BenchOptions& b, MPI_Comm comm, bo
   r.kb_per_particle = domain.sum(double(ru.ru_maxrss)) / r.N;  // all ranks' peak memory per particle
   r.pairs = static_cast<std::size_t>(domain.sum(double(s.pairs.pairs().size())));
   r.solver = solver.description();
-  r.separator = solver.separator_unknowns();
+  r.separator = solver.separator_fronts();
   r.max_separator = solver.max_separator_unknowns();
   r.supernode_rows = static_cast<long>(domain.sum(double(solver.supernode_rows())));
   r.supernode_root = solver.supernode_root_rows();
@@ -152,9 +153,14 @@ void print_result(const Params& p, const BenchOptions& b, const BenchResult& r) 
               "pairs held = %zu, contacts held = %zu (pairs across slabs counted on both sides)\n",
               r.N, p.phi, p.stress, p.mu_r, r.ranks, static_cast<int>(b.steps), r.pairs, r.contacts);
   std::printf("  solver             %s\n", r.solver.c_str());
-  if (r.separator > 0)
-    std::printf("  separator          %10ld unknowns (%s; -pc_thicken_max_separator %ld)\n", r.separator,
-                r.separator > r.max_separator ? "above the limit: MUMPS" : "dense on rank 0", r.max_separator);
+  if (r.separator.unknowns > 0) {
+    const PetscResistanceSolver::SeparatorFronts& s = r.separator;
+    std::printf("  separator          %10ld unknowns, largest front %ld (%s; -pc_thicken_max_separator %ld)\n",
+                s.unknowns, s.largest_front, s.largest_front > r.max_separator ? "above the limit: MUMPS" : "the tree",
+                r.max_separator);
+    std::printf("  separator tree     depth %d, %.4g Gflop per factorisation on its costliest path, %.4g in all\n",
+                s.depth, 1e-9 * s.critical_path_flops, 1e-9 * s.total_flops);
+  }
   if (r.supernode_rows > 0)
     std::printf("  supernodes         %10ld block rows of the factor in dense panels (-pc_thicken_supernode_rows %ld)\n",
                 r.supernode_rows, r.supernode_root);

@@ -123,8 +123,8 @@ std::vector<ParamSpec> make_table() {
                             "lagged CG passes read factors of at least this many blocks in single precision (-1: never)"),
               "pc_single_precision_blocks"),
       renamed(solver_option("pc_thicken_max_separator", G::mpi, PetscResistanceSolver::kMaxSeparator, ints(0, 1e18),
-                            "subdomain Cholesky while the separator has at most this many unknowns, else MUMPS (0: always "
-                            "MUMPS)"),
+                            "subdomain Cholesky while the separator tree's largest front has at most this many "
+                            "unknowns, else MUMPS (0: always MUMPS)"),
               "pc_subdomain_max_separator"),
       added_later(words("contact_springs", &P::contact_springs, G::numerics, "explicit|implicit",
                         "sliding and rolling springs in the step: explicit, or linearly implicit (dt k_t in R_FU, "

@@ -15,6 +15,7 @@ add_library(thicken_solver STATIC
   ordering.cpp
   petsc_check.cpp
   petsc_solver.cpp
+  separator_tree.cpp
   subdomain_cholesky.cpp
   thicken_pc.cpp)
 target_include_directories(thicken_solver

@@ -57,6 +57,21 @@ void DenseCholesky::solve_transposed(int n, int columns, const double* U, int ld
   }
 }
 
+void DenseCholesky::solve(int n, int columns, const double* U, int ldu, double* X, int ldx) const {
+  const PetscBLASInt nb = kBlock, lu = ldu, lx = ldx, m = columns;
+  const double one = 1, minus_one = -1;
+  for (int b = (n - 1) / kBlock; b >= 0 && n > 0; --b) {
+    const int k = b * kBlock;
+    const PetscBLASInt kb = std::min(kBlock, n - k), rest = n - k - kb;
+    // X_k −= U_kr X_r (the rows below already solved), then X_k ← U_kk⁻¹ X_k.
+    if (rest > 0)
+      BLASgemm_("N", "N", &kb, &m, &rest, &minus_one, U + k + static_cast<std::size_t>(ldu) * (k + kb), &lu, X + k + kb,
+                &lx, &one, X + k, &lx);
+    THICKEN_BLAS_TRMM("L", "U", "N", "N", &kb, &m, &one, inverses_.data() + static_cast<std::size_t>(b) * kBlock * kBlock,
+                      &nb, X + k, &lx);
+  }
+}
+
 namespace {
 
 // The dot products of the forward sweep run in K partial sums so that they vectorise (faster

@@ -24,6 +24,8 @@ class DenseCholesky {
   // last factorise (of n unknowns, leading dimension ldu): forward substitution by blocks, the
   // blocks' inverses multiplied and the rest updated by gemm.
   void solve_transposed(int n, int columns, const double* U, int ldu, double* X, int ldx) const;
+  // X ← U⁻¹ X, the same way from the last block up (back substitution).
+  void solve(int n, int columns, const double* U, int ldu, double* X, int ldx) const;
 
   static constexpr int kBlock = 64;
 

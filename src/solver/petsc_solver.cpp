@@ -6,6 +6,7 @@
 #include "mumps_cholesky.hpp"
 #include "ordering.hpp"
 #include "petsc_check.hpp"
+#include "separator_tree.hpp"
 #include "thicken/stages.hpp"
 #include "thicken_pc.hpp"
 #include <algorithm>
@@ -148,8 +149,8 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
 // (thicken_pc.hpp). On one rank its block Cholesky (faster than PETSc's factorisation of the
 // same matrix and than MUMPS at every size measured, docs/performance.md, "Measurements behind
 // the code"); across ranks the subdomain Cholesky (each rank's interior by the block
-// Cholesky, the separator dense) while the separator has at most -pc_thicken_max_separator
-// unknowns, else MUMPS, called directly to factorise in our nested-dissection order (its own,
+// Cholesky, the separator by the separator tree) while its largest front has at most
+// -pc_thicken_max_separator unknowns, else MUMPS, called directly to factorise in our nested-dissection order (its own,
 // PORD or AMF without METIS, cost 19–22 % more flops; -pc_factor_mat_solver_type mumps is
 // PETSc's interface). The -mat_mumps_* options apply to both MUMPS routes. Otherwise PETSc's
 // Cholesky, which the options then configure.
@@ -733,24 +734,34 @@ long PetscResistanceSolver::factor_blocks() const { return own_ ? own_->factor_b
 double PetscResistanceSolver::factor_work_per_block() const { return own_ ? own_->factor_work_per_block() : 0; }
 bool PetscResistanceSolver::single_precision_passes() const { return own_ && own_->single_precision_passes(); }
 long PetscResistanceSolver::single_precision_blocks() const { return own_ ? own_->single_precision_blocks() : -1; }
-long PetscResistanceSolver::separator_unknowns() const {
-  return own_ && own_->distributed() ? own_->separator_unknowns() : 0;
+PetscResistanceSolver::SeparatorFronts PetscResistanceSolver::separator_fronts() const {
+  return own_ && own_->distributed() ? own_->separator() : SeparatorFronts{};
 }
 long PetscResistanceSolver::max_separator_unknowns() const {
   return own_ && own_->distributed() ? own_->max_separator() : 0;
 }
 
 void PetscResistanceSolver::choose_distributed_factor(const std::vector<PairIndex>& pattern) {
-  // The separator (as SubdomainCholesky takes it): particles coupled to a lower rank's.
+  // The separator as SubdomainCholesky takes it: particles coupled to a lower rank's. A rank
+  // touches its own and the higher ranks' coupled to its particles; the tree of the same
+  // blocks (global block rows) gives the fronts.
+  std::vector<int> touched;
   std::vector<char> in_separator(n_, 0);
   for (const auto& [i, j] : pattern)
     for (int k : {i, j}) {
       const int other = k == i ? j : i;
-      if (mine(k) && !mine(other) && rows_[other] < rows_[k]) in_separator[k] = 1;
+      if (!mine(k) || mine(other)) continue;
+      if (rows_[other] < rows_[k]) in_separator[k] = 1;
+      touched.push_back(static_cast<int>(std::max(rows_[k], rows_[other])));
     }
-  long unknowns = 3 * static_cast<long>(std::count(in_separator.begin(), in_separator.end(), 1));
-  MPI_Allreduce(MPI_IN_PLACE, &unknowns, 1, MPI_LONG, MPI_SUM, comm_);
-  own_->choose_by_separator(unknowns);
+  std::sort(touched.begin(), touched.end());
+  touched.erase(std::unique(touched.begin(), touched.end()), touched.end());
+  long own = std::count(in_separator.begin(), in_separator.end(), 1), rows = n_;
+  MPI_Allreduce(MPI_IN_PLACE, &own, 1, MPI_LONG, MPI_SUM, comm_);
+  MPI_Allreduce(MPI_IN_PLACE, &rows, 1, MPI_LONG, MPI_SUM, comm_);
+  SeparatorTree tree(comm_);
+  tree.analyse(touched, static_cast<int>(rows));
+  own_->choose_by_separator({3 * own, tree.largest_front(), tree.depth(), tree.critical_path_flops(), tree.total_flops()});
 }
 
 std::string PetscResistanceSolver::factor_failure() const { return own_ ? own_->failure() : std::string(); }

@@ -3,14 +3,14 @@
 #include "ordering.hpp"
 #include <algorithm>
 #include <cstring>
-#include <functional>
+#include <limits>
 #include <tuple>
 
 namespace thicken {
 
 namespace {
 
-// -log_view events: the separator's dense factorisation and solves on rank 0.
+// -log_view events: the separator tree's factorisation and solves (waits included).
 const FactorEvents& events() {
   static const FactorEvents e("SeparatorFactor", "SeparatorSolve");
   return e;
@@ -43,11 +43,11 @@ void offsets_of(const std::vector<int>& counts, std::vector<int>& offsets) {
 
 }  // namespace
 
-SubdomainCholesky::SubdomainCholesky(MPI_Comm comm) : comm_(comm) {
+SubdomainCholesky::SubdomainCholesky(MPI_Comm comm) : comm_(comm), tree_(comm) {
   MPI_Comm_rank(comm_, &rank_);
   MPI_Comm_size(comm_, &size_);
   // -log_view matches events across ranks by their order of registration: register them on
-  // every rank now, not at first use (rank 0 alone factorises the separator).
+  // every rank now, not at first use.
   events();
 }
 
@@ -65,7 +65,7 @@ std::string SubdomainCholesky::agree(const std::string& local) {
 
 // One function on purpose: its phases (this rank's blocks in higher ranks' columns, the
 // separator on every rank, the local order, the local pattern with the sources of its
-// blocks, rank 0's view of every rank's separator blocks) are collective in this order and
+// blocks, the separator tree over every rank's separator blocks) are collective in this order and
 // each reads the arrays of the ones before.
 void SubdomainCholesky::analyse(Mat A) {
   analysed_ = false;
@@ -209,44 +209,13 @@ void SubdomainCholesky::analyse(Mat A) {
   factor_work_per_block_ = local_.factor_work_per_block();
   MPI_Allreduce(MPI_IN_PLACE, &factor_work_per_block_, 1, MPI_DOUBLE, MPI_MAX, comm_);
   values_.assign(9 * entries.size(), 0.0);
-  // Rank 0 learns every rank's separator blocks, to sum their parts of Ŝ and of x_S. Each rank
-  // hands its parts over in ascending S order (ascending_), so that rank 0 adds a part's
-  // columns in Ŝ's own order, each from its top down.
-  ascending_.resize(boundary);
-  for (int k = 0; k < boundary; ++k) ascending_[k] = k;
-  std::sort(ascending_.begin(), ascending_.end(), [&](int a, int b) { return boundary_[a] < boundary_[b]; });
-  std::vector<int> sorted(boundary);
-  for (int k = 0; k < boundary; ++k) sorted[k] = boundary_[ascending_[k]];
-  count = boundary;
-  gathered_counts_.assign(rank_ == 0 ? size_ : 0, 0);
-  MPI_Gather(&count, 1, MPI_INT, gathered_counts_.data(), 1, MPI_INT, 0, comm_);
-  offsets_of(gathered_counts_, gathered_offsets_);  // [0] on the other ranks
-  gathered_boundary_.assign(rank_ == 0 ? gathered_offsets_.back() : 0, 0);
-  MPI_Gatherv(sorted.data(), count, MPI_INT, gathered_boundary_.data(), gathered_counts_.data(),
-              gathered_offsets_.data(), MPI_INT, 0, comm_);
-  const std::size_t unknowns = 3 * static_cast<std::size_t>(separator_);
-  schur_.assign(rank_ == 0 ? unknowns * unknowns : 0, 0.0);
+  tree_.analyse(boundary_, separator_);
   analysed_ = true;
 }
 
-const std::vector<int>& SubdomainCholesky::gather_separator_parts(const double* part,
-                                                                  const std::function<int(int)>& per_rank) {
-  part_sizes_.clear();
-  part_offsets_.clear();
-  if (rank_ == 0) {
-    for (int blocks : gathered_counts_) part_sizes_.push_back(per_rank(blocks));
-    part_sizes_[0] = 0;  // rank 0 adds its own part where it lies
-    offsets_of(part_sizes_, part_offsets_);
-    gathered_.resize(part_offsets_.back());
-  }
-  MPI_Gatherv(part, rank_ == 0 ? 0 : per_rank(local_.blocks() - interior_), MPI_DOUBLE, gathered_.data(),
-              part_sizes_.data(), part_offsets_.data(), MPI_DOUBLE, 0, comm_);
-  return part_offsets_;
-}
-
 // One function on purpose: the values into the analysed local pattern, the interior's
-// factorisation, and the Schur complement summed on rank 0 and factorised there are
-// collective steps in this order over the same buffers.
+// factorisation, and the Schur complement's elimination by the separator tree are collective
+// steps in this order over the same buffers.
 std::string SubdomainCholesky::factorise(Mat A) {
   PetscInt first, last;
   THICKEN_PETSC_CALL(MatGetOwnershipRange(A, &first, &last));
@@ -301,55 +270,11 @@ std::string SubdomainCholesky::factorise(Mat A) {
   const int failed = local_.factorise(values_.data());
   std::string why = agree(failed < 0 ? "" : "on rank " + std::to_string(rank_) + " (interior), " + local_.failure());
   if (!why.empty()) return why;
-  // Ŝ = Σ over ranks of their parts, on rank 0. A rank's part is the upper triangle of Ŝ over
-  // the separator blocks it touches, in its own order; it is taken in ascending S order
-  // (ascending_), column by column from the top, where sorted unknowns i ≤ j land at Ŝ's rows
-  // I ≤ J. Rank 0 adds its own directly while the other ranks pack theirs for the gather.
-  const std::vector<double>& part = local_.separator_schur();
-  const std::size_t ld = 3 * static_cast<std::size_t>(local_.blocks() - interior_);
-  const std::size_t L = 3 * static_cast<std::size_t>(separator_);
-  auto for_each_sorted_entry = [&](auto&& take) {  // take(i, j, value) for sorted unknowns i ≤ j
-    for (std::size_t j = 0; j < ld; ++j) {
-      const std::size_t jl = 3 * static_cast<std::size_t>(ascending_[j / 3]) + j % 3;
-      for (std::size_t i = 0; i <= j; ++i) {
-        const std::size_t il = 3 * static_cast<std::size_t>(ascending_[i / 3]) + i % 3;
-        take(i, j, part[std::min(il, jl) + ld * std::max(il, jl)]);
-      }
-    }
-  };
-  // Ŝ's unknown of sorted unknown u of a part whose S indices (ascending) are S.
-  auto unknown_of = [](const int* S, std::size_t u) { return 3 * static_cast<std::size_t>(S[u / 3]) + u % 3; };
-  if (rank_ == 0 && separator_ > 0) {
-    PetscLogEventBegin(events().factor, 0, 0, 0, 0);
-    std::fill(schur_.begin(), schur_.end(), 0.0);
-    const int* S = gathered_boundary_.data();  // rank 0's own, first
-    for_each_sorted_entry(
-        [&](std::size_t i, std::size_t j, double v) { schur_[unknown_of(S, i) + L * unknown_of(S, j)] += v; });
-  } else if (rank_ != 0) {
-    packed_.resize(ld * (ld + 1) / 2);
-    double* p = packed_.data();
-    for_each_sorted_entry([&](std::size_t, std::size_t, double v) { *p++ = v; });
-  }
-  const std::vector<int>& at =
-      gather_separator_parts(packed_.data(), [](int blocks) { return 3 * blocks * (3 * blocks + 1) / 2; });
-  std::string root_failure;
-  if (rank_ == 0 && separator_ > 0) {
-    for (int q = 1; q < size_; ++q) {
-      const int* S = gathered_boundary_.data() + gathered_offsets_[q];
-      const std::size_t m = 3 * static_cast<std::size_t>(gathered_counts_[q]);
-      const double* p = gathered_.data() + at[q];
-      for (std::size_t j = 0; j < m; ++j) {
-        double* column = schur_.data() + L * unknown_of(S, j);
-        for (std::size_t i = 0; i <= j; ++i) column[unknown_of(S, i)] += *p++;
-      }
-    }
-    const int failed = schur_factor_.factorise(static_cast<int>(L), schur_.data(), static_cast<int>(L));
-    PetscLogEventEnd(events().factor, 0, 0, 0, 0);
-    if (failed > 0)
-      root_failure = "the separator's Schur complement (" + std::to_string(L) + " unknowns) is not positive definite at unknown " +
-                     std::to_string(failed - 1) + " (a NaN or a negative drag)";
-  }
-  return agree(root_failure);
+  // Ŝ = Σ over ranks of their parts, eliminated by the separator tree.
+  PetscLogEventBegin(events().factor, 0, 0, 0, 0);
+  const std::string front_failure = tree_.factorise(local_.separator_schur().data());
+  PetscLogEventEnd(events().factor, 0, 0, 0, 0);
+  return agree(front_failure);
 }
 
 std::string SubdomainCholesky::factor(Mat A) {
@@ -400,39 +325,17 @@ void SubdomainCholesky::solve_one_of_two(const double* b, double* x, int column,
 }
 
 void SubdomainCholesky::solve_work(int M, BlockCholesky::Precision p) {
-  const int n = local_.blocks(), boundary = n - interior_;
   double* w = work_.data();
+  if (!failure_.empty()) {  // no factor to solve with (every rank knows): NaN, as KSP is told
+    std::fill(work_.begin(), work_.end(), std::numeric_limits<double>::quiet_NaN());
+    return;
+  }
   local_.forward(w, M, p);
-  // The separator's right-hand side b_S − Σ_p L_{S I_p} y_{I_p} on rank 0, its M columns
-  // interleaved as the sweeps' (3M doubles per block); x_S to all. The other ranks hand their
-  // parts over in ascending S order, as the factorisation's.
-  double* wb = w + 3 * static_cast<std::size_t>(M) * interior_;
-  const std::size_t per_block = 3 * static_cast<std::size_t>(M);
-  if (rank_ != 0) {
-    packed_.resize(per_block * boundary);
-    for (int k = 0; k < boundary; ++k)
-      std::memcpy(packed_.data() + per_block * k, wb + per_block * ascending_[k], per_block * sizeof(double));
-  }
-  const std::vector<int>& at = gather_separator_parts(packed_.data(), [M](int blocks) { return 3 * M * blocks; });
-  const std::size_t L = 3 * static_cast<std::size_t>(separator_);
-  separator_rhs_.assign(L * M, 0.0);
-  auto add_block = [&](int s, const double* from) {
-    double* to = separator_rhs_.data() + per_block * s;
-    for (std::size_t e = 0; e < per_block; ++e) to[e] += from[e];
-  };
-  if (rank_ == 0 && separator_ > 0) {
-    PetscLogEventBegin(events().solve, 0, 0, 0, 0);
-    for (int k = 0; k < boundary; ++k) add_block(boundary_[k], wb + per_block * k);
-    for (int q = 1; q < size_; ++q) {
-      const int* S = gathered_boundary_.data() + gathered_offsets_[q];
-      for (int k = 0; k < gathered_counts_[q]; ++k) add_block(S[k], gathered_.data() + at[q] + per_block * k);
-    }
-    solve_dense_interleaved(L, schur_.data(), separator_rhs_.data(), M);
-    PetscLogEventEnd(events().solve, 0, 0, 0, 0);
-  }
-  MPI_Bcast(separator_rhs_.data(), static_cast<int>(L * M), MPI_DOUBLE, 0, comm_);
-  for (int k = 0; k < boundary; ++k)
-    std::memcpy(wb + per_block * k, separator_rhs_.data() + per_block * boundary_[k], per_block * sizeof(double));
+  // The separator's right-hand side b_S − Σ_p L_{S I_p} y_{I_p}, summed and solved up and down
+  // the separator tree; x_S comes back in place (its M columns interleaved as the sweeps').
+  PetscLogEventBegin(events().solve, 0, 0, 0, 0);
+  tree_.solve(w + 3 * static_cast<std::size_t>(M) * interior_, M);
+  PetscLogEventEnd(events().solve, 0, 0, 0, 0);
   local_.backward(w, M, p);
 }
 

@@ -7,19 +7,18 @@
 //   Ŝ = A_SS − Σ_p A_{S I_p} A_{I_p I_p}⁻¹ A_{I_p S},
 // and each rank eliminates its interior with the block Cholesky (nested-dissection order of
 // its interior) in parallel, leaving its part of Ŝ dense over the separator particles it
-// touches; rank 0 sums the parts and factorises Ŝ densely (dense_cholesky.hpp). A solve is
-// the ranks' forward sweeps, the separator's solve on rank 0, and the ranks' backward sweeps,
-// with one gather and one broadcast of separator vectors. Ŝ's solves are dense triangular
-// sweeps on the columns interleaved, as the ranks' sweeps hold them.
+// touches; the separator tree (separator_tree.hpp) sums the parts and eliminates Ŝ by a nested
+// dissection over the ranks, in dense fronts. A solve is the ranks' forward sweeps, the
+// tree's solve (up and down, one message per tree edge each way), and the ranks' backward
+// sweeps.
 //
-// The separator grows with the rank count (on slabs about one particle layer per slab
-// boundary), so the dense Ŝ pays for few ranks; beyond -pc_thicken_max_separator unknowns the
-// resistance solver uses MUMPS instead (docs/performance.md).
+// The fronts grow as √N (on slabs a front holds three slab boundaries); beyond
+// -pc_thicken_max_separator unknowns in the largest front the resistance solver uses MUMPS
+// instead (docs/numerics.md).
 #pragma once
 #include "block_cholesky.hpp"
-#include "dense_cholesky.hpp"
+#include "separator_tree.hpp"
 #include <petscksp.h>
-#include <functional>
 #include <string>
 #include <vector>
 
@@ -46,6 +45,7 @@ class SubdomainCholesky {
                         BlockCholesky::Precision p = BlockCholesky::Precision::full);
   const std::string& failure() const { return failure_; }
   int separator_unknowns() const { return 3 * separator_; }  // of the whole separator, after factor()
+  const SeparatorTree& separator_tree() const { return tree_; }  // its fronts, after factor()
   int interior_blocks() const { return interior_; }          // this rank's interior particles
   // The interior's supernodes (BlockCholesky::set_supernodes), for the next analysis.
   void set_supernodes(int chain, int root) { local_.set_supernodes(chain, root); }
@@ -74,23 +74,13 @@ class SubdomainCholesky {
   std::vector<int> coupled_start_, coupled_slots_;  // their local_ slots in column order, −1 − slot
                                                     // where the transpose is stored
   std::vector<double> values_;         // local_'s matrix
-  std::vector<int> ascending_;         // local_'s separator blocks (k of boundary_[k]), S ascending
-  // Rank 0: every rank's separator blocks (S indices, ascending), the dense Ŝ and its factor.
-  std::vector<int> gathered_counts_, gathered_offsets_, gathered_boundary_;
-  std::vector<double> schur_;
-  DenseCholesky schur_factor_;         // factorises schur_ in place
-  std::vector<double> packed_, gathered_;          // exchange buffers (a part in ascending S order)
-  std::vector<int> part_sizes_, part_offsets_;     // of a gather's parts, on rank 0
-  std::vector<double> work_, separator_rhs_;       // a solve's interleaved columns; x_S, interleaved too
+  SeparatorTree tree_;                 // Ŝ's elimination across the ranks
+  std::vector<double> work_;           // a solve's interleaved columns
   std::string failure_;
   void analyse(Mat A);
   void solve_work(int M, BlockCholesky::Precision p);  // the solve of work_'s M interleaved columns, in local_'s order
   std::string factorise(Mat A);
   std::string agree(const std::string& local);  // the first failing rank's text, on every rank
-  // Every other rank's `part`, per_rank(b) doubles for b separator blocks (gathered_counts_),
-  // into gathered_ on rank 0, which adds its own from where it lies; returns where each rank's
-  // part starts there (rank 0 only).
-  const std::vector<int>& gather_separator_parts(const double* part, const std::function<int(int)>& per_rank);
 };
 
 }  // namespace thicken

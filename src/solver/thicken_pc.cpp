@@ -33,13 +33,13 @@ void ThickenPC::use(Kernel k, bool mumps_fallback) {
   if (k == Kernel::mumps || (k == Kernel::subdomain && mumps_fallback)) mumps_ = std::make_unique<MumpsCholesky>(comm_);
 }
 
-void ThickenPC::choose_by_separator(long unknowns) {
-  separator_unknowns_ = unknowns;
+void ThickenPC::choose_by_separator(const PetscResistanceSolver::SeparatorFronts& separator) {
+  separator_ = separator;
   if (!subdomain_) return;
-  // Rank 0 alone factorises and solves the dense separator, in time growing as the cube and the
-  // square of its size, while the other ranks wait: the limit keeps that a small part of a step
-  // (LAPACK timings in docs/performance.md).
-  kernel_ = mumps_ && unknowns > max_separator_ ? Kernel::mumps : Kernel::subdomain;
+  // Each front is factorised densely by one rank, in time growing as the cube of its size, while
+  // the ranks above it in the tree wait: the limit keeps the largest a small part of a step
+  // (docs/numerics.md).
+  kernel_ = mumps_ && separator.largest_front > max_separator_ ? Kernel::mumps : Kernel::subdomain;
 }
 
 void ThickenPC::set_options(PetscInt supernode_rows, PetscInt single_precision_blocks, PetscInt max_separator) {
@@ -74,7 +74,7 @@ void ThickenPC::check_options() const {
     refuse("single_precision_blocks", single_precision_blocks_, "[-1, inf)",
            "strictly lower blocks of the factor from which the lagged solves read it in single precision; -1: never");
   if (max_separator_ < 0)
-    refuse("max_separator", max_separator_, "[0, inf)", "unknowns of the separator; 0: always MUMPS");
+    refuse("max_separator", max_separator_, "[0, inf)", "unknowns of the separator's largest front; 0: always MUMPS");
 }
 
 const char* ThickenPC::name() const {
@@ -234,10 +234,11 @@ void ThickenPC::view(PetscViewer viewer) const {
       "ordering: METIS nested dissection of the particles' pair graph (thicken's), each particle's 3 unknowns "
       "together");
   if (distributed())
-    line("across ranks: the subdomain Cholesky while the separator has at most " + std::to_string(max_separator_) +
-         " unknowns" + (mumps_ ? ", else MUMPS" : "") +
-         " (-pc_thicken_max_separator); separator at the last pattern: " + std::to_string(separator_unknowns_) +
-         " unknowns");
+    line("across ranks: the subdomain Cholesky while the separator tree's largest front has at most " +
+         std::to_string(max_separator_) + " unknowns" + (mumps_ ? ", else MUMPS" : "") +
+         " (-pc_thicken_max_separator); separator at the last pattern: " + std::to_string(separator_.unknowns) +
+         " unknowns, largest front " + std::to_string(separator_.largest_front) + ", tree depth " +
+         std::to_string(separator_.depth));
   if (own_cholesky()) {
     // Collective sums first (every rank views), then the lines.
     const double blocks = sum(static_cast<double>(factor_blocks()));
@@ -319,8 +320,8 @@ PetscErrorCode pc_set_from_options(PC pc, PetscOptionItems* PetscOptionsObject) 
                       "Lagged CG passes read factors of at least this many blocks in single precision (-1: never)",
                       "ThickenPC", single, &single, nullptr));
   PetscCall(PetscOptionsInt("-pc_thicken_max_separator",
-                            "Across ranks: the subdomain Cholesky while the separator has at most this many unknowns, "
-                            "else MUMPS (0: always MUMPS)",
+                            "Across ranks: the subdomain Cholesky while the separator tree's largest front has at most "
+                            "this many unknowns, else MUMPS (0: always MUMPS)",
                             "ThickenPC", separator, &separator, nullptr));
   PetscOptionsHeadEnd();
   t->set_options(rows, single, separator);

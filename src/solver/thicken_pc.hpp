@@ -3,14 +3,14 @@
 //   block      thicken's block Cholesky (one rank, sequential SBAIJ, block_cholesky.hpp),
 //   subdomain  the subdomain Cholesky across ranks (MPISBAIJ, subdomain_cholesky.hpp),
 //   mumps      MUMPS called directly in thicken's order (mumps_cholesky.hpp),
-// and across ranks with SBAIJ the subdomain Cholesky while the separator has at most
-// -pc_thicken_max_separator unknowns, else MUMPS (choose_by_separator). Its options, read by
+// and across ranks with SBAIJ the subdomain Cholesky while the separator tree's largest front
+// has at most -pc_thicken_max_separator unknowns, else MUMPS (choose_by_separator). Its options, read by
 // PCSetFromOptions under the PC's prefix (so -help lists them):
 //   -pc_thicken_supernode_rows <300>            the block Cholesky's supernodes (0: never)
 //   -pc_thicken_single_precision_blocks <70000> lagged passes over factors of at least this
 //                                              many blocks read a single-precision copy (-1: never)
-//   -pc_thicken_max_separator <2500>           unknowns of the separator up to which the
-//                                              subdomain Cholesky factorises (0: always MUMPS)
+//   -pc_thicken_max_separator <3000>           unknowns of the largest separator front up to
+//                                              which the subdomain Cholesky factorises (0: always MUMPS)
 // PCSetUp factorises the preconditioning matrix (a failure sets PC_FACTOR_NUMERIC_ZEROPIVOT,
 // so KSP stops with DIVERGED_PC_FAILED, the diagnosis in failure()); PCApply and PCMatApply
 // solve with the factor, the columns of PCMatApply in one pass; -ksp_view describes the
@@ -30,7 +30,7 @@ class SubdomainCholesky;
 inline constexpr const char* kThickenPC = "thicken";  // the PCType
 // What descriptions (-ksp_view, `thicken bench`, run logs) call the kernels.
 inline constexpr const char* kBlockCholeskyName = "thicken block Cholesky (nested-dissection order)";
-inline constexpr const char* kSubdomainCholeskyName = "thicken block Cholesky of each rank's interior, dense separator";
+inline constexpr const char* kSubdomainCholeskyName = "thicken block Cholesky of each rank's interior, separator tree";
 inline constexpr const char* kMumpsCholeskyName = "MUMPS Cholesky in thicken's nested-dissection order";
 
 // Registers the type (PCRegister; every PetscResistanceSolver does it).
@@ -54,10 +54,10 @@ class ThickenPC {
   // MUMPS above the separator limit (choose_by_separator).
   void use(Kernel k, bool mumps_fallback = false);
   Kernel kernel() const { return kernel_; }
-  // Across ranks, at each new pattern: the subdomain Cholesky or MUMPS for a separator of this
-  // many unknowns.
-  void choose_by_separator(long unknowns);
-  long separator_unknowns() const { return separator_unknowns_; }
+  // Across ranks, at each new pattern: the subdomain Cholesky, or MUMPS when the separator
+  // tree's largest front has more than -pc_thicken_max_separator unknowns.
+  void choose_by_separator(const PetscResistanceSolver::SeparatorFronts& separator);
+  const PetscResistanceSolver::SeparatorFronts& separator() const { return separator_; }
   bool distributed() const { return subdomain_ != nullptr; }  // the subdomain kernel (or MUMPS for a large separator)
   void forget_pattern();
   // Without a Krylov method to correct them (-ksp_type preonly): no single-precision passes.
@@ -105,7 +105,7 @@ class ThickenPC {
   std::unique_ptr<MumpsCholesky> mumps_;
   PetscInt supernode_rows_ = kSupernodeRows, single_precision_blocks_ = kSinglePrecisionBlocks,
            max_separator_ = kMaxSeparator;
-  long separator_unknowns_ = 0;
+  PetscResistanceSolver::SeparatorFronts separator_;
   long factorisations_ = 0;
   std::string lag_text_;
   template <class R, class F>

@@ -1,8 +1,8 @@
 // The subdomain Cholesky (solver/subdomain_cholesky.cpp), under mpiexec -n 1, 2 and 4: each
 // rank's interior by the block Cholesky, the separator (particles coupled to a lower rank)
-// dense on rank 0. It solves an SPD lattice to round-off and gives one rank's solution to
+// by the separator tree's dense fronts. It solves an SPD lattice to round-off and gives one rank's solution to
 // round-off on any rank count (with the interiors by blocks or in supernodes), its separator
-// is the rows next to the lower ranks, several columns (also two interleaved, or one of two, from
+// is the rows next to the lower ranks and the tree's fronts are those of a chain of subdomains, several columns (also two interleaved, or one of two, from
 // the single-precision copy too) equal single solves, a new pattern is
 // analysed after forget_pattern, a matrix that is not positive definite names the rank or the
 // separator (the same text on every rank) and makes KSP stop with DIVERGED_PC_FAILED, and the
@@ -88,6 +88,17 @@ TEST(SubdomainCholesky, SolvesToRoundOffAndGivesTheOneRankSolution) {
     // below by the vertical and diagonal bonds); the rest is interior.
     EXPECT_EQ(f.separator_unknowns(), 3 * m * (world_size() - 1));
     EXPECT_EQ(f.interior_blocks(), m * m / world_size() - (world_rank() > 0 ? m : 0));
+    // The separator tree of the chain of 1, 2 or 4 row bands: on 2 ranks one front, the one
+    // row between them; on 4 the fronts of ranks 0–1 and 2–3 eliminate the rows of ranks 1 and 3
+    // (2 rows each, the row of rank 2 left over), the root that of rank 2. Flops on the
+    // costliest path: p³/3 + p²r + pr², p = r = 3m below the root, p = 3m at the root.
+    const SeparatorTree& tree = f.separator_tree();
+    const double row = 3.0 * m, cube = row * row * row;
+    const int P = world_size();
+    EXPECT_EQ(tree.depth(), P == 1 ? 0 : P == 2 ? 1 : 2);
+    EXPECT_EQ(tree.largest_front(), P == 1 ? 0 : P == 2 ? 3 * m : 6 * m);
+    EXPECT_DOUBLE_EQ(tree.critical_path_flops(), P == 1 ? 0.0 : P == 2 ? cube / 3 : cube * (7.0 / 3 + 1.0 / 3));
+    EXPECT_DOUBLE_EQ(tree.total_flops(), P == 1 ? 0.0 : P == 2 ? cube / 3 : cube * (14.0 / 3 + 1.0 / 3));
     // The work per block of L that prices a factorisation: the largest rank's, on every rank.
     double work[2] = {-f.factor_work_per_block(), f.factor_work_per_block()};
     MPI_Allreduce(MPI_IN_PLACE, work, 2, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD);
@@ -252,7 +263,8 @@ TEST(SubdomainCholesky, AMatrixThatIsNotPositiveDefiniteSaysWhere) {
     // On the first particle of rank 1, which is in the separator: its Schur complement fails.
     Mat B = lattice(m, false, 1.0, PETSC_COMM_WORLD, m * m / P, -1000.0);
     const std::string separator = f.factor(B);
-    EXPECT_NE(separator.find("separator's Schur complement"), std::string::npos) << separator;
+    // (the front of ranks 0 and 1, at the root for two ranks and below it for four)
+    EXPECT_NE(separator.find("separator's front of ranks 0–1"), std::string::npos) << separator;
     EXPECT_NE(separator.find("not positive definite"), std::string::npos) << separator;
     MatDestroy(&B);
   }

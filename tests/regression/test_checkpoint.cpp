@@ -649,7 +649,7 @@ TEST_F(ParallelRuns, ImplicitSpringsOnTwoAndFourRanksReproduceOneRank) {
 }
 
 // Restart on the rank count of the checkpoint: bit for bit with the default solver (the
-// subdomain Cholesky is deterministic: its sums over ranks are gathered in rank order; the
+// subdomain Cholesky is deterministic: its sums over ranks are taken in a fixed order; the
 // lagged factor is recomputed from the saved matrix) and with block Jacobi + Cholesky (MUMPS
 // itself differs from run to run at the 1e-13 level).
 TEST_F(ParallelRuns, RestartOnTwoRanksIsBitForBitWithADeterministicSolver) {
@@ -659,7 +659,7 @@ TEST_F(ParallelRuns, RestartOnTwoRanksIsBitForBitWithADeterministicSolver) {
     const Result r = run_ranks(dir, 2, "run -restart h.chk.h5 -strain 0.012" + solver);
     ASSERT_EQ(r.status, 0) << r.output;
     if (solver.empty()) {
-      EXPECT_NE(r.output.find("dense separator"), std::string::npos) << r.output;
+      EXPECT_NE(r.output.find("separator tree"), std::string::npos) << r.output;
     }
     expect_identical(read_run(dir + "/u.h5"), read_run(dir + "/h.h5"));
   }
@@ -691,18 +691,29 @@ TEST_F(ParallelRuns, RestartOnAnotherRankCountMatchesToRoundOff) {
   }
 }
 
-// bench on 2 ranks reports the separator of the subdomain Cholesky (and none on one rank).
+// bench on 2 and 4 ranks reports the separator of the subdomain Cholesky and its tree (and none
+// on one rank). On 2 slabs of the periodic box both boundaries belong to the root's front; on 4
+// the root eliminates two of the four boundaries, each front below it one, with its two
+// neighbours: the largest front is below the whole separator.
 TEST_F(ParallelRuns, BenchReportsTheSeparatorAcrossRanks) {
   const std::string args = "bench -N 300 -phi 0.74 -stress 10 -bench_steps 3 -bench_warmup_strain 0.001";
-  const Result two = run_ranks(dir, 2, args);
-  ASSERT_EQ(two.status, 0) << two.output;
-  const std::size_t at = two.output.find("  separator ");
-  ASSERT_NE(at, std::string::npos) << two.output;
-  long unknowns = 0;
-  std::istringstream(two.output.substr(at + 12)) >> unknowns;
-  EXPECT_GT(unknowns, 0) << two.output;
-  EXPECT_EQ(unknowns % 3, 0) << two.output;  // whole particles
-  EXPECT_NE(two.output.find("dense on rank 0; -pc_thicken_max_separator 2500)"), std::string::npos) << two.output;
+  for (int ranks : {2, 4}) {
+    const Result r = run_ranks(dir, ranks, args);
+    ASSERT_EQ(r.status, 0) << r.output;
+    const std::size_t at = r.output.find("  separator ");
+    ASSERT_NE(at, std::string::npos) << r.output;
+    long unknowns = 0, front = 0;
+    std::string word;
+    std::istringstream line(r.output.substr(at + 12));
+    line >> unknowns >> word >> word >> word >> front;  // "<n> unknowns, largest front <f>"
+    EXPECT_GT(unknowns, 0) << r.output;
+    EXPECT_EQ(unknowns % 3, 0) << r.output;  // whole particles
+    if (ranks == 2) EXPECT_EQ(front, unknowns) << r.output;
+    else EXPECT_LT(front, unknowns) << r.output;
+    EXPECT_NE(r.output.find("(the tree; -pc_thicken_max_separator 3000)"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("separator tree     depth " + std::to_string(ranks == 2 ? 1 : 2)), std::string::npos)
+        << r.output;
+  }
   const Result one = run_ranks(dir, 1, args);
   ASSERT_EQ(one.status, 0) << one.output;
   EXPECT_EQ(one.output.find("  separator "), std::string::npos) << one.output;

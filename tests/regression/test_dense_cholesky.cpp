@@ -1,7 +1,7 @@
 // The dense Cholesky kernels (solver/dense_cholesky.cpp) of the supernodes and the separator:
 // the blocked factorisation gives UᵀU = A to round-off for sizes below, at and across its
 // 64-column blocks and with a leading dimension above n, on a matrix whose condition is about
-// 10⁶; the blocked U⁻ᵀ X equals a triangular solve; a pivot that is not positive, or not
+// 10⁶; the blocked U⁻ᵀ X and U⁻¹ X equal triangular solves; a pivot that is not positive, or not
 // finite, is named as LAPACK's potrf names it (1-based); the interleaved solves of 1, 2 and
 // 4 columns solve A x = b.
 #include "solver/dense_cholesky.hpp"
@@ -63,7 +63,7 @@ TEST(DenseCholesky, FactorisesAcrossItsBlocksToRoundOff) {
   }
 }
 
-TEST(DenseCholesky, SolvesWithTheTransposedFactorByBlocks) {
+TEST(DenseCholesky, SolvesWithTheFactorAndItsTransposeByBlocks) {
   for (const int n : {40, 64, 150, 200}) {
     const Eigen::MatrixXd A = graded_spd(n, 3);
     std::vector<double> a = stored(A, n);
@@ -71,16 +71,20 @@ TEST(DenseCholesky, SolvesWithTheTransposedFactorByBlocks) {
     ASSERT_EQ(f.factorise(n, a.data(), n), 0);
     const Eigen::MatrixXd U = upper_of(a, n, n);
     const int columns = 9, ldx = n + 3;
-    Eigen::MatrixXd B = Eigen::MatrixXd::Random(n, columns);
-    std::vector<double> x(static_cast<std::size_t>(ldx) * columns, 0.0);
-    for (int c = 0; c < columns; ++c)
-      for (int i = 0; i < n; ++i) x[i + static_cast<std::size_t>(ldx) * c] = B(i, c);
-    f.solve_transposed(n, columns, a.data(), n, x.data(), ldx);
-    Eigen::MatrixXd X(n, columns);
-    for (int c = 0; c < columns; ++c)
-      for (int i = 0; i < n; ++i) X(i, c) = x[i + static_cast<std::size_t>(ldx) * c];
-    const Eigen::MatrixXd exact = U.transpose().triangularView<Eigen::Lower>().solve(B);
-    EXPECT_LT((X - exact).norm(), 1e-12 * exact.norm()) << "n = " << n;
+    const Eigen::MatrixXd B = Eigen::MatrixXd::Random(n, columns);
+    for (const bool transposed : {true, false}) {
+      std::vector<double> x(static_cast<std::size_t>(ldx) * columns, 0.0);
+      for (int c = 0; c < columns; ++c)
+        for (int i = 0; i < n; ++i) x[i + static_cast<std::size_t>(ldx) * c] = B(i, c);
+      if (transposed) f.solve_transposed(n, columns, a.data(), n, x.data(), ldx);
+      else f.solve(n, columns, a.data(), n, x.data(), ldx);
+      Eigen::MatrixXd X(n, columns);
+      for (int c = 0; c < columns; ++c)
+        for (int i = 0; i < n; ++i) X(i, c) = x[i + static_cast<std::size_t>(ldx) * c];
+      const Eigen::MatrixXd exact = transposed ? Eigen::MatrixXd(U.transpose().triangularView<Eigen::Lower>().solve(B))
+                                               : Eigen::MatrixXd(U.triangularView<Eigen::Upper>().solve(B));
+      EXPECT_LT((X - exact).norm(), 1e-12 * exact.norm()) << "n = " << n << (transposed ? ", U⁻ᵀ" : ", U⁻¹");
+    }
   }
 }
 

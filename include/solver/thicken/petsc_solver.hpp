@@ -63,7 +63,7 @@ class PetscResistanceSolver : public ResistanceSolver {
   // Defaults of the options of the thicken PC (the help lists them, parameter_table.cpp).
   static constexpr long kSupernodeRows = 300;            // -pc_thicken_supernode_rows
   static constexpr long kSinglePrecisionBlocks = 70000;  // -pc_thicken_single_precision_blocks (about 5 MB of L)
-  static constexpr long kMaxSeparator = 2500;            // -pc_thicken_max_separator
+  static constexpr long kMaxSeparator = 3000;            // -pc_thicken_max_separator
   // pc_lag: refactorise every pc_lag assemblies, or 0 for the adaptive lag, which counts a
   // factorisation as factor_cost CG iterations (-thicken_pc_lag_factor_cost; 0: the default,
   // factor_cost()).
@@ -102,10 +102,17 @@ class PetscResistanceSolver : public ResistanceSolver {
     long solved = 0, failed = 0;
   };
   const LockstepCounts& lockstep_counts() const { return lockstep_counts_; }
-  // Across ranks with the thicken PC: the unknowns of the separator (particles coupled to a
-  // lower rank's) at the last new pattern, and the limit of the subdomain Cholesky
-  // (-pc_thicken_max_separator); 0 otherwise.
-  long separator_unknowns() const;
+  // Across ranks with the thicken PC, at the last new pattern: the separator (particles coupled
+  // to a lower rank's) and the fronts of its elimination tree (src/solver/separator_tree.hpp);
+  // zeros otherwise. max_separator_unknowns: the limit on the largest front
+  // (-pc_thicken_max_separator) above which MUMPS factorises instead; 0 on one rank.
+  struct SeparatorFronts {
+    long unknowns = 0;        // of the whole separator
+    long largest_front = 0;   // unknowns
+    int depth = 0;            // of the tree, log₂ of the rank count rounded up
+    double critical_path_flops = 0, total_flops = 0;  // of one factorisation
+  };
+  SeparatorFronts separator_fronts() const;
   long max_separator_unknowns() const;
   // This rank's block rows that the block Cholesky factorises in supernodes (0 with another
   // factorisation, or below -pc_thicken_supernode_rows); supernode_root_rows() is that threshold.
