@@ -227,11 +227,13 @@ void SpatialDomain::metis_cells(const Box& box, const Particles& p, double reach
   METIS_SetDefaultOptions(options);
   options[METIS_OPTION_SEED] = 1;  // the same partition on every rank and every run
   std::vector<idx_t> part(n, 0);
+  // Recursive bisection: each bisection of ranks [lo, hi) splits at lo + (hi − lo)/2, as the
+  // separator tree does (solver/separator_tree.hpp), so that its nodes are compact regions.
   int status;
   {
     const MetisCallSignals guard;  // METIS would catch SIGTERM and leave its handler one-shot (held_signals.hpp)
-    status = METIS_PartGraphKway(&vertices, &constraints, xadj.data(), adjncy.data(), weight.data(), nullptr, nullptr,
-                                 &parts, nullptr, nullptr, options, &cut, part.data());
+    status = METIS_PartGraphRecursive(&vertices, &constraints, xadj.data(), adjncy.data(), weight.data(), nullptr,
+                                      nullptr, &parts, nullptr, nullptr, options, &cut, part.data());
   }
   if (status != METIS_OK) throw DomainError("METIS could not partition the cell graph (status " + std::to_string(status) + ")");
   for (int c = 0; c < n; ++c) cell_owner_[c] = static_cast<int>(part[c]);
