@@ -78,6 +78,12 @@ if(THICKEN_HAVE_MARCH_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
 endif()
 target_link_libraries(thicken PRIVATE thicken_run)
 
+# Kernel timings behind docs/performance.md ("Measurements behind the code"), built on request:
+# cmake --build build --target bench_front_kernels.
+add_executable(bench_front_kernels EXCLUDE_FROM_ALL benchmarks/front_kernels.cpp)
+target_include_directories(bench_front_kernels PRIVATE ${PROJECT_SOURCE_DIR}/src/solver)
+target_link_libraries(bench_front_kernels PRIVATE thicken_solver LAPACK::LAPACK)
+
 # `cmake --install build --prefix P`: the executable in P/bin; the campaign files, example
 # inputs, plotting scripts, Python reader and SLURM job scripts in P/share/thicken; the
 # documentation in P/share/doc/thicken. An installed binary still looks for the plotting

@@ -57,69 +57,82 @@ void DenseCholesky::solve_transposed(int n, int columns, const double* U, int ld
   }
 }
 
-void DenseCholesky::solve(int n, int columns, const double* U, int ldu, double* X, int ldx) const {
-  const PetscBLASInt nb = kBlock, lu = ldu, lx = ldx, m = columns;
-  const double one = 1, minus_one = -1;
-  for (int b = (n - 1) / kBlock; b >= 0 && n > 0; --b) {
-    const int k = b * kBlock;
-    const PetscBLASInt kb = std::min(kBlock, n - k), rest = n - k - kb;
-    // X_k −= U_kr X_r (the rows below already solved), then X_k ← U_kk⁻¹ X_k.
-    if (rest > 0)
-      BLASgemm_("N", "N", &kb, &m, &rest, &minus_one, U + k + static_cast<std::size_t>(ldu) * (k + kb), &lu, X + k + kb,
-                &lx, &one, X + k, &lx);
-    THICKEN_BLAS_TRMM("L", "U", "N", "N", &kb, &m, &one, inverses_.data() + static_cast<std::size_t>(b) * kBlock * kBlock,
-                      &nb, X + k, &lx);
-  }
-}
-
 namespace {
 
 // The dot products of the forward sweep run in K partial sums so that they vectorise (faster
 // than potrs on separate columns; docs/performance.md, "Measurements behind the code").
-template <int M>
-void solve_interleaved(std::size_t n, const double* __restrict U, double* __restrict x) {
+template <int M, class T>
+void forward_interleaved(std::size_t n, std::size_t p, const T* __restrict U, std::size_t ld, double* __restrict x) {
   constexpr int K = M == 4 ? 2 : 8;
   for (std::size_t j = 0; j < n; ++j) {
-    const double* u = U + n * j;
+    const T* u = U + ld * j;
+    const std::size_t m = std::min(j, p);
     double s[K][M] = {};
     std::size_t i = 0;
-    for (; i + K <= j; i += K)
+    for (; i + K <= m; i += K)
       for (int k = 0; k < K; ++k)
-        for (int c = 0; c < M; ++c) s[k][c] += u[i + k] * x[M * (i + k) + c];
-    for (; i < j; ++i)
-      for (int c = 0; c < M; ++c) s[0][c] += u[i] * x[M * i + c];
+        for (int c = 0; c < M; ++c) s[k][c] += static_cast<double>(u[i + k]) * x[M * (i + k) + c];
+    for (; i < m; ++i)
+      for (int c = 0; c < M; ++c) s[0][c] += static_cast<double>(u[i]) * x[M * i + c];
     for (int c = 0; c < M; ++c) {
       double sum = 0;
       for (int k = 0; k < K; ++k) sum += s[k][c];
-      x[M * j + c] = (x[M * j + c] - sum) / u[j];
-    }
-  }
-  typedef double V __attribute__((vector_size(32)));  // the four columns of one unknown (M = 4)
-  for (std::size_t j = n; j-- > 0;) {
-    const double* u = U + n * j;
-    double y[M];
-    for (int c = 0; c < M; ++c) y[c] = x[M * j + c] /= u[j];
-    if constexpr (M == 4) {  // GCC vectorises the other widths along i, this one along c
-      V yv, xi;
-      std::memcpy(&yv, y, sizeof yv);
-      for (std::size_t i = 0; i < j; ++i) {
-        std::memcpy(&xi, x + 4 * i, sizeof xi);
-        xi -= u[i] * yv;
-        std::memcpy(x + 4 * i, &xi, sizeof xi);
-      }
-    } else {
-      for (std::size_t i = 0; i < j; ++i)
-        for (int c = 0; c < M; ++c) x[M * i + c] -= u[i] * y[c];
+      x[M * j + c] -= sum;
+      if (j < p) x[M * j + c] /= static_cast<double>(u[j]);
     }
   }
 }
 
+template <int M, class T>
+void backward_interleaved(std::size_t n, std::size_t p, const T* __restrict U, std::size_t ld, double* __restrict x) {
+  typedef double V __attribute__((vector_size(32)));  // the four columns of one unknown (M = 4)
+  for (std::size_t j = n; j-- > 0;) {
+    const T* u = U + ld * j;
+    double y[M];
+    for (int c = 0; c < M; ++c) y[c] = j < p ? x[M * j + c] /= static_cast<double>(u[j]) : x[M * j + c];
+    const std::size_t m = std::min(j, p);
+    if constexpr (M == 4) {  // GCC vectorises the other widths along i, this one along c
+      V yv, xi;
+      std::memcpy(&yv, y, sizeof yv);
+      for (std::size_t i = 0; i < m; ++i) {
+        std::memcpy(&xi, x + 4 * i, sizeof xi);
+        xi -= static_cast<double>(u[i]) * yv;
+        std::memcpy(x + 4 * i, &xi, sizeof xi);
+      }
+    } else {
+      for (std::size_t i = 0; i < m; ++i)
+        for (int c = 0; c < M; ++c) x[M * i + c] -= static_cast<double>(u[i]) * y[c];
+    }
+  }
+}
+
+template <class T>
+void forward_of(std::size_t n, std::size_t p, const T* U, std::size_t ld, double* x, int M) {
+  if (M == 1) forward_interleaved<1>(n, p, U, ld, x);
+  else if (M == 2) forward_interleaved<2>(n, p, U, ld, x);
+  else forward_interleaved<4>(n, p, U, ld, x);
+}
+
+template <class T>
+void backward_of(std::size_t n, std::size_t p, const T* U, std::size_t ld, double* x, int M) {
+  if (M == 1) backward_interleaved<1>(n, p, U, ld, x);
+  else if (M == 2) backward_interleaved<2>(n, p, U, ld, x);
+  else backward_interleaved<4>(n, p, U, ld, x);
+}
+
 }  // namespace
 
-void solve_dense_interleaved(std::size_t n, const double* U, double* x, int M) {
-  if (M == 1) solve_interleaved<1>(n, U, x);
-  else if (M == 2) solve_interleaved<2>(n, U, x);
-  else solve_interleaved<4>(n, U, x);
+void front_forward(std::size_t n, std::size_t p, const double* U, std::size_t ld, double* x, int M) {
+  forward_of(n, p, U, ld, x, M);
+}
+void front_forward(std::size_t n, std::size_t p, const float* U, std::size_t ld, double* x, int M) {
+  forward_of(n, p, U, ld, x, M);
+}
+void front_backward(std::size_t n, std::size_t p, const double* U, std::size_t ld, double* x, int M) {
+  backward_of(n, p, U, ld, x, M);
+}
+void front_backward(std::size_t n, std::size_t p, const float* U, std::size_t ld, double* x, int M) {
+  backward_of(n, p, U, ld, x, M);
 }
 
 }  // namespace thicken

@@ -24,8 +24,6 @@ class DenseCholesky {
   // last factorise (of n unknowns, leading dimension ldu): forward substitution by blocks, the
   // blocks' inverses multiplied and the rest updated by gemm.
   void solve_transposed(int n, int columns, const double* U, int ldu, double* X, int ldx) const;
-  // X ← U⁻¹ X, the same way from the last block up (back substitution).
-  void solve(int n, int columns, const double* U, int ldu, double* X, int ldx) const;
 
   static constexpr int kBlock = 64;
 
@@ -33,10 +31,16 @@ class DenseCholesky {
   std::vector<double> inverses_;  // the diagonal blocks' U_kk⁻¹, kBlock² each (upper triangle)
 };
 
-// x ← (UᵀU)⁻¹ x for M (1, 2 or 4) interleaved columns (unknown u of column c at x[M u + c]),
-// U n × n with leading dimension n:
-// Uᵀ y = x by dot products with U's columns, then U x = y by updates along them (potrs's
-// arithmetic, without separate columns).
-void solve_dense_interleaved(std::size_t n, const double* U, double* x, int M);
+// The two halves of a solve with a front's factor, for M (1, 2 or 4) interleaved columns
+// (unknown u of column c at x[M u + c]): U's first p rows over n columns, column-major with
+// leading dimension ld, U_oo (p × p, upper) and U_or (p × (n − p)), in double or single
+// precision (the vectors always double).
+//   front_forward:  x_o ← U_oo⁻ᵀ x_o, then x_r ← x_r − U_orᵀ x_o (dot products with U's columns);
+//   front_backward: x_o ← U_oo⁻¹ (x_o − U_or x_r) (updates along U's columns), x_r as it is.
+// With p = n the two are a whole solve, x ← (UᵀU)⁻¹ x.
+void front_forward(std::size_t n, std::size_t p, const double* U, std::size_t ld, double* x, int M);
+void front_forward(std::size_t n, std::size_t p, const float* U, std::size_t ld, double* x, int M);
+void front_backward(std::size_t n, std::size_t p, const double* U, std::size_t ld, double* x, int M);
+void front_backward(std::size_t n, std::size_t p, const float* U, std::size_t ld, double* x, int M);
 
 }  // namespace thicken

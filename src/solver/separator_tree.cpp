@@ -178,6 +178,11 @@ std::string SeparatorTree::factorise(const double* part) {
       const double one = 1, minus_one = -1;
       BLASsyrk_("U", "T", &rr, &pp, &minus_one, Uor, &ld, &one, Uor + p, &ld);
     }
+    // A single-precision copy of U's first p rows (U_oo, U_or) for the lagged passes.
+    const bool keep_single = single_from_ >= 0 && static_cast<double>(p) * n / 9 >= static_cast<double>(single_from_);
+    f.single.assign(keep_single && failure.empty() ? p * n : 0, 0.0f);
+    for (std::size_t j = 0; j < n && !f.single.empty(); ++j)
+      for (std::size_t i = 0; i < std::min(p, j + 1); ++i) f.single[i + p * j] = static_cast<float>(f.F[i + n * j]);
     pack(f.F.data() + p + n * p, n, f.blocks.size() - f.own, packed_);  // the update (zeros after a failure)
     if (!failure.empty()) std::fill(packed_.begin(), packed_.end(), 0.0);
   }
@@ -186,69 +191,60 @@ std::string SeparatorTree::factorise(const double* part) {
   return failure;
 }
 
-void SeparatorTree::solve(double* x, int M) {
+void SeparatorTree::solve(double* x, int M, bool single) {
+  // Vectors are interleaved throughout (3M doubles per block, unknown by unknown), so a front's
+  // rest is contiguous, in the order its parent expects.
   const std::size_t per_block = 3 * static_cast<std::size_t>(M);
-  // Up: each front's vector is its children's sums; U_ooᵀ y_o = f_o, and f_r −= U_orᵀ y_o goes up.
-  // A child's vector travels interleaved (3M doubles per block, in the child's order).
+  auto forward = [&](Front& f, std::size_t n, std::size_t p) {
+    if (single && !f.single.empty()) front_forward(n, p, f.single.data(), p, f.y.data(), M);
+    else front_forward(n, p, f.F.data(), n, f.y.data(), M);
+  };
+  auto backward = [&](Front& f, std::size_t n, std::size_t p) {
+    if (single && !f.single.empty()) front_backward(n, p, f.single.data(), p, f.y.data(), M);
+    else front_backward(n, p, f.F.data(), n, f.y.data(), M);
+  };
+  // Up: a front's vector is its children's sum; U_ooᵀ y_o = f_o, and f_r − U_orᵀ y_o goes up.
   const double* below = x;  // the left child's vector: the leaf's is x itself
   for (Front& f : fronts_) {
-    const std::size_t n = 3 * f.blocks.size(), p = 3 * static_cast<std::size_t>(f.own), r = n - p;
+    const std::size_t n = 3 * f.blocks.size(), p = 3 * static_cast<std::size_t>(f.own);
     incoming_.resize(per_block * f.from_right.size());
     MPI_Recv(incoming_.data(), static_cast<int>(incoming_.size()), MPI_DOUBLE, f.mid, kForward, comm_,
              MPI_STATUS_IGNORE);
     f.y.assign(n * M, 0.0);
     auto add = [&](const double* v, const std::vector<int>& to) {
-      for (std::size_t k = 0; k < to.size(); ++k)
-        for (int a = 0; a < 3; ++a)
-          for (int c = 0; c < M; ++c) f.y[3 * static_cast<std::size_t>(to[k]) + a + n * c] += v[per_block * k + M * a + c];
+      for (std::size_t k = 0; k < to.size(); ++k) {
+        double* into = f.y.data() + per_block * to[k];
+        for (std::size_t e = 0; e < per_block; ++e) into[e] += v[per_block * k + e];
+      }
     };
     add(below, f.from_left);
     add(incoming_.data(), f.from_right);
-    f.factor.solve_transposed(static_cast<int>(p), M, f.F.data(), static_cast<int>(n), f.y.data(), static_cast<int>(n));
-    if (r > 0) {
-      const PetscBLASInt rr = static_cast<PetscBLASInt>(r), pp = static_cast<PetscBLASInt>(p),
-                         ld = static_cast<PetscBLASInt>(n), m = M;
-      const double one = 1, minus_one = -1;
-      BLASgemm_("T", "N", &rr, &m, &pp, &minus_one, f.F.data() + n * p, &ld, f.y.data(), &ld, &one, f.y.data() + p, &ld);
-    }
-    packed_.resize(per_block * (f.blocks.size() - f.own));
-    for (std::size_t k = f.own; k < f.blocks.size(); ++k)
-      for (int a = 0; a < 3; ++a)
-        for (int c = 0; c < M; ++c) packed_[per_block * (k - f.own) + M * a + c] = f.y[3 * k + a + n * c];
-    below = packed_.data();
+    forward(f, n, p);
+    below = f.y.data() + p * M;
   }
-  std::vector<double>& solution = solution_;  // x over the blocks of the latest update, interleaved
+  std::vector<double>& solution = solution_;  // x over the blocks of the latest update
+  solution.resize(per_block * up_order_.size());
   if (parent_leader_ >= 0) {
-    MPI_Send(below, static_cast<int>(per_block * up_order_.size()), MPI_DOUBLE, parent_leader_, kForward, comm_);
-    solution.resize(per_block * up_order_.size());
+    MPI_Send(below, static_cast<int>(solution.size()), MPI_DOUBLE, parent_leader_, kForward, comm_);
     MPI_Recv(solution.data(), static_cast<int>(solution.size()), MPI_DOUBLE, parent_leader_, kBackward, comm_,
              MPI_STATUS_IGNORE);
   }
   // Down: x_r is known, U_oo x_o = y_o − U_or x_r; the children get their blocks' x.
   for (std::size_t k = fronts_.size(); k-- > 0;) {
     Front& f = fronts_[k];
-    const std::size_t n = 3 * f.blocks.size(), p = 3 * static_cast<std::size_t>(f.own), r = n - p;
-    for (std::size_t b = f.own; b < f.blocks.size(); ++b)
-      for (int a = 0; a < 3; ++a)
-        for (int c = 0; c < M; ++c) f.y[3 * b + a + n * c] = solution[per_block * (b - f.own) + M * a + c];
-    if (r > 0) {
-      const PetscBLASInt rr = static_cast<PetscBLASInt>(r), pp = static_cast<PetscBLASInt>(p),
-                         ld = static_cast<PetscBLASInt>(n), m = M;
-      const double one = 1, minus_one = -1;
-      BLASgemm_("N", "N", &pp, &m, &rr, &minus_one, f.F.data() + n * p, &ld, f.y.data() + p, &ld, &one, f.y.data(), &ld);
-    }
-    f.factor.solve(static_cast<int>(p), M, f.F.data(), static_cast<int>(n), f.y.data(), static_cast<int>(n));
+    const std::size_t n = 3 * f.blocks.size(), p = 3 * static_cast<std::size_t>(f.own);
+    std::copy(solution.begin(), solution.end(), f.y.begin() + p * M);
+    backward(f, n, p);
     auto take = [&](const std::vector<int>& from, std::vector<double>& out) {
       out.resize(per_block * from.size());
       for (std::size_t b = 0; b < from.size(); ++b)
-        for (int a = 0; a < 3; ++a)
-          for (int c = 0; c < M; ++c) out[per_block * b + M * a + c] = f.y[3 * static_cast<std::size_t>(from[b]) + a + n * c];
+        std::memcpy(out.data() + per_block * b, f.y.data() + per_block * from[b], per_block * sizeof(double));
     };
     take(f.from_right, incoming_);
     MPI_Send(incoming_.data(), static_cast<int>(incoming_.size()), MPI_DOUBLE, f.mid, kBackward, comm_);
     take(f.from_left, solution);
   }
-  if (!solution.empty()) std::memcpy(x, solution.data(), per_block * leaf_blocks_ * sizeof(double));
+  if (!fronts_.empty() || parent_leader_ >= 0) std::memcpy(x, solution.data(), per_block * leaf_blocks_ * sizeof(double));
 }
 
 }  // namespace thicken

@@ -38,9 +38,14 @@ class SeparatorTree {
   // the upper triangle. Collective. Returns "" or why a front is not positive definite (on the
   // ranks that found it; the others return "").
   std::string factorise(const double* part);
-  // x ← Ŝ⁻¹ x over this rank's blocks, M columns interleaved (3M doubles per block, in the
-  // blocks' order; unknown u of column c at x[M u + c]). Collective.
-  void solve(double* x, int M);
+  // x ← Ŝ⁻¹ x over this rank's blocks, M (1, 2 or 4) columns interleaved (3M doubles per
+  // block, in the blocks' order; unknown u of column c at x[M u + c]). `single`: the fronts
+  // that keep a single-precision copy are read from it. Collective.
+  void solve(double* x, int M, bool single = false);
+  // Fronts whose U rows (p × n unknowns) hold at least this many 3 × 3 blocks keep a
+  // single-precision copy from the next factorisation on (−1: none), as the block Cholesky's
+  // lagged passes do (block_cholesky.hpp).
+  void set_single_precision_from(long blocks) { single_from_ = blocks; }
 
   // After analyse, the same on every rank: the largest front (unknowns), the tree's depth, and
   // the flops of a factorisation summed along the tree's costliest path from a leaf to the root
@@ -49,6 +54,14 @@ class SeparatorTree {
   int depth() const { return depth_; }
   double critical_path_flops() const { return critical_path_flops_; }
   double total_flops() const { return total_flops_; }
+  // The fronts this rank leads, and how many of them keep a single-precision copy (after
+  // factorise).
+  int fronts() const { return static_cast<int>(fronts_.size()); }
+  int single_precision_fronts() const {
+    int n = 0;
+    for (const Front& f : fronts_) n += !f.single.empty();
+    return n;
+  }
 
  private:
   struct Front {
@@ -58,11 +71,13 @@ class SeparatorTree {
     std::vector<int> from_left, from_right;  // the front position of each child's block, in the child's order
     std::vector<double> F;           // 3f × 3f: U_oo, U_or and the update (upper triangles)
     DenseCholesky factor;            // of U_oo
-    std::vector<double> y;           // a solve's front vector, 3f × M column-major
+    std::vector<float> single;       // U's first 3·own rows in single precision (ld 3·own), or empty
+    std::vector<double> y;           // a solve's front vector, interleaved (M per unknown)
   };
   MPI_Comm comm_ = MPI_COMM_NULL;
   int rank_ = 0, size_ = 1;
   int leaf_blocks_ = 0;         // this rank's blocks
+  long single_from_ = -1;
   std::vector<Front> fronts_;   // the nodes this rank leads, from the leaf's parent up
   int parent_leader_ = -1;      // whom this rank hands its last update to (−1 at the root)
   std::vector<int> up_order_;   // the blocks of that update, in its order

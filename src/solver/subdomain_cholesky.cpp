@@ -334,7 +334,7 @@ void SubdomainCholesky::solve_work(int M, BlockCholesky::Precision p) {
   // The separator's right-hand side b_S − Σ_p L_{S I_p} y_{I_p}, summed and solved up and down
   // the separator tree; x_S comes back in place (its M columns interleaved as the sweeps').
   PetscLogEventBegin(events().solve, 0, 0, 0, 0);
-  tree_.solve(w + 3 * static_cast<std::size_t>(M) * interior_, M);
+  tree_.solve(w + 3 * static_cast<std::size_t>(M) * interior_, M, p == BlockCholesky::Precision::single);
   PetscLogEventEnd(events().solve, 0, 0, 0, 0);
   local_.backward(w, M, p);
 }

@@ -36,8 +36,8 @@ class SubdomainCholesky {
   // x[c] = A⁻¹ b[c] for c < columns (at most 4): this rank's unknowns, in A's local order.
   // Collective.
   void solve(const double* const* b, double* const* x, int columns);
-  // The same for two columns interleaved (unknown u of column c at [2u + c]), the interior's
-  // passes in precision p (BlockCholesky::Precision; the separator's always in double).
+  // The same for two columns interleaved (unknown u of column c at [2u + c]), the passes in
+  // precision p (BlockCholesky::Precision; the interior's and the separator tree's copies).
   void solve_interleaved(const double* b, double* x, BlockCholesky::Precision p = BlockCholesky::Precision::full);
   // Column `column` (0 or 1) of two interleaved ones alone, the other column of x left as it
   // is: the lockstep CG's passes once one of its systems has converged.
@@ -49,8 +49,11 @@ class SubdomainCholesky {
   int interior_blocks() const { return interior_; }          // this rank's interior particles
   // The interior's supernodes (BlockCholesky::set_supernodes), for the next analysis.
   void set_supernodes(int chain, int root) { local_.set_supernodes(chain, root); }
-  // The interior's single-precision copy (BlockCholesky::set_single_precision_from).
-  void set_single_precision_from(long blocks) { local_.set_single_precision_from(blocks); }
+  // The single-precision copies of the interior and of the separator's fronts
+  // (BlockCholesky::set_single_precision_from, SeparatorTree::set_single_precision_from).
+  void set_single_precision_from(long blocks) {
+    local_.set_single_precision_from(blocks), tree_.set_single_precision_from(blocks);
+  }
   bool has_single_precision() const { return local_.has_single_precision(); }
   long factor_blocks() const { return local_.factor_blocks(); }  // this rank's strictly lower blocks of L
   // The largest of the ranks' interior factorisations' BlockCholesky::factor_work_per_block

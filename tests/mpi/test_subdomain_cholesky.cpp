@@ -181,6 +181,11 @@ TEST(SubdomainCholesky, SeveralColumnsInOnePassEqualSingleSolves) {
   copied.set_single_precision_from(0);
   ASSERT_EQ(copied.factor(A), "");
   ASSERT_TRUE(copied.has_single_precision());
+  // Every front of the separator tree keeps its copy too (rank 0 leads the root's), the
+  // double-only factor none.
+  EXPECT_EQ(copied.separator_tree().single_precision_fronts(), copied.separator_tree().fronts());
+  if (world_size() > 1 && world_rank() == 0) EXPECT_GE(copied.separator_tree().fronts(), 1);
+  EXPECT_EQ(f.separator_tree().single_precision_fronts(), 0);
   for (int c = 0; c < 2; ++c) {
     const auto alone = solve_columns(f, {columns[c]})[0];
     double d[3] = {0, 0, 0};  // |x − alone|² in double, in single; |alone|²

@@ -1,9 +1,10 @@
 // The dense Cholesky kernels (solver/dense_cholesky.cpp) of the supernodes and the separator:
 // the blocked factorisation gives UᵀU = A to round-off for sizes below, at and across its
 // 64-column blocks and with a leading dimension above n, on a matrix whose condition is about
-// 10⁶; the blocked U⁻ᵀ X and U⁻¹ X equal triangular solves; a pivot that is not positive, or not
-// finite, is named as LAPACK's potrf names it (1-based); the interleaved solves of 1, 2 and
-// 4 columns solve A x = b.
+// 10⁶; the blocked U⁻ᵀ X equals a triangular solve; a pivot that is not positive, or not
+// finite, is named as LAPACK's potrf names it (1-based); a front's forward and backward halves
+// of 1, 2 and 4 interleaved columns, from a double or a single-precision U, match triangular
+// solves, and with the whole U they solve A x = b.
 #include "solver/dense_cholesky.hpp"
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
@@ -63,7 +64,7 @@ TEST(DenseCholesky, FactorisesAcrossItsBlocksToRoundOff) {
   }
 }
 
-TEST(DenseCholesky, SolvesWithTheFactorAndItsTransposeByBlocks) {
+TEST(DenseCholesky, SolvesWithTheTransposedFactorByBlocks) {
   for (const int n : {40, 64, 150, 200}) {
     const Eigen::MatrixXd A = graded_spd(n, 3);
     std::vector<double> a = stored(A, n);
@@ -71,20 +72,16 @@ TEST(DenseCholesky, SolvesWithTheFactorAndItsTransposeByBlocks) {
     ASSERT_EQ(f.factorise(n, a.data(), n), 0);
     const Eigen::MatrixXd U = upper_of(a, n, n);
     const int columns = 9, ldx = n + 3;
-    const Eigen::MatrixXd B = Eigen::MatrixXd::Random(n, columns);
-    for (const bool transposed : {true, false}) {
-      std::vector<double> x(static_cast<std::size_t>(ldx) * columns, 0.0);
-      for (int c = 0; c < columns; ++c)
-        for (int i = 0; i < n; ++i) x[i + static_cast<std::size_t>(ldx) * c] = B(i, c);
-      if (transposed) f.solve_transposed(n, columns, a.data(), n, x.data(), ldx);
-      else f.solve(n, columns, a.data(), n, x.data(), ldx);
-      Eigen::MatrixXd X(n, columns);
-      for (int c = 0; c < columns; ++c)
-        for (int i = 0; i < n; ++i) X(i, c) = x[i + static_cast<std::size_t>(ldx) * c];
-      const Eigen::MatrixXd exact = transposed ? Eigen::MatrixXd(U.transpose().triangularView<Eigen::Lower>().solve(B))
-                                               : Eigen::MatrixXd(U.triangularView<Eigen::Upper>().solve(B));
-      EXPECT_LT((X - exact).norm(), 1e-12 * exact.norm()) << "n = " << n << (transposed ? ", U⁻ᵀ" : ", U⁻¹");
-    }
+    Eigen::MatrixXd B = Eigen::MatrixXd::Random(n, columns);
+    std::vector<double> x(static_cast<std::size_t>(ldx) * columns, 0.0);
+    for (int c = 0; c < columns; ++c)
+      for (int i = 0; i < n; ++i) x[i + static_cast<std::size_t>(ldx) * c] = B(i, c);
+    f.solve_transposed(n, columns, a.data(), n, x.data(), ldx);
+    Eigen::MatrixXd X(n, columns);
+    for (int c = 0; c < columns; ++c)
+      for (int i = 0; i < n; ++i) X(i, c) = x[i + static_cast<std::size_t>(ldx) * c];
+    const Eigen::MatrixXd exact = U.transpose().triangularView<Eigen::Lower>().solve(B);
+    EXPECT_LT((X - exact).norm(), 1e-12 * exact.norm()) << "n = " << n;
   }
 }
 
@@ -102,21 +99,57 @@ TEST(DenseCholesky, NamesTheFailingPivotAsPotrfDoes) {
   }
 }
 
-TEST(DenseCholesky, InterleavedSolvesSolveTheSystem) {
+// A front's two halves, its U's first p rows (p < n: a front with p own unknowns) or all of them
+// (p = n: a whole solve), read in double or in single precision, against Eigen's triangular
+// solves with the same (rounded) U.
+TEST(DenseCholesky, FrontSolvesByHalvesMatchTriangularSolves) {
   const int n = 150;
   const Eigen::MatrixXd A = graded_spd(n, 8);
   std::vector<double> a = stored(A, n);
   DenseCholesky f;
   ASSERT_EQ(f.factorise(n, a.data(), n), 0);
-  for (const int M : {1, 2, 4}) {
-    const Eigen::MatrixXd B = Eigen::MatrixXd::Random(n, M);
-    std::vector<double> x(static_cast<std::size_t>(n) * M);
-    for (int u = 0; u < n; ++u)
-      for (int c = 0; c < M; ++c) x[M * u + c] = B(u, c);
-    solve_dense_interleaved(n, a.data(), x.data(), M);
-    Eigen::MatrixXd X(n, M);
-    for (int u = 0; u < n; ++u)
-      for (int c = 0; c < M; ++c) X(u, c) = x[M * u + c];
-    EXPECT_LT((A * X - B).norm(), 1e-12 * B.norm()) << M << " columns";
+  for (const int p : {n, 100, 37}) {
+    // U's first p rows over n columns (a front's U_oo and U_or), column-major, ld = p.
+    std::vector<double> u(static_cast<std::size_t>(p) * n, 0.0);
+    std::vector<float> uf(u.size(), 0.0f);
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < std::min(p, j + 1); ++i)
+        uf[i + static_cast<std::size_t>(p) * j] = static_cast<float>(u[i + static_cast<std::size_t>(p) * j] = a[i + static_cast<std::size_t>(n) * j]);
+    for (const bool single : {false, true}) {
+      Eigen::MatrixXd U = Eigen::MatrixXd::Zero(p, n);
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < std::min(p, j + 1); ++i)
+          U(i, j) = single ? double(uf[i + static_cast<std::size_t>(p) * j]) : u[i + static_cast<std::size_t>(p) * j];
+      const Eigen::MatrixXd Uoo = U.leftCols(p), Uor = U.rightCols(n - p);
+      for (const int M : {1, 2, 4}) {
+        const Eigen::MatrixXd B = Eigen::MatrixXd::Random(n, M);
+        std::vector<double> x(static_cast<std::size_t>(n) * M);
+        for (int r = 0; r < n; ++r)
+          for (int c = 0; c < M; ++c) x[M * r + c] = B(r, c);
+        auto as_matrix = [&] {
+          Eigen::MatrixXd X(n, M);
+          for (int r = 0; r < n; ++r)
+            for (int c = 0; c < M; ++c) X(r, c) = x[M * r + c];
+          return X;
+        };
+        const std::string what = "p = " + std::to_string(p) + ", " + std::to_string(M) + " columns" + (single ? ", single" : "");
+        // forward: y_o = U_oo⁻ᵀ b_o, b_r − U_orᵀ y_o
+        if (single) front_forward(n, p, uf.data(), p, x.data(), M);
+        else front_forward(n, p, u.data(), p, x.data(), M);
+        Eigen::MatrixXd expected(n, M);
+        expected.topRows(p) = Uoo.transpose().triangularView<Eigen::Lower>().solve(B.topRows(p));
+        expected.bottomRows(n - p) = B.bottomRows(n - p) - Uor.transpose() * expected.topRows(p);
+        EXPECT_LT((as_matrix() - expected).norm(), 1e-12 * expected.norm()) << "forward, " << what;
+        // backward from there: x_o = U_oo⁻¹ (y_o − U_or x_r), x_r unchanged
+        if (single) front_backward(n, p, uf.data(), p, x.data(), M);
+        else front_backward(n, p, u.data(), p, x.data(), M);
+        Eigen::MatrixXd back = expected;
+        back.topRows(p) = Uoo.triangularView<Eigen::Upper>().solve(expected.topRows(p) - Uor * expected.bottomRows(n - p));
+        EXPECT_LT((as_matrix() - back).norm(), 1e-12 * back.norm()) << "backward, " << what;
+        if (p == n && !single) {  // a whole solve: A x = b
+          EXPECT_LT((A * as_matrix() - B).norm(), 1e-12 * B.norm()) << what;
+        }
+      }
+    }
   }
 }
