@@ -126,6 +126,8 @@ std::vector<ParamSpec> make_table() {
                             "subdomain Cholesky while the separator tree's largest front has at most this many "
                             "unknowns, else MUMPS (0: always MUMPS)"),
               "pc_subdomain_max_separator"),
+      added_later(number("jam_stall_steps", &P::jam_stall_steps, G::control, "", ints(0, 1e9),
+                         "or a strain advance below 1e-6 in this many steps: shear jammed, arrested (0: never)")),
       added_later(words("contact_springs", &P::contact_springs, G::numerics, "explicit|implicit",
                         "sliding and rolling springs in the step: explicit, or linearly implicit (dt k_t in R_FU, "
                         "which lifts their stability bound on dt)")),

@@ -238,6 +238,32 @@ TEST(JamWatch, StopsAtTheThresholdWithTheReason) {
   EXPECT_NE(restored.wants_stop(), nullptr);
 }
 
+// A run whose strain stops advancing (a collapsed dt) is arrested: jammed after a whole window
+// of jam_stall_steps steps below 1e-6, not before, and not while the strain advances faster.
+TEST(JamWatch, StopsARunWhoseStrainNoLongerAdvances) {
+  Steps t;
+  t.p.control = Control::stress;
+  t.p.stress = 10;
+  t.p.jam_stall_steps = 4;
+  JamWatch jam(t.p, 0);
+  double strain = 0.5;
+  for (int k = 0; k < 8; ++k) jam.after_step(t.step(strain += 3e-7, 1e-12));  // 1.2e-6 per window: flowing
+  EXPECT_EQ(jam.wants_stop(), nullptr);
+  for (int k = 0; k < 3; ++k) jam.after_step(t.step(strain += 2e-7, 1e-12));  // 8e-7 per window
+  EXPECT_EQ(jam.wants_stop(), nullptr);
+  jam.after_step(t.step(strain += 2e-7, 1e-12));
+  ASSERT_NE(jam.wants_stop(), nullptr);
+  EXPECT_EQ(jam.wants_stop()->state, "jammed");
+  EXPECT_EQ(jam.wants_stop()->message.rfind("arrested: strain advanced 8e-07 (< 1e-06) in the last 4 steps", 0), 0u)
+      << jam.wants_stop()->message;
+  EXPECT_NE(jam.wants_stop()->message.find("dt 1e-12 and eta_r 4"), std::string::npos) << jam.wants_stop()->message;
+
+  t.p.jam_stall_steps = 0;  // never
+  JamWatch off(t.p, 0);
+  for (int k = 0; k < 20; ++k) off.after_step(t.step(strain, 1e-12));
+  EXPECT_EQ(off.wants_stop(), nullptr);
+}
+
 TEST(JamWatch, RateControlNeverJams) {
   Steps t;
   t.p.control = Control::rate;

@@ -46,6 +46,7 @@ struct Params {
   double dt_max = 0.0;             // upper bound on dt (t0), for nearly arrested states; 0: default_dt_max(σ̃)
   double jam_viscosity = 1e6;      // σ̃/|γ̇̃| above this ...
   int jam_steps = 200;             // ... for this many consecutive steps: shear jammed
+  int jam_stall_steps = 100000;    // or a strain advance below kStallStrain in this many steps (0: never)
   int pc_lag = 0;                  // refactorise every pc_lag assemblies; 0: adaptive
   double pc_lag_factor_cost = 0;   // adaptive lag: a factorisation's cost in CG iterations (0: per solver)
   double predictor_rtol = 0;       // relative tolerance of the Heun predictor's solves (0: 10 × -ksp_rtol)
@@ -88,6 +89,10 @@ double default_dt_max(double stress);
 double defaults_stress(const Params& p);
 // -dt_max, or its default where it is 0.
 double largest_step(const Params& p);
+// A stress-controlled run whose strain advances less than this in jam_stall_steps steps is
+// arrested, and stops as shear jammed: its time step has collapsed (dt set by the stability
+// bound near jamming), so it would run for ever without reaching a strain a flowing run does.
+inline constexpr double kStallStrain = 1e-6;
 // The shear rate below which a step counts towards shear jamming: σ̃/jam_viscosity.
 double jam_rate(const Params& p);
 

@@ -1,8 +1,11 @@
 // Stops a stress-controlled run that shear-jams (JamDetector, jamming.hpp): state jammed,
-// with the threshold and the strain in the message.
+// with the threshold and the strain in the message. Also a run whose strain advances less
+// than kStallStrain in p.jam_stall_steps steps (params.hpp): state jammed, "arrested", with
+// the last dt and η_r. That window starts afresh at a restart.
 #pragma once
 #include "thicken/observer.hpp"
 #include "thicken/jamming.hpp"
+#include <cstdint>
 #include <optional>
 
 namespace thicken {
@@ -20,7 +23,10 @@ class JamWatch : public RunObserver {
   const Params& p_;
   double rate_;
   JamDetector jam_;
+  std::int64_t window_step_ = -1;  // the stall window's first step and strain
+  double window_strain_ = 0;
   std::optional<StopRequest> stop_;
+  void watch_progress(const StepContext& c);
 };
 
 }  // namespace thicken
