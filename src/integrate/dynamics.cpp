@@ -276,24 +276,48 @@ const State& Dynamics::heun_predictor(const State& s, double& dt) {
   e1_.VE = e0_.VE;
   e1_.VP = e0_.VP;
   e1_.V = e0_.V;
-  // A change that does not shrink with dt is a discontinuity of the model (a pair crossing
-  // h_cut, a contact forming), not an instability: the step is then accepted.
-  constexpr double kTolerance = 0.5;
+  // An unstable mode's change halves with dt. One that does not shrink is a discontinuity of the
+  // model (a pair crossing h_cut, a contact forming) that both steps cross; one that drops ten
+  // times or more is one that only the longer step crossed. Neither is an instability: the step
+  // is accepted, the crossing at the longer step, and the limit forgets that rejection (else a
+  // discontinuity approached step after step halves dt every time and the run never reaches it:
+  // docs/numerics.md, "Time-step rule").
+  constexpr double kTolerance = 0.5, kCrossed = 0.1;
   constexpr int kMaxHalvings = 20;
   double previous = HUGE_VAL;
-  bool unstable = false;
+  bool unstable = false, unstable_before = false;
+  StabilityLimit before_rejection = limit_;  // the limit before the latest rejection
+  const StepRule rule_at_start = rule_;
   // The predictor's solution enters the step with weight ½, and its solve error is far less
   // than the step's own error (docs/performance.md: 10 × -ksp_rtol moved γ(t) by 10⁻² of
   // the time-step error in a flowing state, with 15–30 % fewer factorisations).
   solver_.set_relative_tolerance(prm_.predictor_rtol, prm_.predictor_rtol > 0 ? 1 : kPredictorLooser);
-  for (;;) {
+  auto predict = [&] {
     q.box = s.box;
     q.particles = s.particles;
     q.pairs = s.pairs;
     euler_move(s, q, dt);
     evaluate(q, false, false, e1_);
-    const double change = predictor_change(p, e0_, e1_);
-    if (change <= kTolerance || change > 0.75 * previous || rejections_ == kMaxHalvings) break;
+    return predictor_change(p, e0_, e1_);
+  };
+  for (;;) {
+    const double change = predict();
+    const bool halved = previous < HUGE_VAL;
+    const bool both_cross = halved && change > kTolerance && change > 0.75 * previous;
+    const bool longer_crossed = halved && previous <= 2 * kTolerance && change < kCrossed * previous;
+    if (both_cross || longer_crossed) {
+      limit_ = before_rejection;
+      unstable = unstable_before;
+      if (longer_crossed) {
+        dt *= 2;
+        if (--rejections_ == 0) rule_ = rule_at_start;
+        predict();
+      }
+      break;
+    }
+    if (change <= kTolerance || rejections_ == kMaxHalvings) break;
+    before_rejection = limit_;
+    unstable_before = unstable;
     unstable = true;
     previous = change;
     limit_.rejected(dt);

@@ -2,7 +2,8 @@
 // (forced with a crippled Krylov solver), a runaway contact overlap (forced with a tiny
 // -overlap_max), an output directory that cannot be written, and output that cannot be
 // written during the run (a file-size limit, a full tmpfs, ENOSPC from a preloaded library on
-// the checkpoint only, or on the run file on two ranks). Each stops the run with a clear
+// the checkpoint only, or on the run file on two ranks), and a time step that collapses near
+// jamming. Each stops the run with a clear
 // message and a documented status; what the last good checkpoint holds continues the run to
 // the same result as the uninterrupted one.
 // Runs: N = 50, φ = 0.74, σ̃ = 10, μ_r = 0.3 to strain 0.04 (≈ 200 steps, contacts from
@@ -134,6 +135,32 @@ TEST_F(Faults, RunawayOverlapStopsTheRunNamingThePair) {
   EXPECT_LT(largest, 1.0) << "typical overlaps are a fraction of h_r, far below the default bound";
   std::printf("[measured] runaway overlap %s/h_r stopped the run at strain %.4f; largest overlap of the run "
               "%.3f h_r\n", overlap.c_str(), stopped.series.at("strain").back(), largest);
+}
+
+// 2b. A run that approaches jamming until its time step collapses: the stability bound holds
+// dt near 1e-12 t0 while eta_r stays below -jam_viscosity, so the strain stops advancing. It
+// stops as jammed, "arrested", naming the strain advanced, dt and eta_r, with status 0 (as a
+// jammed run). This state (N = 256, phi = 0.80, sigma~ = 2, mu_r = 0.3, seed 1) arrests at
+// strain 0.07878 (eta_r 6e4) when every rejected predictor shrinks the bound, and gets past it
+// to strain 0.07892 (eta_r 7e5) when a halving that crossed no discontinuity is undone.
+TEST_F(Faults, ACollapsedTimeStepStopsTheRunAsArrested) {
+  const Result r = run("run -N 256 -mu_s 1 -mu_r 0.3 -phi 0.80 -stress 2 -seed 1 -strain 0.1 -timeseries_every 100 "
+                       "-jam_stall_steps 2000 -output a");
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.output, m, std::regex("JAMMED: arrested: strain advanced ([0-9.eE+-]+) \\(< 1e-06\\) "
+                                                        "in the last 2000 steps \\(jam_stall_steps\\), at strain "
+                                                        "([0-9.]+) with dt ([0-9.eE+-]+) and eta_r ([0-9.eE+-]+)")))
+      << r.output;
+  const double advanced = std::stod(m[1]), strain = std::stod(m[2]), dt = std::stod(m[3]), eta_r = std::stod(m[4]);
+  EXPECT_LT(advanced, 1e-6);
+  EXPECT_GT(strain, 0.0789);
+  EXPECT_LT(strain, 0.1);
+  EXPECT_LT(dt, 1e-9);
+  EXPECT_GT(eta_r, 1e4);
+  EXPECT_LT(eta_r, 1e6);  // below -jam_viscosity: the shear-rate criterion alone never stops it
+  EXPECT_EQ(run_state(dir + "/a.h5"), "jammed");
+  std::printf("[measured] arrested at strain %.5f, dt %.3g, eta_r %.3g\n", strain, dt, eta_r);
 }
 
 // 3a. An output directory that cannot be written: a clear error naming the path, status 1,
