@@ -201,6 +201,8 @@ void print_bench_line(const BenchResult& r, double efficiency) {
   std::printf(" rejections=%.3f compute_max_ms=%.4f compute_mean_ms=%.4f compute_min_ms=%.4f messages=%.1f kB_sent=%.1f "
               "collectives=%.1f", r.rejections_per_step, 1e3 * r.compute_max, 1e3 * r.compute_mean, 1e3 * r.compute_min,
               r.messages, r.kbytes, r.collectives);
+  std::printf(" separator=%ld largest_front=%ld separator_gflop=%.4g", r.separator.unknowns, r.separator.largest_front,
+              1e-9 * r.separator.critical_path_flops);
   if (efficiency > 0) std::printf(" efficiency=%.3f", efficiency);
   std::printf("\n");
 }

@@ -3,7 +3,8 @@
 # -bench_scaling strong` times the same packing on the first k ranks for each k and prints one
 # BENCH line per k (time per step, stage split, KSP iterations, efficiency T1 / (k Tk)).
 # This script collects them into <NAME>.tsv (columns by the BENCH fields' names, with the memory
-# per particle, the slowest rank's compute and the busiest rank's traffic). Weak scaling: MODE=weak
+# per particle, the slowest rank's compute, the busiest rank's traffic and the separator tree's
+# largest front and Gflop per factorisation on its costliest path). Weak scaling: MODE=weak
 # (N per rank fixed), or jobscripts/weak-scaling.slurm.
 #
 #   sbatch --ntasks=16 --export=ALL,NAME=strong-4e4,ARGS="-N 40000 -phi 0.76 -stress_unit F0/a_s -stress 50 -mu_r 0.3" strong-scaling.slurm
@@ -42,7 +43,7 @@ fi
 "${cmd[@]}" > "$NAME.log" 2>&1
 status=$?
 # The BENCH lines' fields by name (key=value), one row per rank count; efficiency is 1 on one rank.
-columns="ranks N ms_per_step cpu_ms_per_step Solve_ms Assembly_ms Comm_ms ksp_its kB_per_particle compute_max_ms messages kB_sent efficiency"
+columns="ranks N ms_per_step cpu_ms_per_step Solve_ms Assembly_ms Comm_ms ksp_its kB_per_particle compute_max_ms messages kB_sent separator largest_front separator_gflop efficiency"
 grep '^BENCH' "$NAME.log" | awk -v columns="$columns" '
   BEGIN { n = split(columns, c, " "); for (k = 1; k <= n; ++k) printf "%s%s", c[k], (k < n ? "\t" : "\n") }
   { delete v; v["efficiency"] = 1

@@ -728,11 +728,15 @@ TEST_F(ParallelRuns, StrongScalingJobscriptWritesItsTable) {
                           "/jobscripts/strong-scaling.slurm' > job.out 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(dir + "/job.out");
   std::istringstream table(slurp(dir + "/ss.tsv"));
-  std::string header, line;
+  std::string header, line, word;
   std::getline(table, header);
   EXPECT_EQ(header.rfind("ranks\tN\tms_per_step", 0), 0u) << header;
   EXPECT_NE(header.find("\tkB_per_particle\t"), std::string::npos) << header;
+  EXPECT_NE(header.find("\tseparator\tlargest_front\tseparator_gflop\t"), std::string::npos) << header;
   EXPECT_EQ(header.substr(header.rfind('\t') + 1), "efficiency") << header;
+  std::vector<std::string> names;
+  for (std::istringstream h(header); std::getline(h, line, '\t');) names.push_back(line);
+  const auto front_column = std::find(names.begin(), names.end(), "largest_front") - names.begin();
   int rows = 0;
   while (std::getline(table, line)) {
     std::istringstream row(line);
@@ -746,6 +750,12 @@ TEST_F(ParallelRuns, StrongScalingJobscriptWritesItsTable) {
     const double efficiency = std::stod(line.substr(line.rfind('\t') + 1));
     if (rows == 0) EXPECT_EQ(efficiency, 1.0) << line;
     else EXPECT_TRUE(efficiency > 0 && efficiency < 4) << line;
+    // The separator tree's largest front: none on one rank, some on two.
+    std::vector<std::string> fields;
+    for (std::istringstream f(line); std::getline(f, word, '\t');) fields.push_back(word);
+    ASSERT_LT(static_cast<std::size_t>(front_column), fields.size()) << line;
+    if (rows == 0) EXPECT_EQ(std::stol(fields[front_column]), 0) << line;
+    else EXPECT_GT(std::stol(fields[front_column]), 0) << line;
     ++rows;
   }
   EXPECT_EQ(rows, 2) << slurp(dir + "/ss.tsv");
