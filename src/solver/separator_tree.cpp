@@ -154,22 +154,30 @@ void SeparatorTree::add_packed(const std::vector<double>& in, const std::vector<
 }
 
 std::string SeparatorTree::factorise(const double* part) {
+  // Each update travels with a last entry that says whether a front below it failed: the
+  // fronts above it are then not factorised, so that only the failing front is named.
   std::string failure;
+  bool failed_below = false;
   pack(part, 3 * static_cast<std::size_t>(leaf_blocks_), leaf_blocks_, packed_);  // the leaf's update
+  packed_.push_back(0.0);
   for (Front& f : fronts_) {
     const std::size_t n = 3 * f.blocks.size(), p = 3 * static_cast<std::size_t>(f.own), r = n - p;
-    incoming_.resize(3 * f.from_right.size() * (3 * f.from_right.size() + 1) / 2);
+    incoming_.resize(3 * f.from_right.size() * (3 * f.from_right.size() + 1) / 2 + 1);
     MPI_Recv(incoming_.data(), static_cast<int>(incoming_.size()), MPI_DOUBLE, f.mid, kUpdate, comm_, MPI_STATUS_IGNORE);
+    failed_below = failed_below || !failure.empty() || incoming_.back() != 0;
     std::fill(f.F.begin(), f.F.end(), 0.0);
-    add_packed(packed_, f.from_left, f.F, n);
-    add_packed(incoming_, f.from_right, f.F, n);
-    // F = [F_oo F_or; · F_rr]: F_oo = U_ooᵀ U_oo, U_or = U_oo⁻ᵀ F_or, update F_rr − U_orᵀ U_or.
-    const int bad = failure.empty() ? f.factor.factorise(static_cast<int>(p), f.F.data(), static_cast<int>(n)) : 0;
-    if (bad > 0)
-      failure = "the separator's front of ranks " + std::to_string(f.lo) + "–" + std::to_string(f.hi - 1) + " (" +
-                std::to_string(n) + " unknowns) is not positive definite at its unknown " + std::to_string(bad - 1) +
-                " (a NaN or a negative drag)";
-    if (failure.empty() && r > 0) {
+    if (!failed_below) {
+      add_packed(packed_, f.from_left, f.F, n);
+      add_packed(incoming_, f.from_right, f.F, n);
+      // F = [F_oo F_or; · F_rr]: F_oo = U_ooᵀ U_oo, U_or = U_oo⁻ᵀ F_or, update F_rr − U_orᵀ U_or.
+      const int bad = f.factor.factorise(static_cast<int>(p), f.F.data(), static_cast<int>(n));
+      if (bad > 0)
+        failure = "the separator's front of ranks " + std::to_string(f.lo) + "–" + std::to_string(f.hi - 1) + " (" +
+                  std::to_string(n) + " unknowns) is not positive definite at its unknown " + std::to_string(bad - 1) +
+                  " (a NaN or a negative drag)";
+    }
+    const bool ok = !failed_below && failure.empty();
+    if (ok && r > 0) {
       double* Uor = f.F.data() + n * p;
       f.factor.solve_transposed(static_cast<int>(p), static_cast<int>(r), f.F.data(), static_cast<int>(n), Uor,
                                 static_cast<int>(n));
@@ -180,11 +188,12 @@ std::string SeparatorTree::factorise(const double* part) {
     }
     // A single-precision copy of U's first p rows (U_oo, U_or) for the lagged passes.
     const bool keep_single = single_from_ >= 0 && static_cast<double>(p) * n / 9 >= static_cast<double>(single_from_);
-    f.single.assign(keep_single && failure.empty() ? p * n : 0, 0.0f);
+    f.single.assign(keep_single && ok ? p * n : 0, 0.0f);
     for (std::size_t j = 0; j < n && !f.single.empty(); ++j)
       for (std::size_t i = 0; i < std::min(p, j + 1); ++i) f.single[i + p * j] = static_cast<float>(f.F[i + n * j]);
     pack(f.F.data() + p + n * p, n, f.blocks.size() - f.own, packed_);  // the update (zeros after a failure)
-    if (!failure.empty()) std::fill(packed_.begin(), packed_.end(), 0.0);
+    if (!ok) std::fill(packed_.begin(), packed_.end(), 0.0);
+    packed_.push_back(ok ? 0.0 : 1.0);
   }
   if (parent_leader_ >= 0)
     MPI_Send(packed_.data(), static_cast<int>(packed_.size()), MPI_DOUBLE, parent_leader_, kUpdate, comm_);

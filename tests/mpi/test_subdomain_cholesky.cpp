@@ -273,6 +273,14 @@ TEST(SubdomainCholesky, AMatrixThatIsNotPositiveDefiniteSaysWhere) {
     EXPECT_NE(separator.find("not positive definite"), std::string::npos) << separator;
     MatDestroy(&B);
   }
+  if (P == 4) {
+    // On the first particle of rank 3: the front of ranks 2–3 fails, and is the one named, not
+    // the root above it (which is then not factorised).
+    Mat C = lattice(m, false, 1.0, PETSC_COMM_WORLD, 3 * m * m / P, -1000.0);
+    const std::string below = f.factor(C);
+    EXPECT_NE(below.find("separator's front of ranks 2–3"), std::string::npos) << below;
+    MatDestroy(&C);
+  }
   // A good matrix through the PC solves.
   Mat good = lattice(m, false);
   g.forget_pattern();
