@@ -150,7 +150,8 @@ PetscResistanceSolver::PetscResistanceSolver(MPI_Comm comm, int pc_lag, double f
 // same matrix and than MUMPS at every size measured, docs/performance.md, "Measurements behind
 // the code"); across ranks the subdomain Cholesky (each rank's interior by the block
 // Cholesky, the separator by the separator tree) while its largest front has at most
-// -pc_thicken_max_separator unknowns, else MUMPS, called directly to factorise in our nested-dissection order (its own,
+// -pc_thicken_max_separator unknowns, else MUMPS, called directly to factorise in our
+// nested-dissection order (its own,
 // PORD or AMF without METIS, cost 19–22 % more flops; -pc_factor_mat_solver_type mumps is
 // PETSc's interface). The -mat_mumps_* options apply to both MUMPS routes. Otherwise PETSc's
 // Cholesky, which the options then configure.
@@ -761,7 +762,8 @@ void PetscResistanceSolver::choose_distributed_factor(const std::vector<PairInde
   MPI_Allreduce(MPI_IN_PLACE, &rows, 1, MPI_LONG, MPI_SUM, comm_);
   SeparatorTree tree(comm_);
   tree.analyse(touched, static_cast<int>(rows));
-  own_->choose_by_separator({3 * own, tree.largest_front(), tree.depth(), tree.critical_path_flops(), tree.total_flops()});
+  own_->choose_by_separator(
+      {3 * own, tree.largest_front(), tree.depth(), tree.critical_path_flops(), tree.total_flops()});
 }
 
 std::string PetscResistanceSolver::factor_failure() const { return own_ ? own_->failure() : std::string(); }

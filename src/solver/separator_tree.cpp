@@ -163,7 +163,8 @@ std::string SeparatorTree::factorise(const double* part) {
   for (Front& f : fronts_) {
     const std::size_t n = 3 * f.blocks.size(), p = 3 * static_cast<std::size_t>(f.own), r = n - p;
     incoming_.resize(3 * f.from_right.size() * (3 * f.from_right.size() + 1) / 2 + 1);
-    MPI_Recv(incoming_.data(), static_cast<int>(incoming_.size()), MPI_DOUBLE, f.mid, kUpdate, comm_, MPI_STATUS_IGNORE);
+    MPI_Recv(incoming_.data(), static_cast<int>(incoming_.size()), MPI_DOUBLE, f.mid, kUpdate, comm_,
+             MPI_STATUS_IGNORE);
     failed_below = failed_below || !failure.empty() || incoming_.back() != 0;
     std::fill(f.F.begin(), f.F.end(), 0.0);
     if (!failed_below) {
@@ -253,7 +254,8 @@ void SeparatorTree::solve(double* x, int M, bool single) {
     MPI_Send(incoming_.data(), static_cast<int>(incoming_.size()), MPI_DOUBLE, f.mid, kBackward, comm_);
     take(f.from_left, solution);
   }
-  if (!fronts_.empty() || parent_leader_ >= 0) std::memcpy(x, solution.data(), per_block * leaf_blocks_ * sizeof(double));
+  if (!fronts_.empty() || parent_leader_ >= 0)
+    std::memcpy(x, solution.data(), per_block * leaf_blocks_ * sizeof(double));
 }
 
 }  // namespace thicken

@@ -1,13 +1,14 @@
 // The subdomain Cholesky (solver/subdomain_cholesky.cpp), under mpiexec -n 1, 2 and 4: each
-// rank's interior by the block Cholesky, the separator (particles coupled to a lower rank)
-// by the separator tree's dense fronts. It solves an SPD lattice to round-off and gives one rank's solution to
-// round-off on any rank count (with the interiors by blocks or in supernodes), its separator
-// is the rows next to the lower ranks and the tree's fronts are those of a chain of subdomains, several columns (also two interleaved, or one of two, from
-// the single-precision copy too) equal single solves, a new pattern is
-// analysed after forget_pattern, a matrix that is not positive definite names the rank or the
-// separator (the same text on every rank) and makes KSP stop with DIVERGED_PC_FAILED, and the
-// resistance solver uses it across ranks, switching to MUMPS for a separator above its limit;
-// negative limits (-pc_thicken_max_separator, -pc_thicken_supernode_rows) are refused.
+// rank's interior by the block Cholesky, the separator (particles coupled to a lower rank) by
+// the separator tree's dense fronts. It solves an SPD lattice to round-off and gives one rank's
+// solution to round-off on any rank count (with the interiors by blocks or in supernodes), its
+// separator is the rows next to the lower ranks and the tree's fronts are those of a chain of
+// subdomains, several columns (also two interleaved, or one of two, from the single-precision
+// copies too) equal single solves, a new pattern is analysed after forget_pattern, a matrix
+// that is not positive definite names the rank or the failing front (the same text on every
+// rank) and makes KSP stop with DIVERGED_PC_FAILED, and the resistance solver uses it across
+// ranks, switching to MUMPS for a largest front above its limit; negative limits
+// (-pc_thicken_max_separator, -pc_thicken_supernode_rows) are refused.
 #include "solver/mumps_cholesky.hpp"
 #include "thicken/options.hpp"
 #include "thicken/petsc_solver.hpp"

@@ -113,8 +113,11 @@ TEST(DenseCholesky, FrontSolvesByHalvesMatchTriangularSolves) {
     std::vector<double> u(static_cast<std::size_t>(p) * n, 0.0);
     std::vector<float> uf(u.size(), 0.0f);
     for (int j = 0; j < n; ++j)
-      for (int i = 0; i < std::min(p, j + 1); ++i)
-        uf[i + static_cast<std::size_t>(p) * j] = static_cast<float>(u[i + static_cast<std::size_t>(p) * j] = a[i + static_cast<std::size_t>(n) * j]);
+      for (int i = 0; i < std::min(p, j + 1); ++i) {
+        const std::size_t at = i + static_cast<std::size_t>(p) * j;
+        u[at] = a[i + static_cast<std::size_t>(n) * j];
+        uf[at] = static_cast<float>(u[at]);
+      }
     for (const bool single : {false, true}) {
       Eigen::MatrixXd U = Eigen::MatrixXd::Zero(p, n);
       for (int j = 0; j < n; ++j)
@@ -132,7 +135,8 @@ TEST(DenseCholesky, FrontSolvesByHalvesMatchTriangularSolves) {
             for (int c = 0; c < M; ++c) X(r, c) = x[M * r + c];
           return X;
         };
-        const std::string what = "p = " + std::to_string(p) + ", " + std::to_string(M) + " columns" + (single ? ", single" : "");
+        const std::string what =
+            "p = " + std::to_string(p) + ", " + std::to_string(M) + " columns" + (single ? ", single" : "");
         // forward: y_o = U_oo⁻ᵀ b_o, b_r − U_orᵀ y_o
         if (single) front_forward(n, p, uf.data(), p, x.data(), M);
         else front_forward(n, p, u.data(), p, x.data(), M);
@@ -144,7 +148,8 @@ TEST(DenseCholesky, FrontSolvesByHalvesMatchTriangularSolves) {
         if (single) front_backward(n, p, uf.data(), p, x.data(), M);
         else front_backward(n, p, u.data(), p, x.data(), M);
         Eigen::MatrixXd back = expected;
-        back.topRows(p) = Uoo.triangularView<Eigen::Upper>().solve(expected.topRows(p) - Uor * expected.bottomRows(n - p));
+        back.topRows(p) =
+            Uoo.triangularView<Eigen::Upper>().solve(expected.topRows(p) - Uor * expected.bottomRows(n - p));
         EXPECT_LT((as_matrix() - back).norm(), 1e-12 * back.norm()) << "backward, " << what;
         if (p == n && !single) {  // a whole solve: A x = b
           EXPECT_LT((A * as_matrix() - B).norm(), 1e-12 * B.norm()) << what;
