@@ -128,8 +128,8 @@ void SeparatorTree::analyse(const std::vector<int>& blocks, int count) {
   MPI_Allreduce(MPI_IN_PLACE, totals, 1, MPI_DOUBLE, MPI_SUM, comm_);
   MPI_Bcast(&critical_path_flops_, 1, MPI_DOUBLE, 0, comm_);
   largest_front_ = front, total_flops_ = totals[0];
-  depth_ = 0;
-  for (int r = 0; r < size_; ++r) depth_ = std::max(depth_, static_cast<int>(path_to(r, size_).size()) - 1);
+  depth_ = 0;  // the right half is the larger, ⌈n/2⌉ ranks
+  for (int n = size_; n > 1; n -= n / 2) ++depth_;
 }
 
 void SeparatorTree::pack(const double* C, std::size_t ld, std::size_t blocks, std::vector<double>& out) {
