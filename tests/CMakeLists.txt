@@ -45,6 +45,10 @@ find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)
   add_test(NAME check_layers COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check-layers)
   set_tests_properties(check_layers PROPERTIES LABELS "unit" TIMEOUT 60)
+  # The scaling model of docs/performance.md (scripts/scaling-model; standard library only).
+  add_test(NAME test_scaling_model
+           COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/regression/test_scaling_model.py)
+  set_tests_properties(test_scaling_model PROPERTIES LABELS "unit" TIMEOUT 60)
 endif()
 
 # Tests that need PETSc/MPI/HDF5 (tests/mpi/test_<x>.cpp) run under mpiexec -n 1, 2 and 4.
