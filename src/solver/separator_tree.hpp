@@ -35,8 +35,9 @@ class SeparatorTree {
   // all ranks number alike; every block must be touched by at least two ranks. Collective.
   void analyse(const std::vector<int>& blocks, int count);
   // Factorises Ŝ given this rank's part: 3b × 3b over its b blocks in their order, column-major,
-  // the upper triangle. Collective. Returns "" or why a front is not positive definite (on the
-  // ranks that found it; the others return "").
+  // the upper triangle. Collective. Returns "" or, on the leader of a front that is not positive
+  // definite, why (a flag travels up with its update: the fronts above it are not factorised,
+  // and the other ranks return "").
   std::string factorise(const double* part);
   // x ← Ŝ⁻¹ x over this rank's blocks, M (1, 2 or 4) columns interleaved (3M doubles per
   // block, in the blocks' order; unknown u of column c at x[M u + c]). `single`: the fronts
