@@ -64,10 +64,14 @@ void SeparatorTree::analyse(const std::vector<int>& blocks, int count) {
   fronts_.clear();
   leaf_blocks_ = static_cast<int>(blocks.size());
   // Which ranks touch each block: the first and the last.
-  std::vector<int> first(count, size_), last(count, -1);
-  for (int b : blocks) first[b] = rank_, last[b] = rank_;
-  MPI_Allreduce(MPI_IN_PLACE, first.data(), count, MPI_INT, MPI_MIN, comm_);
-  MPI_Allreduce(MPI_IN_PLACE, last.data(), count, MPI_INT, MPI_MAX, comm_);
+  // One reduction: the minimum of the ranks and of their negatives.
+  std::vector<int> range(2 * static_cast<std::size_t>(count), size_);
+  std::fill(range.begin() + count, range.end(), 1);
+  for (int b : blocks) range[b] = rank_, range[count + b] = -rank_;
+  MPI_Allreduce(MPI_IN_PLACE, range.data(), 2 * count, MPI_INT, MPI_MIN, comm_);
+  const int* first = range.data();
+  std::vector<int> last(count);
+  for (int b = 0; b < count; ++b) last[b] = -range[count + b];
   const std::vector<Node> path = path_to(rank_, size_);
   std::size_t top = path.size() - 1;  // the highest node this rank leads
   while (top > 0 && path[top - 1].lo == rank_) --top;
